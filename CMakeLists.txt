@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(teach VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
+
+option(TEACH_BUILD_TESTS "Build the test suite" ON)
+option(TEACH_TORCH "Build the torch parts (library, CLI); OFF builds only teach_core" ON)
+
+find_package(nlohmann_json REQUIRED)
+find_package(libzip REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# ---- teach_core: everything that does not need torch (parsers, file formats, text, data).
+# Kept separate so that sanitizer and fuzz builds do not pay for torch.
+file(GLOB_RECURSE TEACH_CORE_SOURCES CONFIGURE_DEPENDS
+  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp)
+add_library(teach_core STATIC ${TEACH_CORE_SOURCES})
+target_include_directories(teach_core PUBLIC src)
+target_link_libraries(teach_core PUBLIC nlohmann_json::nlohmann_json libzip::zip)
+target_compile_definitions(teach_core PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
+target_compile_options(teach_core PRIVATE -Wall -Wextra)
+set_target_properties(teach_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(TEACH_TORCH)
+  find_package(Torch REQUIRED)
+  # ---- teach: the torch half of the library (geometry, body, features, model, ...).
+  file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
+    src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp)
+  add_library(teach STATIC ${TEACH_TORCH_SOURCES})
+  target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
+  target_compile_options(teach PRIVATE -Wall -Wextra)
+  set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # One precompiled torch header serves every torch translation unit (~20 s saved per file).
+  target_precompile_headers(teach PRIVATE <torch/torch.h>)
+
+  file(GLOB TEACH_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+  add_executable(teach_cli ${TEACH_CLI_SOURCES})
+  set_target_properties(teach_cli PROPERTIES OUTPUT_NAME teach)
+  target_link_libraries(teach_cli PRIVATE teach CLI11::CLI11)
+  target_precompile_headers(teach_cli REUSE_FROM teach)
+endif()
+
+if(TEACH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,36 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Paths the tests need: the shared corpus (read in place, never copied) and the
+# system interpreter that owns Debian's python3-numpy / python3-torch.
+set(TEACH_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "shared/ folder beside the repo")
+set(TEACH_SYSTEM_PYTHON "/usr/bin/python3" CACHE FILEPATH "Debian's system python3")
+set(TEST_DEFS
+  TEACH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  TEACH_SHARED_DIR="${TEACH_SHARED_DIR}"
+  TEACH_SYSTEM_PYTHON="${TEACH_SYSTEM_PYTHON}")
+
+# Tests of teach_core: no torch, fast to build, sanitizer friendly.
+file(GLOB_RECURSE CORE_TESTS CONFIGURE_DEPENDS core/*.cpp data/*.cpp io/*.cpp)
+add_executable(teach_core_tests ${CORE_TESTS} test_util.cpp)
+target_link_libraries(teach_core_tests PRIVATE teach_core GTest::gtest_main)
+target_compile_definitions(teach_core_tests PRIVATE ${TEST_DEFS})
+target_include_directories(teach_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(teach_core_tests DISCOVERY_TIMEOUT 60)
+
+if(TEACH_TORCH)
+  file(GLOB_RECURSE TORCH_TESTS CONFIGURE_DEPENDS geometry/*.cpp body/*.cpp features/*.cpp)
+  add_executable(teach_tests ${TORCH_TESTS} test_util.cpp)
+  target_link_libraries(teach_tests PRIVATE teach GTest::gtest_main)
+  target_compile_definitions(teach_tests PRIVATE ${TEST_DEFS})
+  target_include_directories(teach_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_precompile_headers(teach_tests REUSE_FROM teach)
+  gtest_discover_tests(teach_tests DISCOVERY_TIMEOUT 120)
+
+  # End-to-end tests through the CLI binary.
+  add_test(NAME cli.version COMMAND teach_cli --version)
+  set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "torch [0-9]+\\.[0-9]+.*BLAS.*threads")
+  add_test(NAME cli.help COMMAND teach_cli --help)
+  add_test(NAME cli.unknown_subcommand COMMAND teach_cli frobnicate)
+  set_tests_properties(cli.unknown_subcommand PROPERTIES WILL_FAIL TRUE)
+endif()
