@@ -13,7 +13,9 @@ option(TEACH_BUILD_TESTS "Build the test suite" ON)
 option(TEACH_TORCH "Build the torch parts (library, CLI); OFF builds only teach_core" ON)
 
 find_package(nlohmann_json REQUIRED)
-find_package(libzip REQUIRED)
+# Debian's libzip CMake config wants the zipcmp tools installed; pkg-config does not.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(CLI11 REQUIRED)
 
 # ---- teach_core: everything that does not need torch (parsers, file formats, text, data).
@@ -22,7 +24,7 @@ file(GLOB_RECURSE TEACH_CORE_SOURCES CONFIGURE_DEPENDS
   src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp)
 add_library(teach_core STATIC ${TEACH_CORE_SOURCES})
 target_include_directories(teach_core PUBLIC src)
-target_link_libraries(teach_core PUBLIC nlohmann_json::nlohmann_json libzip::zip)
+target_link_libraries(teach_core PUBLIC nlohmann_json::nlohmann_json PkgConfig::LIBZIP)
 target_compile_definitions(teach_core PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
 target_compile_options(teach_core PRIVATE -Wall -Wextra)
 set_target_properties(teach_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -31,19 +33,26 @@ if(TEACH_TORCH)
   find_package(Torch REQUIRED)
   # ---- teach: the torch half of the library (geometry, body, features, model, ...).
   file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
-    src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp)
+    src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp
+    src/teach/runtime/*.cpp)
   add_library(teach STATIC ${TEACH_TORCH_SOURCES})
   target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
   target_compile_options(teach PRIVATE -Wall -Wextra)
   set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # One precompiled torch header serves every torch translation unit (~20 s saved per file).
   target_precompile_headers(teach PRIVATE <torch/torch.h>)
+  # Executables reuse it; the PCH was built with -fPIC, so they must compile with it too.
+  function(teach_reuse_pch target)
+    target_precompile_headers(${target} REUSE_FROM teach)
+    target_compile_options(${target} PRIVATE -fPIC)
+  endfunction()
 
   file(GLOB TEACH_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
   add_executable(teach_cli ${TEACH_CLI_SOURCES})
   set_target_properties(teach_cli PROPERTIES OUTPUT_NAME teach)
   target_link_libraries(teach_cli PRIVATE teach CLI11::CLI11)
-  target_precompile_headers(teach_cli REUSE_FROM teach)
+  target_include_directories(teach_cli PRIVATE src)
+  teach_reuse_pch(teach_cli)
 endif()
 
 if(TEACH_BUILD_TESTS)

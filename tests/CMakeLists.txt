@@ -24,7 +24,7 @@ if(TEACH_TORCH)
   target_link_libraries(teach_tests PRIVATE teach GTest::gtest_main)
   target_compile_definitions(teach_tests PRIVATE ${TEST_DEFS})
   target_include_directories(teach_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_precompile_headers(teach_tests REUSE_FROM teach)
+  teach_reuse_pch(teach_tests)
   gtest_discover_tests(teach_tests DISCOVERY_TIMEOUT 120)
 
   # End-to-end tests through the CLI binary.

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs whatever the project needs that is missing (Debian packages), then configures and
+# builds teach in build/ with -j2. A fast no-op when everything is present and built.
+# Usage: scripts/setup.sh [--no-build]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+DEBIAN_PACKAGES=(
+  g++ cmake make pkg-config git
+  libtorch-dev libopenblas0-openmp        # LibTorch; OpenBLAS (without it torch is ~20x slower)
+  nlohmann-json3-dev libcli11-dev libzip-dev libtinygltf-dev libcairo2-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  ffmpeg python3 python3-numpy python3-torch  # video export; Debian's python for test references
+)
+
+missing=()
+for p in "${DEBIAN_PACKAGES[@]}"; do
+  if [ "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" != "install ok installed" ]; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+[ "${1:-}" = "--no-build" ] && exit 0
+
+if [ ! -f build/CMakeCache.txt ]; then
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+fi
+cmake --build build -j2

@@ -1,0 +1,9 @@
+#include "cli/commands.h"
+
+namespace teach::cli {
+
+std::vector<Command> register_commands(CLI::App& app) {
+  return {register_stats(app)};
+}
+
+}  // namespace teach::cli

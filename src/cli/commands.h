@@ -1,0 +1,21 @@
+// Each subcommand registers its options on the CLI11 app and returns what to run.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <vector>
+
+namespace teach::cli {
+
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
+
+std::vector<Command> register_commands(CLI::App& app);
+
+// One registration function per subcommand file.
+Command register_stats(CLI::App& app);
+
+}  // namespace teach::cli

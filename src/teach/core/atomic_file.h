@@ -1,0 +1,24 @@
+// Files the product writes appear whole or not at all: data goes to a temp file in the same
+// directory, is flushed, then renamed over the target. On failure the temp file is removed
+// and a previous file at the target stays intact.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <ostream>
+#include <string_view>
+
+namespace teach {
+
+// Writes `bytes` to `path` atomically; throws teach::Error naming the path on failure.
+void write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
+
+// Lets `fill` write into the temp file at `tmp_path` by itself (for libraries that want a
+// path, e.g. libzip), then renames it over `path`. `fill` must throw on failure.
+void write_file_atomic_via(const std::filesystem::path& path,
+                           const std::function<void(const std::filesystem::path& tmp_path)>& fill);
+
+// The temp path used for `path`: same directory, hidden, unique per process.
+std::filesystem::path temp_path_for(const std::filesystem::path& path);
+
+}  // namespace teach

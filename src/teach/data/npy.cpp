@@ -1,0 +1,625 @@
+#include "teach/data/npy.h"
+
+#include <zip.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string_view>
+
+#include "teach/core/error.h"
+
+namespace teach::data {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::string_view kMagic = "\x93NUMPY";
+constexpr std::size_t kMaxHeaderBytes = 1 << 20;     // numpy itself caps headers far lower
+constexpr uint64_t kMaxBytes = uint64_t{1} << 32;     // one file or zip member
+constexpr std::size_t kMaxDims = 64;
+constexpr std::size_t kMaxStringWidth = 1 << 20;
+
+std::string shape_str(const std::vector<int64_t>& shape) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < shape.size(); ++i) {
+    if (i) s += ", ";
+    s += std::to_string(shape[i]);
+  }
+  if (shape.size() == 1) s += ",";
+  return s + ")";
+}
+
+// Element count of `shape`, or -1 when it overflows int64.
+int64_t checked_count(const std::vector<int64_t>& shape) {
+  int64_t n = 1;
+  for (int64_t d : shape)
+    if (d < 0 || __builtin_mul_overflow(n, d, &n)) return -1;
+  return n;
+}
+
+// ---- UTF-8 <-> UTF-32 for numpy's unicode arrays ----
+
+void append_utf8(std::string& out, uint32_t cp) {
+  if (cp < 0x80) {
+    out += char(cp);
+  } else if (cp < 0x800) {
+    out += char(0xC0 | (cp >> 6));
+    out += char(0x80 | (cp & 0x3F));
+  } else if (cp < 0x10000) {
+    out += char(0xE0 | (cp >> 12));
+    out += char(0x80 | ((cp >> 6) & 0x3F));
+    out += char(0x80 | (cp & 0x3F));
+  } else {
+    out += char(0xF0 | (cp >> 18));
+    out += char(0x80 | ((cp >> 12) & 0x3F));
+    out += char(0x80 | ((cp >> 6) & 0x3F));
+    out += char(0x80 | (cp & 0x3F));
+  }
+}
+
+bool valid_code_point(uint32_t cp) { return cp <= 0x10FFFF && (cp < 0xD800 || cp > 0xDFFF); }
+
+std::vector<uint32_t> decode_utf8(const std::string& s, const std::string& name) {
+  std::vector<uint32_t> cps;
+  for (std::size_t i = 0; i < s.size();) {
+    const auto b = static_cast<unsigned char>(s[i]);
+    int extra = b < 0x80 ? 0 : (b >> 5) == 0x6 ? 1 : (b >> 4) == 0xE ? 2 : (b >> 3) == 0x1E ? 3 : -1;
+    if (extra < 0 || i + extra >= s.size())
+      throw Error(name + ": string is not valid UTF-8");
+    uint32_t cp = extra == 0 ? b : (b & (0x3F >> extra));
+    for (int k = 1; k <= extra; ++k) {
+      const auto c = static_cast<unsigned char>(s[i + k]);
+      if ((c >> 6) != 0x2) throw Error(name + ": string is not valid UTF-8");
+      cp = (cp << 6) | (c & 0x3F);
+    }
+    const uint32_t min_cp[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < min_cp[extra] || !valid_code_point(cp)) throw Error(name + ": string is not valid UTF-8");
+    cps.push_back(cp);
+    i += extra + 1;
+  }
+  return cps;
+}
+
+// ---- the header: a Python dict literal such as
+//      {'descr': '<f8', 'fortran_order': False, 'shape': (3, 4), } ----
+
+struct Header {
+  std::string descr;
+  bool fortran_order = false;
+  std::vector<int64_t> shape;
+};
+
+class HeaderParser {
+ public:
+  HeaderParser(std::string_view text, const std::string& name) : s_(text), name_(name) {}
+
+  Header parse() {
+    Header h;
+    bool seen_descr = false, seen_order = false, seen_shape = false;
+    expect('{');
+    while (true) {
+      skip_ws();
+      if (peek() == '}') break;
+      const std::string key = string_literal();
+      expect(':');
+      skip_ws();
+      if (key == "descr") {
+        if (peek() == '[') fail("structured (record) dtypes are not supported");
+        h.descr = string_literal();
+        seen_descr = true;
+      } else if (key == "fortran_order") {
+        h.fortran_order = boolean();
+        seen_order = true;
+      } else if (key == "shape") {
+        h.shape = tuple();
+        seen_shape = true;
+      } else {
+        fail("unexpected header key '" + key + "'");
+      }
+      skip_ws();
+      if (peek() == ',') ++pos_;
+    }
+    ++pos_;
+    skip_ws();
+    if (pos_ != s_.size()) fail("junk after the header dict");
+    if (!seen_descr || !seen_order || !seen_shape)
+      fail("header lacks one of 'descr', 'fortran_order', 'shape'");
+    return h;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw Error(name_ + ": bad .npy header: " + what);
+  }
+  char peek() const { return pos_ < s_.size() ? s_[pos_] : '\0'; }
+  void skip_ws() {
+    while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\n' || s_[pos_] == '\t' || s_[pos_] == '\r'))
+      ++pos_;
+  }
+  void expect(char c) {
+    skip_ws();
+    if (peek() != c) fail(std::string("expected '") + c + "'");
+    ++pos_;
+  }
+  std::string string_literal() {
+    skip_ws();
+    const char q = peek();
+    if (q != '\'' && q != '"') fail("expected a quoted string");
+    const std::size_t end = s_.find(q, pos_ + 1);
+    if (end == std::string_view::npos) fail("unterminated string");
+    std::string out(s_.substr(pos_ + 1, end - pos_ - 1));
+    pos_ = end + 1;
+    return out;
+  }
+  bool boolean() {
+    if (s_.substr(pos_, 4) == "True") {
+      pos_ += 4;
+      return true;
+    }
+    if (s_.substr(pos_, 5) == "False") {
+      pos_ += 5;
+      return false;
+    }
+    fail("expected True or False");
+  }
+  std::vector<int64_t> tuple() {
+    expect('(');
+    std::vector<int64_t> dims;
+    while (true) {
+      skip_ws();
+      if (peek() == ')') break;
+      if (peek() < '0' || peek() > '9') fail("shape must hold non-negative integers");
+      int64_t v = 0;
+      while (peek() >= '0' && peek() <= '9') {
+        if (__builtin_mul_overflow(v, 10, &v) || __builtin_add_overflow(v, peek() - '0', &v))
+          fail("shape dimension overflows");
+        ++pos_;
+      }
+      if (peek() == 'L') ++pos_;  // Python 2 long literal, e.g. (3L,)
+      dims.push_back(v);
+      if (dims.size() > kMaxDims) fail("too many dimensions");
+      skip_ws();
+      if (peek() == ',') {
+        ++pos_;
+      } else if (peek() != ')') {
+        fail("malformed shape tuple");
+      }
+    }
+    ++pos_;
+    return dims;
+  }
+
+  std::string_view s_;
+  const std::string& name_;
+  std::size_t pos_ = 0;
+};
+
+// Sets dtype and item_size from a descr string such as "<f8".
+void apply_descr(NpyArray& a, const std::string& descr) {
+  auto unsupported = [&](const std::string& why) {
+    throw Error(a.name + ": " + why + " (dtype '" + descr + "')");
+  };
+  if (descr.size() < 2) unsupported("unsupported dtype");
+  const char order = descr[0], kind = descr[1];
+  const std::string rest = descr.substr(2);
+  if (kind == 'O') unsupported("object arrays (pickled Python objects) are not supported");
+  if (kind == 'V') unsupported("structured / void dtypes are not supported");
+  if (order == '>' && rest != "1") unsupported("big-endian data is not supported");
+  if (order != '<' && order != '|' && order != '>') unsupported("unsupported byte order");
+  if (kind == 'U' || kind == 'S') {
+    std::size_t width = 0;
+    if (rest.empty() || rest.size() > 8 || !std::all_of(rest.begin(), rest.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      unsupported("bad string width");
+    width = std::stoul(rest);
+    if (width > kMaxStringWidth) unsupported("absurd string width");
+    if (kind == 'U' && order == '|') unsupported("unicode data needs a byte order");
+    a.dtype = kind == 'U' ? DType::unicode : DType::bytes;
+    a.item_size = kind == 'U' ? 4 * width : width;
+    return;
+  }
+  static const struct { char kind; const char* size; DType t; std::size_t bytes; } kTypes[] = {
+      {'f', "4", DType::f4, 4}, {'f', "8", DType::f8, 8}, {'i', "4", DType::i4, 4},
+      {'i', "8", DType::i8, 8}, {'u', "1", DType::u1, 1}, {'b', "1", DType::b1, 1}};
+  for (const auto& t : kTypes) {
+    if (t.kind == kind && rest == t.size) {
+      a.dtype = t.t;
+      a.item_size = t.bytes;
+      return;
+    }
+  }
+  unsupported("unsupported dtype");
+}
+
+template <typename T>
+T load_le(const uint8_t* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);  // the host is little-endian, like the data
+  return v;
+}
+
+std::size_t numeric_item_size(DType t) {
+  switch (t) {
+    case DType::f4: case DType::i4: return 4;
+    case DType::f8: case DType::i8: return 8;
+    case DType::u1: case DType::b1: return 1;
+    default: return 0;
+  }
+}
+
+// Guards hand-built arrays: item size fits the dtype and the bytes fill the shape exactly.
+void check_layout(const NpyArray& a) {
+  const bool ok_item = a.dtype == DType::unicode ? a.item_size % 4 == 0
+                       : a.dtype == DType::bytes ? true
+                                                 : a.item_size == numeric_item_size(a.dtype);
+  if (!ok_item) throw Error(a.name + ": item size " + std::to_string(a.item_size) + " does not fit its dtype");
+  if (a.shape.size() > kMaxDims) throw Error(a.name + ": too many dimensions");
+  const int64_t count = a.size();
+  if (count < 0 || a.data.size() != uint64_t(count) * a.item_size)
+    throw Error(a.name + ": data size " + std::to_string(a.data.size()) + " does not match shape " +
+                shape_str(a.shape) + " of '" + a.descr() + "'");
+}
+
+template <typename Out>
+std::vector<Out> convert(const NpyArray& a, bool allow_float, const char* wanted) {
+  if (a.is_string() || (!allow_float && (a.dtype == DType::f4 || a.dtype == DType::f8)))
+    throw Error(a.name + ": expected " + wanted + ", got dtype '" + a.descr() + "'");
+  check_layout(a);
+  const int64_t n = a.size();
+  std::vector<Out> out(n);
+  const uint8_t* p = a.data.data();
+  for (int64_t i = 0; i < n; ++i, p += a.item_size) {
+    switch (a.dtype) {
+      case DType::f4: out[i] = static_cast<Out>(load_le<float>(p)); break;
+      case DType::f8: out[i] = static_cast<Out>(load_le<double>(p)); break;
+      case DType::i4: out[i] = static_cast<Out>(load_le<int32_t>(p)); break;
+      case DType::i8: out[i] = static_cast<Out>(load_le<int64_t>(p)); break;
+      case DType::u1: out[i] = static_cast<Out>(*p); break;
+      case DType::b1: out[i] = static_cast<Out>(*p != 0); break;
+      default: break;  // strings were refused above
+    }
+  }
+  return out;
+}
+
+template <typename T>
+NpyArray from_pod(DType dtype, std::vector<int64_t> shape, std::span<const T> values) {
+  const int64_t n = checked_count(shape);
+  if (n < 0 || uint64_t(n) != values.size())
+    throw Error("NpyArray: " + std::to_string(values.size()) + " values do not fill shape " + shape_str(shape));
+  NpyArray a;
+  a.dtype = dtype;
+  a.item_size = sizeof(T);
+  a.shape = std::move(shape);
+  a.data.resize(values.size() * sizeof(T));
+  if (!values.empty()) std::memcpy(a.data.data(), values.data(), a.data.size());
+  return a;
+}
+
+NpyArray from_strings(DType dtype, std::vector<int64_t> shape, std::span<const std::string> values,
+                      std::size_t width) {
+  const int64_t n = checked_count(shape);
+  if (n < 0 || uint64_t(n) != values.size())
+    throw Error("NpyArray: " + std::to_string(values.size()) + " strings do not fill shape " + shape_str(shape));
+  const bool uni = dtype == DType::unicode;
+  std::vector<std::vector<uint32_t>> cps;
+  std::size_t longest = 1;  // numpy never makes zero-width string arrays from data
+  for (const auto& v : values) {
+    if (uni) cps.push_back(decode_utf8(v, "NpyArray"));
+    longest = std::max(longest, uni ? cps.back().size() : v.size());
+  }
+  if (width == 0) width = longest;
+  if (longest > width && !values.empty())
+    throw Error("NpyArray: a string is longer than the width " + std::to_string(width));
+  NpyArray a;
+  a.dtype = dtype;
+  a.item_size = uni ? 4 * width : width;
+  a.shape = std::move(shape);
+  a.data.assign(values.size() * a.item_size, 0);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    uint8_t* dst = a.data.data() + i * a.item_size;
+    if (uni) {
+      for (std::size_t k = 0; k < cps[i].size(); ++k) std::memcpy(dst + 4 * k, &cps[i][k], 4);
+    } else {
+      std::memcpy(dst, values[i].data(), values[i].size());
+    }
+  }
+  return a;
+}
+
+std::string error_text(int code) {
+  zip_error_t ze;
+  zip_error_init_with_code(&ze, code);
+  std::string s = zip_error_strerror(&ze);
+  zip_error_fini(&ze);
+  return s;
+}
+
+struct ZipDiscard {
+  void operator()(zip_t* z) const { zip_discard(z); }
+};
+
+std::vector<uint8_t> read_member(zip_t* za, zip_uint64_t index, const zip_stat_t& st, const std::string& label) {
+  if (!(st.valid & ZIP_STAT_SIZE)) throw Error(label + ": zip member has no size");
+  if (st.size > kMaxBytes)
+    throw Error(label + ": zip member claims " + std::to_string(st.size) + " bytes (over the 4 GiB limit)");
+  zip_file_t* zf = zip_fopen_index(za, index, 0);
+  if (!zf) throw Error(label + ": cannot open zip member: " + zip_strerror(za));
+  // Grow with what really decompresses rather than trusting the stated size up front.
+  std::vector<uint8_t> buf;
+  constexpr std::size_t kChunk = 1 << 20;
+  while (true) {
+    const std::size_t old = buf.size();
+    buf.resize(old + kChunk);
+    const zip_int64_t got = zip_fread(zf, buf.data() + old, kChunk);
+    if (got < 0) {
+      const std::string msg = zip_file_strerror(zf);
+      zip_fclose(zf);
+      throw Error(label + ": corrupt zip member: " + msg);
+    }
+    buf.resize(old + std::size_t(got));
+    if (got == 0) break;
+    if (buf.size() > st.size) {
+      zip_fclose(zf);
+      throw Error(label + ": zip member holds more data than its header says");
+    }
+  }
+  const int rc = zip_fclose(zf);
+  if (rc != 0) throw Error(label + ": corrupt zip member: " + error_text(rc));
+  if (buf.size() != st.size)
+    throw Error(label + ": truncated zip member (" + std::to_string(buf.size()) + " of " +
+                std::to_string(st.size) + " bytes)");
+  return buf;
+}
+
+void write_npz_file(const fs::path& tmp, const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members,
+                    bool compress, const std::string& label) {
+  if (members.empty()) {
+    // libzip deletes archives without entries; numpy writes a bare end-of-central-directory.
+    static const char kEmptyZip[22] = {'P', 'K', 5, 6};
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f.write(kEmptyZip, sizeof kEmptyZip);
+    f.close();
+    if (!f) throw Error(label + ": cannot write " + tmp.string());
+    return;
+  }
+  int err = 0;
+  zip_t* za = zip_open(tmp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &err);
+  if (!za) throw Error(label + ": cannot create " + tmp.string() + ": " + error_text(err));
+  auto fail = [&](const std::string& what) {
+    const std::string msg = zip_strerror(za);
+    zip_discard(za);
+    throw Error(label + ": " + what + ": " + msg);
+  };
+  for (const auto& [member, bytes] : members) {
+    zip_source_t* src = zip_source_buffer(za, bytes.data(), bytes.size(), 0);
+    if (!src) fail("cannot add " + member);
+    const zip_int64_t idx = zip_file_add(za, member.c_str(), src, ZIP_FL_ENC_UTF_8);
+    if (idx < 0) {
+      zip_source_free(src);
+      fail("cannot add " + member);
+    }
+    if (zip_set_file_compression(za, zip_uint64_t(idx), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0) != 0)
+      fail("cannot set compression of " + member);
+  }
+  if (zip_close(za) != 0) fail("cannot write the archive");
+}
+
+}  // namespace
+
+// ---- NpyArray ----
+
+int64_t NpyArray::size() const { return checked_count(shape); }
+
+std::string NpyArray::descr() const {
+  switch (dtype) {
+    case DType::f4: return "<f4";
+    case DType::f8: return "<f8";
+    case DType::i4: return "<i4";
+    case DType::i8: return "<i8";
+    case DType::u1: return "|u1";
+    case DType::b1: return "|b1";
+    case DType::unicode: return "<U" + std::to_string(item_size / 4);
+    case DType::bytes: return "|S" + std::to_string(item_size);
+  }
+  return "?";
+}
+
+std::vector<double> NpyArray::to_doubles() const { return convert<double>(*this, true, "numbers"); }
+std::vector<float> NpyArray::to_floats() const { return convert<float>(*this, true, "numbers"); }
+std::vector<int64_t> NpyArray::to_int64s() const { return convert<int64_t>(*this, false, "integers"); }
+
+std::vector<std::string> NpyArray::to_strings() const {
+  if (!is_string()) throw Error(name + ": expected strings, got dtype '" + descr() + "'");
+  check_layout(*this);
+  const int64_t n = size();
+  std::vector<std::string> out(n);
+  for (int64_t i = 0; i < n; ++i) {
+    const uint8_t* p = data.data() + i * item_size;
+    if (dtype == DType::bytes) {
+      std::size_t len = item_size;
+      while (len > 0 && p[len - 1] == 0) --len;
+      out[i].assign(reinterpret_cast<const char*>(p), len);
+      continue;
+    }
+    std::size_t len = item_size / 4;
+    while (len > 0 && load_le<uint32_t>(p + 4 * (len - 1)) == 0) --len;
+    for (std::size_t k = 0; k < len; ++k) {
+      const uint32_t cp = load_le<uint32_t>(p + 4 * k);
+      if (!valid_code_point(cp)) throw Error(name + ": invalid unicode code point " + std::to_string(cp));
+      append_utf8(out[i], cp);
+    }
+  }
+  return out;
+}
+
+double NpyArray::scalar_double() const {
+  if (size() != 1) throw Error(name + ": expected a single number, got shape " + shape_str(shape));
+  return to_doubles()[0];
+}
+
+std::string NpyArray::scalar_string() const {
+  if (size() != 1) throw Error(name + ": expected a single string, got shape " + shape_str(shape));
+  return to_strings()[0];
+}
+
+NpyArray NpyArray::from_f8(std::vector<int64_t> shape, std::span<const double> v) {
+  return from_pod(DType::f8, std::move(shape), v);
+}
+NpyArray NpyArray::from_f4(std::vector<int64_t> shape, std::span<const float> v) {
+  return from_pod(DType::f4, std::move(shape), v);
+}
+NpyArray NpyArray::from_i4(std::vector<int64_t> shape, std::span<const int32_t> v) {
+  return from_pod(DType::i4, std::move(shape), v);
+}
+NpyArray NpyArray::from_i8(std::vector<int64_t> shape, std::span<const int64_t> v) {
+  return from_pod(DType::i8, std::move(shape), v);
+}
+NpyArray NpyArray::from_u1(std::vector<int64_t> shape, std::span<const uint8_t> v) {
+  return from_pod(DType::u1, std::move(shape), v);
+}
+NpyArray NpyArray::from_b1(std::vector<int64_t> shape, const std::vector<bool>& v) {
+  const std::vector<uint8_t> bytes(v.begin(), v.end());
+  return from_pod(DType::b1, std::move(shape), std::span<const uint8_t>(bytes));
+}
+NpyArray NpyArray::from_unicode(std::vector<int64_t> shape, std::span<const std::string> v, std::size_t width) {
+  return from_strings(DType::unicode, std::move(shape), v, width);
+}
+NpyArray NpyArray::from_bytes(std::vector<int64_t> shape, std::span<const std::string> v, std::size_t width) {
+  return from_strings(DType::bytes, std::move(shape), v, width);
+}
+
+// ---- .npy ----
+
+NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
+  if (bytes.size() < 10) throw Error(name + ": truncated: too short for an .npy header");
+  if (std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) != 0)
+    throw Error(name + ": not an .npy file (bad magic bytes)");
+  const int major = bytes[6], minor = bytes[7];
+  std::size_t header_len = 0, start = 0;
+  if (major == 1 && minor == 0) {
+    header_len = load_le<uint16_t>(&bytes[8]);
+    start = 10;
+  } else if ((major == 2 || major == 3) && minor == 0) {
+    if (bytes.size() < 12) throw Error(name + ": truncated: too short for an .npy header");
+    header_len = load_le<uint32_t>(&bytes[8]);
+    start = 12;
+  } else {
+    throw Error(name + ": unsupported .npy format version " + std::to_string(major) + "." + std::to_string(minor));
+  }
+  if (header_len > kMaxHeaderBytes)
+    throw Error(name + ": absurd .npy header length " + std::to_string(header_len));
+  if (start + header_len > bytes.size())
+    throw Error(name + ": truncated .npy header (" + std::to_string(header_len) + " bytes declared, " +
+                std::to_string(bytes.size() - start) + " present)");
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data() + start), header_len);
+  const Header h = HeaderParser(text, name).parse();
+
+  NpyArray a;
+  a.name = name;
+  apply_descr(a, h.descr);
+  if (h.fortran_order) throw Error(name + ": Fortran-order arrays are not supported (C order only)");
+  a.shape = h.shape;
+  const int64_t count = checked_count(a.shape);
+  uint64_t need = 0;
+  if (count < 0 || __builtin_mul_overflow(uint64_t(count), uint64_t(a.item_size), &need))
+    throw Error(name + ": absurd shape " + shape_str(a.shape) + " (size overflows)");
+  const uint64_t have = bytes.size() - start - header_len;
+  if (need > have)
+    throw Error(name + ": truncated data: shape " + shape_str(a.shape) + " of '" + a.descr() + "' needs " +
+                std::to_string(need) + " bytes, " + std::to_string(have) + " present");
+  if (need < have) throw Error(name + ": " + std::to_string(have - need) + " unexpected bytes after the array data");
+  a.data.assign(bytes.begin() + start + header_len, bytes.end());
+  return a;
+}
+
+std::vector<uint8_t> serialize_npy(const NpyArray& a) {
+  check_layout(a);
+  std::string header = "{'descr': '" + a.descr() + "', 'fortran_order': False, 'shape': " + shape_str(a.shape) + ", }";
+  // numpy pads with spaces and a final newline so the data starts on a 64-byte boundary. Our
+  // headers (at most 64 dimensions) always fit version 1.0's 16-bit length.
+  header.append((64 - (10 + header.size() + 1) % 64) % 64, ' ');
+  header += '\n';
+  std::vector<uint8_t> out(kMagic.begin(), kMagic.end());
+  out.push_back(1);
+  out.push_back(0);
+  out.push_back(uint8_t(header.size()));
+  out.push_back(uint8_t(header.size() >> 8));
+  out.insert(out.end(), header.begin(), header.end());
+  out.insert(out.end(), a.data.begin(), a.data.end());
+  return out;
+}
+
+std::vector<uint8_t> read_file_bytes(const fs::path& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) throw Error(path.string() + ": cannot read: " + ec.message());
+  if (size > kMaxBytes) throw Error(path.string() + ": file too large (" + std::to_string(size) + " bytes)");
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw Error(path.string() + ": cannot open for reading");
+  std::vector<uint8_t> bytes(size);
+  f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size));
+  if (std::size_t(f.gcount()) != size) throw Error(path.string() + ": read error (file changed while reading?)");
+  return bytes;
+}
+
+NpyArray load_npy(const fs::path& path) { return read_npy(read_file_bytes(path), path.string()); }
+
+// ---- .npz ----
+
+NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
+  const std::string file = path.string();
+  int err = 0;
+  std::unique_ptr<zip_t, ZipDiscard> za(zip_open(path.c_str(), ZIP_RDONLY, &err));
+  if (!za) throw Error(file + ": not a readable .npz (zip) archive: " + error_text(err));
+  NpyMap out;
+  const zip_int64_t n = zip_get_num_entries(za.get(), 0);
+  for (zip_int64_t i = 0; i < n; ++i) {
+    zip_stat_t st;
+    if (zip_stat_index(za.get(), zip_uint64_t(i), 0, &st) != 0 || !(st.valid & ZIP_STAT_NAME))
+      throw Error(file + ": cannot read zip entry " + std::to_string(i) + ": " + zip_strerror(za.get()));
+    const std::string member = st.name;
+    if (!member.empty() && member.back() == '/') continue;  // a directory entry
+    constexpr std::string_view kExt = ".npy";
+    if (member.size() <= kExt.size() || member.compare(member.size() - kExt.size(), kExt.size(), kExt) != 0)
+      throw Error(file + ": member '" + member + "' is not an .npy array");
+    const std::string key = member.substr(0, member.size() - kExt.size());
+    if (!only.empty() && std::find(only.begin(), only.end(), key) == only.end()) continue;
+    const std::string label = file + ":" + key;
+    if (out.count(key)) throw Error(label + ": duplicate member");
+    out.emplace(key, read_npy(read_member(za.get(), zip_uint64_t(i), st, label), label));
+  }
+  return out;
+}
+
+void write_npz(const fs::path& path, const NpyMap& arrays, bool compress) {
+  const std::string file = path.string();
+  std::vector<std::pair<std::string, std::vector<uint8_t>>> members;
+  for (const auto& [key, a] : arrays) {
+    if (key.empty()) throw Error(file + ": an array needs a non-empty name");
+    NpyArray named = a;
+    named.name = file + ":" + key;
+    members.emplace_back(key + ".npy", serialize_npy(named));
+  }
+  write_atomically(path, [&](const fs::path& tmp) { write_npz_file(tmp, members, compress, file); });
+}
+
+void write_atomically(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
+  fs::path tmp = path;
+  tmp += ".tmp." + std::to_string(::getpid());
+  try {
+    write(tmp);
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+      throw Error(path.string() + ": cannot replace the file: " + std::strerror(errno));
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace teach::data
