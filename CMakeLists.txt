@@ -34,7 +34,7 @@ if(TEACH_TORCH)
   # ---- teach: the torch half of the library (geometry, body, features, model, ...).
   file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
     src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp
-    src/teach/runtime/*.cpp)
+    src/teach/text/*.cpp src/teach/runtime/*.cpp)
   add_library(teach STATIC ${TEACH_TORCH_SOURCES})
   target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
   target_compile_options(teach PRIVATE -Wall -Wextra)

@@ -26,9 +26,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
+# npm packages (pinned by version and integrity) go to a cache outside the source tree.
+if [ -f scripts/setup_npm.sh ]; then bash scripts/setup_npm.sh; fi
+
 [ "${1:-}" = "--no-build" ] && exit 0
 
 if [ ! -f build/CMakeCache.txt ]; then
   cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 fi
-cmake --build build -j2
+# One build at a time on this 2-core machine: every build goes through the same lock.
+flock /tmp/teach-build.lock cmake --build build -j2
