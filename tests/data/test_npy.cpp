@@ -281,17 +281,15 @@ TEST(Npz, FailedWriteKeepsThePreviousFile) {
   bad["f8"].data.pop_back();  // no longer fills its shape
   EXPECT_THROW(write_npz(p, bad, true), teach::Error);
   expect_same(good, load_npz(p));
-  // A writer that fails half way: the temp file goes, the old file stays.
-  EXPECT_THROW(write_atomically(p,
-                                [](const fs::path& tmp) {
-                                  teach::test::write_text(tmp, "partial");
-                                  throw teach::Error("disk full");
-                                }),
-               teach::Error);
-  expect_same(good, load_npz(p));
+  // A write that fails after the archive is complete (its target is a directory, so the
+  // final rename fails): the temp file goes, the directory stays as it was.
+  fs::create_directories(dir / "taken" / "inside");
+  EXPECT_THROW(write_npz(dir / "taken", good, true), teach::Error);
+  EXPECT_TRUE(fs::is_directory(dir / "taken" / "inside"));
   int files = 0;
-  for (const auto& e : fs::directory_iterator(dir.path())) files += e.path().filename() == "keep.npz" ? 1 : 100;
-  EXPECT_EQ(files, 1);
+  for (const auto& e : fs::directory_iterator(dir.path()))
+    files += e.path().filename() == "keep.npz" || e.path().filename() == "taken" ? 1 : 100;
+  EXPECT_EQ(files, 2);
 }
 
 TEST(Npz, WriteIntoMissingDirectoryFails) {

@@ -8,7 +8,8 @@
   npy DIR                 v1.npy, v2.npy, v3.npy: one float32 3x2 array in formats 1.0/2.0/3.0
   pickle PATH             an .npz whose member 'obj' is an object array
   amass PATH FRAMES FPS   an AMASS-style SMPL-H .npz (gender as a 0-d '<U4', betas 16, dmpls)
-  linspace N FPS TARGET   the released preprocessing's resampled indices, space-separated
+  linspace TARGET N:FPS...  per N:FPS pair, one line of the released preprocessing's resampled
+                          indices (space-separated)
 """
 import sys
 
@@ -90,9 +91,11 @@ def main(argv):
     elif cmd == "amass":
         amass(argv[2], int(argv[3]), float(argv[4]))
     elif cmd == "linspace":
-        n, fps, target = int(argv[2]), float(argv[3]), float(argv[4])
-        idx = np.linspace(0, n - 1, num=int(float(target) / fps * n), dtype=int)
-        print(" ".join(str(i) for i in idx))
+        target = float(argv[2])
+        for case in argv[3:]:
+            n, fps = int(case.split(":")[0]), float(case.split(":")[1])
+            idx = np.linspace(0, n - 1, num=int(target / fps * n), dtype=int)
+            print(" ".join(str(i) for i in idx))
     else:
         raise SystemExit(f"unknown command {cmd}")
 

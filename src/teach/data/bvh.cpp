@@ -4,9 +4,9 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <set>
 
+#include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
 #include "teach/data/npy.h"
 
@@ -52,8 +52,8 @@ class Parser {
 
   Bvh parse() {
     read_hierarchy_tokens();
-    if (toks_.empty()) fail(last_line_, "empty file: expected HIERARCHY");
-    if (!iequals(toks_[0].text, "HIERARCHY")) fail(toks_[0].line, "expected HIERARCHY, got '" + str(toks_[0].text) + "'");
+    if (toks_.empty()) fail(std::max(last_line_, 1), "empty file: expected HIERARCHY");
+    if (!iequals(toks_[0].text, "HIERARCHY")) fail(toks_[0].line, "expected HIERARCHY, got " + shown(toks_[0].text));
     if (toks_.size() > 1 && toks_[1].line == toks_[0].line) fail(toks_[0].line, "unexpected text after HIERARCHY");
     at_ = 1;
     while (at_ < toks_.size()) {
@@ -66,12 +66,13 @@ class Parser {
       } else if (iequals(t.text, "JOINT") || iequals(t.text, "OFFSET") || iequals(t.text, "CHANNELS")) {
         fail(t.line, str(t.text) + " outside a ROOT block (unbalanced braces?)");
       } else {
-        fail(t.line, "unknown keyword '" + str(t.text) + "'");
+        fail(t.line, "unknown keyword " + shown(t.text));
       }
     }
     if (bvh_.joints.empty()) fail(motion_line_ ? motion_line_ : last_line_, "no ROOT joint in HIERARCHY");
     if (!motion_line_) fail(last_line_, "missing MOTION section");
     parse_motion();
+    bvh_.source = name_;
     return std::move(bvh_);
   }
 
@@ -80,6 +81,8 @@ class Parser {
     throw Error(name_ + ":" + std::to_string(line) + ": " + what);
   }
   static std::string str(std::string_view s) { return std::string(s); }
+  // A token quoted in a message, cut short so that junk input cannot flood it.
+  static std::string shown(std::string_view s) { return "'" + str(s.substr(0, 40)) + (s.size() > 40 ? "...'" : "'"); }
 
   // Next raw line without its line end; false at the end of the text.
   bool next_line(std::string_view& line) {
@@ -137,8 +140,8 @@ class Parser {
     Vec3 v;
     for (int k = 0; k < 3; ++k) {
       const NumStatus s = parse_number(args[k].text, v[k]);
-      if (s == NumStatus::not_a_number) fail(kw.line, "OFFSET value '" + str(args[k].text) + "' is not a number");
-      if (s == NumStatus::not_finite) fail(kw.line, "OFFSET value '" + str(args[k].text) + "' is not finite");
+      if (s == NumStatus::not_a_number) fail(kw.line, "OFFSET value " + shown(args[k].text) + " is not a number");
+      if (s == NumStatus::not_finite) fail(kw.line, "OFFSET value " + shown(args[k].text) + " is not finite");
     }
     return v;
   }
@@ -150,7 +153,7 @@ class Parser {
     const auto c = args[0].text;
     const auto [end, ec] = std::from_chars(c.data(), c.data() + c.size(), count);
     if (ec != std::errc() || end != c.data() + c.size() || count < 0 || count > 6)
-      fail(kw.line, "bad CHANNELS count '" + str(c) + "' (expected 0 to 6)");
+      fail(kw.line, "bad CHANNELS count " + shown(c) + " (expected 0 to 6)");
     if (int(args.size()) - 1 != count)
       fail(kw.line, "CHANNELS declares " + std::to_string(count) + " channels but lists " +
                         std::to_string(args.size() - 1));
@@ -159,7 +162,7 @@ class Parser {
       int found = -1;
       for (int n = 0; n < 6; ++n)
         if (iequals(args[k].text, kChannelNames[n])) found = n;
-      if (found < 0) fail(kw.line, "unknown channel '" + str(args[k].text) + "'");
+      if (found < 0) fail(kw.line, "unknown channel " + shown(args[k].text));
       const auto ch = BvhChannel(found);
       for (auto prev : out)
         if (prev == ch) fail(kw.line, "duplicate channel '" + str(args[k].text) + "'");
@@ -188,8 +191,9 @@ class Parser {
     bool has_offset = false, has_channels = false, has_children = false;
     while (true) {
       if (at_ >= toks_.size())
-        fail(motion_line_ ? motion_line_ : last_line_,
-             "unbalanced braces: joint '" + name + "' is not closed before " + (motion_line_ ? "MOTION" : "the end of the file"));
+        fail(motion_line_ ? motion_line_ : last_line_, "unbalanced braces: joint '" + name +
+                                                           "' is not closed before " +
+                                                           (motion_line_ ? "MOTION" : "the end of the file"));
       const Token t = toks_[at_++];
       BvhJoint& j = bvh_.joints[index];  // re-taken each pass: child joints grow the vector
       if (iequals(t.text, "OFFSET")) {
@@ -217,7 +221,7 @@ class Parser {
       } else if (iequals(t.text, "ROOT") || iequals(t.text, "HIERARCHY")) {
         fail(t.line, str(t.text) + " inside joint '" + name + "' (unbalanced braces?)");
       } else {
-        fail(t.line, "unknown keyword '" + str(t.text) + "' in joint '" + name + "'");
+        fail(t.line, "unknown keyword " + shown(t.text) + " in joint '" + name + "'");
       }
     }
   }
@@ -260,7 +264,7 @@ class Parser {
     std::string joined;
     for (auto w : words) joined += (joined.empty() ? "" : " ") + str(w);
     if (colon == std::string_view::npos || !iequals(joined, key))
-      fail(line_no_, "expected '" + str(key) + ": ...', got '" + str(line.substr(0, 40)) + "'");
+      fail(line_no_, "expected '" + str(key) + ": ...', got " + shown(line));
     std::string_view v = line.substr(colon + 1);
     while (!v.empty() && is_space(v.front())) v.remove_prefix(1);
     return v;
@@ -271,13 +275,13 @@ class Parser {
     int64_t frames = -1;
     const auto [fend, fec] = std::from_chars(frames_text.data(), frames_text.data() + frames_text.size(), frames);
     if (fec != std::errc() || fend != frames_text.data() + frames_text.size() || frames < 0)
-      fail(line_no_, "bad frame count '" + str(frames_text) + "'");
+      fail(line_no_, "bad frame count " + shown(frames_text));
     const int frames_line = line_no_;
 
     const std::string_view time_text = header_value("Frame Time");
     double frame_time = 0;
     const NumStatus ts = parse_number(time_text, frame_time);
-    if (ts != NumStatus::ok) fail(line_no_, "bad Frame Time '" + str(time_text) + "'");
+    if (ts != NumStatus::ok) fail(line_no_, "bad Frame Time " + shown(time_text));
     if (frame_time <= 0) fail(line_no_, "Frame Time must be positive, got " + str(time_text));
 
     const int channels = bvh_.num_channels();
@@ -308,11 +312,11 @@ class Parser {
         double v = 0;
         const NumStatus s = parse_number(tok, v);
         if (s == NumStatus::not_a_number)
-          fail(line_no_, "frame " + std::to_string(rows) + " value " + std::to_string(count) + " '" +
-                             str(tok.substr(0, 40)) + "' is not a number");
+          fail(line_no_, "frame " + std::to_string(rows) + " value " + std::to_string(count) + " " + shown(tok) +
+                             " is not a number");
         if (s == NumStatus::not_finite)
-          fail(line_no_, "frame " + std::to_string(rows) + " value " + std::to_string(count) + " '" +
-                             str(tok.substr(0, 40)) + "' is not finite");
+          fail(line_no_, "frame " + std::to_string(rows) + " value " + std::to_string(count) + " " + shown(tok) +
+                             " is not finite");
         bvh_.motion.push_back(v);
         ++count;
       }
@@ -335,6 +339,8 @@ class Parser {
   std::set<std::string> names_;
   Bvh bvh_;
 };
+
+std::string label(const Bvh& b) { return b.source.empty() ? "BVH" : b.source; }
 
 // Structure checks shared by FK and the writer (cheap: no pass over the motion values).
 void check_structure(const Bvh& bvh, const std::string& who) {
@@ -430,7 +436,8 @@ int Bvh::find_joint(std::string_view name) const {
 std::span<const double> Bvh::frame(int64_t f) const {
   const std::size_t c = std::size_t(num_channels());
   if (f < 0 || f >= frames || motion.size() < std::size_t(frames) * c)
-    throw Error("BVH: frame " + std::to_string(f) + " out of range (" + std::to_string(frames) + " frames)");
+    throw Error(label(*this) + ": frame " + std::to_string(f) + " out of range (" +
+                std::to_string(frames) + " frames)");
   return std::span<const double>(motion).subspan(std::size_t(f) * c, c);
 }
 
@@ -442,7 +449,7 @@ Bvh load_bvh(const std::filesystem::path& path) {
 }
 
 std::string format_bvh(const Bvh& bvh) {
-  const std::string who = "write_bvh";
+  const std::string who = label(bvh);
   check_structure(bvh, who);
   std::set<std::string> names;
   for (const auto& j : bvh.joints) {
@@ -521,24 +528,24 @@ std::string format_bvh(const Bvh& bvh) {
 }
 
 void write_bvh(const std::filesystem::path& path, const Bvh& bvh) {
-  const std::string text = format_bvh(bvh);
-  write_atomically(path, [&](const std::filesystem::path& tmp) {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f << text;
-    f.close();
-    if (!f) throw Error(path.string() + ": cannot write " + tmp.string());
-  });
+  std::string text;
+  try {
+    text = format_bvh(bvh);
+  } catch (const Error& e) {
+    throw Error(path.string() + ": cannot write: " + e.what());
+  }
+  write_file_atomic(path, text);
 }
 
 BvhPose bvh_global_positions(const Bvh& bvh, int64_t frame) {
-  check_structure(bvh, "BVH forward kinematics");
+  check_structure(bvh, label(bvh));
   BvhPose pose;
   pose_frame(bvh, bvh.frame(frame), pose);
   return pose;
 }
 
 std::vector<BvhPose> bvh_global_positions(const Bvh& bvh) {
-  check_structure(bvh, "BVH forward kinematics");
+  check_structure(bvh, label(bvh));
   std::vector<BvhPose> poses(std::size_t(bvh.frames));
   for (int64_t f = 0; f < bvh.frames; ++f) pose_frame(bvh, bvh.frame(f), poses[std::size_t(f)]);
   return poses;

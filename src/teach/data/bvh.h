@@ -40,6 +40,7 @@ struct Bvh {
   double frame_time = 0;             // seconds per frame
   int64_t frames = 0;
   std::vector<double> motion;        // frames x num_channels(), row-major; degrees and file units
+  std::string source;                // where it was read from; labels error messages
 
   int num_channels() const;
   int find_joint(std::string_view name) const;  // -1 if absent
@@ -53,7 +54,7 @@ Bvh load_bvh(const std::filesystem::path& path);
 // BVH text that parse_bvh reads back to the same structure; values in fixed notation with 6
 // decimals, the frame time exactly. Validates the structure and values first.
 std::string format_bvh(const Bvh& bvh);
-// format_bvh written atomically (temp file + rename; the old file survives any error).
+// format_bvh written atomically (teach/core/atomic_file.h: the old file survives any error).
 void write_bvh(const std::filesystem::path& path, const Bvh& bvh);
 
 // World transforms of one frame, in file units and axes.

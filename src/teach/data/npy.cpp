@@ -1,16 +1,14 @@
 #include "teach/data/npy.h"
 
 #include <zip.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <memory>
 #include <string_view>
 
+#include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
 
 namespace teach::data {
@@ -209,13 +207,13 @@ void apply_descr(NpyArray& a, const std::string& descr) {
   const std::string rest = descr.substr(2);
   if (kind == 'O') unsupported("object arrays (pickled Python objects) are not supported");
   if (kind == 'V') unsupported("structured / void dtypes are not supported");
-  if (order == '>' && rest != "1") unsupported("big-endian data is not supported");
+  if (order == '>' && kind != 'S' && rest != "1") unsupported("big-endian data is not supported");
   if (order != '<' && order != '|' && order != '>') unsupported("unsupported byte order");
   if (kind == 'U' || kind == 'S') {
-    std::size_t width = 0;
-    if (rest.empty() || rest.size() > 8 || !std::all_of(rest.begin(), rest.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    const auto digit = [](char c) { return c >= '0' && c <= '9'; };
+    if (rest.empty() || rest.size() > 8 || !std::all_of(rest.begin(), rest.end(), digit))
       unsupported("bad string width");
-    width = std::stoul(rest);
+    const std::size_t width = std::stoul(rest);
     if (width > kMaxStringWidth) unsupported("absurd string width");
     if (kind == 'U' && order == '|') unsupported("unicode data needs a byte order");
     a.dtype = kind == 'U' ? DType::unicode : DType::bytes;
@@ -252,15 +250,15 @@ std::size_t numeric_item_size(DType t) {
 }
 
 // Guards hand-built arrays: item size fits the dtype and the bytes fill the shape exactly.
-void check_layout(const NpyArray& a) {
+void check_layout(const NpyArray& a, const std::string& label) {
   const bool ok_item = a.dtype == DType::unicode ? a.item_size % 4 == 0
                        : a.dtype == DType::bytes ? true
                                                  : a.item_size == numeric_item_size(a.dtype);
-  if (!ok_item) throw Error(a.name + ": item size " + std::to_string(a.item_size) + " does not fit its dtype");
-  if (a.shape.size() > kMaxDims) throw Error(a.name + ": too many dimensions");
+  if (!ok_item) throw Error(label + ": item size " + std::to_string(a.item_size) + " does not fit its dtype");
+  if (a.shape.size() > kMaxDims) throw Error(label + ": too many dimensions");
   const int64_t count = a.size();
   if (count < 0 || a.data.size() != uint64_t(count) * a.item_size)
-    throw Error(a.name + ": data size " + std::to_string(a.data.size()) + " does not match shape " +
+    throw Error(label + ": data size " + std::to_string(a.data.size()) + " does not match shape " +
                 shape_str(a.shape) + " of '" + a.descr() + "'");
 }
 
@@ -268,7 +266,7 @@ template <typename Out>
 std::vector<Out> convert(const NpyArray& a, bool allow_float, const char* wanted) {
   if (a.is_string() || (!allow_float && (a.dtype == DType::f4 || a.dtype == DType::f8)))
     throw Error(a.name + ": expected " + wanted + ", got dtype '" + a.descr() + "'");
-  check_layout(a);
+  check_layout(a, a.name);
   const int64_t n = a.size();
   std::vector<Out> out(n);
   const uint8_t* p = a.data.data();
@@ -329,6 +327,25 @@ NpyArray from_strings(DType dtype, std::vector<int64_t> shape, std::span<const s
     }
   }
   return a;
+}
+
+// The .npy image of `a`; `label` names it in errors.
+std::vector<uint8_t> npy_image(const NpyArray& a, const std::string& label) {
+  check_layout(a, label);
+  std::string header =
+      "{'descr': '" + a.descr() + "', 'fortran_order': False, 'shape': " + shape_str(a.shape) + ", }";
+  // numpy pads with spaces and a final newline so the data starts on a 64-byte boundary. Our
+  // headers (at most 64 dimensions) always fit version 1.0's 16-bit length.
+  header.append((64 - (10 + header.size() + 1) % 64) % 64, ' ');
+  header += '\n';
+  std::vector<uint8_t> out(kMagic.begin(), kMagic.end());
+  out.push_back(1);
+  out.push_back(0);
+  out.push_back(uint8_t(header.size()));
+  out.push_back(uint8_t(header.size() >> 8));
+  out.insert(out.end(), header.begin(), header.end());
+  out.insert(out.end(), a.data.begin(), a.data.end());
+  return out;
 }
 
 std::string error_text(int code) {
@@ -435,7 +452,7 @@ std::vector<int64_t> NpyArray::to_int64s() const { return convert<int64_t>(*this
 
 std::vector<std::string> NpyArray::to_strings() const {
   if (!is_string()) throw Error(name + ": expected strings, got dtype '" + descr() + "'");
-  check_layout(*this);
+  check_layout(*this, name);
   const int64_t n = size();
   std::vector<std::string> out(n);
   for (int64_t i = 0; i < n; ++i) {
@@ -537,22 +554,7 @@ NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
   return a;
 }
 
-std::vector<uint8_t> serialize_npy(const NpyArray& a) {
-  check_layout(a);
-  std::string header = "{'descr': '" + a.descr() + "', 'fortran_order': False, 'shape': " + shape_str(a.shape) + ", }";
-  // numpy pads with spaces and a final newline so the data starts on a 64-byte boundary. Our
-  // headers (at most 64 dimensions) always fit version 1.0's 16-bit length.
-  header.append((64 - (10 + header.size() + 1) % 64) % 64, ' ');
-  header += '\n';
-  std::vector<uint8_t> out(kMagic.begin(), kMagic.end());
-  out.push_back(1);
-  out.push_back(0);
-  out.push_back(uint8_t(header.size()));
-  out.push_back(uint8_t(header.size() >> 8));
-  out.insert(out.end(), header.begin(), header.end());
-  out.insert(out.end(), a.data.begin(), a.data.end());
-  return out;
-}
+std::vector<uint8_t> serialize_npy(const NpyArray& a) { return npy_image(a, a.name); }
 
 std::vector<uint8_t> read_file_bytes(const fs::path& path) {
   std::error_code ec;
@@ -585,10 +587,11 @@ NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
     const std::string member = st.name;
     if (!member.empty() && member.back() == '/') continue;  // a directory entry
     constexpr std::string_view kExt = ".npy";
-    if (member.size() <= kExt.size() || member.compare(member.size() - kExt.size(), kExt.size(), kExt) != 0)
-      throw Error(file + ": member '" + member + "' is not an .npy array");
-    const std::string key = member.substr(0, member.size() - kExt.size());
+    const bool is_npy =
+        member.size() > kExt.size() && member.compare(member.size() - kExt.size(), kExt.size(), kExt) == 0;
+    const std::string key = is_npy ? member.substr(0, member.size() - kExt.size()) : member;
     if (!only.empty() && std::find(only.begin(), only.end(), key) == only.end()) continue;
+    if (!is_npy) throw Error(file + ": member '" + member + "' is not an .npy array");
     const std::string label = file + ":" + key;
     if (out.count(key)) throw Error(label + ": duplicate member");
     out.emplace(key, read_npy(read_member(za.get(), zip_uint64_t(i), st, label), label));
@@ -601,25 +604,9 @@ void write_npz(const fs::path& path, const NpyMap& arrays, bool compress) {
   std::vector<std::pair<std::string, std::vector<uint8_t>>> members;
   for (const auto& [key, a] : arrays) {
     if (key.empty()) throw Error(file + ": an array needs a non-empty name");
-    NpyArray named = a;
-    named.name = file + ":" + key;
-    members.emplace_back(key + ".npy", serialize_npy(named));
+    members.emplace_back(key + ".npy", npy_image(a, file + ":" + key));
   }
-  write_atomically(path, [&](const fs::path& tmp) { write_npz_file(tmp, members, compress, file); });
-}
-
-void write_atomically(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
-  fs::path tmp = path;
-  tmp += ".tmp." + std::to_string(::getpid());
-  try {
-    write(tmp);
-    if (std::rename(tmp.c_str(), path.c_str()) != 0)
-      throw Error(path.string() + ": cannot replace the file: " + std::strerror(errno));
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
+  write_file_atomic_via(path, [&](const fs::path& tmp) { write_npz_file(tmp, members, compress, file); });
 }
 
 }  // namespace teach::data

@@ -9,7 +9,6 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <map>
 #include <span>
 #include <string>
@@ -68,14 +67,8 @@ NpyArray load_npy(const std::filesystem::path& path);
 // simply missing from the result.
 NpyMap load_npz(const std::filesystem::path& path, std::span<const std::string> only = {});
 // Writes an .npz like numpy.savez (compress=false) or savez_compressed (compress=true),
-// atomically: see write_atomically.
+// atomically (teach/core/atomic_file.h: temp file + rename; the old file survives any error).
 void write_npz(const std::filesystem::path& path, const NpyMap& arrays, bool compress);
-
-// Runs `write(tmp)` with tmp = path + ".tmp.<pid>" in the same directory, then renames tmp
-// over path. On any error the temp file is removed and the previous file stays intact. Shared
-// by the writers of this folder.
-void write_atomically(const std::filesystem::path& path,
-                      const std::function<void(const std::filesystem::path& tmp)>& write);
 
 // Whole file into memory, refusing files over 4 GiB.
 std::vector<uint8_t> read_file_bytes(const std::filesystem::path& path);
