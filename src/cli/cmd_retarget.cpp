@@ -1,0 +1,65 @@
+// teach retarget: one BVH clip onto the SMPL body, with its quality report; optionally saved
+// as an AMASS-style npz (poses axis-angle, trans, mocap_framerate, betas, gender).
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "teach/body/retarget.h"
+#include "teach/data/bvh.h"
+#include "teach/data/npy.h"
+#include "teach/geometry/rotation.h"
+
+namespace teach::cli {
+
+void print_retarget_quality(const std::string& label, const body::RetargetQuality& q) {
+  std::printf("%-40s bone %5.2f deg (max %6.2f)  torso %5.2f deg  root %5.3f m  foot-height %5.3f m  floor shift %+6.3f m  joints %5.3f m  glitch frames %d\n",
+              label.c_str(), q.bone_mean_deg, q.bone_max_deg, q.torso_mean_deg, q.root_error_m,
+              q.foot_height_error_m, q.floor_shift_m, q.joint_error_m, q.glitch_frames_repaired);
+}
+
+Command register_retarget(CLI::App& app) {
+  auto* sub = app.add_subcommand("retarget", "Retarget a BVH clip onto the 22-joint SMPL body and report the error");
+  struct Opts {
+    std::string bvh, rig, out;
+    bool bones = false;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("BVH", o->bvh, "BVH file")->required();
+  sub->add_option("--rig", o->rig, "Rig map JSON (data/rigs/*.json)")->required();
+  sub->add_option("--out", o->out, "Write an AMASS-style .npz (30 fps, axis-angle poses)");
+  sub->add_flag("--bones", o->bones, "Print the error of every mapped bone");
+  return {sub, [o] {
+            auto map = body::load_rig_map(o->rig);
+            auto bvh = data::load_bvh(o->bvh);
+            auto r = body::retarget_bvh(bvh, map);
+            print_retarget_quality(o->bvh, r.quality);
+            std::printf("frames %lld at %.0f fps, unit %.6g m, up %c, leg scale %.3f\n",
+                        static_cast<long long>(r.rots.size(0)), r.fps, r.quality.unit_scale, r.quality.up_axis,
+                        r.quality.scale);
+            if (o->bones)
+              for (const auto& b : r.quality.bones)
+                std::printf("  %-32s %-11s mean %6.2f  max %6.2f deg\n", b.bone.c_str(),
+                            b.articulated ? "articulated" : "torso", b.mean_deg, b.max_deg);
+            if (!o->out.empty()) {
+              const int64_t T = r.rots.size(0);
+              auto poses = geometry::matrix_to_axis_angle(r.rots).reshape({T, 66}).contiguous();
+              auto trans = r.trans.contiguous();
+              data::NpyMap npz;
+              npz["poses"] = data::NpyArray::from_f8({T, 66}, {poses.data_ptr<double>(), size_t(T * 66)});
+              npz["trans"] = data::NpyArray::from_f8({T, 3}, {trans.data_ptr<double>(), size_t(T * 3)});
+              const double fps = r.fps;
+              npz["mocap_framerate"] = data::NpyArray::from_f8({}, {&fps, 1});
+              const std::vector<double> betas(16, 0.0);
+              npz["betas"] = data::NpyArray::from_f8({16}, betas);
+              const std::vector<std::string> gender = {"neutral"};
+              npz["gender"] = data::NpyArray::from_unicode({}, gender);
+              data::write_npz(o->out, npz, true);
+              std::printf("wrote %s\n", o->out.c_str());
+            }
+            return 0;
+          }};
+}
+
+}  // namespace teach::cli
