@@ -280,7 +280,10 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   RetargetQuality q;
   q.up_axis = map.up_axis ? map.up_axis : detect_up_axis(bvh, map);
   q.unit_scale = map.unit_scale > 0 ? map.unit_scale : detect_unit_scale(bvh, map);
-  const double fps = 1.0 / bvh.frame_time;
+  // Frame Time is often written rounded (0.033333333 for 30 fps): a rate this close to a whole
+  // number is that number, or downsampling would drop a frame (int(30 / 30.0000003 * n) = n - 1).
+  double fps = 1.0 / bvh.frame_time;
+  if (std::abs(fps - std::round(fps)) < 1e-4 * fps) fps = std::round(fps);
 
   std::array<bool, kNumJoints> have{};
   for (int j = 0; j < kNumJoints; ++j) have[j] = !map.points[j].empty();
@@ -336,7 +339,10 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   auto at_origin = forward_kinematics(res.rots, torch::zeros({T, 3}, torch::kFloat64));
   res.trans = hip_centre(P) - hip_centre(at_origin);
   // Then the feet at the source's height: SMPL's ankles and toes sit differently from a rig's.
-  const double delta = (lowest_foot(P).min() - lowest_foot(at_origin + res.trans.unsqueeze(1)).min()).item<double>();
+  // Matched on the 5th percentile of the lowest foot over time, which short glitches (feet
+  // shooting below the floor for a frame) do not move.
+  auto low = [](const at::Tensor& h) { return torch::quantile(h, 0.05).item<double>(); };
+  const double delta = low(lowest_foot(P)) - low(lowest_foot(at_origin + res.trans.unsqueeze(1)));
   res.trans.select(1, 2).add_(delta);
   res.joints = at_origin + res.trans.unsqueeze(1);
   q.floor_shift_m = delta;

@@ -422,6 +422,8 @@ void write_npz_file(const fs::path& tmp, const std::vector<std::pair<std::string
     }
     if (zip_set_file_compression(za, zip_uint64_t(idx), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0) != 0)
       fail("cannot set compression of " + member);
+    // A fixed member time (1980-01-01, as numpy writes) makes equal content give equal bytes.
+    if (zip_file_set_mtime(za, zip_uint64_t(idx), 315532800, 0) != 0) fail("cannot set the time of " + member);
   }
   if (zip_close(za) != 0) fail("cannot write the archive");
 }

@@ -1,0 +1,69 @@
+// The prepared dataset that `teach prepare` writes and training/evaluation read: 30 fps motion
+// on the SMPL body for every clip, texts, labelled segments, TEACH pairs, a train/val split by
+// clip and the 135-D normalization statistics of the training pairs.
+//
+// File: an .npz (deflate) with the members below plus `meta`, a JSON string that holds the
+// format name and version, provenance, per-clip quality and a checksum (FNV-1a 64) over every
+// other member's bytes. Reading checks the format, the version, every size against the others
+// and the checksum, so a corrupted or truncated file is refused with one line. Writing is
+// atomic, and the same inputs give byte-identical files.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace teach::data {
+
+inline constexpr const char* kDatasetFormat = "teach-dataset";
+inline constexpr int kDatasetVersion = 1;
+
+struct DatasetClip {
+  std::string name;    // e.g. "cmu_cgspeed_daz/02_01"
+  std::string text;    // the clip's description (labels.tsv) or empty for BABEL sequences
+  std::string source;  // rig or dataset name
+  int64_t start = 0;   // first frame in Dataset::rot6d / trans
+  int64_t frames = 0;
+  bool val = false;    // in the validation split
+};
+
+struct DatasetSegment {
+  int32_t clip = 0;
+  int64_t begin = 0, end = 0;  // clip frames, half-open
+  std::string text;
+};
+
+// A TEACH pair inside one clip: action A = [a_begin, t_begin), the transition
+// [t_begin, b_begin) (empty unless explicit), action B = [b_begin, b_end). The transition
+// belongs to the second action (SPEC §3.7).
+struct DatasetPair {
+  int32_t clip = 0;
+  int64_t a_begin = 0, t_begin = 0, b_begin = 0, b_end = 0;
+  std::string text_a, text_b;
+  bool from_transition = false;
+};
+
+struct Dataset {
+  double fps = 30;
+  std::vector<DatasetClip> clips;
+  std::vector<float> rot6d;  // total frames x 22 x 6: global root + 21 local rotations, Z-up world
+  std::vector<float> trans;  // total frames x 3, metres
+  std::vector<DatasetSegment> segments;
+  std::vector<DatasetPair> pairs;
+  std::vector<double> mean, std;  // 135 each: statistics of the training pairs' features
+  nlohmann::json meta;            // provenance and quality (written as given, plus format keys)
+
+  int64_t total_frames() const { return static_cast<int64_t>(trans.size() / 3); }
+};
+
+void save_dataset(const std::filesystem::path& path, const Dataset& ds);
+Dataset load_dataset(const std::filesystem::path& path);
+
+// Deterministic split by clip name: FNV-1a of the name, val when hash % 100 < val_percent.
+bool split_is_val(const std::string& clip_name, int val_percent);
+uint64_t fnv1a64(const void* data, size_t n, uint64_t h = 1469598103934665603ull);
+
+}  // namespace teach::data
