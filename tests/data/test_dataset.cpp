@@ -1,0 +1,128 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "teach/core/error.h"
+#include "teach/data/dataset.h"
+#include "teach/data/npy.h"
+#include "test_util.h"
+
+using namespace teach::data;
+
+namespace {
+
+Dataset small_dataset() {
+  Dataset ds;
+  ds.clips = {{"a/clip1", "walk forward", "rig", 0, 50, false}, {"b/clip2", "sit down", "rig", 50, 40, true}};
+  ds.rot6d.resize(90 * 132);
+  for (size_t i = 0; i < ds.rot6d.size(); ++i) ds.rot6d[i] = float(i % 7) * 0.1f;
+  ds.trans.resize(90 * 3, 0.5f);
+  ds.segments = {{0, 0, 50, "walk forward"}, {1, 0, 40, "sit down"}};
+  ds.pairs = {{0, 0, 20, 25, 50, "walk", "turn", true}, {1, 0, 15, 15, 40, "sit down", "sit down", false}};
+  ds.mean.assign(135, 0.25);
+  ds.std.assign(135, 2.0);
+  ds.meta["note"] = "test";
+  return ds;
+}
+
+void expect_refused(const std::filesystem::path& p, const std::string& needle) {
+  try {
+    load_dataset(p);
+    ADD_FAILURE() << "accepted a bad dataset, expected: " << needle;
+  } catch (const teach::Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(needle), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+}
+
+}  // namespace
+
+TEST(Dataset, RoundTrip) {
+  teach::test::TempDir dir;
+  const auto ds = small_dataset();
+  save_dataset(dir / "d.npz", ds);
+  const auto back = load_dataset(dir / "d.npz");
+  ASSERT_EQ(back.clips.size(), 2u);
+  EXPECT_EQ(back.clips[1].name, "b/clip2");
+  EXPECT_EQ(back.clips[1].text, "sit down");
+  EXPECT_TRUE(back.clips[1].val);
+  EXPECT_EQ(back.rot6d, ds.rot6d);
+  EXPECT_EQ(back.trans, ds.trans);
+  ASSERT_EQ(back.pairs.size(), 2u);
+  EXPECT_EQ(back.pairs[0].t_begin, 20);
+  EXPECT_EQ(back.pairs[0].b_begin, 25);
+  EXPECT_TRUE(back.pairs[0].from_transition);
+  EXPECT_EQ(back.pairs[0].text_b, "turn");
+  EXPECT_EQ(back.segments[1].end, 40);
+  EXPECT_EQ(back.mean, ds.mean);
+  EXPECT_EQ(back.meta["note"], "test");
+  EXPECT_EQ(back.meta["format"], kDatasetFormat);
+}
+
+TEST(Dataset, SameInputSameBytes) {
+  teach::test::TempDir dir;
+  save_dataset(dir / "a.npz", small_dataset());
+  save_dataset(dir / "b.npz", small_dataset());
+  EXPECT_EQ(teach::test::read_text(dir / "a.npz"), teach::test::read_text(dir / "b.npz"));
+}
+
+TEST(Dataset, RefusesCorruptedFiles) {
+  teach::test::TempDir dir;
+  save_dataset(dir / "d.npz", small_dataset());
+  const std::string good = teach::test::read_text(dir / "d.npz");
+  // Truncated.
+  teach::test::write_text(dir / "t.npz", good.substr(0, good.size() / 2));
+  EXPECT_THROW(load_dataset(dir / "t.npz"), teach::Error);
+  // A member changed behind the checksum's back: rewrite one array, keep the old meta.
+  auto m = load_npz(dir / "d.npz");
+  std::vector<float> tr(90 * 3, 0.75f);
+  m["trans"] = NpyArray::from_f4({90, 3}, tr);
+  write_npz(dir / "c.npz", m, true);
+  expect_refused(dir / "c.npz", "checksum mismatch");
+  // Not a dataset at all.
+  NpyMap other;
+  const std::vector<double> v = {1, 2};
+  other["x"] = NpyArray::from_f8({2}, v);
+  write_npz(dir / "o.npz", other, false);
+  expect_refused(dir / "o.npz", "missing member 'meta'");
+  // A future version.
+  auto m2 = load_npz(dir / "d.npz");
+  auto meta = nlohmann::json::parse(m2["meta"].scalar_string());
+  meta["version"] = 99;
+  const std::vector<std::string> mt = {meta.dump()};
+  m2["meta"] = NpyArray::from_unicode({}, mt);
+  write_npz(dir / "v.npz", m2, true);
+  expect_refused(dir / "v.npz", "version 99 is not supported");
+  // Missing file.
+  EXPECT_THROW(load_dataset(dir / "nope.npz"), teach::Error);
+}
+
+TEST(Dataset, RefusesInconsistentContent) {
+  teach::test::TempDir dir;
+  auto ds = small_dataset();
+  ds.pairs[0].b_end = 60;  // beyond clip 0's 50 frames
+  save_dataset(dir / "p.npz", ds);
+  expect_refused(dir / "p.npz", "lies outside its clip");
+  ds = small_dataset();
+  ds.clips[1].start = 49;
+  save_dataset(dir / "s.npz", ds);
+  expect_refused(dir / "s.npz", "does not follow");
+  ds = small_dataset();
+  ds.trans[5] = std::nanf("");
+  save_dataset(dir / "n.npz", ds);
+  expect_refused(dir / "n.npz", "non-finite");
+  ds = small_dataset();
+  ds.mean.pop_back();
+  EXPECT_THROW(save_dataset(dir / "m.npz", ds), teach::Error);
+}
+
+TEST(Dataset, SplitIsDeterministic) {
+  EXPECT_EQ(split_is_val("cmu_cgspeed_daz/02_01", 15), split_is_val("cmu_cgspeed_daz/02_01", 15));
+  int val = 0;
+  for (int i = 0; i < 1000; ++i) val += split_is_val("clip" + std::to_string(i), 15);
+  EXPECT_GT(val, 100);
+  EXPECT_LT(val, 200);
+  EXPECT_FALSE(split_is_val("anything", 0));
+  EXPECT_TRUE(split_is_val("anything", 100));
+}
