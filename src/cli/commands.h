@@ -18,6 +18,7 @@ std::vector<Command> register_commands(CLI::App& app);
 // One registration function per subcommand file.
 Command register_stats(CLI::App& app);
 Command register_retarget(CLI::App& app);
+Command register_babel_pairs(CLI::App& app);
 Command register_prepare(CLI::App& app);
 
 }  // namespace teach::cli

@@ -291,11 +291,12 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   auto raw = source_points(bvh, map, q.up_axis, q.unit_scale);
   auto P = raw.clone();
   q.glitch_frames_repaired = repair_glitches(P, fps, opt);
-  P = resample(P, fps, opt.target_fps);
-  raw = resample(raw, fps, opt.target_fps);
-  // Legs as long as the SMPL rest skeleton's.
+  // Legs as long as the SMPL rest skeleton's, measured on the source frames: frames that
+  // upsampling interpolates have shorter chords, which would bias the scale upwards.
   q.scale = (0.5 * (rest_length(kLeftKnee) + rest_length(kLeftAnkle) + rest_length(kRightKnee) +
                     rest_length(kRightAnkle))) / leg_length(P);
+  P = resample(P, fps, opt.target_fps);
+  raw = resample(raw, fps, opt.target_fps);
   P = P * q.scale;
   raw = raw * q.scale;
   synthesize_missing(P, have);

@@ -96,6 +96,29 @@ std::vector<int64_t> resample_indices(int64_t n_frames, double fps, double targe
   return idx;
 }
 
+SequenceLengthFn amass_sequence_length(const std::filesystem::path& root) {
+  return [root](const BabelSequence& seq) -> std::optional<int64_t> {
+    const std::filesystem::path rel(seq.feat_p);
+    if (rel.is_absolute())
+      throw Error("BABEL sequence " + seq.sid + ": feat_p '" + seq.feat_p + "' must be relative to the AMASS root");
+    std::filesystem::path file = root / rel;
+    if (!std::filesystem::is_regular_file(file)) {
+      auto it = rel.begin();
+      if (it == rel.end() || ++it == rel.end()) return std::nullopt;
+      std::filesystem::path rest;
+      for (; it != rel.end(); ++it) rest /= *it;
+      file = root / rest;
+      if (!std::filesystem::is_regular_file(file)) return std::nullopt;
+    }
+    const AmassClip clip = load_amass(file);
+    try {
+      return static_cast<int64_t>(resample_indices(clip.frames, clip.fps).size());
+    } catch (const Error& e) {
+      throw Error(file.string() + " (BABEL sequence " + seq.sid + "): " + e.what());
+    }
+  };
+}
+
 void write_amass_fixture(const std::filesystem::path& path, const AmassClip& clip) {
   const std::string file = path.string();
   constexpr int kSmplhDim = 156, kBetas = 16, kDmpls = 8, kGenderWidth = 7;

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "teach/data/babel.h"
+
 namespace teach::data {
 
 // The 22 SMPL body joints are the first 66 pose numbers (axis-angle, 3 per joint); the rest
@@ -36,6 +38,13 @@ AmassClip load_amass(const std::filesystem::path& path);
 // preprocessing does: floor(linspace(0, n-1, int(target_fps / fps * n))). Throws for clips
 // under kMinClipSeconds and when fps < target_fps (the released code cannot upsample).
 std::vector<int64_t> resample_indices(int64_t n_frames, double fps, double target_fps = 30);
+
+// Sequence lengths for babel_pairs() from an AMASS root: for a BABEL sequence, the 30 fps frame
+// count (resample_indices(frames, fps).size()) of root/feat_p, or, where that file does not
+// exist, of root/feat_p without its first folder (BABEL's feat_p starts with a dataset name
+// that some AMASS layouts lack); nullopt when neither exists (babel_pairs then uses
+// int(dur * 30)). A file that exists but cannot be read or resampled is a teach::Error.
+SequenceLengthFn amass_sequence_length(const std::filesystem::path& root);
 
 // Writes `clip` as a format-faithful SMPL-H AMASS .npz: float64 poses T x 156 (zero-padded
 // when pose_dim < 156), trans T x 3, dmpls T x 8 zeros, mocap_framerate 0-d float64, betas
