@@ -31,12 +31,14 @@ set_target_properties(teach_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(TEACH_TORCH)
   find_package(Torch REQUIRED)
+  find_package(ICU REQUIRED COMPONENTS uc)  # NFKC normalization in the text tokenizer
   # ---- teach: the torch half of the library (geometry, body, features, model, ...).
   file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
     src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp
     src/teach/text/*.cpp src/teach/runtime/*.cpp src/teach/prepare/*.cpp)
   add_library(teach STATIC ${TEACH_TORCH_SOURCES})
   target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
+  target_link_libraries(teach PRIVATE ICU::uc)
   target_compile_options(teach PRIVATE -Wall -Wextra)
   set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # One precompiled torch header serves every torch translation unit (~20 s saved per file).
@@ -59,4 +61,9 @@ endif()
 if(TEACH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+option(TEACH_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
+if(TEACH_BUILD_BENCH AND TEACH_TORCH)
+  add_subdirectory(bench)
 endif()

@@ -9,6 +9,7 @@ DEBIAN_PACKAGES=(
   g++ cmake make pkg-config git
   libtorch-dev libopenblas0-openmp        # LibTorch; OpenBLAS (without it torch is ~20x slower)
   nlohmann-json3-dev libcli11-dev libzip-dev libtinygltf-dev libcairo2-dev
+  libicu-dev                              # NFKC normalization for the text tokenizer
   libgtest-dev libgmock-dev libbenchmark-dev
   ffmpeg python3 python3-numpy python3-torch  # video export; Debian's python for test references
 )

@@ -20,5 +20,6 @@ Command register_stats(CLI::App& app);
 Command register_retarget(CLI::App& app);
 Command register_babel_pairs(CLI::App& app);
 Command register_prepare(CLI::App& app);
+Command register_text_similarity(CLI::App& app);
 
 }  // namespace teach::cli
