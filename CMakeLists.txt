@@ -35,7 +35,8 @@ if(TEACH_TORCH)
   # ---- teach: the torch half of the library (geometry, body, features, model, ...).
   file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
     src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp
-    src/teach/text/*.cpp src/teach/runtime/*.cpp src/teach/prepare/*.cpp)
+    src/teach/text/*.cpp src/teach/runtime/*.cpp src/teach/prepare/*.cpp
+    src/teach/model/*.cpp src/teach/train/*.cpp)
   add_library(teach STATIC ${TEACH_TORCH_SOURCES})
   target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
   target_link_libraries(teach PRIVATE ICU::uc)

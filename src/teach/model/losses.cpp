@@ -1,0 +1,80 @@
+#include "teach/model/losses.h"
+
+#include <torch/torch.h>
+
+#include "teach/core/error.h"
+
+namespace teach::model {
+
+at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths) {
+  if (pred.sizes() != target.sizes()) throw Error("loss: prediction and target shapes differ");
+  auto mask = lengths_to_mask(lengths, pred.size(1)).to(pred.dtype()).unsqueeze(-1);  // [B, T, 1]
+  auto per = torch::nn::functional::smooth_l1_loss(pred, target, torch::nn::functional::SmoothL1LossFuncOptions().reduction(torch::kNone));
+  auto len = torch::tensor(lengths, pred.options());
+  auto per_seq = (per * mask).sum({1, 2}) / (len * double(pred.size(2)));
+  return per_seq.mean();
+}
+
+at::Tensor kl_divergence(const Distribution& q, const Distribution* p) {
+  // KL(N(m1, s1) || N(m2, s2)) = log(s2 / s1) + (s1^2 + (m1 - m2)^2) / (2 s2^2) - 1/2
+  if (!p) return (0.5 * (q.logvar.exp() + q.mu.pow(2) - 1.0 - q.logvar)).mean();
+  auto kl = 0.5 * (p->logvar - q.logvar) + (q.logvar.exp() + (q.mu - p->mu).pow(2)) / (2.0 * p->logvar.exp()) - 0.5;
+  return kl.mean();
+}
+
+std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& b, const NoiseFn& noise,
+                                                  const LossWeights& w) {
+  const auto& cfg = model->cfg;
+  const int64_t B = b.motion_0.size(0), D = cfg.latent_dim;
+  std::map<std::string, at::Tensor> out;
+  const bool teach = cfg.is_teach();
+  const int n_actions = teach ? 2 : 1;
+
+  std::vector<Distribution> q_text(n_actions), q_motion;
+  std::vector<at::Tensor> z_text(n_actions), x_text(n_actions), z_motion;
+  // Text branch: action 0, then (TEACH) action 1 conditioned on the model's own last P frames.
+  q_text[0] = model->textencoder(b.text_0, b.mask_0);
+  z_text[0] = q_text[0].sample(noise(B, D));
+  x_text[0] = model->motiondecoder(z_text[0], b.len_0);
+  if (teach) {
+    const int64_t P = cfg.hist_frames;
+    std::vector<at::Tensor> past;
+    for (int64_t i = 0; i < B; ++i) {
+      if (b.len_0[i] < P) throw Error("training: action 0 of pair " + std::to_string(i) + " is shorter than P = " + std::to_string(P));
+      past.push_back(x_text[0][i].narrow(0, b.len_0[i] - P, P));
+    }
+    q_text[1] = model->textencoder(b.text_1, b.mask_1, torch::stack(past));
+    z_text[1] = q_text[1].sample(noise(B, D));
+    x_text[1] = model->motiondecoder(z_text[1], b.len_1);
+  }
+  const std::vector<const at::Tensor*> motions = {&b.motion_0, &b.motion_1};
+  const std::vector<const std::vector<int64_t>*> lens = {&b.len_0, &b.len_1};
+  if (cfg.motion_branch) {
+    for (int i = 0; i < n_actions; ++i) {
+      q_motion.push_back(model->motionencoder(*motions[i], *lens[i]));
+      z_motion.push_back(q_motion[i].sample(noise(B, D)));
+    }
+  }
+  at::Tensor total = torch::zeros({}, b.motion_0.options());
+  for (int i = 0; i < n_actions; ++i) {
+    const auto s = std::to_string(i);
+    out["recons_text_" + s] = masked_smooth_l1(x_text[i], *motions[i], *lens[i]);
+    total = total + w.recons * out["recons_text_" + s];
+    out["kl_text_" + s] = kl_divergence(q_text[i]);
+    total = total + w.kl * out["kl_text_" + s];
+    if (!cfg.motion_branch) continue;
+    auto x_motion = model->motiondecoder(z_motion[i], *lens[i]);
+    out["recons_motion_" + s] = masked_smooth_l1(x_motion, *motions[i], *lens[i]);
+    out["kl_text_motion_" + s] = kl_divergence(q_text[i], &q_motion[i]);
+    out["kl_motion_text_" + s] = kl_divergence(q_motion[i], &q_text[i]);
+    out["kl_motion_" + s] = kl_divergence(q_motion[i]);
+    out["latent_" + s] = torch::nn::functional::smooth_l1_loss(z_text[i], z_motion[i]);
+    total = total + w.recons * out["recons_motion_" + s] +
+            w.kl * (out["kl_text_motion_" + s] + out["kl_motion_text_" + s] + out["kl_motion_" + s]) +
+            w.latent * out["latent_" + s];
+  }
+  out["total"] = total;
+  return out;
+}
+
+}  // namespace teach::model

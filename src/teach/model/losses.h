@@ -1,0 +1,38 @@
+// TEACH's training objective (SPEC §5) and one training forward pass over a batch of pairs.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "teach/model/teach_model.h"
+
+namespace teach::model {
+
+// A batch of pairs, features normalized. For TEACH, action 0 and action 1 (its transition
+// included) are separate padded tensors; for the TEMOS baselines only action 0 is used (a
+// single segment for Independent, the whole pair with ", "-joined texts for Joint).
+struct PairBatch {
+  at::Tensor text_0, mask_0, text_1, mask_1;  // token features [B, L, text_dim] and masks
+  at::Tensor motion_0, motion_1;              // [B, T_i, nfeats], zero padded
+  std::vector<int64_t> len_0, len_1;
+};
+
+// Smooth L1 over the unpadded frames: mean per sequence, then over the batch.
+at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths);
+// KL(q || p) of diagonal Gaussians, mean over batch and latent dimensions; p undefined = N(0, I).
+at::Tensor kl_divergence(const Distribution& q, const Distribution* p = nullptr);
+
+struct LossWeights {
+  double recons = 1.0, kl = 1e-5, latent = 1e-5;
+};
+
+// Every term by name ("recons_text_0", "recons_motion_0", "kl_text_motion_0", ...,
+// "latent_0", ...) and "total". Draws noise in the order: z_text_0, z_text_1, z_motion_0,
+// z_motion_1 (TEACH) or z_text_0, z_motion_0 (TEMOS).
+std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& batch, const NoiseFn& noise,
+                                                  const LossWeights& w = {});
+
+}  // namespace teach::model

@@ -1,0 +1,395 @@
+#include "teach/train/trainer.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include "teach/core/atomic_file.h"
+#include "teach/core/error.h"
+#include "teach/core/progress.h"
+#include "teach/features/normalization.h"
+#include "teach/prepare/prepare.h"
+
+namespace teach::train {
+namespace {
+
+constexpr const char* kCheckpointFormat = "teach-checkpoint";
+constexpr int64_t kCheckpointVersion = 1;
+constexpr const char* kModelFormat = "teach-model";
+
+template <typename T>
+void read_key(const nlohmann::json& j, const char* key, T& out) {
+  if (!j.contains(key)) return;
+  try {
+    out = j.at(key).get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(std::string("train config: '") + key + "' has the wrong type");
+  }
+}
+
+uint64_t mix(uint64_t a, uint64_t b) {
+  uint64_t h = a * 0x9E3779B97F4A7C15ull ^ (b + 0x632BE59BD9B4E019ull + (a << 6) + (a >> 2));
+  return h ^ (h >> 31);
+}
+
+at::Tensor pad_stack(const std::vector<at::Tensor>& xs) {
+  int64_t T = 0;
+  for (const auto& x : xs) T = std::max(T, x.size(0));
+  std::vector<at::Tensor> out;
+  for (const auto& x : xs) out.push_back(torch::constant_pad_nd(x, {0, 0, 0, T - x.size(0)}));
+  return torch::stack(out);
+}
+
+}  // namespace
+
+nlohmann::json TrainConfig::to_json() const {
+  return {{"method", method},         {"model", model.to_json()},
+          {"batch_size", batch_size}, {"lr", lr},
+          {"weight_decay", weight_decay}, {"steps", steps},
+          {"log_every", log_every},   {"val_every", val_every},
+          {"checkpoint_every", checkpoint_every}, {"val_batches", val_batches},
+          {"max_frames", max_frames}, {"seed", seed}};
+}
+
+TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
+  if (!j.is_object()) throw Error("train config: expected a JSON object");
+  static const std::vector<std::string> known = {"method", "model", "batch_size", "lr", "weight_decay", "steps", "log_every",
+                                                 "val_every", "checkpoint_every", "val_batches", "max_frames", "seed", "comment"};
+  for (const auto& [k, v] : j.items())
+    if (std::find(known.begin(), known.end(), k) == known.end()) throw Error("train config: unknown key '" + k + "'");
+  TrainConfig c;
+  read_key(j, "method", c.method);
+  if (c.method != "teach" && c.method != "independent" && c.method != "joint")
+    throw Error("train config: method must be teach, independent or joint, got '" + c.method + "'");
+  nlohmann::json m = j.value("model", nlohmann::json::object());
+  m["kind"] = c.method == "teach" ? "teach" : "temos";
+  c.model = model::ModelConfig::from_json(m);
+  read_key(j, "batch_size", c.batch_size);
+  read_key(j, "lr", c.lr);
+  read_key(j, "weight_decay", c.weight_decay);
+  read_key(j, "steps", c.steps);
+  read_key(j, "log_every", c.log_every);
+  read_key(j, "val_every", c.val_every);
+  read_key(j, "checkpoint_every", c.checkpoint_every);
+  read_key(j, "val_batches", c.val_batches);
+  read_key(j, "max_frames", c.max_frames);
+  read_key(j, "seed", c.seed);
+  if (c.batch_size < 1 || c.batch_size > 4096) throw Error("train config: batch_size must be 1..4096");
+  if (!(c.lr > 0 && c.lr < 1)) throw Error("train config: lr must be in (0, 1)");
+  if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)
+    throw Error("train config: steps must be >= 0 and the *_every / val_batches values >= 1");
+  if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
+  return c;
+}
+
+void TrainConfig::apply_set(nlohmann::json& j, const std::string& a) {
+  const auto eq = a.find('=');
+  if (eq == std::string::npos || eq == 0) throw Error("--set: expected key=value, got '" + a + "'");
+  const std::string key = a.substr(0, eq), value = a.substr(eq + 1);
+  nlohmann::json v;
+  try {
+    v = nlohmann::json::parse(value);
+  } catch (const nlohmann::json::exception&) {
+    v = value;  // a bare word is a string
+  }
+  nlohmann::json* node = &j;
+  std::stringstream ss(key);
+  std::vector<std::string> parts;
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (!node->contains(parts[i])) (*node)[parts[i]] = nlohmann::json::object();
+    node = &(*node)[parts[i]];
+    if (!node->is_object()) throw Error("--set: '" + key + "' does not name a nested key");
+  }
+  (*node)[parts.back()] = v;
+}
+
+TrainConfig load_train_config(const std::filesystem::path& path, const std::vector<std::string>& sets) {
+  std::ifstream in(path);
+  if (!in) throw Error("train config: cannot open " + path.string());
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error("train config: " + path.string() + ": invalid JSON");
+  }
+  for (const auto& s : sets) TrainConfig::apply_set(j, s);
+  return TrainConfig::from_json(j);
+}
+
+std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
+  const features::Normalizer norm(torch::tensor(ds.mean, torch::kFloat64), torch::tensor(ds.std, torch::kFloat64));
+  std::vector<Sample> out;
+  if (cfg.method == "independent") {
+    for (const auto& s : ds.segments) {
+      if (ds.clips[s.clip].val != val || s.end - s.begin < 16) continue;
+      Sample smp;
+      smp.text_0 = s.text, smp.clip = s.clip, smp.begin = s.begin, smp.end = s.end;
+      auto m = prepare::clip_motion(ds, s.clip, s.begin, s.end);
+      smp.rots = m.rots, smp.trans = m.trans;
+      out.push_back(std::move(smp));
+    }
+    return out;
+  }
+  const int64_t P = cfg.model.hist_frames;
+  for (const auto& p : ds.pairs) {
+    if (ds.clips[p.clip].val != val) continue;
+    auto f = norm.normalize(prepare::pair_features(ds, p)).to(torch::kFloat32);
+    const int64_t len0 = p.t_begin - p.a_begin;
+    Sample s;
+    s.clip = p.clip;
+    if (cfg.method == "teach") {
+      if (len0 <= P) continue;
+      s.text_0 = p.text_a, s.text_1 = p.text_b;
+      s.motion_0 = f.narrow(0, 0, len0);
+      s.motion_1 = f.narrow(0, len0, f.size(0) - len0);
+    } else {
+      s.text_0 = p.text_a + ", " + p.text_b;
+      s.motion_0 = f;
+    }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text, std::filesystem::path out_dir)
+    : cfg_(std::move(cfg)), text_(std::move(text)), out_(std::move(out_dir)),
+      norm_(torch::tensor(ds.mean, torch::kFloat64), torch::tensor(ds.std, torch::kFloat64)) {
+  if (text_->dim() != cfg_.model.text_dim)
+    throw Error("train: the text encoder gives " + std::to_string(text_->dim()) + "-d token features but model.text_dim is " +
+                std::to_string(cfg_.model.text_dim));
+  train_ = make_samples(ds, cfg_, false);
+  val_ = make_samples(ds, cfg_, true);
+  if (train_.empty()) throw Error("train: the dataset has no training samples for method '" + cfg_.method + "'");
+  torch::manual_seed(cfg_.seed);
+  model_ = model::TeachModel(cfg_.model);
+  opt_ = std::make_unique<torch::optim::AdamW>(model_->parameters(),
+                                               torch::optim::AdamWOptions(cfg_.lr).weight_decay(cfg_.weight_decay));
+}
+
+std::vector<size_t> Trainer::batch_indices(int64_t step) const {
+  const int64_t n = int64_t(train_.size());
+  const int64_t per_epoch = std::max<int64_t>(1, n / cfg_.batch_size);
+  const int64_t epoch = step / per_epoch, k = step % per_epoch;
+  std::vector<size_t> perm(static_cast<size_t>(n));
+  std::iota(perm.begin(), perm.end(), 0);
+  std::mt19937_64 rng(mix(cfg_.seed, uint64_t(epoch)));
+  std::shuffle(perm.begin(), perm.end(), rng);
+  std::vector<size_t> idx;
+  for (int64_t i = 0; i < cfg_.batch_size; ++i) idx.push_back(perm[size_t((k * cfg_.batch_size + i) % n)]);
+  return idx;
+}
+
+model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool, uint64_t crop_seed) {
+  std::vector<std::string> t0, t1;
+  std::vector<at::Tensor> m0, m1;
+  model::PairBatch b;
+  std::mt19937_64 rng(crop_seed);
+  for (size_t i : idx) {
+    const auto& s = pool[i];
+    t0.push_back(s.text_0);
+    at::Tensor x = s.motion_0;
+    if (cfg_.method == "independent") {
+      // A random crop of at most max_frames, featurized (and canonicalized) on its own.
+      int64_t b0 = 0, n = s.rots.size(0);
+      if (n > cfg_.max_frames) {
+        std::uniform_int_distribution<int64_t> start(0, n - cfg_.max_frames);
+        b0 = start(rng), n = cfg_.max_frames;
+      }
+      auto f = features::motion_to_features({s.rots.narrow(0, b0, n), s.trans.narrow(0, b0, n)});
+      x = norm_.normalize(f).to(torch::kFloat32);
+    }
+    m0.push_back(x);
+    b.len_0.push_back(x.size(0));
+    if (cfg_.method == "teach") {
+      t1.push_back(s.text_1);
+      m1.push_back(s.motion_1);
+      b.len_1.push_back(s.motion_1.size(0));
+    }
+  }
+  auto e0 = text_->encode(t0);
+  b.text_0 = e0.features, b.mask_0 = e0.mask, b.motion_0 = pad_stack(m0);
+  if (cfg_.method == "teach") {
+    auto e1 = text_->encode(t1);
+    b.text_1 = e1.features, b.mask_1 = e1.mask, b.motion_1 = pad_stack(m1);
+  }
+  return b;
+}
+
+StepLog Trainer::train_step(int64_t step) {
+  model_->train();
+  auto batch = make_batch(batch_indices(step), train_, mix(cfg_.seed ^ 0xC0FFEE, uint64_t(step)));
+  auto losses = model::training_losses(model_, batch, model::default_noise());
+  opt_->zero_grad();
+  losses["total"].backward();
+  opt_->step();
+  StepLog log{step, {}};
+  for (const auto& [k, v] : losses) log.losses[k] = v.item<double>();
+  return log;
+}
+
+std::map<std::string, double> Trainer::validate() {
+  std::map<std::string, double> sum;
+  if (val_.empty()) return sum;
+  torch::NoGradGuard guard;
+  model_->eval();
+  // A fixed noise stream so validation losses are comparable across steps.
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(cfg_.seed + 12345);
+  model::NoiseFn noise = [&](int64_t B, int64_t D) { return torch::randn({B, D}, gen); };
+  int64_t n = 0;
+  for (int64_t k = 0; k < cfg_.val_batches; ++k) {
+    std::vector<size_t> idx;
+    for (int64_t i = 0; i < cfg_.batch_size && size_t(k * cfg_.batch_size + i) < val_.size(); ++i)
+      idx.push_back(size_t(k * cfg_.batch_size + i));
+    if (idx.empty()) break;
+    auto losses = model::training_losses(model_, make_batch(idx, val_, uint64_t(k)), noise);
+    for (const auto& [name, v] : losses) sum["val_" + name] += v.item<double>();
+    ++n;
+  }
+  for (auto& [k, v] : sum) v /= double(n);
+  return sum;
+}
+
+void Trainer::save_checkpoint(const std::filesystem::path& path) const {
+  torch::serialize::OutputArchive ar;
+  ar.write("format", c10::IValue(std::string(kCheckpointFormat)));
+  ar.write("version", c10::IValue(kCheckpointVersion));
+  ar.write("config", c10::IValue(cfg_.to_json().dump()));
+  ar.write("step", c10::IValue(step_));
+  ar.write("rng", at::detail::getDefaultCPUGenerator().get_state());
+  torch::serialize::OutputArchive m, o;
+  model_->save(m);
+  opt_->save(o);
+  ar.write("model", m);
+  ar.write("optimizer", o);
+  write_file_atomic_via(path, [&](const std::filesystem::path& tmp) { ar.save_to(tmp.string()); });
+}
+
+void Trainer::load_checkpoint(const std::filesystem::path& path) {
+  torch::serialize::InputArchive ar;
+  try {
+    ar.load_from(path.string());
+  } catch (const c10::Error&) {
+    throw Error("checkpoint " + path.string() + ": not readable (corrupted, truncated or not a teach checkpoint)");
+  }
+  c10::IValue v;
+  if (!ar.try_read("format", v) || !v.isString() || v.toStringRef() != kCheckpointFormat)
+    throw Error("checkpoint " + path.string() + ": not a teach checkpoint");
+  if (!ar.try_read("version", v) || !v.isInt() || v.toInt() != kCheckpointVersion)
+    throw Error("checkpoint " + path.string() + ": unsupported version");
+  if (!ar.try_read("config", v) || !v.isString()) throw Error("checkpoint " + path.string() + ": no config");
+  const auto saved = TrainConfig::from_json(nlohmann::json::parse(v.toStringRef()));
+  auto cmp_now = cfg_.to_json(), cmp_saved = saved.to_json();
+  cmp_now.erase("steps"), cmp_saved.erase("steps");  // a resumed run may train longer
+  if (cmp_now != cmp_saved)
+    throw Error("checkpoint " + path.string() + ": its config differs from this run's (" + cmp_saved.dump() + ")");
+  try {
+    ar.read("step", v);
+    step_ = v.toInt();
+    at::Tensor rng;
+    ar.read("rng", rng);
+    torch::serialize::InputArchive m, o;
+    ar.read("model", m);
+    ar.read("optimizer", o);
+    model_->load(m);
+    opt_->load(o);
+    auto gen = at::detail::getDefaultCPUGenerator();
+    gen.set_state(rng);
+  } catch (const c10::Error&) {
+    throw Error("checkpoint " + path.string() + ": its tensors do not match this model");
+  }
+}
+
+void Trainer::run(bool resume, bool progress) {
+  std::filesystem::create_directories(out_);
+  const auto ckpt = out_ / "checkpoint.pt";
+  const auto log_path = out_ / "metrics.jsonl";
+  if (resume) {
+    if (!std::filesystem::exists(ckpt)) throw Error("train: --resume but " + ckpt.string() + " does not exist");
+    load_checkpoint(ckpt);
+    // Drop log lines written after the checkpoint: the resumed run writes them again.
+    std::ifstream in(log_path);
+    std::string keep, line;
+    while (std::getline(in, line)) {
+      auto j = nlohmann::json::parse(line, nullptr, false);
+      if (!j.is_discarded() && j.value("step", int64_t(0)) < step_) keep += line + "\n";
+    }
+    write_file_atomic(log_path, keep);
+  } else {
+    write_file_atomic(log_path, "");
+    torch::manual_seed(cfg_.seed);
+  }
+  std::ofstream log(log_path, std::ios::app);
+  std::unique_ptr<Progress> bar;
+  if (progress) bar = std::make_unique<Progress>("train " + cfg_.method, cfg_.steps);
+  auto t0 = std::chrono::steady_clock::now();
+  while (step_ < cfg_.steps) {
+    auto s = train_step(step_);
+    if (!std::isfinite(s.losses["total"])) throw Error("train: the loss became non-finite at step " + std::to_string(step_));
+    if (step_ % cfg_.log_every == 0) {
+      nlohmann::json j = {{"step", step_}};
+      for (const auto& [k, v] : s.losses) j[k] = v;
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      j["seconds"] = secs;
+      log << j.dump() << "\n" << std::flush;
+    }
+    ++step_;
+    if (step_ % cfg_.val_every == 0) {
+      auto v = validate();
+      if (!v.empty()) {
+        nlohmann::json j = {{"step", step_ - 1}};
+        for (const auto& [k, x] : v) j[k] = x;
+        log << j.dump() << "\n" << std::flush;
+      }
+    }
+    if (step_ % cfg_.checkpoint_every == 0 || step_ == cfg_.steps) save_checkpoint(ckpt);
+    if (bar) {
+      char note[64];
+      std::snprintf(note, sizeof note, "loss %.4f", s.losses["total"]);
+      bar->update(step_, note);
+    }
+  }
+  if (bar) bar->finish();
+  save_model(out_ / "model.pt", model_, {{"train", cfg_.to_json()}, {"step", step_}});
+}
+
+void save_model(const std::filesystem::path& path, model::TeachModel& m, const nlohmann::json& meta) {
+  torch::serialize::OutputArchive ar, weights;
+  ar.write("format", c10::IValue(std::string(kModelFormat)));
+  ar.write("version", c10::IValue(kCheckpointVersion));
+  ar.write("model_config", c10::IValue(m->cfg.to_json().dump()));
+  ar.write("meta", c10::IValue(meta.dump()));
+  m->save(weights);
+  ar.write("model", weights);
+  write_file_atomic_via(path, [&](const std::filesystem::path& tmp) { ar.save_to(tmp.string()); });
+}
+
+model::TeachModel load_model(const std::filesystem::path& path, nlohmann::json* meta) {
+  torch::serialize::InputArchive ar;
+  try {
+    ar.load_from(path.string());
+  } catch (const c10::Error&) {
+    throw Error("model " + path.string() + ": not readable (corrupted, truncated or not a teach model)");
+  }
+  c10::IValue v;
+  if (!ar.try_read("format", v) || !v.isString() || v.toStringRef() != kModelFormat)
+    throw Error("model " + path.string() + ": not a teach model file");
+  if (!ar.try_read("model_config", v) || !v.isString()) throw Error("model " + path.string() + ": no model config");
+  auto m = model::TeachModel(model::ModelConfig::from_json(nlohmann::json::parse(v.toStringRef())));
+  if (meta && ar.try_read("meta", v) && v.isString()) *meta = nlohmann::json::parse(v.toStringRef());
+  try {
+    torch::serialize::InputArchive w;
+    ar.read("model", w);
+    m->load(w);
+  } catch (const c10::Error&) {
+    throw Error("model " + path.string() + ": its tensors do not match its config");
+  }
+  m->eval();
+  return m;
+}
+
+}  // namespace teach::train

@@ -1,0 +1,103 @@
+// Training TEACH and its baselines (SPEC §5): `teach train`.
+//
+// Methods: "teach" (past-conditioned, trained on pairs with two decoder passes), "independent"
+// (TEMOS on single segments, random 5 s crops) and "joint" (TEMOS on whole pairs with the two
+// texts joined by ", "). Batches are drawn from a seeded permutation per epoch, so a run is a
+// pure function of (config, seed, dataset); checkpoints carry the model, the optimizer, the
+// torch generator and the step, so --resume continues exactly where a killed run stood.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "teach/data/dataset.h"
+#include "teach/features/normalization.h"
+#include <torch/optim/adamw.h>
+
+#include <map>
+
+#include "teach/model/losses.h"
+#include "teach/model/teach_model.h"
+#include "teach/text/text_encoder.h"
+
+namespace teach::train {
+
+struct TrainConfig {
+  std::string method = "teach";  // teach | independent | joint
+  model::ModelConfig model;
+  int64_t batch_size = 8;
+  double lr = 7e-5;              // released config (the paper says 1e-4)
+  double weight_decay = 0.01;
+  int64_t steps = 1000;
+  int64_t log_every = 10;
+  int64_t val_every = 200;
+  int64_t checkpoint_every = 200;
+  int64_t val_batches = 8;
+  int64_t max_frames = 150;      // independent: crop longer segments to 5 s
+  uint64_t seed = 0;
+
+  nlohmann::json to_json() const;
+  static TrainConfig from_json(const nlohmann::json& j);
+  // "key=value" with dotted keys into the JSON (model.latent_dim=64, lr=1e-4, ...).
+  static void apply_set(nlohmann::json& j, const std::string& assignment);
+};
+
+TrainConfig load_train_config(const std::filesystem::path& path, const std::vector<std::string>& sets = {});
+
+// The training samples of a dataset for a method, features normalized with the dataset's
+// statistics. Pairs need an action 0 longer than P for TEACH.
+struct Sample {
+  std::string text_0, text_1;
+  at::Tensor motion_0, motion_1;  // [T_i, 135]; motion_1 undefined for the TEMOS methods
+  at::Tensor rots, trans;         // independent: the segment's motion, cropped when drawn
+  int32_t clip = 0;
+  int64_t begin = 0, end = 0;
+};
+std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val);
+
+struct StepLog {
+  int64_t step = 0;
+  std::map<std::string, double> losses;
+};
+
+class Trainer {
+ public:
+  Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text, std::filesystem::path out_dir);
+  // Trains to cfg.steps; with `resume`, from out_dir/checkpoint.pt. Writes out_dir/metrics.jsonl,
+  // out_dir/checkpoint.pt (atomically) and out_dir/model.pt at the end.
+  void run(bool resume, bool progress = true);
+
+  // One optimizer step on the batch of `step`; returns the loss terms.
+  StepLog train_step(int64_t step);
+  std::map<std::string, double> validate();
+
+  model::TeachModel& model() { return model_; }
+  const TrainConfig& config() const { return cfg_; }
+  int64_t step() const { return step_; }
+
+  void save_checkpoint(const std::filesystem::path& path) const;
+  void load_checkpoint(const std::filesystem::path& path);
+
+ private:
+  model::PairBatch make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool, uint64_t crop_seed);
+  std::vector<size_t> batch_indices(int64_t step) const;
+
+  TrainConfig cfg_;
+  std::vector<Sample> train_, val_;
+  std::shared_ptr<text::TextEncoder> text_;
+  std::filesystem::path out_;
+  features::Normalizer norm_;
+  model::TeachModel model_{nullptr};
+  std::unique_ptr<torch::optim::AdamW> opt_;
+  int64_t step_ = 0;
+};
+
+// Weights + config only, for shipping and generation (same atomic write).
+void save_model(const std::filesystem::path& path, model::TeachModel& m, const nlohmann::json& meta);
+model::TeachModel load_model(const std::filesystem::path& path, nlohmann::json* meta = nullptr);
+
+}  // namespace teach::train

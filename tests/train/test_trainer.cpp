@@ -1,0 +1,199 @@
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <fstream>
+#include <functional>
+
+#include "teach/core/error.h"
+#include "teach/features/rfeats.h"
+#include "teach/geometry/rotation.h"
+#include "teach/prepare/prepare.h"
+#include "teach/train/trainer.h"
+#include "test_util.h"
+
+using namespace teach;
+
+namespace {
+
+// A small deterministic text encoder for fast trainer tests: one token per word, each a
+// pseudo-random vector seeded by the word's hash (the real encoder is tested in tests/text).
+class WordHashEncoder final : public text::TextEncoder {
+ public:
+  std::string name() const override { return "word-hash"; }
+  int64_t dim() const override { return 8; }
+  int64_t sentence_dim() const override { return 8; }
+  text::TextEncoding encode(const std::vector<std::string>& texts) override {
+    std::vector<std::vector<std::string>> words;
+    int64_t L = 1;
+    for (const auto& t : texts) {
+      std::vector<std::string> w;
+      std::stringstream ss(t);
+      for (std::string x; ss >> x;) w.push_back(x);
+      L = std::max<int64_t>(L, int64_t(w.size()));
+      words.push_back(w);
+    }
+    const int64_t B = int64_t(texts.size());
+    auto f = torch::zeros({B, L, 8});
+    auto m = torch::zeros({B, L}, torch::kBool);
+    for (int64_t b = 0; b < B; ++b)
+      for (size_t i = 0; i < words[b].size(); ++i) {
+        auto gen = at::make_generator<at::CPUGeneratorImpl>(std::hash<std::string>{}(words[b][i]));
+        f[b][int64_t(i)] = torch::randn({8}, gen);
+        m[b][int64_t(i)] = true;
+      }
+    return {f, m, f.sum(1)};
+  }
+};
+
+// Two clips of random smooth motion with pairs and segments, statistics computed.
+data::Dataset synthetic_dataset() {
+  data::Dataset ds;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(5);
+  const std::vector<std::pair<std::string, bool>> clips = {{"walk forward", false}, {"sit down", false}, {"wave", true}};
+  for (size_t c = 0; c < clips.size(); ++c) {
+    const int64_t T = 120;
+    auto aa = (torch::randn({T / 10 + 1, 22, 3}, gen, torch::kFloat64) * 0.3);
+    aa = torch::nn::functional::interpolate(aa.permute({1, 2, 0}), torch::nn::functional::InterpolateFuncOptions()
+                                                                        .size(std::vector<int64_t>{T})
+                                                                        .mode(torch::kLinear)
+                                                                        .align_corners(true))
+             .permute({2, 0, 1});
+    auto rots = geometry::axis_angle_to_matrix(aa.contiguous());
+    auto trans = torch::zeros({T, 3}, torch::kFloat64);
+    trans.select(1, 0).copy_(torch::arange(T, torch::kFloat64) * 0.01);
+    trans.select(1, 2).fill_(0.9);
+    const int32_t ci = int32_t(ds.clips.size());
+    ds.clips.push_back({"clip" + std::to_string(c), clips[c].first, "synthetic", ds.total_frames(), T, clips[c].second});
+    auto r6 = geometry::matrix_to_rot6d(rots).to(torch::kFloat32).contiguous();
+    auto tr = trans.to(torch::kFloat32).contiguous();
+    ds.rot6d.insert(ds.rot6d.end(), r6.data_ptr<float>(), r6.data_ptr<float>() + r6.numel());
+    ds.trans.insert(ds.trans.end(), tr.data_ptr<float>(), tr.data_ptr<float>() + tr.numel());
+    ds.segments.push_back({ci, 0, T, clips[c].first});
+    for (int64_t a = 0; a + 60 <= T; a += 20)
+      ds.pairs.push_back({ci, a, a + 30, a + 30, a + 60, clips[c].first, "turn around", false});
+  }
+  prepare::compute_statistics(ds);
+  return ds;
+}
+
+train::TrainConfig tiny(const std::string& method) {
+  nlohmann::json j = {{"method", method},
+                      {"model", {{"latent_dim", 16}, {"ff_size", 32}, {"num_layers", 1}, {"num_heads", 2}, {"dropout", 0.1},
+                                 {"hist_frames", 5}, {"text_dim", 8}}},
+                      {"batch_size", 3}, {"lr", 1e-3}, {"steps", 12}, {"log_every", 1}, {"val_every", 4},
+                      {"checkpoint_every", 6}, {"val_batches", 1}, {"seed", 7}};
+  return train::TrainConfig::from_json(j);
+}
+
+}  // namespace
+
+TEST(TrainConfig, ParsesAndRejects) {
+  nlohmann::json j = {{"method", "teach"}, {"model", {{"latent_dim", 64}}}};
+  train::TrainConfig::apply_set(j, "model.num_layers=3");
+  train::TrainConfig::apply_set(j, "lr=0.001");
+  train::TrainConfig::apply_set(j, "method=joint");
+  auto c = train::TrainConfig::from_json(j);
+  EXPECT_EQ(c.model.num_layers, 3);
+  EXPECT_EQ(c.model.latent_dim, 64);
+  EXPECT_EQ(c.model.kind, "temos");
+  EXPECT_DOUBLE_EQ(c.lr, 0.001);
+  EXPECT_THROW(train::TrainConfig::from_json({{"metod", "teach"}}), Error);
+  EXPECT_THROW(train::TrainConfig::from_json({{"method", "dance"}}), Error);
+  EXPECT_THROW(train::TrainConfig::from_json({{"model", {{"latent_dim", 30}, {"num_heads", 4}}}}), Error);
+  EXPECT_THROW(train::TrainConfig::from_json({{"model", {{"layers", 2}}}}), Error);
+  EXPECT_THROW(train::TrainConfig::from_json({{"batch_size", "eight"}}), Error);
+  EXPECT_THROW(train::TrainConfig::apply_set(j, "no_equals_sign"), Error);
+  // The shipped configs parse.
+  for (const char* f : {"teach_small", "teach_paper", "independent_small", "joint_small", "independent_paper", "joint_paper"})
+    EXPECT_NO_THROW(train::load_train_config(test::source_path(std::string("configs/") + f + ".json"))) << f;
+}
+
+TEST(Trainer, DeterministicAndResumesExactly) {
+  for (const std::string method : {"teach", "independent", "joint"}) {
+    const auto ds = synthetic_dataset();
+    auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<WordHashEncoder>());
+    test::TempDir dir;
+    const auto cfg = tiny(method);
+    // Uninterrupted.
+    std::vector<double> full;
+    {
+      train::Trainer t(cfg, ds, text, dir / "a");
+      torch::manual_seed(cfg.seed);
+      for (int64_t s = 0; s < 12; ++s) full.push_back(t.train_step(s).losses["total"]);
+    }
+    // Six steps, a checkpoint, a fresh trainer that resumes.
+    std::vector<double> resumed;
+    {
+      train::Trainer t(cfg, ds, text, dir / "b");
+      torch::manual_seed(cfg.seed);
+      for (int64_t s = 0; s < 6; ++s) resumed.push_back(t.train_step(s).losses["total"]);
+      // Checkpoint records the step count the trainer would have after these steps.
+      std::filesystem::create_directories(dir / "b");
+      t.save_checkpoint(dir / "b" / "checkpoint.pt");
+    }
+    {
+      train::Trainer t(cfg, ds, text, dir / "b");
+      torch::manual_seed(999);  // must not matter: the checkpoint restores the generator
+      t.load_checkpoint(dir / "b" / "checkpoint.pt");
+      for (int64_t s = 6; s < 12; ++s) resumed.push_back(t.train_step(s).losses["total"]);
+    }
+    ASSERT_EQ(full.size(), resumed.size());
+    for (size_t i = 0; i < full.size(); ++i) EXPECT_EQ(full[i], resumed[i]) << method << " step " << i;
+    // Training moved the loss.
+    EXPECT_NE(full.front(), full.back()) << method;
+  }
+}
+
+TEST(Trainer, RunWritesLogCheckpointAndModelAndResumes) {
+  const auto ds = synthetic_dataset();
+  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<WordHashEncoder>());
+  test::TempDir dir;
+  auto cfg = tiny("teach");
+  { train::Trainer(cfg, ds, text, dir / "full").run(false, false); }
+  // A run stopped at step 6 (checkpoint_every = 6), then resumed to 12.
+  auto half = cfg;
+  half.steps = 6;
+  { train::Trainer(half, ds, text, dir / "cut").run(false, false); }
+  { train::Trainer(cfg, ds, text, dir / "cut").run(true, false); }
+  auto lines = [](const std::filesystem::path& p) {
+    std::vector<nlohmann::json> v;
+    std::ifstream in(p);
+    for (std::string l; std::getline(in, l);) v.push_back(nlohmann::json::parse(l));
+    return v;
+  };
+  auto a = lines(dir / "full" / "metrics.jsonl"), b = lines(dir / "cut" / "metrics.jsonl");
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    a[i].erase("seconds"), b[i].erase("seconds");
+    EXPECT_EQ(a[i], b[i]) << i;
+  }
+  nlohmann::json meta;
+  auto m = train::load_model(dir / "full" / "model.pt", &meta);
+  EXPECT_EQ(meta["step"], 12);
+  EXPECT_EQ(m->cfg.latent_dim, 16);
+}
+
+TEST(Trainer, RefusesBadCheckpoints) {
+  const auto ds = synthetic_dataset();
+  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<WordHashEncoder>());
+  test::TempDir dir;
+  auto cfg = tiny("teach");
+  train::Trainer t(cfg, ds, text, dir.path());
+  t.save_checkpoint(dir / "ok.pt");
+  const std::string bytes = test::read_text(dir / "ok.pt");
+  test::write_text(dir / "trunc.pt", bytes.substr(0, bytes.size() / 3));
+  EXPECT_THROW(t.load_checkpoint(dir / "trunc.pt"), Error);
+  test::write_text(dir / "junk.pt", "not a checkpoint at all");
+  EXPECT_THROW(t.load_checkpoint(dir / "junk.pt"), Error);
+  auto other = cfg;
+  other.model.latent_dim = 32;
+  train::Trainer t2(other, ds, text, dir.path());
+  try {
+    t2.load_checkpoint(dir / "ok.pt");
+    ADD_FAILURE() << "a checkpoint of another config was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("config differs"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(train::load_model(dir / "ok.pt"), Error);  // a checkpoint is not a model file
+  EXPECT_THROW(t.run(true, false), Error);                 // --resume without a checkpoint in the folder
+}
