@@ -40,4 +40,9 @@ if(TEACH_TORCH)
   set_tests_properties(cli.babel_pairs_missing_file PROPERTIES WILL_FAIL TRUE)
   add_test(NAME cli.babel_pairs_missing_amass_dir COMMAND teach_cli babel-pairs "${TEACH_SHARED_DIR}/data/babel/babel-teach_val.json" --amass "${CMAKE_CURRENT_BINARY_DIR}/no-such-amass")
   set_tests_properties(cli.babel_pairs_missing_amass_dir PROPERTIES WILL_FAIL TRUE)
+  # Training killed with SIGKILL and resumed reproduces the uninterrupted curve.
+  add_test(NAME cli.train_kill_resume
+           COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/train_kill_resume.sh $<TARGET_FILE:teach_cli>
+                   ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/configs/teach_small.json)
+  set_tests_properties(cli.train_kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "resumed curve equals")
 endif()

@@ -237,14 +237,14 @@ TextEncoding CachedTextEncoder::encode(const std::vector<std::string>& texts) {
   std::vector<std::string> todo;
   for (const auto& t : texts)
     if (!cache_.count(t) && std::find(todo.begin(), todo.end(), t) == todo.end()) todo.push_back(t);
-  if (!todo.empty()) {
-    TextEncoding enc = inner_->encode(todo);
-    for (size_t i = 0; i < todo.size(); ++i) {
-      const int64_t n = enc.mask[static_cast<int64_t>(i)].sum().item<int64_t>();
-      cache_[todo[i]] = {enc.features[static_cast<int64_t>(i)].slice(0, 0, n).clone(),
-                         enc.sentence[static_cast<int64_t>(i)].clone()};
-    }
-    misses_ += todo.size();
+  // Each new text is encoded alone: batched, its padding and the GEMM shapes would depend on
+  // the other texts of the batch and change the last bits, so a resumed training run (with a
+  // cold cache) would not reproduce the uninterrupted one.
+  for (const auto& t : todo) {
+    TextEncoding enc = inner_->encode({t});
+    const int64_t n = enc.mask[0].sum().item<int64_t>();
+    cache_[t] = {enc.features[0].slice(0, 0, n).clone(), enc.sentence[0].clone()};
+    ++misses_;
   }
   const int64_t B = static_cast<int64_t>(texts.size());
   int64_t L = 1;
