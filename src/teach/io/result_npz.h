@@ -1,0 +1,18 @@
+// The .npz files of a generated motion (SPEC §8):
+// - the result: rots (T,22,3,3), transl (T,3), joints (T,22,3), texts, lengths, fps
+//   (the SMPL-style format external benchmarks accept);
+// - an AMASS-style clip: poses (T,66) axis-angle, trans, mocap_framerate, betas, gender.
+// Both are written atomically; load_result_npz reads the first back for `teach render`.
+#pragma once
+
+#include <filesystem>
+
+#include "teach/io/motion_result.h"
+
+namespace teach::io {
+
+void save_result_npz(const std::filesystem::path& path, const MotionResult& m);
+MotionResult load_result_npz(const std::filesystem::path& path);
+void save_amass_npz(const std::filesystem::path& path, const MotionResult& m);
+
+}  // namespace teach::io
