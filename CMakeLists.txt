@@ -36,7 +36,7 @@ if(TEACH_TORCH)
   file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
     src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp
     src/teach/text/*.cpp src/teach/runtime/*.cpp src/teach/prepare/*.cpp
-    src/teach/model/*.cpp src/teach/train/*.cpp)
+    src/teach/model/*.cpp src/teach/train/*.cpp src/teach/generate/*.cpp)
   add_library(teach STATIC ${TEACH_TORCH_SOURCES})
   target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
   target_link_libraries(teach PRIVATE ICU::uc)
@@ -55,7 +55,7 @@ if(TEACH_TORCH)
   set_target_properties(teach_cli PROPERTIES OUTPUT_NAME teach)
   target_link_libraries(teach_cli PRIVATE teach CLI11::CLI11)
   target_include_directories(teach_cli PRIVATE src)
-  target_compile_definitions(teach_cli PRIVATE TEACH_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+  target_compile_definitions(teach_cli PRIVATE TEACH_DATA_DIR="${CMAKE_SOURCE_DIR}/data" TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
   teach_reuse_pch(teach_cli)
 endif()
 

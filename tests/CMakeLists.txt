@@ -20,7 +20,7 @@ gtest_discover_tests(teach_core_tests DISCOVERY_TIMEOUT 60)
 
 if(TEACH_TORCH)
   file(GLOB_RECURSE TORCH_TESTS CONFIGURE_DEPENDS geometry/*.cpp body/*.cpp features/*.cpp text/*.cpp
-    model/*.cpp train/*.cpp)
+    model/*.cpp train/*.cpp generate/*.cpp)
   add_executable(teach_tests ${TORCH_TESTS} test_util.cpp)
   target_link_libraries(teach_tests PRIVATE teach GTest::gtest_main)
   target_compile_definitions(teach_tests PRIVATE ${TEST_DEFS})

@@ -354,7 +354,14 @@ void Trainer::run(bool resume, bool progress) {
     }
   }
   if (bar) bar->finish();
-  save_model(out_ / "model.pt", model_, {{"train", cfg_.to_json()}, {"step", step_}});
+  // Generation needs the statistics the features were normalized with.
+  auto mean = norm_.mean().contiguous(), sd = norm_.std().contiguous();
+  save_model(out_ / "model.pt", model_,
+             {{"method", cfg_.method},
+              {"train", cfg_.to_json()},
+              {"step", step_},
+              {"feat_mean", std::vector<double>(mean.data_ptr<double>(), mean.data_ptr<double>() + mean.numel())},
+              {"feat_std", std::vector<double>(sd.data_ptr<double>(), sd.data_ptr<double>() + sd.numel())}});
 }
 
 void save_model(const std::filesystem::path& path, model::TeachModel& m, const nlohmann::json& meta) {
