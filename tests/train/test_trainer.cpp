@@ -10,40 +10,11 @@
 #include "teach/prepare/prepare.h"
 #include "teach/train/trainer.h"
 #include "test_util.h"
+#include "word_hash_encoder.h"
 
 using namespace teach;
 
 namespace {
-
-// A small deterministic text encoder for fast trainer tests: one token per word, each a
-// pseudo-random vector seeded by the word's hash (the real encoder is tested in tests/text).
-class WordHashEncoder final : public text::TextEncoder {
- public:
-  std::string name() const override { return "word-hash"; }
-  int64_t dim() const override { return 8; }
-  int64_t sentence_dim() const override { return 8; }
-  text::TextEncoding encode(const std::vector<std::string>& texts) override {
-    std::vector<std::vector<std::string>> words;
-    int64_t L = 1;
-    for (const auto& t : texts) {
-      std::vector<std::string> w;
-      std::stringstream ss(t);
-      for (std::string x; ss >> x;) w.push_back(x);
-      L = std::max<int64_t>(L, int64_t(w.size()));
-      words.push_back(w);
-    }
-    const int64_t B = int64_t(texts.size());
-    auto f = torch::zeros({B, L, 8});
-    auto m = torch::zeros({B, L}, torch::kBool);
-    for (int64_t b = 0; b < B; ++b)
-      for (size_t i = 0; i < words[b].size(); ++i) {
-        auto gen = at::make_generator<at::CPUGeneratorImpl>(std::hash<std::string>{}(words[b][i]));
-        f[b][int64_t(i)] = torch::randn({8}, gen);
-        m[b][int64_t(i)] = true;
-      }
-    return {f, m, f.sum(1)};
-  }
-};
 
 // Two clips of random smooth motion with pairs and segments, statistics computed.
 data::Dataset synthetic_dataset() {
@@ -111,7 +82,7 @@ TEST(TrainConfig, ParsesAndRejects) {
 TEST(Trainer, DeterministicAndResumesExactly) {
   for (const std::string method : {"teach", "independent", "joint"}) {
     const auto ds = synthetic_dataset();
-    auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<WordHashEncoder>());
+    auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<test::WordHashEncoder>());
     test::TempDir dir;
     const auto cfg = tiny(method);
     // Uninterrupted.
@@ -146,7 +117,7 @@ TEST(Trainer, DeterministicAndResumesExactly) {
 
 TEST(Trainer, RunWritesLogCheckpointAndModelAndResumes) {
   const auto ds = synthetic_dataset();
-  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<WordHashEncoder>());
+  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<test::WordHashEncoder>());
   test::TempDir dir;
   auto cfg = tiny("teach");
   { train::Trainer(cfg, ds, text, dir / "full").run(false, false); }
@@ -175,7 +146,7 @@ TEST(Trainer, RunWritesLogCheckpointAndModelAndResumes) {
 
 TEST(Trainer, RefusesBadCheckpoints) {
   const auto ds = synthetic_dataset();
-  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<WordHashEncoder>());
+  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<test::WordHashEncoder>());
   test::TempDir dir;
   auto cfg = tiny("teach");
   train::Trainer t(cfg, ds, text, dir.path());
