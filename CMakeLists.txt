@@ -16,16 +16,18 @@ find_package(nlohmann_json REQUIRED)
 # Debian's libzip CMake config wants the zipcmp tools installed; pkg-config does not.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # video frames (src/teach/render)
 find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf (a shared library: TinyGLTF::TinyGLTF)
 
 # ---- teach_core: everything that does not need torch (parsers, file formats, text, data).
 # Kept separate so that sanitizer and fuzz builds do not pay for torch.
 file(GLOB_RECURSE TEACH_CORE_SOURCES CONFIGURE_DEPENDS
-  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp)
+  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp src/teach/render/*.cpp)
 add_library(teach_core STATIC ${TEACH_CORE_SOURCES})
 target_include_directories(teach_core PUBLIC src)
 target_link_libraries(teach_core PUBLIC nlohmann_json::nlohmann_json PkgConfig::LIBZIP TinyGLTF::TinyGLTF)
+target_link_libraries(teach_core PUBLIC PkgConfig::CAIRO)
 target_compile_definitions(teach_core PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
 target_compile_options(teach_core PRIVATE -Wall -Wextra)
 set_target_properties(teach_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

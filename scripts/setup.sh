@@ -12,6 +12,7 @@ DEBIAN_PACKAGES=(
   libicu-dev                              # NFKC normalization for the text tokenizer
   libgtest-dev libgmock-dev libbenchmark-dev
   ffmpeg python3 python3-numpy python3-torch  # video export; Debian's python for test references
+  chromium                                # headless real-client test of the HTML viewer
   blender                                 # headless real-client test of the BVH and GLB exports
 )
 

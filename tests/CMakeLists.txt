@@ -45,4 +45,9 @@ if(TEACH_TORCH)
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/train_kill_resume.sh $<TARGET_FILE:teach_cli>
                    ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/configs/teach_small.json)
   set_tests_properties(cli.train_kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "resumed curve equals")
+  # teach render: a numpy-written result npz to MP4, GIF and HTML (ffprobe checks), bad inputs.
+  add_test(NAME cli.render COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/render_e2e.sh $<TARGET_FILE:teach_cli> ${TEACH_SYSTEM_PYTHON})
+  set_tests_properties(cli.render PROPERTIES PASS_REGULAR_EXPRESSION "render e2e ok")
+  add_test(NAME cli.render_missing_file COMMAND teach_cli render "${CMAKE_CURRENT_BINARY_DIR}/no-such-result.npz")
+  set_tests_properties(cli.render_missing_file PROPERTIES WILL_FAIL TRUE)
 endif()

@@ -22,6 +22,7 @@ Command register_babel_pairs(CLI::App& app);
 Command register_prepare(CLI::App& app);
 Command register_train(CLI::App& app);
 Command register_generate(CLI::App& app);
+Command register_render(CLI::App& app);
 Command register_text_similarity(CLI::App& app);
 
 }  // namespace teach::cli

@@ -1,0 +1,39 @@
+// The HTML viewer of a motion: ONE self-contained file that works offline from file://.
+//
+// three.js (npm `three`, pinned in third_party/npm and installed by scripts/setup_npm.sh) is
+// read from the npm cache when the viewer is written and inlined into the page, because a
+// file:// page cannot load scripts by URL. The page shows a stick figure (bones as cylinders,
+// joints as spheres) on a ground grid, Y up (teach's Z-up joints are converted with
+// body::kZupToYup), an orbit camera (drag to rotate, wheel to zoom), play/pause, a scrub slider
+// and the prompts on a timeline with the current one highlighted. The motion is embedded as
+// JSON in <script type="application/json" id="teach-motion">:
+//   {"format":"teach-motion","version":1,"fps","frames","up":"y","units":"m","joint_names",
+//    "parents","texts","lengths","joints":[[66 numbers: x,y,z per joint] per frame]}
+// `viewer.html#frame=N` (or `#t=SECONDS`) opens at that frame, `&paused` without playing.
+// After its first successful render the page logs `teach-viewer: ready <frames> frames`; any
+// failure is logged as `teach-viewer: error <message>` and shown on the page.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "teach/io/motion_result.h"
+
+namespace teach::io {
+
+// The npm cache folder (the one holding node_modules/): $TEACH_NPM_DIR if set, else
+// ${TEACH_CACHE:-$HOME/.cache/teach}/npm.
+std::filesystem::path default_npm_dir();
+
+// The three.js ES module build inlined into viewers (node_modules/three/build/
+// three.module.min.js, else three.module.js); throws teach::Error naming the setup command
+// when it is missing.
+std::filesystem::path three_module_path(const std::filesystem::path& npm_dir = default_npm_dir());
+
+// The whole page as a string (what write_html_viewer writes). Validates `m` first.
+std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_dir = default_npm_dir());
+
+// Writes html_viewer(m) to `path` atomically (temp file + rename).
+void write_html_viewer(const std::filesystem::path& path, const MotionResult& m);
+
+}  // namespace teach::io

@@ -1,0 +1,37 @@
+// MP4 / GIF rendering of a motion: each frame is drawn with cairo (a stick figure seen from a
+// three-quarter front view that follows the root, a ground grid with the root's path and a soft
+// shadow, the current prompt as a caption, a timeline of the prompts with a progress bar) and
+// piped as raw BGRA frames to Debian's ffmpeg, which writes a temp file next to the output that
+// is then renamed over it (no partial files). MP4: H.264 (libx264), yuv420p. GIF: a palette made
+// from sample frames in a first pass, then applied to every frame.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "teach/io/motion_result.h"
+
+namespace teach::render {
+
+struct RenderOptions {
+  int width = 640;   // pixels, even, 64..7680
+  int height = 480;  // pixels, even, 64..4320
+  std::string ffmpeg = "ffmpeg";  // program name (looked up on PATH) or path
+};
+
+// Writes `out` (.mp4 or .gif, by its extension) with one video frame per motion frame at the
+// motion's fps. Throws teach::Error (one line) on a bad option or motion, when ffmpeg is
+// missing, or when it fails; `out` is then left as it was.
+void render_video(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts = {});
+
+// One frame as the video shows it, as an opaque image: BGRA bytes (cairo's ARGB32 on a
+// little-endian machine), `opts.height` rows of `opts.width * 4` bytes.
+std::vector<uint8_t> render_frame(const io::MotionResult& m, int64_t frame, const RenderOptions& opts = {});
+
+// Frame `frame` as a PNG file (for previews), written atomically.
+void write_frame_png(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
+                     const RenderOptions& opts = {});
+
+}  // namespace teach::render
