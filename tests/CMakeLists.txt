@@ -50,4 +50,7 @@ if(TEACH_TORCH)
   set_tests_properties(cli.render PROPERTIES PASS_REGULAR_EXPRESSION "render e2e ok")
   add_test(NAME cli.render_missing_file COMMAND teach_cli render "${CMAKE_CURRENT_BINARY_DIR}/no-such-result.npz")
   set_tests_properties(cli.render_missing_file PROPERTIES WILL_FAIL TRUE)
+  # teach generate with the shipped model: outputs, numpy reads them, bad inputs fail cleanly.
+  add_test(NAME cli.generate_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/generate_e2e.sh $<TARGET_FILE:teach_cli>)
+  set_tests_properties(cli.generate_e2e PROPERTIES PASS_REGULAR_EXPRESSION "generate end to end: ok")
 endif()

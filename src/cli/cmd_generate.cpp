@@ -6,6 +6,8 @@
 #include <set>
 #include <sstream>
 
+#include <fstream>
+
 #include "cli/commands.h"
 #include "cli/exports.h"
 #include "teach/core/error.h"
@@ -14,14 +16,33 @@
 
 namespace teach::cli {
 
+namespace {
+
+// The shipped model's vocabulary (models/teach/vocabulary.tsv: text, clips, seconds, pairs),
+// the texts with training pairs, for --help.
+std::string vocabulary_help() {
+  std::ifstream in(TEACH_MODELS_DIR "/teach/vocabulary.tsv");
+  std::string line, out;
+  int n = 0;
+  std::getline(in, line);  // header
+  while (std::getline(in, line) && n < 25) {
+    const auto tab = line.find('\t'), last = line.rfind('\t');
+    if (tab == std::string::npos || line.substr(last + 1) == "0") continue;
+    out += (n++ ? "; " : "") + line.substr(0, tab);
+  }
+  return out.empty() ? "" : "\nThe shipped model knows these texts (most data first): " + out +
+                                ". Full list: models/teach/vocabulary.tsv";
+}
+
+}  // namespace
+
 Command register_generate(CLI::App& app) {
   auto* sub = app.add_subcommand(
       "generate",
-      "Generate a motion from instructions: teach generate \"walk forward\" 3 \"turn around\" 2 ...\n"
-      "The shipped model knows the vocabulary of its training corpus: see models/README.md");
+      "Generate a motion from instructions: teach generate \"walk\" 3 \"punch/strike\" 2 \"walk\" 3" + vocabulary_help());
   struct Opts {
-    std::vector<std::string> actions;
-    std::string input, model = TEACH_MODELS_DIR "/teach/model.pt", out_dir = "out", name = "teach", formats = "npz,bvh,glb,html,mp4",
+    std::vector<std::string> actions, formats = {"npz", "bvh", "glb", "html", "mp4"};
+    std::string input, model = TEACH_MODELS_DIR "/teach/model.pt", out_dir = "out", name = "teach", 
                 text_model, align = "full";
     int64_t slerp = 8, samples = 1;
     uint64_t seed = 0;
@@ -34,7 +55,7 @@ Command register_generate(CLI::App& app) {
   sub->add_option("--model,-m", o->model, "Model file from teach train")->capture_default_str();
   sub->add_option("--out-dir,-o", o->out_dir, "Folder for the outputs")->capture_default_str();
   sub->add_option("--name", o->name, "Base name of the output files")->capture_default_str();
-  sub->add_option("--formats,-f", o->formats, "Comma-separated: npz,amass,bvh,glb,html,mp4,gif")->capture_default_str();
+  sub->add_option("--formats,-f", o->formats, "Comma-separated: npz,amass,bvh,glb,html,mp4,gif")->delimiter(',')->capture_default_str();
   sub->add_option("--seed", o->seed, "Seed of the first sample (sample k uses seed + k)")->capture_default_str();
   sub->add_option("--samples", o->samples, "Number of samples")->check(CLI::Range(1, 100))->capture_default_str();
   sub->add_flag("--mean", o->mean, "Decode the mean latent instead of a sample");
@@ -46,7 +67,9 @@ Command register_generate(CLI::App& app) {
   return {sub, [o] {
             if (!o->input.empty() && !o->actions.empty()) throw Error("generate: give actions as arguments or with --input, not both");
             auto actions = o->input.empty() ? generate::actions_from_args(o->actions) : generate::actions_from_file(o->input);
-            const auto formats = parse_formats(o->formats);
+            std::string joined;
+            for (const auto& f : o->formats) joined += f + ",";
+            const auto formats = parse_formats(joined);
             generate::GenerateOptions opt;
             opt.slerp_window = o->slerp;
             opt.mean = o->mean;
