@@ -18,7 +18,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help prints and exits 0; a usage error is one line like every other error.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "teach: error: " << e.what() << " (see teach --help)\n";
+    return 2;
   }
   try {
     teach::configure_threads();

@@ -49,4 +49,18 @@ printf '{"text": ["walk"], "lengths": [1.5]}' > "$work/bad.json"
 fail --input "$work/bad.json"
 fail "walk" 2 --formats npz,fbx
 fail "walk" 2 --slerp -3
+fail "walk" 9999
+fail "walk" -2
+fail "walk" 2 "sit down" 150
+fail --input "$work/missing.csv"
+: > "$work/empty.txt"
+fail --input "$work/empty.txt"
+printf 'walk forward\n' > "$work/noseconds.csv"
+fail --input "$work/noseconds.csv"
+printf 'walk forward 2\n' > "$work/nohash.txt"
+fail --input "$work/nohash.txt"
+fail "walk" 2 --samples 0
+fail "walk" 2 --align sideways
+fail "walk" 2 --bvh-scale 0
+fail "walk" 2 --input "$work/bad.json"
 echo "generate end to end: ok"
