@@ -1,15 +1,13 @@
 // teach retarget: one BVH clip onto the SMPL body, with its quality report; optionally saved
 // as an AMASS-style npz (poses axis-angle, trans, mocap_framerate, betas, gender).
-#include <torch/torch.h>
-
 #include <cstdio>
 #include <iostream>
 
 #include "cli/commands.h"
 #include "teach/body/retarget.h"
 #include "teach/data/bvh.h"
-#include "teach/data/npy.h"
-#include "teach/geometry/rotation.h"
+#include "teach/generate/generator.h"
+#include "teach/io/result_npz.h"
 
 namespace teach::cli {
 
@@ -43,19 +41,7 @@ Command register_retarget(CLI::App& app) {
                 std::printf("  %-32s %-11s mean %6.2f  max %6.2f deg\n", b.bone.c_str(),
                             b.articulated ? "articulated" : "torso", b.mean_deg, b.max_deg);
             if (!o->out.empty()) {
-              const int64_t T = r.rots.size(0);
-              auto poses = geometry::matrix_to_axis_angle(r.rots).reshape({T, 66}).contiguous();
-              auto trans = r.trans.contiguous();
-              data::NpyMap npz;
-              npz["poses"] = data::NpyArray::from_f8({T, 66}, {poses.data_ptr<double>(), size_t(T * 66)});
-              npz["trans"] = data::NpyArray::from_f8({T, 3}, {trans.data_ptr<double>(), size_t(T * 3)});
-              const double fps = r.fps;
-              npz["mocap_framerate"] = data::NpyArray::from_f8({}, {&fps, 1});
-              const std::vector<double> betas(16, 0.0);
-              npz["betas"] = data::NpyArray::from_f8({16}, betas);
-              const std::vector<std::string> gender = {"neutral"};
-              npz["gender"] = data::NpyArray::from_unicode({}, gender);
-              data::write_npz(o->out, npz, true);
+              io::save_amass_npz(o->out, generate::to_motion_result(r.rots, r.trans, {}, r.fps));
               std::printf("wrote %s\n", o->out.c_str());
             }
             return 0;
