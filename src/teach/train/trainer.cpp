@@ -36,6 +36,23 @@ uint64_t mix(uint64_t a, uint64_t b) {
   return h ^ (h >> 31);
 }
 
+// Opens a checkpoint or model archive and checks its format tag and version; `what` names
+// the kind of file in the one-line errors.
+torch::serialize::InputArchive open_archive(const std::filesystem::path& path, const char* format, const std::string& what) {
+  torch::serialize::InputArchive ar;
+  try {
+    ar.load_from(path.string());
+  } catch (const c10::Error&) {
+    throw Error(what + " " + path.string() + ": not readable (corrupted, truncated or not a teach " + what + ")");
+  }
+  c10::IValue v;
+  if (!ar.try_read("format", v) || !v.isString() || v.toStringRef() != format)
+    throw Error(what + " " + path.string() + ": not a teach " + what + " file");
+  if (!ar.try_read("version", v) || !v.isInt() || v.toInt() != kCheckpointVersion)
+    throw Error(what + " " + path.string() + ": unsupported version");
+  return ar;
+}
+
 at::Tensor pad_stack(const std::vector<at::Tensor>& xs) {
   int64_t T = 0;
   for (const auto& x : xs) T = std::max(T, x.size(0));
@@ -270,17 +287,8 @@ void Trainer::save_checkpoint(const std::filesystem::path& path) const {
 }
 
 void Trainer::load_checkpoint(const std::filesystem::path& path) {
-  torch::serialize::InputArchive ar;
-  try {
-    ar.load_from(path.string());
-  } catch (const c10::Error&) {
-    throw Error("checkpoint " + path.string() + ": not readable (corrupted, truncated or not a teach checkpoint)");
-  }
+  auto ar = open_archive(path, kCheckpointFormat, "checkpoint");
   c10::IValue v;
-  if (!ar.try_read("format", v) || !v.isString() || v.toStringRef() != kCheckpointFormat)
-    throw Error("checkpoint " + path.string() + ": not a teach checkpoint");
-  if (!ar.try_read("version", v) || !v.isInt() || v.toInt() != kCheckpointVersion)
-    throw Error("checkpoint " + path.string() + ": unsupported version");
   if (!ar.try_read("config", v) || !v.isString()) throw Error("checkpoint " + path.string() + ": no config");
   const auto saved = TrainConfig::from_json(nlohmann::json::parse(v.toStringRef()));
   auto cmp_now = cfg_.to_json(), cmp_saved = saved.to_json();
@@ -376,15 +384,8 @@ void save_model(const std::filesystem::path& path, model::TeachModel& m, const n
 }
 
 model::TeachModel load_model(const std::filesystem::path& path, nlohmann::json* meta) {
-  torch::serialize::InputArchive ar;
-  try {
-    ar.load_from(path.string());
-  } catch (const c10::Error&) {
-    throw Error("model " + path.string() + ": not readable (corrupted, truncated or not a teach model)");
-  }
+  auto ar = open_archive(path, kModelFormat, "model");
   c10::IValue v;
-  if (!ar.try_read("format", v) || !v.isString() || v.toStringRef() != kModelFormat)
-    throw Error("model " + path.string() + ": not a teach model file");
   if (!ar.try_read("model_config", v) || !v.isString()) throw Error("model " + path.string() + ": no model config");
   auto m = model::TeachModel(model::ModelConfig::from_json(nlohmann::json::parse(v.toStringRef())));
   if (meta && ar.try_read("meta", v) && v.isString()) *meta = nlohmann::json::parse(v.toStringRef());
