@@ -2,10 +2,16 @@
 // Z-up world, written here independently of the exporters, and Y-up conversion.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
 
 #include "teach/body/skeleton.h"
+#include "teach/core/error.h"
 #include "teach/core/mat3.h"
 #include "teach/io/motion_result.h"
 
@@ -49,6 +55,27 @@ inline void recompute_joints(io::MotionResult& m) {
 inline Vec3 yup_joint(const io::MotionResult& m, int64_t t, int j) {
   const auto p = m.joint(t, j);
   return {p[0], p[2], -p[1]};
+}
+
+// `write` must throw a one-line teach::Error that names `path`'s file and contains `needle`.
+inline void expect_write_error(const std::filesystem::path& path, const std::function<void()>& write,
+                               const std::string& needle) {
+  try {
+    write();
+    ADD_FAILURE() << "no error; expected " << needle;
+  } catch (const teach::Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(needle), std::string::npos) << msg;
+    EXPECT_NE(msg.find(path.filename().string()), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+}
+
+// Number of entries in a folder (a failed write must leave nothing behind).
+inline size_t entries(const std::filesystem::path& dir) {
+  size_t n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++n;
+  return n;
 }
 
 }  // namespace teach::test

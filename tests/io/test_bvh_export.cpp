@@ -188,22 +188,10 @@ TEST(SmplBvhExport, AnglesAreContinuousAcrossTheHalfTurn) {
 }
 
 void expect_write_error(const fs::path& path, const MotionResult& m, const std::string& needle, double scale = 1.0) {
-  try {
-    write_smpl_bvh(path, m, scale);
-    ADD_FAILURE() << "no error; expected " << needle;
-  } catch (const teach::Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(needle), std::string::npos) << msg;
-    EXPECT_NE(msg.find(path.filename().string()), std::string::npos) << msg;
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-  }
+  teach::test::expect_write_error(path, [&] { write_smpl_bvh(path, m, scale); }, needle);
 }
 
-size_t entries(const fs::path& dir) {
-  size_t n = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
-  return n;
-}
+using teach::test::entries;
 
 TEST(SmplBvhExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
   TempDir dir;

@@ -286,22 +286,10 @@ TEST(GltfExport, TextsAreStoredVerbatim) {
 }
 
 void expect_write_error(const fs::path& path, const MotionResult& m, const std::string& needle) {
-  try {
-    write_glb(path, m);
-    ADD_FAILURE() << "no error; expected " << needle;
-  } catch (const teach::Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(needle), std::string::npos) << msg;
-    EXPECT_NE(msg.find(path.filename().string()), std::string::npos) << msg;
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-  }
+  teach::test::expect_write_error(path, [&] { write_glb(path, m); }, needle);
 }
 
-size_t entries(const fs::path& dir) {
-  size_t n = 0;
-  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
-  return n;
-}
+using teach::test::entries;
 
 TEST(GltfExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
   TempDir dir;
