@@ -23,7 +23,9 @@ find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf (a shared library: TinyG
 # ---- teach_core: everything that does not need torch (parsers, file formats, text, data).
 # Kept separate so that sanitizer and fuzz builds do not pay for torch.
 file(GLOB_RECURSE TEACH_CORE_SOURCES CONFIGURE_DEPENDS
-  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp src/teach/render/*.cpp)
+  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp src/teach/render/*.cpp src/teach/eval/*.cpp)
+# The evaluation driver generates motions (torch); the metrics themselves are plain C++.
+list(FILTER TEACH_CORE_SOURCES EXCLUDE REGEX "src/teach/eval/evaluator\\.cpp$")
 add_library(teach_core STATIC ${TEACH_CORE_SOURCES})
 target_include_directories(teach_core PUBLIC src)
 target_link_libraries(teach_core PUBLIC nlohmann_json::nlohmann_json PkgConfig::LIBZIP TinyGLTF::TinyGLTF)
@@ -39,7 +41,8 @@ if(TEACH_TORCH)
   file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
     src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp
     src/teach/text/*.cpp src/teach/runtime/*.cpp src/teach/prepare/*.cpp
-    src/teach/model/*.cpp src/teach/train/*.cpp src/teach/generate/*.cpp)
+    src/teach/model/*.cpp src/teach/train/*.cpp src/teach/generate/*.cpp
+    src/teach/eval/evaluator.cpp)
   add_library(teach STATIC ${TEACH_TORCH_SOURCES})
   target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
   target_link_libraries(teach PRIVATE ICU::uc)
@@ -65,6 +68,12 @@ endif()
 if(TEACH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# libFuzzer targets (clang; scripts/fuzz.sh).
+option(TEACH_FUZZ "Build the libFuzzer targets in fuzz/ (clang, TEACH_TORCH=OFF)" OFF)
+if(TEACH_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 option(TEACH_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)

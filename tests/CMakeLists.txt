@@ -11,7 +11,7 @@ set(TEST_DEFS
   TEACH_SYSTEM_PYTHON="${TEACH_SYSTEM_PYTHON}")
 
 # Tests of teach_core: no torch, fast to build, sanitizer friendly.
-file(GLOB_RECURSE CORE_TESTS CONFIGURE_DEPENDS core/*.cpp data/*.cpp io/*.cpp)
+file(GLOB_RECURSE CORE_TESTS CONFIGURE_DEPENDS core/*.cpp data/*.cpp io/*.cpp eval/*.cpp)
 add_executable(teach_core_tests ${CORE_TESTS} test_util.cpp)
 target_link_libraries(teach_core_tests PRIVATE teach_core GTest::gtest_main)
 target_compile_definitions(teach_core_tests PRIVATE ${TEST_DEFS})

@@ -24,5 +24,6 @@ Command register_train(CLI::App& app);
 Command register_generate(CLI::App& app);
 Command register_render(CLI::App& app);
 Command register_text_similarity(CLI::App& app);
+Command register_eval(CLI::App& app);
 
 }  // namespace teach::cli

@@ -79,6 +79,7 @@ void align_and_slerp(at::Tensor& rots, at::Tensor& transl, const std::vector<int
 Generator::Generator(const std::filesystem::path& model_path, std::shared_ptr<text::TextEncoder> text) : text_(std::move(text)) {
   nlohmann::json meta;
   model_ = train::load_model(model_path, &meta);
+  model_->eval();
   const std::string m = meta.value("method", model_->cfg.is_teach() ? "teach" : "independent");
   method_ = m == "teach" ? Method::teach : m == "joint" ? Method::joint : Method::independent;
   if (method_ == Method::teach && !model_->cfg.is_teach()) throw Error("model " + model_path.string() + ": method teach needs a teach model");
@@ -92,12 +93,13 @@ Generator::Generator(const std::filesystem::path& model_path, std::shared_ptr<te
 }
 
 Generator::Generator(model::TeachModel model, Method method, features::Normalizer norm, std::shared_ptr<text::TextEncoder> text)
-    : model_(std::move(model)), method_(method), norm_(std::move(norm)), text_(std::move(text)) {}
+    : model_(std::move(model)), method_(method), norm_(std::move(norm)), text_(std::move(text)) {
+  model_->eval();  // once here: generate() may then run from several threads
+}
 
 std::vector<at::Tensor> Generator::decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt) {
   validate_actions(actions, opt, model_->cfg.is_teach() ? model_->cfg.hist_frames : 0);
   torch::NoGradGuard no_grad;
-  model_->eval();
   auto gen = at::make_generator<at::CPUGeneratorImpl>(opt.seed);
   const int64_t D = model_->cfg.latent_dim;
   auto latent = [&](const model::Distribution& q) {

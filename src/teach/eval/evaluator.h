@@ -1,0 +1,78 @@
+// `teach eval`: generates one motion per evaluation pair for each model and scores it against
+// the real pair with the paper's metrics (metrics.h), in the layouts of the paper's Table 1
+// (methods), Table 2 (Slerp and alignment) and Table 3 (number of past frames P).
+//
+// Pair k (in dataset order) is generated with seed k * samples + s for its sample s, so a run
+// is a pure function of the dataset, the models and the options. Runs per model:
+//   TEACH, Independent: the main setting (Slerp window W, alignment `align`), then without
+//   Slerp with and without alignment (Table 2); Joint: one pass (nothing to align or Slerp).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "teach/data/dataset.h"
+#include "teach/eval/metrics.h"
+#include "teach/generate/generator.h"
+#include "teach/text/text_encoder.h"
+
+namespace teach::eval {
+
+struct EvalModel {
+  std::string label;  // as given on the command line ("teach", "teach_p10", ...)
+  std::filesystem::path path;
+};
+
+struct EvalOptions {
+  std::string split = "val";     // val | train | all
+  int64_t samples = 1;           // samples per pair
+  int64_t slerp_window = 8;      // W of the main setting (0: no Slerp)
+  generate::Align align = generate::Align::full;
+  int64_t max_pairs = 0;         // 0: every pair of the split
+  int jobs = 0;                  // pairs generated at once; 0: one per hardware thread
+  bool progress = true;
+};
+
+// One (model, setting) evaluated over all pairs.
+struct RunResult {
+  std::string label, method;
+  int64_t hist_frames = 0;       // P (TEACH only)
+  int64_t slerp_window = 0;      // W used
+  std::string align;             // full | translation | none | n/a (joint)
+  bool main = false;             // the setting of Table 1
+  int64_t sequences = 0, frames = 0;
+  ApeAve ape_ave;
+  double transition = 0;         // mean transition distance (m)
+  double peak_jerk = 0, auj = 0; // metres / frame^3
+  int64_t jerk_windows = 0;
+};
+
+struct EvalReport {
+  std::string dataset, split;
+  int64_t pairs = 0, samples = 1;
+  double gt_transition = 0, gt_peak_jerk = 0;  // of the real pairs
+  std::vector<RunResult> runs;
+  double seconds = 0;
+
+  nlohmann::json to_json() const;
+  // Table 1, Table 2, Table 3 (when TEACH models with different P were given) and the jerk table.
+  std::string markdown() const;
+};
+
+// The pairs of a split with both actions at least `min_frames` long, in dataset order.
+std::vector<data::DatasetPair> eval_pairs(const data::Dataset& ds, const std::string& split, int64_t min_frames);
+
+// Joints (Y up, metres) of frames [begin, end) of a dataset clip.
+JointSeq clip_joints(const data::Dataset& ds, int32_t clip, int64_t begin, int64_t end);
+// Joints (Y up) of a generated motion.
+JointSeq result_joints(const io::MotionResult& m);
+
+EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, const std::vector<EvalModel>& models,
+                    std::shared_ptr<text::TextEncoder> text, const EvalOptions& opt);
+
+}  // namespace teach::eval
