@@ -1,4 +1,5 @@
 // teach eval: the paper's metrics and tables for trained models on a prepared dataset.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -19,7 +20,8 @@ Command register_eval(CLI::App& app) {
   struct Opts {
     std::string data, split = "val", align = "full", json, markdown, text_model;
     std::vector<std::string> models;
-    int64_t samples = 1, slerp = 8, max_pairs = 0;
+    int64_t samples = 1, slerp = 8, max_pairs = 0, faith_labels = 20, faith_samples = 5;
+    double faith_seconds = 2;
     int jobs = 0;
   };
   auto o = std::make_shared<Opts>();
@@ -34,6 +36,11 @@ Command register_eval(CLI::App& app) {
       ->check(CLI::IsMember({"full", "translation", "none"}))->capture_default_str();
   sub->add_option("--max-pairs", o->max_pairs, "Score only the first N pairs (0: all)")->check(CLI::NonNegativeNumber);
   sub->add_option("--jobs,-j", o->jobs, "Pairs generated at once (0: one per hardware thread)")->check(CLI::Range(0, 256));
+  sub->add_option("--faith-texts", o->faith_labels, "Text faithfulness over the N most frequent training texts (0: skip)")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
+  sub->add_option("--faith-samples", o->faith_samples, "Samples per text for text faithfulness")->check(CLI::Range(1, 100))->capture_default_str();
+  sub->add_option("--faith-seconds", o->faith_seconds, "Length of the faithfulness samples and reference windows")
+      ->check(CLI::Range(0.5, 20.0))->capture_default_str();
   sub->add_option("--json", o->json, "Write every number as JSON to this file");
   sub->add_option("--markdown", o->markdown, "Also write the tables to this markdown file");
   sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
@@ -55,6 +62,9 @@ Command register_eval(CLI::App& app) {
             opt.align = o->align == "full" ? generate::Align::full : o->align == "translation" ? generate::Align::translation : generate::Align::none;
             opt.max_pairs = o->max_pairs;
             opt.jobs = o->jobs;
+            opt.faith_labels = o->faith_labels;
+            opt.faith_samples = o->faith_samples;
+            opt.faith_frames = static_cast<int64_t>(std::lround(o->faith_seconds * ds.fps));
             const auto rep = eval::evaluate(ds, o->data, models, text::make_default_text_encoder(o->text_model), opt);
             const std::string md = rep.markdown();
             std::cout << md << std::flush;

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <set>
@@ -16,6 +17,7 @@
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
 #include "teach/core/progress.h"
+#include "teach/eval/faithfulness.h"
 #include "teach/prepare/prepare.h"
 
 namespace teach::eval {
@@ -73,6 +75,49 @@ std::string run_name(const RunResult& r) {
   return s;
 }
 
+// Runs fn(0 .. n-1) on `workers` threads (the caller's included); torch ops inside run on one
+// thread each then, since pairs are the better grain for small models. The first exception
+// stops the rest and is rethrown.
+void parallel_for(int64_t n, int workers, const std::function<void(int64_t)>& fn, const std::function<void()>& tick) {
+  std::atomic<int64_t> next{0};
+  std::exception_ptr failure;
+  std::mutex mu;
+  auto work = [&] {
+    if (workers > 1) at::set_num_threads(1);
+    for (int64_t i; (i = next++) < n;) {
+      try {
+        fn(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!failure) failure = std::current_exception();
+        next = n;
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      tick();
+    }
+  };
+  const int before = at::get_num_threads();
+  std::vector<std::thread> threads;
+  for (int w = 1; w < workers; ++w) threads.emplace_back(work);
+  work();
+  if (workers > 1) at::set_num_threads(before);
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+// The texts with the most training pairs (each pair counts for both of its texts).
+std::vector<std::string> most_frequent_texts(const data::Dataset& ds, int64_t n) {
+  std::map<std::string, int64_t> count;
+  for (const auto& p : ds.pairs)
+    if (!ds.clips.at(p.clip).val) ++count[p.text_a], ++count[p.text_b];
+  std::vector<std::pair<std::string, int64_t>> v(count.begin(), count.end());
+  std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::vector<std::string> out;
+  for (const auto& [t, c] : v)
+    if (static_cast<int64_t>(out.size()) < n && !t.empty()) out.push_back(t);
+  return out;
+}
+
 }  // namespace
 
 std::vector<data::DatasetPair> eval_pairs(const data::Dataset& ds, const std::string& split, int64_t min_frames) {
@@ -124,7 +169,10 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
     texts.insert(p.text_a), texts.insert(p.text_b);
     texts.insert(p.text_a + ", " + p.text_b);  // the Joint model's input
   }
+  const auto faith_texts = opt.faith_labels > 0 ? most_frequent_texts(ds, opt.faith_labels) : std::vector<std::string>{};
+  texts.insert(faith_texts.begin(), faith_texts.end());
   for (const auto& t : texts) text->encode({t});
+  const int64_t FS = opt.faith_samples, FT = static_cast<int64_t>(faith_texts.size());
 
   std::vector<JointSeq> gt(P);
   for (int64_t k = 0; k < P; ++k) gt[k] = clip_joints(ds, pairs[k].clip, pairs[k].a_begin, pairs[k].b_end);
@@ -139,8 +187,7 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
 
   const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int workers = static_cast<int>(std::min<int64_t>(opt.jobs > 0 ? opt.jobs : hw, P * S));
-  Progress progress("eval", static_cast<int64_t>(jobs.size()) * P * S);
-  std::mutex progress_mu;
+  Progress progress("eval", static_cast<int64_t>(jobs.size()) * P * S + static_cast<int64_t>(models.size()) * FT * FS);
   int64_t done = 0;
 
   EvalReport rep;
@@ -150,13 +197,9 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
   rep.samples = S;
   for (const auto& job : jobs) {
     std::vector<JointSeq> out(P * S);
-    std::atomic<int64_t> next{0};
-    std::exception_ptr failure;
-    std::mutex failure_mu;
-    auto work = [&] {
-      if (workers > 1) at::set_num_threads(1);  // parallel over pairs instead of inside ops
-      for (int64_t i; (i = next++) < P * S;) {
-        try {
+    parallel_for(
+        P * S, workers,
+        [&](int64_t i) {
           const auto& p = pairs[i / S];
           generate::GenerateOptions g;
           g.slerp_window = job.setting.window;
@@ -164,25 +207,8 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
           g.seed = static_cast<uint64_t>(i);  // pair k, sample s: k * S + s
           const std::vector<generate::Action> actions = {{p.text_a, p.t_begin - p.a_begin}, {p.text_b, p.b_end - p.t_begin}};
           out[i] = result_joints(gens[job.model]->generate(actions, g));
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(failure_mu);
-          if (!failure) failure = std::current_exception();
-          next = P * S;
-        }
-        std::lock_guard<std::mutex> lock(progress_mu);
-        progress.update(++done, models[job.model].label);
-      }
-    };
-    std::vector<std::thread> threads;
-    for (int w = 1; w < workers; ++w) threads.emplace_back(work);
-    {
-      // The calling thread works too, with its own thread count restored afterwards.
-      const int before = at::get_num_threads();
-      work();
-      if (workers > 1) at::set_num_threads(before);
-    }
-    for (auto& t : threads) t.join();
-    if (failure) std::rethrow_exception(failure);
+        },
+        [&] { progress.update(++done, models[job.model].label); });
 
     RunResult r;
     r.label = models[job.model].label;
@@ -193,11 +219,13 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
     r.main = job.setting.main;
     ApeAveAccumulator acc;
     JerkAccumulator jerk;
+    PlausibilityAccumulator plaus;
     double trans = 0;
     for (int64_t i = 0; i < P * S; ++i) {
       const auto& p = pairs[i / S];
       const int64_t len0 = p.t_begin - p.a_begin;
       acc.add(out[i], gt[i / S]);
+      plaus.add(out[i]);
       trans += transition_distance(out[i], len0);
       const int64_t T = std::min(out[i].frames, gt[i / S].frames);
       JointSeq g, t;
@@ -210,6 +238,7 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
     r.frames = acc.frames();
     r.ape_ave = acc.result();
     r.transition = trans / static_cast<double>(P * S);
+    r.plausibility = plaus.result();
     r.jerk_windows = jerk.windows();
     if (jerk.windows() > 0) {
       r.peak_jerk = jerk.peak_jerk();
@@ -218,12 +247,96 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
     }
     rep.runs.push_back(r);
   }
+
+  // Text faithfulness: real reference windows from the segments with those texts, every clip
+  // and held-out clips only; then each model's single-action samples are classified.
+  if (FT > 0) {
+    const std::set<std::string> wanted(faith_texts.begin(), faith_texts.end());
+    NearestNeighbour all, heldout, train_only;
+    std::vector<std::pair<std::vector<double>, std::string>> heldout_windows;
+    for (const auto& seg : ds.segments) {
+      if (!wanted.count(seg.text)) continue;
+      const bool val = ds.clips.at(seg.clip).val;
+      for (auto [b, e] : windows_in(seg.begin, seg.end, opt.faith_frames, opt.faith_frames / 2, opt.faith_frames / 2)) {
+        auto f = pose_features(clip_joints(ds, seg.clip, b, e), ds.fps);
+        all.add(f, seg.text);
+        if (val) {
+          heldout.add(f, seg.text);
+          heldout_windows.emplace_back(f, seg.text);
+        } else {
+          train_only.add(std::move(f), seg.text);
+        }
+      }
+    }
+    all.fit();
+    const auto heldout_texts = heldout.labels();
+    if (heldout.size() > 0) heldout.fit();
+    for (const auto& t : faith_texts)
+      if (heldout_texts.count(t)) rep.faith_heldout_texts.push_back(t);
+    // The classifier's ceiling on real motion: held-out windows against the training clips' windows.
+    if (train_only.size() > 0) {
+      train_only.fit();
+      for (const auto& [f, t] : heldout_windows) {
+        ++rep.real_heldout_windows;
+        rep.real_heldout_correct += train_only.classify(f) == t;
+      }
+    }
+    rep.faith_texts = faith_texts;
+    rep.faith_samples = FS;
+    rep.faith_frames = opt.faith_frames;
+    for (size_t m = 0; m < models.size(); ++m) {
+      std::vector<std::vector<double>> feats(FT * FS);
+      parallel_for(
+          FT * FS, workers,
+          [&](int64_t i) {
+            generate::GenerateOptions g;
+            g.seed = 1000000 + static_cast<uint64_t>(i);  // text k, sample s: k * FS + s
+            const auto motion = gens[m]->generate({{faith_texts[i / FS], opt.faith_frames}}, g);
+            feats[i] = pose_features(result_joints(motion), motion.fps);
+          },
+          [&] { progress.update(++done, models[m].label + " faithfulness"); });
+      FaithfulnessResult f;
+      f.label = models[m].label;
+      f.method = method_name(gens[m]->method());
+      for (int64_t k = 0; k < FT; ++k) {
+        int64_t correct = 0;
+        for (int64_t s = 0; s < FS; ++s) {
+          const auto& q = feats[k * FS + s];
+          correct += all.classify(q) == faith_texts[k];
+          if (heldout_texts.count(faith_texts[k])) {
+            ++f.heldout_samples;
+            f.correct_heldout += heldout.classify(q) == faith_texts[k];
+          }
+        }
+        f.samples += FS;
+        f.correct_all += correct;
+        f.correct_per_text.emplace_back(faith_texts[k], correct);
+      }
+      rep.faithfulness.push_back(f);
+    }
+  }
+
   progress.finish();
+  PlausibilityAccumulator gt_plaus;
+  for (const auto& g : gt) gt_plaus.add(g);
+  rep.gt_plausibility = gt_plaus.result();
   for (int64_t k = 0; k < P; ++k) rep.gt_transition += transition_distance(gt[k], pairs[k].t_begin - pairs[k].a_begin);
   rep.gt_transition /= static_cast<double>(P);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }
+
+namespace {
+nlohmann::json plausibility_json(const Plausibility& p) {
+  return {{"foot_skating_mps", p.skating},
+          {"foot_contact_fraction", p.contact_fraction},
+          {"penetration_mean_m", p.penetration},
+          {"penetration_max_m", p.penetration_max},
+          {"mean_jerk", p.mean_jerk}};
+}
+
+std::string pct(int64_t a, int64_t b) { return b ? fmt(100.0 * double(a) / double(b), 1) + " %" : "n/a"; }
+}  // namespace
 
 nlohmann::json EvalReport::to_json() const {
   nlohmann::json runs_j = nlohmann::json::array();
@@ -242,7 +355,20 @@ nlohmann::json EvalReport::to_json() const {
                       {"transition_distance", r.transition},
                       {"peak_jerk", r.peak_jerk},
                       {"auj", r.auj},
-                      {"jerk_windows", r.jerk_windows}});
+                      {"jerk_windows", r.jerk_windows},
+                      {"plausibility", plausibility_json(r.plausibility)}});
+  }
+  nlohmann::json faith = nlohmann::json::array();
+  for (const auto& f : faithfulness) {
+    nlohmann::json per = nlohmann::json::object();
+    for (const auto& [t, c] : f.correct_per_text) per[t] = c;
+    faith.push_back({{"label", f.label},
+                     {"method", f.method},
+                     {"samples", f.samples},
+                     {"top1_all", f.samples ? double(f.correct_all) / double(f.samples) : 0.0},
+                     {"heldout_samples", f.heldout_samples},
+                     {"top1_heldout", f.heldout_samples ? double(f.correct_heldout) / double(f.heldout_samples) : 0.0},
+                     {"correct_per_text", per}});
   }
   return {{"dataset", dataset},
           {"split", split},
@@ -251,6 +377,15 @@ nlohmann::json EvalReport::to_json() const {
           {"units", {{"APE", "m"}, {"AVE", "m^2"}, {"transition_distance", "m"}, {"jerk", "m / frame^3 (30 fps)"}}},
           {"ground_truth", {{"transition_distance", gt_transition}, {"peak_jerk", gt_peak_jerk}}},
           {"runs", runs_j},
+          {"ground_truth_plausibility", plausibility_json(gt_plausibility)},
+          {"faithfulness",
+           {{"texts", faith_texts},
+            {"heldout_texts", faith_heldout_texts},
+            {"samples_per_text", faith_samples},
+            {"frames", faith_frames},
+            {"real_heldout_windows", real_heldout_windows},
+            {"real_heldout_top1", real_heldout_windows ? double(real_heldout_correct) / double(real_heldout_windows) : 0.0},
+            {"models", faith}}},
           {"seconds", seconds}};
 }
 
@@ -317,6 +452,31 @@ std::string EvalReport::markdown() const {
   for (const auto& r : runs)
     o << "| " << run_name(r) << " | " << r.slerp_window << " | " << r.align << " | " << fmt(r.peak_jerk, 4) << " | "
       << fmt(r.auj, 4) << " |\n";
+
+  o << "\nPhysical plausibility (feet within 5 cm of the floor count as in contact; floor at height 0)\n\n"
+       "| Motion | Foot skating (m/s) | Foot contact | Penetration mean (cm) | Penetration max (cm) | Mean jerk (m / frame^3) |\n"
+       "|---|---|---|---|---|---|\n";
+  auto plaus_row = [&](const std::string& name, const Plausibility& p) {
+    o << "| " << name << " | " << fmt(p.skating) << " | " << fmt(100 * p.contact_fraction, 1) << " % | "
+      << fmt(100 * p.penetration, 2) << " | " << fmt(100 * p.penetration_max, 2) << " | " << fmt(p.mean_jerk, 4) << " |\n";
+  };
+  plaus_row("ground truth (real pairs)", gt_plausibility);
+  for (const auto& r : runs)
+    if (r.main) plaus_row(run_name(r), r.plausibility);
+
+  if (!faithfulness.empty()) {
+    const size_t K = faith_heldout_texts.size();
+    o << "\nText faithfulness (top-1 nearest real window in pose-feature space; " << faith_texts.size() << " most frequent training texts x "
+      << faith_samples << " samples of " << faith_frames << " frames)\n\n"
+      << "| Model | vs windows of every clip (" << faith_texts.size() << " texts, chance " << fmt(100.0 / double(faith_texts.size()), 1)
+      << " %) | vs held-out windows only (" << K << " texts with held-out clips, chance " << (K ? fmt(100.0 / double(K), 1) + " %" : "n/a")
+      << ") |\n|---|---|---|\n";
+    for (const auto& f : faithfulness)
+      o << "| " << f.label << " | " << pct(f.correct_all, f.samples) << " (" << f.correct_all << "/" << f.samples << ") | "
+        << pct(f.correct_heldout, f.heldout_samples) << " (" << f.correct_heldout << "/" << f.heldout_samples << ") |\n";
+    o << "| real held-out windows vs training clips' windows (classifier ceiling) | | " << pct(real_heldout_correct, real_heldout_windows)
+      << " (" << real_heldout_correct << "/" << real_heldout_windows << ") |\n";
+  }
   return o.str();
 }
 

@@ -18,6 +18,7 @@
 
 #include "teach/data/dataset.h"
 #include "teach/eval/metrics.h"
+#include "teach/eval/plausibility.h"
 #include "teach/generate/generator.h"
 #include "teach/text/text_encoder.h"
 
@@ -35,7 +36,9 @@ struct EvalOptions {
   generate::Align align = generate::Align::full;
   int64_t max_pairs = 0;         // 0: every pair of the split
   int jobs = 0;                  // pairs generated at once; 0: one per hardware thread
-  bool progress = true;
+  // Text faithfulness (faithfulness.h): the most frequent training texts, samples of each,
+  // frames per sample (also the length of the real reference windows). 0 labels: skipped.
+  int64_t faith_labels = 20, faith_samples = 5, faith_frames = 60;
 };
 
 // One (model, setting) evaluated over all pairs.
@@ -50,6 +53,15 @@ struct RunResult {
   double transition = 0;         // mean transition distance (m)
   double peak_jerk = 0, auj = 0; // metres / frame^3
   int64_t jerk_windows = 0;
+  Plausibility plausibility;     // over the generated pairs
+};
+
+// Text faithfulness of one model: top-1 nearest neighbour among real windows.
+struct FaithfulnessResult {
+  std::string label, method;
+  int64_t samples = 0, correct_all = 0;           // reference: windows of every clip with those texts
+  int64_t heldout_samples = 0, correct_heldout = 0;  // texts with held-out windows; reference: held-out windows only
+  std::vector<std::pair<std::string, int64_t>> correct_per_text;  // against every clip
 };
 
 struct EvalReport {
@@ -57,6 +69,11 @@ struct EvalReport {
   int64_t pairs = 0, samples = 1;
   double gt_transition = 0, gt_peak_jerk = 0;  // of the real pairs
   std::vector<RunResult> runs;
+  Plausibility gt_plausibility;                // of the real pairs
+  std::vector<std::string> faith_texts;        // the texts of the faithfulness test, most frequent first
+  std::vector<std::string> faith_heldout_texts;  // those with held-out windows
+  int64_t faith_samples = 0, faith_frames = 0, real_heldout_windows = 0, real_heldout_correct = 0;
+  std::vector<FaithfulnessResult> faithfulness;
   double seconds = 0;
 
   nlohmann::json to_json() const;
