@@ -23,7 +23,8 @@ find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf (a shared library: TinyG
 # ---- teach_core: everything that does not need torch (parsers, file formats, text, data).
 # Kept separate so that sanitizer and fuzz builds do not pay for torch.
 file(GLOB_RECURSE TEACH_CORE_SOURCES CONFIGURE_DEPENDS
-  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp src/teach/render/*.cpp src/teach/eval/*.cpp)
+  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp src/teach/render/*.cpp src/teach/eval/*.cpp
+  src/teach/formats/*.cpp)  # formats: torch-free parsers of files the torch half reads
 # The evaluation driver generates motions (torch); the metrics themselves are plain C++.
 list(FILTER TEACH_CORE_SOURCES EXCLUDE REGEX "src/teach/eval/evaluator\\.cpp$")
 add_library(teach_core STATIC ${TEACH_CORE_SOURCES})

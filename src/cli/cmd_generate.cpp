@@ -12,7 +12,7 @@
 #include "cli/exports.h"
 #include "teach/core/error.h"
 #include "teach/generate/generator.h"
-#include "teach/generate/prompts.h"
+#include "teach/formats/prompts.h"
 
 namespace teach::cli {
 

@@ -6,7 +6,7 @@
 #include "teach/core/error.h"
 #include "teach/features/rfeats.h"
 #include "teach/generate/generator.h"
-#include "teach/generate/prompts.h"
+#include "teach/formats/prompts.h"
 #include "teach/geometry/rotation.h"
 #include "teach/geometry/slerp.h"
 #include "tensor_util.h"

@@ -1,4 +1,4 @@
-#include "teach/generate/prompts.h"
+#include "teach/formats/prompts.h"
 
 #include <charconv>
 #include <cmath>
@@ -47,7 +47,7 @@ int64_t seconds_to_frames(const std::string& value, const std::string& where, do
   double s = 0;
   auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), s);
   if (v.empty() || ec != std::errc() || p != v.data() + v.size() || !std::isfinite(s))
-    throw Error(where + ": '" + value + "' is not a duration in seconds");
+    throw Error(where + ": '" + printable(value) + "' is not a duration in seconds");
   if (s <= 0) throw Error(where + ": the duration must be positive, got " + v + " s");
   if (s > 3600) throw Error(where + ": " + v + " s is longer than an hour");
   return int64_t(std::llround(s * fps));
@@ -56,10 +56,10 @@ int64_t seconds_to_frames(const std::string& value, const std::string& where, do
 std::vector<Action> actions_from_args(const std::vector<std::string>& args, double fps) {
   if (args.empty()) throw Error("generate: give actions as TEXT SECONDS pairs, e.g. \"walk forward\" 2.5 \"sit down\" 2");
   if (args.size() % 2 != 0)
-    throw Error("generate: actions come in TEXT SECONDS pairs; '" + args.back() + "' has no duration");
+    throw Error("generate: actions come in TEXT SECONDS pairs; '" + printable(args.back()) + "' has no duration");
   std::vector<Action> out;
   for (size_t i = 0; i < args.size(); i += 2)
-    out.push_back({trim(args[i]), seconds_to_frames(args[i + 1], "action " + std::to_string(i / 2 + 1) + " (\"" + args[i] + "\")", fps)});
+    out.push_back({trim(args[i]), seconds_to_frames(args[i + 1], "action " + std::to_string(i / 2 + 1) + " (\"" + printable(args[i]) + "\")", fps)});
   return out;
 }
 

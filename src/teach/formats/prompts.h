@@ -3,15 +3,22 @@
 // - FlowMDM json: {"text": [...], "lengths": [...]} (lengths in frames);
 // - CSV: text,seconds per line (an optional header "text,seconds"; quotes allowed);
 // - text lines: "text # seconds" ('#' lines without a number are comments).
+//
+// No torch: teach_core compiles this, and fuzz/fuzz_prompts.cpp runs it on arbitrary files.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include "teach/generate/generator.h"
-
 namespace teach::generate {
+
+// One instruction of a sequence: its text and duration in frames.
+struct Action {
+  std::string text;
+  int64_t frames = 0;
+};
 
 std::vector<Action> actions_from_args(const std::vector<std::string>& args, double fps = 30);
 std::vector<Action> actions_from_file(const std::filesystem::path& path, double fps = 30);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "teach/features/normalization.h"
+#include "teach/formats/prompts.h"  // Action
 #include "teach/features/rfeats.h"
 #include "teach/io/motion_result.h"
 #include "teach/model/teach_model.h"
@@ -24,11 +25,6 @@ namespace teach::generate {
 
 enum class Align { full, translation, none };
 enum class Method { teach, independent, joint };
-
-struct Action {
-  std::string text;
-  int64_t frames = 0;
-};
 
 struct GenerateOptions {
   int64_t slerp_window = 8;  // W; 0 disables Slerp

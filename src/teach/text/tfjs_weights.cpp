@@ -9,17 +9,12 @@
 #include <sstream>
 
 #include "teach/core/error.h"
+#include "teach/formats/tfjs_manifest.h"
 
 namespace teach::text {
 namespace {
 
 static_assert(std::endian::native == std::endian::little, "tfjs shards are little-endian");
-
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n' || c == '\r') c = ' ';
-  return s;
-}
 
 std::string shape_str(at::IntArrayRef shape) {
   std::ostringstream os;
@@ -50,68 +45,21 @@ TfjsWeights TfjsWeights::load(const std::filesystem::path& model_json) {
   TfjsWeights w;
   w.path_ = model_json;
   const std::string where = model_json.string();
-  const std::string text = read_all(model_json, "tfjs model");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(where + ": invalid JSON: " + one_line(e.what()));
-  }
-  if (!j.is_object() || !j.contains("weightsManifest") || !j["weightsManifest"].is_array())
-    throw Error(where + ": no \"weightsManifest\" array");
+  const nlohmann::json j = parse_tfjs_model_json(read_all(model_json, "tfjs model"), where);
   const auto dir = model_json.parent_path();
   size_t gi = 0;
   for (const auto& group : j["weightsManifest"]) {
     const std::string gwhere = where + ": weightsManifest[" + std::to_string(gi) + "]";
-    if (!group.is_object() || !group.contains("paths") || !group["paths"].is_array() ||
-        !group.contains("weights") || !group["weights"].is_array())
-      throw Error(gwhere + " needs \"paths\" and \"weights\" arrays");
+    check_tfjs_group(group, gwhere);
     std::string bytes;
-    for (const auto& p : group["paths"]) {
-      if (!p.is_string()) throw Error(gwhere + ": a path is not a string");
-      bytes += read_all(dir / p.get<std::string>(), "tfjs weight shard");
-    }
-    // First pass: the manifest's byte count, so a short shard is reported as such.
-    struct Spec {
-      std::string name;
-      std::vector<int64_t> shape;
-      at::ScalarType dtype;
-      size_t offset, nbytes;
-    };
-    std::vector<Spec> specs;
+    for (const auto& p : group["paths"]) bytes += read_all(dir / tfjs_shard_path(p, gwhere), "tfjs weight shard");
+    // The manifest's byte count first, so a short shard is reported as such.
     size_t need = 0;
-    for (const auto& e : group["weights"]) {
-      if (!e.is_object() || !e.contains("name") || !e["name"].is_string() || !e.contains("shape") ||
-          !e["shape"].is_array() || !e.contains("dtype") || !e["dtype"].is_string())
-        throw Error(gwhere + ": a weight entry needs \"name\", \"shape\" and \"dtype\"");
-      Spec s;
-      s.name = e["name"].get<std::string>();
-      if (e.contains("quantization"))
-        throw Error(where + ": tensor " + s.name + " is quantized, which is not supported");
-      const std::string dt = e["dtype"].get<std::string>();
-      if (dt == "float32") s.dtype = at::kFloat;
-      else if (dt == "int32") s.dtype = at::kInt;
-      else throw Error(where + ": tensor " + s.name + " has unsupported dtype " + dt);
-      int64_t n = 1;
-      for (const auto& d : e["shape"]) {
-        if (!d.is_number_integer() || d.get<int64_t>() < 0)
-          throw Error(where + ": tensor " + s.name + " has an invalid shape");
-        s.shape.push_back(d.get<int64_t>());
-        n *= s.shape.back();
-      }
-      s.offset = need;
-      s.nbytes = static_cast<size_t>(n) * 4;
-      need += s.nbytes;
-      specs.push_back(std::move(s));
-    }
-    if (bytes.size() < need)
-      throw Error(gwhere + ": shards are truncated: they hold " + std::to_string(bytes.size()) +
-                  " bytes, the manifest needs " + std::to_string(need));
-    if (bytes.size() > need)
-      throw Error(gwhere + ": shards hold " + std::to_string(bytes.size()) +
-                  " bytes, more than the " + std::to_string(need) + " the manifest describes");
+    const auto specs = tfjs_group_tensors(group, where, gwhere, need);
+    check_tfjs_shard_bytes(bytes.size(), need, gwhere);
     for (const auto& s : specs) {
-      at::Tensor t = torch::empty(s.shape, torch::TensorOptions().dtype(s.dtype));
+      const at::ScalarType dtype = s.dtype == TfjsDType::int32 ? at::kInt : at::kFloat;
+      at::Tensor t = torch::empty(s.shape, torch::TensorOptions().dtype(dtype));
       if (s.nbytes) std::memcpy(t.data_ptr(), bytes.data() + s.offset, s.nbytes);
       if (!w.tensors_.emplace(s.name, t).second) throw Error(where + ": tensor " + s.name + " is listed twice");
     }

@@ -12,24 +12,11 @@
 #include "teach/core/error.h"
 #include "teach/core/progress.h"
 #include "teach/features/normalization.h"
+#include "teach/formats/checkpoint_header.h"
 #include "teach/prepare/prepare.h"
 
 namespace teach::train {
 namespace {
-
-constexpr const char* kCheckpointFormat = "teach-checkpoint";
-constexpr int64_t kCheckpointVersion = 1;
-constexpr const char* kModelFormat = "teach-model";
-
-template <typename T>
-void read_key(const nlohmann::json& j, const char* key, T& out) {
-  if (!j.contains(key)) return;
-  try {
-    out = j.at(key).get<T>();
-  } catch (const nlohmann::json::exception&) {
-    throw Error(std::string("train config: '") + key + "' has the wrong type");
-  }
-}
 
 uint64_t mix(uint64_t a, uint64_t b) {
   uint64_t h = a * 0x9E3779B97F4A7C15ull ^ (b + 0x632BE59BD9B4E019ull + (a << 6) + (a >> 2));
@@ -45,11 +32,11 @@ torch::serialize::InputArchive open_archive(const std::filesystem::path& path, c
   } catch (const c10::Error&) {
     throw Error(what + " " + path.string() + ": not readable (corrupted, truncated or not a teach " + what + ")");
   }
+  ArchiveHeader h;
   c10::IValue v;
-  if (!ar.try_read("format", v) || !v.isString() || v.toStringRef() != format)
-    throw Error(what + " " + path.string() + ": not a teach " + what + " file");
-  if (!ar.try_read("version", v) || !v.isInt() || v.toInt() != kCheckpointVersion)
-    throw Error(what + " " + path.string() + ": unsupported version");
+  if (ar.try_read("format", v) && v.isString()) h.format = v.toStringRef();
+  if (ar.try_read("version", v) && v.isInt()) h.version = v.toInt();
+  check_archive_header(h, format, what, path.string());
   return ar;
 }
 
@@ -62,81 +49,6 @@ at::Tensor pad_stack(const std::vector<at::Tensor>& xs) {
 }
 
 }  // namespace
-
-nlohmann::json TrainConfig::to_json() const {
-  return {{"method", method},         {"model", model.to_json()},
-          {"batch_size", batch_size}, {"lr", lr},
-          {"weight_decay", weight_decay}, {"steps", steps},
-          {"log_every", log_every},   {"val_every", val_every},
-          {"checkpoint_every", checkpoint_every}, {"val_batches", val_batches},
-          {"max_frames", max_frames}, {"seed", seed}};
-}
-
-TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
-  if (!j.is_object()) throw Error("train config: expected a JSON object");
-  static const std::vector<std::string> known = {"method", "model", "batch_size", "lr", "weight_decay", "steps", "log_every",
-                                                 "val_every", "checkpoint_every", "val_batches", "max_frames", "seed", "comment"};
-  for (const auto& [k, v] : j.items())
-    if (std::find(known.begin(), known.end(), k) == known.end()) throw Error("train config: unknown key '" + k + "'");
-  TrainConfig c;
-  read_key(j, "method", c.method);
-  if (c.method != "teach" && c.method != "independent" && c.method != "joint")
-    throw Error("train config: method must be teach, independent or joint, got '" + c.method + "'");
-  nlohmann::json m = j.value("model", nlohmann::json::object());
-  m["kind"] = c.method == "teach" ? "teach" : "temos";
-  c.model = model::ModelConfig::from_json(m);
-  read_key(j, "batch_size", c.batch_size);
-  read_key(j, "lr", c.lr);
-  read_key(j, "weight_decay", c.weight_decay);
-  read_key(j, "steps", c.steps);
-  read_key(j, "log_every", c.log_every);
-  read_key(j, "val_every", c.val_every);
-  read_key(j, "checkpoint_every", c.checkpoint_every);
-  read_key(j, "val_batches", c.val_batches);
-  read_key(j, "max_frames", c.max_frames);
-  read_key(j, "seed", c.seed);
-  if (c.batch_size < 1 || c.batch_size > 4096) throw Error("train config: batch_size must be 1..4096");
-  if (!(c.lr > 0 && c.lr < 1)) throw Error("train config: lr must be in (0, 1)");
-  if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)
-    throw Error("train config: steps must be >= 0 and the *_every / val_batches values >= 1");
-  if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
-  return c;
-}
-
-void TrainConfig::apply_set(nlohmann::json& j, const std::string& a) {
-  const auto eq = a.find('=');
-  if (eq == std::string::npos || eq == 0) throw Error("--set: expected key=value, got '" + a + "'");
-  const std::string key = a.substr(0, eq), value = a.substr(eq + 1);
-  nlohmann::json v;
-  try {
-    v = nlohmann::json::parse(value);
-  } catch (const nlohmann::json::exception&) {
-    v = value;  // a bare word is a string
-  }
-  nlohmann::json* node = &j;
-  std::stringstream ss(key);
-  std::vector<std::string> parts;
-  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
-  for (size_t i = 0; i + 1 < parts.size(); ++i) {
-    if (!node->contains(parts[i])) (*node)[parts[i]] = nlohmann::json::object();
-    node = &(*node)[parts[i]];
-    if (!node->is_object()) throw Error("--set: '" + key + "' does not name a nested key");
-  }
-  (*node)[parts.back()] = v;
-}
-
-TrainConfig load_train_config(const std::filesystem::path& path, const std::vector<std::string>& sets) {
-  std::ifstream in(path);
-  if (!in) throw Error("train config: cannot open " + path.string());
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error("train config: " + path.string() + ": invalid JSON");
-  }
-  for (const auto& s : sets) TrainConfig::apply_set(j, s);
-  return TrainConfig::from_json(j);
-}
 
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
   const features::Normalizer norm(torch::tensor(ds.mean, torch::kFloat64), torch::tensor(ds.std, torch::kFloat64));
@@ -289,8 +201,9 @@ void Trainer::save_checkpoint(const std::filesystem::path& path) const {
 void Trainer::load_checkpoint(const std::filesystem::path& path) {
   auto ar = open_archive(path, kCheckpointFormat, "checkpoint");
   c10::IValue v;
-  if (!ar.try_read("config", v) || !v.isString()) throw Error("checkpoint " + path.string() + ": no config");
-  const auto saved = TrainConfig::from_json(nlohmann::json::parse(v.toStringRef()));
+  std::optional<std::string> config;
+  if (ar.try_read("config", v) && v.isString()) config = v.toStringRef();
+  const auto saved = checkpoint_config(config, path.string());
   auto cmp_now = cfg_.to_json(), cmp_saved = saved.to_json();
   cmp_now.erase("steps"), cmp_saved.erase("steps");  // a resumed run may train longer
   if (cmp_now != cmp_saved)
@@ -386,9 +299,10 @@ void save_model(const std::filesystem::path& path, model::TeachModel& m, const n
 model::TeachModel load_model(const std::filesystem::path& path, nlohmann::json* meta) {
   auto ar = open_archive(path, kModelFormat, "model");
   c10::IValue v;
-  if (!ar.try_read("model_config", v) || !v.isString()) throw Error("model " + path.string() + ": no model config");
-  auto m = model::TeachModel(model::ModelConfig::from_json(nlohmann::json::parse(v.toStringRef())));
-  if (meta && ar.try_read("meta", v) && v.isString()) *meta = nlohmann::json::parse(v.toStringRef());
+  std::optional<std::string> config;
+  if (ar.try_read("model_config", v) && v.isString()) config = v.toStringRef();
+  auto m = model::TeachModel(model_file_config(config, path.string()));
+  if (meta && ar.try_read("meta", v) && v.isString()) *meta = model_file_meta(v.toStringRef(), path.string());
   try {
     torch::serialize::InputArchive w;
     ar.read("model", w);

@@ -16,6 +16,7 @@
 
 #include "teach/data/dataset.h"
 #include "teach/features/normalization.h"
+#include "teach/formats/train_config.h"
 #include <torch/optim/adamw.h>
 
 #include <map>
@@ -25,28 +26,6 @@
 #include "teach/text/text_encoder.h"
 
 namespace teach::train {
-
-struct TrainConfig {
-  std::string method = "teach";  // teach | independent | joint
-  model::ModelConfig model;
-  int64_t batch_size = 8;
-  double lr = 7e-5;              // released config (the paper says 1e-4)
-  double weight_decay = 0.01;
-  int64_t steps = 1000;
-  int64_t log_every = 10;
-  int64_t val_every = 200;
-  int64_t checkpoint_every = 200;
-  int64_t val_batches = 8;
-  int64_t max_frames = 150;      // independent: crop longer segments to 5 s
-  uint64_t seed = 0;
-
-  nlohmann::json to_json() const;
-  static TrainConfig from_json(const nlohmann::json& j);
-  // "key=value" with dotted keys into the JSON (model.latent_dim=64, lr=1e-4, ...).
-  static void apply_set(nlohmann::json& j, const std::string& assignment);
-};
-
-TrainConfig load_train_config(const std::filesystem::path& path, const std::vector<std::string>& sets = {});
 
 // The training samples of a dataset for a method, features normalized with the dataset's
 // statistics. Pairs need an action 0 longer than P for TEACH.

@@ -1,0 +1,27 @@
+#include "teach/formats/checkpoint_header.h"
+
+#include "teach/core/error.h"
+
+namespace teach::train {
+
+void check_archive_header(const ArchiveHeader& h, const char* format, const std::string& what, const std::string& path) {
+  if (!h.format || *h.format != format) throw Error(what + " " + path + ": not a teach " + what + " file");
+  if (!h.version || *h.version != kCheckpointVersion) throw Error(what + " " + path + ": unsupported version");
+}
+
+TrainConfig checkpoint_config(const std::optional<std::string>& config_json, const std::string& path) {
+  if (!config_json) throw Error("checkpoint " + path + ": no config");
+  return TrainConfig::from_json(nlohmann::json::parse(*config_json));
+}
+
+model::ModelConfig model_file_config(const std::optional<std::string>& config_json, const std::string& path) {
+  if (!config_json) throw Error("model " + path + ": no model config");
+  return model::ModelConfig::from_json(nlohmann::json::parse(*config_json));
+}
+
+nlohmann::json model_file_meta(const std::string& meta_json, const std::string& path) {
+  (void)path;
+  return nlohmann::json::parse(meta_json);
+}
+
+}  // namespace teach::train

@@ -1,0 +1,99 @@
+#include "teach/formats/train_config.h"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "teach/core/error.h"
+
+namespace teach::train {
+namespace {
+
+template <typename T>
+void read_key(const nlohmann::json& j, const char* key, T& out) {
+  if (!j.contains(key)) return;
+  try {
+    out = j.at(key).get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(std::string("train config: '") + key + "' has the wrong type");
+  }
+}
+
+}  // namespace
+
+nlohmann::json TrainConfig::to_json() const {
+  return {{"method", method},         {"model", model.to_json()},
+          {"batch_size", batch_size}, {"lr", lr},
+          {"weight_decay", weight_decay}, {"steps", steps},
+          {"log_every", log_every},   {"val_every", val_every},
+          {"checkpoint_every", checkpoint_every}, {"val_batches", val_batches},
+          {"max_frames", max_frames}, {"seed", seed}};
+}
+
+TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
+  if (!j.is_object()) throw Error("train config: expected a JSON object");
+  static const std::vector<std::string> known = {"method", "model", "batch_size", "lr", "weight_decay", "steps", "log_every",
+                                                 "val_every", "checkpoint_every", "val_batches", "max_frames", "seed", "comment"};
+  for (const auto& [k, v] : j.items())
+    if (std::find(known.begin(), known.end(), k) == known.end()) throw Error("train config: unknown key '" + k + "'");
+  TrainConfig c;
+  read_key(j, "method", c.method);
+  if (c.method != "teach" && c.method != "independent" && c.method != "joint")
+    throw Error("train config: method must be teach, independent or joint, got '" + c.method + "'");
+  nlohmann::json m = j.value("model", nlohmann::json::object());
+  m["kind"] = c.method == "teach" ? "teach" : "temos";
+  c.model = model::ModelConfig::from_json(m);
+  read_key(j, "batch_size", c.batch_size);
+  read_key(j, "lr", c.lr);
+  read_key(j, "weight_decay", c.weight_decay);
+  read_key(j, "steps", c.steps);
+  read_key(j, "log_every", c.log_every);
+  read_key(j, "val_every", c.val_every);
+  read_key(j, "checkpoint_every", c.checkpoint_every);
+  read_key(j, "val_batches", c.val_batches);
+  read_key(j, "max_frames", c.max_frames);
+  read_key(j, "seed", c.seed);
+  if (c.batch_size < 1 || c.batch_size > 4096) throw Error("train config: batch_size must be 1..4096");
+  if (!(c.lr > 0 && c.lr < 1)) throw Error("train config: lr must be in (0, 1)");
+  if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)
+    throw Error("train config: steps must be >= 0 and the *_every / val_batches values >= 1");
+  if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
+  return c;
+}
+
+void TrainConfig::apply_set(nlohmann::json& j, const std::string& a) {
+  const auto eq = a.find('=');
+  if (eq == std::string::npos || eq == 0) throw Error("--set: expected key=value, got '" + a + "'");
+  const std::string key = a.substr(0, eq), value = a.substr(eq + 1);
+  nlohmann::json v;
+  try {
+    v = nlohmann::json::parse(value);
+  } catch (const nlohmann::json::exception&) {
+    v = value;  // a bare word is a string
+  }
+  nlohmann::json* node = &j;
+  std::stringstream ss(key);
+  std::vector<std::string> parts;
+  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (!node->contains(parts[i])) (*node)[parts[i]] = nlohmann::json::object();
+    node = &(*node)[parts[i]];
+    if (!node->is_object()) throw Error("--set: '" + key + "' does not name a nested key");
+  }
+  (*node)[parts.back()] = v;
+}
+
+TrainConfig load_train_config(const std::filesystem::path& path, const std::vector<std::string>& sets) {
+  std::ifstream in(path);
+  if (!in) throw Error("train config: cannot open " + path.string());
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error("train config: " + path.string() + ": invalid JSON");
+  }
+  for (const auto& s : sets) TrainConfig::apply_set(j, s);
+  return TrainConfig::from_json(j);
+}
+
+}  // namespace teach::train

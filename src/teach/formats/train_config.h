@@ -1,0 +1,39 @@
+// Training configs (configs/*.json, `teach train --config ... --set key=value`) and the copy a
+// checkpoint carries. No torch: teach_core compiles this, the fuzz target of checkpoint
+// headers runs it.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "teach/formats/model_config.h"
+
+namespace teach::train {
+
+struct TrainConfig {
+  std::string method = "teach";  // teach | independent | joint
+  model::ModelConfig model;
+  int64_t batch_size = 8;
+  double lr = 7e-5;              // released config (the paper says 1e-4)
+  double weight_decay = 0.01;
+  int64_t steps = 1000;
+  int64_t log_every = 10;
+  int64_t val_every = 200;
+  int64_t checkpoint_every = 200;
+  int64_t val_batches = 8;
+  int64_t max_frames = 150;      // independent: crop longer segments to 5 s
+  uint64_t seed = 0;
+
+  nlohmann::json to_json() const;
+  static TrainConfig from_json(const nlohmann::json& j);
+  // "key=value" with dotted keys into the JSON (model.latent_dim=64, lr=1e-4, ...).
+  static void apply_set(nlohmann::json& j, const std::string& assignment);
+};
+
+TrainConfig load_train_config(const std::filesystem::path& path, const std::vector<std::string>& sets = {});
+
+}  // namespace teach::train
