@@ -10,17 +10,6 @@ namespace {
 
 constexpr int64_t kMaxItems = int64_t(1) << 31;
 
-uint64_t checksum(const NpyMap& m) {
-  uint64_t h = fnv1a64("teach", 5);
-  for (const auto& [name, a] : m) {
-    if (name == "meta") continue;
-    h = fnv1a64(name.data(), name.size(), h);
-    const auto bytes = serialize_npy(a);
-    h = fnv1a64(bytes.data(), bytes.size(), h);
-  }
-  return h;
-}
-
 template <typename T, typename F>
 std::vector<T> column(const std::vector<DatasetPair>& v, F f) {
   std::vector<T> out;
@@ -49,6 +38,17 @@ void expect_shape(const NpyArray& a, const std::vector<int64_t>& shape, const st
 uint64_t fnv1a64(const void* data, size_t n, uint64_t h) {
   const auto* p = static_cast<const unsigned char*>(data);
   for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+uint64_t dataset_checksum(const NpyMap& m) {
+  uint64_t h = fnv1a64("teach", 5);
+  for (const auto& [name, a] : m) {
+    if (name == "meta") continue;
+    h = fnv1a64(name.data(), name.size(), h);
+    const auto bytes = serialize_npy(a);
+    h = fnv1a64(bytes.data(), bytes.size(), h);
+  }
   return h;
 }
 
@@ -103,15 +103,15 @@ void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
   nlohmann::json meta = ds.meta.is_object() ? ds.meta : nlohmann::json::object();
   meta["format"] = kDatasetFormat;
   meta["version"] = kDatasetVersion;
-  meta["checksum"] = std::to_string(checksum(m));
+  meta["checksum"] = std::to_string(dataset_checksum(m));
   const std::vector<std::string> meta_text = {meta.dump()};
   m["meta"] = NpyArray::from_unicode({}, meta_text);
   write_npz(path, m, true);
 }
 
-Dataset load_dataset(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const NpyMap m = load_npz(path);
+Dataset load_dataset(const std::filesystem::path& path) { return parse_dataset(load_npz(path), path.string()); }
+
+Dataset parse_dataset(const NpyMap& m, const std::string& file) {
   nlohmann::json meta;
   try {
     meta = nlohmann::json::parse(member(m, "meta", file).scalar_string());
@@ -123,7 +123,7 @@ Dataset load_dataset(const std::filesystem::path& path) {
   if (meta.value("version", -1) != kDatasetVersion)
     throw Error("dataset " + file + ": version " + std::to_string(meta.value("version", -1)) + " is not supported (this teach reads " +
                 std::to_string(kDatasetVersion) + "); prepare it again");
-  if (meta.value("checksum", "") != std::to_string(checksum(m)))
+  if (meta.value("checksum", "") != std::to_string(dataset_checksum(m)))
     throw Error("dataset " + file + ": checksum mismatch: the file is corrupted");
 
   Dataset ds;

@@ -16,6 +16,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "teach/data/npy.h"
+
 namespace teach::data {
 
 inline constexpr const char* kDatasetFormat = "teach-dataset";
@@ -61,6 +63,11 @@ struct Dataset {
 
 void save_dataset(const std::filesystem::path& path, const Dataset& ds);
 Dataset load_dataset(const std::filesystem::path& path);
+// load_dataset's checks on arrays already read from the npz; `file` labels the errors.
+Dataset parse_dataset(const NpyMap& arrays, const std::string& file);
+// The checksum that `meta` records: FNV-1a 64 over every member but `meta` (name, then the
+// member's .npy image), in name order.
+uint64_t dataset_checksum(const NpyMap& arrays);
 
 // Deterministic split by clip name: FNV-1a of the name, val when hash % 100 < val_percent.
 bool split_is_val(const std::string& clip_name, int val_percent);

@@ -117,7 +117,7 @@ class HeaderParser {
         h.shape = tuple();
         seen_shape = true;
       } else {
-        fail("unexpected header key '" + key + "'");
+        fail("unexpected header key '" + printable(key) + "'");
       }
       skip_ws();
       if (peek() == ',') ++pos_;
@@ -200,7 +200,7 @@ class HeaderParser {
 // Sets dtype and item_size from a descr string such as "<f8".
 void apply_descr(NpyArray& a, const std::string& descr) {
   auto unsupported = [&](const std::string& why) {
-    throw Error(a.name + ": " + why + " (dtype '" + descr + "')");
+    throw Error(a.name + ": " + why + " (dtype '" + printable(descr) + "')");
   };
   if (descr.size() < 2) unsupported("unsupported dtype");
   const char order = descr[0], kind = descr[1];
@@ -214,6 +214,9 @@ void apply_descr(NpyArray& a, const std::string& descr) {
     if (rest.empty() || rest.size() > 8 || !std::all_of(rest.begin(), rest.end(), digit))
       unsupported("bad string width");
     const std::size_t width = std::stoul(rest);
+    // numpy never writes width 0 (it stores S0/U0 arrays as width 1); with zero-byte items
+    // the size check against the file would let any element count through.
+    if (width == 0) unsupported("zero-width strings are not supported");
     if (width > kMaxStringWidth) unsupported("absurd string width");
     if (kind == 'U' && order == '|') unsupported("unicode data needs a byte order");
     a.dtype = kind == 'U' ? DType::unicode : DType::bytes;
@@ -368,11 +371,13 @@ std::vector<uint8_t> read_member(zip_t* za, zip_uint64_t index, const zip_stat_t
   if (!zf) throw Error(label + ": cannot open zip member: " + zip_strerror(za));
   // Grow with what really decompresses rather than trusting the stated size up front.
   std::vector<uint8_t> buf;
-  constexpr std::size_t kChunk = 1 << 20;
+  // Steps of the stated size (+1 to see the end) up to 1 MiB: small members do not pay for
+  // zero-filling a whole MiB.
+  const std::size_t step = std::min<std::size_t>(std::size_t(1) << 20, std::size_t(st.size) + 1);
   while (true) {
     const std::size_t old = buf.size();
-    buf.resize(old + kChunk);
-    const zip_int64_t got = zip_fread(zf, buf.data() + old, kChunk);
+    buf.resize(old + step);
+    const zip_int64_t got = zip_fread(zf, buf.data() + old, step);
     if (got < 0) {
       const std::string msg = zip_file_strerror(zf);
       zip_fclose(zf);
@@ -593,8 +598,8 @@ NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
         member.size() > kExt.size() && member.compare(member.size() - kExt.size(), kExt.size(), kExt) == 0;
     const std::string key = is_npy ? member.substr(0, member.size() - kExt.size()) : member;
     if (!only.empty() && std::find(only.begin(), only.end(), key) == only.end()) continue;
-    if (!is_npy) throw Error(file + ": member '" + member + "' is not an .npy array");
-    const std::string label = file + ":" + key;
+    if (!is_npy) throw Error(file + ": member '" + printable(member) + "' is not an .npy array");
+    const std::string label = file + ":" + printable(key);
     if (out.count(key)) throw Error(label + ": duplicate member");
     out.emplace(key, read_npy(read_member(za.get(), zip_uint64_t(i), st, label), label));
   }

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (fuzz/, clang, ASan + UBSan, no torch) in build-fuzz/ and runs
+# each for SECONDS, one at a time at the lowest priority, from the committed seeds in
+# fuzz/corpus/<target>/ (the growing corpus lives in build-fuzz/corpus/<target>/).
+# Crashes land in build-fuzz/crashes/<target>/; the script exits non-zero if any target found one.
+# Usage: scripts/fuzz.sh SECONDS [TARGET...]     (default: every target)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SECONDS_PER_TARGET=${1:?usage: scripts/fuzz.sh SECONDS [TARGET...]}
+shift
+ALL=(bvh npy npz babel dataset tfjs_manifest checkpoint_header prompts)
+[ $# -gt 0 ] && TARGETS=("$@") || TARGETS=("${ALL[@]}")
+
+# clang's libFuzzer runtime ships in libclang-rt-14-dev on Debian 12.
+need=()
+for p in clang libclang-rt-14-dev; do
+  [ "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" = "install ok installed" ] || need+=("$p")
+done
+if [ ${#need[@]} -gt 0 ]; then
+  echo "fuzz: installing ${need[*]}"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+fi
+
+SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+if [ ! -f build-fuzz/CMakeCache.txt ]; then
+  CC=clang CXX=clang++ flock /tmp/teach-build.lock cmake -S . -B build-fuzz -DTEACH_TORCH=OFF -DTEACH_FUZZ=ON \
+    -DTEACH_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+fi
+flock /tmp/teach-build.lock cmake --build build-fuzz -j2 >/dev/null
+
+status=0
+for t in "${TARGETS[@]}"; do
+  bin=build-fuzz/fuzz/fuzz_$t
+  [ -x "$bin" ] || { echo "fuzz: no target $t"; status=1; continue; }
+  mkdir -p "build-fuzz/corpus/$t" "build-fuzz/crashes/$t"
+  dict=(); [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="fuzz/dict/$t.dict")
+  log="build-fuzz/fuzz_$t.log"
+  echo "fuzz: $t for ${SECONDS_PER_TARGET}s (log $log)"
+  # -fork=1 -ignore_crashes=1: one fuzzing process at a time that keeps going past a crash
+  # (each crash is saved under crashes/, then a new job starts from the merged corpus).
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ASAN_OPTIONS=detect_leaks=1 \
+    nice -n 19 "$bin" "build-fuzz/corpus/$t" "fuzz/corpus/$t" "${dict[@]}" \
+    -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
+    -max_total_time="$SECONDS_PER_TARGET" -max_len=65536 -rss_limit_mb=2048 -timeout=20 \
+    -artifact_prefix="build-fuzz/crashes/$t/" >"$log" 2>&1 || status=1
+  crashes=$(find "build-fuzz/crashes/$t" -type f | wc -l)
+  # Fork-mode progress lines: "#EXECS: cov: N ft: N corp: N exec/s: N oom/timeout/crash: a/b/c time: Ss ..."
+  final=$(grep -aE '^#[0-9]+: cov:' "$log" | tail -1 || true)
+  echo "fuzz: $t: ${final:-no progress line, see $log}; crash files: $crashes"
+  [ "$crashes" -eq 0 ] || status=1
+done
+exit $status
