@@ -53,4 +53,7 @@ if(TEACH_TORCH)
   # teach generate with the shipped model: outputs, numpy reads them, bad inputs fail cleanly.
   add_test(NAME cli.generate_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/generate_e2e.sh $<TARGET_FILE:teach_cli>)
   set_tests_properties(cli.generate_e2e PROPERTIES PASS_REGULAR_EXPRESSION "generate end to end: ok")
+  # teach eval with the shipped models: tables, JSON, thread-count independence, bad inputs.
+  add_test(NAME cli.eval_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/eval_e2e.sh $<TARGET_FILE:teach_cli> ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/models)
+  set_tests_properties(cli.eval_e2e PROPERTIES PASS_REGULAR_EXPRESSION "eval end to end: ok")
 endif()

@@ -37,6 +37,7 @@ TEST(Plausibility, SlidingFootOnTheFloor) {
   EXPECT_NEAR(p.contact_fraction, 0.5, 1e-12);
   EXPECT_EQ(p.penetration, 0.0);
   EXPECT_NEAR(p.mean_jerk, 0.0, 1e-12);  // constant velocity
+  EXPECT_EQ(p.root_speed, 0.0);          // the pelvis stays
 }
 
 TEST(Plausibility, PenetrationDepth) {

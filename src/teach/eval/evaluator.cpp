@@ -332,7 +332,8 @@ nlohmann::json plausibility_json(const Plausibility& p) {
           {"foot_contact_fraction", p.contact_fraction},
           {"penetration_mean_m", p.penetration},
           {"penetration_max_m", p.penetration_max},
-          {"mean_jerk", p.mean_jerk}};
+          {"mean_jerk", p.mean_jerk},
+          {"root_speed_mps", p.root_speed}};
 }
 
 std::string pct(int64_t a, int64_t b) { return b ? fmt(100.0 * double(a) / double(b), 1) + " %" : "n/a"; }
@@ -454,11 +455,12 @@ std::string EvalReport::markdown() const {
       << fmt(r.auj, 4) << " |\n";
 
   o << "\nPhysical plausibility (feet within 5 cm of the floor count as in contact; floor at height 0)\n\n"
-       "| Motion | Foot skating (m/s) | Foot contact | Penetration mean (cm) | Penetration max (cm) | Mean jerk (m / frame^3) |\n"
-       "|---|---|---|---|---|---|\n";
+       "| Motion | Foot skating (m/s) | Foot contact | Penetration mean (cm) | Penetration max (cm) | Mean jerk (m / frame^3) | Root speed (m/s) |\n"
+       "|---|---|---|---|---|---|---|\n";
   auto plaus_row = [&](const std::string& name, const Plausibility& p) {
     o << "| " << name << " | " << fmt(p.skating) << " | " << fmt(100 * p.contact_fraction, 1) << " % | "
-      << fmt(100 * p.penetration, 2) << " | " << fmt(100 * p.penetration_max, 2) << " | " << fmt(p.mean_jerk, 4) << " |\n";
+      << fmt(100 * p.penetration, 2) << " | " << fmt(100 * p.penetration_max, 2) << " | " << fmt(p.mean_jerk, 4) << " | "
+      << fmt(p.root_speed) << " |\n";
   };
   plaus_row("ground truth (real pairs)", gt_plausibility);
   for (const auto& r : runs)

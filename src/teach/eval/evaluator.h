@@ -3,7 +3,8 @@
 // (methods), Table 2 (Slerp and alignment) and Table 3 (number of past frames P).
 //
 // Pair k (in dataset order) is generated with seed k * samples + s for its sample s, so a run
-// is a pure function of the dataset, the models and the options. Runs per model:
+// is a pure function of the dataset, the models and the options, whatever the number of
+// workers (the torch thread count alone moves float32 rounding, ~1e-6). Runs per model:
 //   TEACH, Independent: the main setting (Slerp window W, alignment `align`), then without
 //   Slerp with and without alignment (Table 2); Joint: one pass (nothing to align or Slerp).
 #pragma once

@@ -30,6 +30,8 @@ void PlausibilityAccumulator::add(const JointSeq& j) {
     ++frames_;
   }
   for (double v : jerk_curve(j)) jerk_sum_ += v, ++jerk_frames_;
+  for (int64_t t = 0; t + 1 < j.frames; ++t, ++root_steps_)
+    root_sum_ += std::hypot(j.at(t + 1, 0, 0) - j.at(t, 0, 0), j.at(t + 1, 0, 2) - j.at(t, 0, 2)) * fps_;
 }
 
 Plausibility PlausibilityAccumulator::result() const {
@@ -40,6 +42,7 @@ Plausibility PlausibilityAccumulator::result() const {
   p.penetration = pen_sum_ / static_cast<double>(frames_);
   p.penetration_max = pen_max_;
   p.mean_jerk = jerk_frames_ ? jerk_sum_ / static_cast<double>(jerk_frames_) : 0.0;
+  p.root_speed = root_sum_ / static_cast<double>(root_steps_);
   return p;
 }
 

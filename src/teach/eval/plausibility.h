@@ -15,6 +15,7 @@ struct Plausibility {
   double penetration = 0;        // mean over frames of the depth (m) of the lowest joint below the floor (0 when above)
   double penetration_max = 0;    // deepest (m)
   double mean_jerk = 0;          // mean of jerk_curve over every frame (m / frame^3)
+  double root_speed = 0;         // mean horizontal pelvis speed (m/s): how much the motion travels
 };
 
 // Sums over motions; result() averages over all foot-frames / frames of every motion added.
@@ -28,7 +29,8 @@ class PlausibilityAccumulator {
  private:
   double fps_, contact_;
   int64_t motions_ = 0, foot_frames_ = 0, contact_steps_ = 0, frames_ = 0, jerk_frames_ = 0;
-  double skate_sum_ = 0, pen_sum_ = 0, pen_max_ = 0, jerk_sum_ = 0;
+  double skate_sum_ = 0, pen_sum_ = 0, pen_max_ = 0, jerk_sum_ = 0, root_sum_ = 0;
+  int64_t root_steps_ = 0;
 };
 
 }  // namespace teach::eval

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# teach eval end to end with the shipped models on a dataset prepared from the shared corpus:
+# every table is printed, the JSON holds finite numbers for every run, results do not depend
+# on the number of worker threads, and bad inputs give one-line errors with no file left.
+# Usage: eval_e2e.sh TEACH_BIN SHARED_DIR MODELS_DIR
+set -euo pipefail
+teach=$1 shared=$2 models=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+"$teach" prepare --bvh-labels "$shared/data/mocap/labels.tsv" --out "$work/ds.npz" >/dev/null 2>&1
+common=(--data "$work/ds.npz" --model "teach=$models/teach/model.pt" --model "independent=$models/independent/model.pt"
+        --model "joint=$models/joint/model.pt" --max-pairs 6 --faith-texts 3 --faith-samples 2)
+# One torch thread per worker either way: the thread count changes float32 rounding (~1e-6),
+# the number of workers must change nothing.
+TEACH_THREADS=1 "$teach" eval "${common[@]}" --jobs 2 --json "$work/e2.json" --markdown "$work/e2.md" > "$work/stdout.md" 2>/dev/null
+TEACH_THREADS=1 "$teach" eval "${common[@]}" --jobs 1 --json "$work/e1.json" > /dev/null 2>&1
+cmp -s "$work/stdout.md" "$work/e2.md" || { echo "--markdown differs from stdout"; exit 1; }
+for t in "Table 1" "Table 2" "Jerk around the transition" "Physical plausibility" "Text faithfulness"; do
+  grep -q "^$t" "$work/e2.md" || { echo "missing: $t"; exit 1; }
+done
+/usr/bin/python3 - "$work/e1.json" "$work/e2.json" <<'PY'
+import json, math, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for d in (a, b):
+    d.pop("seconds")
+assert a == b, "results depend on the number of worker threads"
+assert a["pairs"] == 6 and a["samples"] == 1
+runs = a["runs"]
+# teach and independent: main + no-Slerp with/without alignment; joint: one pass
+assert [(r["label"], r["slerp_window"], r["align"]) for r in runs] == [
+    ("teach", 8, "full"), ("teach", 0, "full"), ("teach", 0, "none"),
+    ("independent", 8, "full"), ("independent", 0, "full"), ("independent", 0, "none"),
+    ("joint", 0, "n/a")], runs
+def numbers(x):
+    if isinstance(x, dict):
+        for v in x.values():
+            yield from numbers(v)
+    elif isinstance(x, list):
+        for v in x:
+            yield from numbers(v)
+    elif isinstance(x, (int, float)) and not isinstance(x, bool):
+        yield x
+assert all(math.isfinite(v) for v in numbers(a))
+for r in runs:
+    assert r["sequences"] == 6 and r["APE"]["root"] > 0 and r["transition_distance"] > 0
+# Slerp fills the gap: the step across the boundary is smaller than without it
+t = {(r["label"], r["slerp_window"], r["align"]): r for r in runs}
+assert t[("teach", 8, "full")]["peak_jerk"] < t[("teach", 0, "full")]["peak_jerk"]
+f = a["faithfulness"]
+assert len(f["texts"]) == 3 and [m["samples"] for m in f["models"]] == [6, 6, 6]
+print("eval json ok")
+PY
+
+fail() {  # expects a one-line error, exit != 0, no file left
+  local out rc
+  set +e
+  out=$("$teach" eval "$@" --json "$work/bad.json" 2>&1 >/dev/null)
+  rc=$?
+  set -e
+  [ $rc -ne 0 ] || { echo "accepted: $*"; exit 1; }
+  [ "$(printf '%s\n' "$out" | grep -c .)" -eq 1 ] || { echo "not one line for $*: $out"; exit 1; }
+  case "$out" in "teach: error: "*) ;; *) echo "not a teach error for $*: $out"; exit 1;; esac
+  [ ! -e "$work/bad.json" ] || { echo "an output file was left for: $*"; exit 1; }
+  echo "ok: $out"
+}
+m="teach=$models/teach/model.pt"
+fail --model "$m"
+fail --data "$work/ds.npz"
+fail --data "$work/ds.npz" --model teach
+fail --data "$work/ds.npz" --model "=$models/teach/model.pt"
+fail --data "$work/ds.npz" --model "teach=$work/none.pt"
+fail --data "$work/ds.npz" --model "$m" --model "$m"
+fail --data "$work/none.npz" --model "$m"
+echo "not a dataset" > "$work/junk.npz"
+fail --data "$work/junk.npz" --model "$m"
+echo "not a model" > "$work/junk.pt"
+fail --data "$work/ds.npz" --model "teach=$work/junk.pt"
+fail --data "$work/ds.npz" --model "$m" --split test
+fail --data "$work/ds.npz" --model "$m" --samples 0
+fail --data "$work/ds.npz" --model "$m" --slerp -1
+fail --data "$work/ds.npz" --model "$m" --align sideways
+fail --data "$work/ds.npz" --model "$m" --faith-seconds 0
+echo "eval end to end: ok"
