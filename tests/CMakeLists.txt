@@ -17,6 +17,9 @@ target_link_libraries(teach_core_tests PRIVATE teach_core GTest::gtest_main)
 target_compile_definitions(teach_core_tests PRIVATE ${TEST_DEFS})
 target_include_directories(teach_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(teach_core_tests DISCOVERY_TIMEOUT 60)
+# Writes a large file slowly through the atomic writer, for the SIGKILL test below.
+add_executable(atomic_write_helper cli/atomic_write_helper.cpp)
+target_link_libraries(atomic_write_helper PRIVATE teach_core)
 
 if(TEACH_TORCH)
   file(GLOB_RECURSE TORCH_TESTS CONFIGURE_DEPENDS geometry/*.cpp body/*.cpp features/*.cpp text/*.cpp
@@ -56,4 +59,12 @@ if(TEACH_TORCH)
   # teach eval with the shipped models: tables, JSON, thread-count independence, bad inputs.
   add_test(NAME cli.eval_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/eval_e2e.sh $<TARGET_FILE:teach_cli> ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/models)
   set_tests_properties(cli.eval_e2e PROPERTIES PASS_REGULAR_EXPRESSION "eval end to end: ok")
+  # The malformed-input table of every subcommand: exit code, one "teach: error:" line, no output left.
+  add_test(NAME cli.bad_inputs COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bad_inputs/run.sh $<TARGET_FILE:teach_cli>
+                                       ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli.bad_inputs PROPERTIES PASS_REGULAR_EXPRESSION "bad inputs: [0-9]+ cases, all ok")
+  # SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
+  add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>
+                                        $<TARGET_FILE:atomic_write_helper> ${TEACH_SYSTEM_PYTHON})
+  set_tests_properties(cli.atomic_kill PROPERTIES PASS_REGULAR_EXPRESSION "atomic writes under SIGKILL: ok")
 endif()

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
 
 namespace teach::data {
@@ -416,9 +417,7 @@ std::string babel_fixture_json() {
 }
 
 void write_babel_fixture(const std::filesystem::path& path) {
-  std::ofstream out(path, std::ios::binary);
-  out << babel_fixture_json();
-  if (!out) throw Error("babel: " + path.string() + ": cannot write the fixture");
+  write_file_atomic(path, babel_fixture_json());
 }
 
 }  // namespace teach::data

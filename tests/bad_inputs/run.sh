@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Runs every case of cases.tsv through the teach binary: each must exit with the expected
+# code, print exactly one line on stderr, starting "teach: error: " and containing the
+# expected text, and leave nothing at its output paths ($W/out*, temp files included).
+# Usage: run.sh TEACH_BIN SHARED_DIR SOURCE_DIR [CASES.tsv]
+set -uo pipefail
+teach=$(cd "$(dirname "$1")" && pwd)/$(basename "$1") SHARED=$2 SRC=$3
+table=${4:-$(dirname "$0")/cases.tsv}
+export SHARED SRC
+root=$(mktemp -d)
+trap 'rm -rf "$root"' EXIT
+n=0 bad=0
+declare -A seen=()
+while IFS=$'\t' read -r id code expect setup cmdline; do
+  case "$id" in ''|'#'*) continue ;; esac
+  n=$((n + 1))
+  if [ -n "${seen[$id]:-}" ]; then echo "FAIL $id: duplicate case id"; bad=$((bad + 1)); continue; fi
+  seen[$id]=1
+  W="$root/$id"
+  mkdir -p "$W"
+  export W
+  # setup: NAME=TEXT;;NAME=TEXT (printf %b escapes), or NAME=@COMMAND (its stdout), or -
+  if [ "$setup" != "-" ]; then
+    mapfile -t files < <(printf "%s" "$setup" | sed "s/;;/\n/g")
+    for f in "${files[@]}"; do
+      name=${f%%=*} content=${f#*=}
+      mkdir -p "$(dirname "$W/$name")"
+      if [ "${content:0:1}" = "@" ]; then
+        (set +o pipefail; eval "${content:1}") >"$W/$name" || { echo "FAIL $id: setup of $name failed"; bad=$((bad + 1)); continue 2; }
+      else
+        printf '%b' "$content" >"$W/$name"
+      fi
+    done
+  fi
+  eval "args=($cmdline)"
+  err=$(cd "$W" && "$teach" "${args[@]}" 2>&1 >/dev/null)
+  rc=$?
+  lines=$(printf '%s' "$err" | grep -c '')
+  problem=""
+  if [ "$rc" -ne "$code" ]; then problem="exit $rc, expected $code"
+  elif [ "$lines" -ne 1 ]; then problem="$lines lines on stderr"
+  elif [[ "$err" != "teach: error: "* ]]; then problem="stderr does not start with 'teach: error: '"
+  elif [[ "$err" != *"$expect"* ]]; then problem="stderr lacks '$expect'"
+  elif compgen -G "$W/out*" >/dev/null || compgen -G "$W/.out*" >/dev/null; then
+    problem="left output behind: $(cd "$W" && ls -d out* .out* 2>/dev/null | tr '\n' ' ')"
+  fi
+  if [ -n "$problem" ]; then
+    echo "FAIL $id: $problem"
+    echo "     teach $cmdline"
+    printf '     stderr: %s\n' "$err"
+    bad=$((bad + 1))
+  else
+    printf 'ok   %-34s %s  [exit %d]\n' "$id" "$err" "$rc"
+  fi
+done <"$table"
+if [ "$bad" -ne 0 ]; then
+  echo "bad inputs: $bad of $n cases failed"
+  exit 1
+fi
+echo "bad inputs: $n cases, all ok"
