@@ -7,8 +7,11 @@
 #include <sstream>
 
 #include "teach/core/error.h"
+#include "teach/data/dataset.h"
 #include "teach/data/npy.h"
+#include "teach/formats/checkpoint_header.h"
 #include "teach/formats/prompts.h"
+#include "teach/formats/tfjs_manifest.h"
 #include "test_util.h"
 
 using namespace teach::data;
@@ -63,4 +66,71 @@ TEST(FuzzRegressions, PromptArgumentsWithNewlinesAreEscaped) {
   const std::string bytes = input("prompts_args_with_newline.bin");
   expect_one_line_error([&] { teach::generate::actions_from_args({bytes.substr(1)}); }, "text,seconds\\x0a");
   expect_one_line_error([&] { teach::generate::actions_from_args({"walk\nfast", "2\n x"}); }, "(\"walk\\x0afast\")");
+}
+
+// tfjs_manifest (review, confirmed by running fuzz_tfjs_manifest on these inputs): the element
+// count of a shape was multiplied without a check (signed overflow: 2^62 x 4), and two tensors
+// of 2^62 float32 wrapped the byte count to 0, which the shard size check then accepted.
+TEST(FuzzRegressions, TfjsManifestSizesCannotOverflow) {
+  using namespace teach::text;
+  for (const char* name : {"tfjs_manifest_shape_overflow.json", "tfjs_manifest_bytes_wrap.json"}) {
+    const auto j = parse_tfjs_model_json(input(name), name);
+    size_t need = 0;
+    expect_one_line_error([&] { tfjs_group_tensors(j["weightsManifest"][0], name, name, need); }, "too large");
+  }
+  // The largest real shapes still pass.
+  const auto ok = parse_tfjs_model_json(
+      R"({"weightsManifest": [{"paths": [], "weights": [{"name": "w", "shape": [8002, 512], "dtype": "float32"}]}]})", "ok");
+  size_t need = 0;
+  EXPECT_EQ(tfjs_group_tensors(ok["weightsManifest"][0], "ok", "ok", need).size(), 1u);
+  EXPECT_EQ(need, 8002u * 512u * 4u);
+}
+
+namespace {
+
+// The NUL-separated records of a fuzz_checkpoint_header input.
+std::vector<std::string> records(const std::string& bytes) {
+  std::vector<std::string> f(1);
+  for (char c : bytes) {
+    if (c == 0) f.emplace_back();
+    else f.back() += c;
+  }
+  return f;
+}
+
+}  // namespace
+
+// checkpoint_header (review, confirmed by running fuzz_checkpoint_header on these inputs):
+// the config / model_config / meta records were parsed with nlohmann::json::parse unguarded
+// (a json::parse_error, not a teach::Error, escaped; the CLI printed nlohmann's text), a
+// non-object "model" in a train config threw json::type_error, and a "kind" with a newline
+// was echoed raw.
+TEST(FuzzRegressions, CheckpointHeaderRecordsAreRefusedInOneLine) {
+  using namespace teach::train;
+  auto r = records(input("checkpoint_header_config_not_json.bin"));
+  expect_one_line_error([&] { checkpoint_config(r[3], "c.pt"); }, "checkpoint c.pt: its config is not valid JSON");
+  r = records(input("checkpoint_header_model_not_object.bin"));
+  expect_one_line_error([&] { checkpoint_config(r[3], "c.pt"); }, "'model' must be a JSON object");
+  r = records(input("checkpoint_header_kind_with_newline.bin"));
+  expect_one_line_error([&] { model_file_config(r[3], "m.pt"); }, "got \"te\\x0aach\"");
+  r = records(input("checkpoint_header_meta_not_json.bin"));
+  EXPECT_EQ(model_file_config(r[3], "m.pt").kind, "teach");
+  expect_one_line_error([&] { model_file_meta(r[4], "m.pt"); }, "model m.pt: its meta record is not valid JSON");
+}
+
+// dataset (review): meta keys of the wrong type ("version": "1", "format": 7) threw
+// json::type_error from meta.value() instead of the one-line refusal.
+TEST(FuzzRegressions, DatasetMetaKeysOfTheWrongTypeAreRefused) {
+  using namespace teach::data;
+  NpyMap m;
+  auto meta = [&](const std::string& text) {
+    m["meta"] = NpyArray::from_unicode({}, std::vector<std::string>{text});
+    m["meta"].name = "meta";
+  };
+  meta(R"({"format": 7})");
+  expect_one_line_error([&] { parse_dataset(m, "d.npz"); }, "not a teach dataset (format '')");
+  meta(R"({"format": "teach-dataset", "version": "1"})");
+  expect_one_line_error([&] { parse_dataset(m, "d.npz"); }, "version -1 is not supported");
+  meta(R"({"format": "teach-dataset", "version": 1, "checksum": 5})");
+  expect_one_line_error([&] { parse_dataset(m, "d.npz"); }, "checksum mismatch");
 }

@@ -118,12 +118,18 @@ Dataset parse_dataset(const NpyMap& m, const std::string& file) {
   } catch (const nlohmann::json::exception&) {
     throw Error("dataset " + file + ": the meta member is not valid JSON");
   }
-  if (!meta.is_object() || meta.value("format", "") != kDatasetFormat)
-    throw Error("dataset " + file + ": not a teach dataset (format '" + (meta.is_object() ? meta.value("format", "") : "") + "')");
-  if (meta.value("version", -1) != kDatasetVersion)
-    throw Error("dataset " + file + ": version " + std::to_string(meta.value("version", -1)) + " is not supported (this teach reads " +
+  // Typed reads: a key of another type is a refusal, not a json::type_error.
+  auto text_key = [&](const char* k) {
+    return meta.is_object() && meta.contains(k) && meta[k].is_string() ? meta[k].get<std::string>() : std::string();
+  };
+  const std::string format = text_key("format");
+  if (!meta.is_object() || format != kDatasetFormat)
+    throw Error("dataset " + file + ": not a teach dataset (format '" + printable(format) + "')");
+  const int64_t version = meta.contains("version") && meta["version"].is_number_integer() ? meta["version"].get<int64_t>() : -1;
+  if (version != kDatasetVersion)
+    throw Error("dataset " + file + ": version " + std::to_string(version) + " is not supported (this teach reads " +
                 std::to_string(kDatasetVersion) + "); prepare it again");
-  if (meta.value("checksum", "") != std::to_string(dataset_checksum(m)))
+  if (text_key("checksum") != std::to_string(dataset_checksum(m)))
     throw Error("dataset " + file + ": checksum mismatch: the file is corrupted");
 
   Dataset ds;

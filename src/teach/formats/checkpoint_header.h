@@ -28,7 +28,7 @@ struct ArchiveHeader {
 
 // `what` is "checkpoint" or "model"; `path` names the file in the one-line errors.
 void check_archive_header(const ArchiveHeader& h, const char* format, const std::string& what, const std::string& path);
-// The checkpoint's "config" record, parsed and validated.
+// The checkpoint's "config" record, parsed and validated (invalid JSON is a one-line error).
 TrainConfig checkpoint_config(const std::optional<std::string>& config_json, const std::string& path);
 // The model file's "model_config" record, parsed and validated.
 model::ModelConfig model_file_config(const std::optional<std::string>& config_json, const std::string& path);

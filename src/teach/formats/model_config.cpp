@@ -5,7 +5,7 @@
 namespace teach::model {
 
 void check_config(const ModelConfig& c) {
-  if (c.kind != "teach" && c.kind != "temos") throw Error("model config: kind must be \"teach\" or \"temos\", got \"" + c.kind + "\"");
+  if (c.kind != "teach" && c.kind != "temos") throw Error("model config: kind must be \"teach\" or \"temos\", got \"" + printable(c.kind) + "\"");
   auto positive = [](int64_t v, const char* name) {
     if (v < 1 || v > 100000) throw Error(std::string("model config: ") + name + " must be a positive size, got " + std::to_string(v));
   };
@@ -37,9 +37,9 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
       else if (k == "dropout") c.dropout = v.get<double>();
       else if (k == "hist_frames") c.hist_frames = v.get<int64_t>();
       else if (k == "motion_branch") c.motion_branch = v.get<bool>();
-      else throw Error("model config: unknown key '" + k + "'");
+      else throw Error("model config: unknown key '" + printable(k) + "'");
     } catch (const nlohmann::json::exception&) {
-      throw Error("model config: '" + k + "' has the wrong type");
+      throw Error("model config: '" + printable(k) + "' has the wrong type");
     }
   }
   check_config(c);

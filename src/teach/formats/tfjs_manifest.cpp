@@ -5,6 +5,10 @@
 namespace teach::text {
 namespace {
 
+// Elements of one tensor, and of one group's shards / 4: far above any real model (USE Lite
+// has 7M), low enough that sizes and offsets cannot overflow.
+constexpr int64_t kMaxElements = int64_t(1) << 34;
+
 std::string one_line(std::string s) {
   for (char& c : s)
     if (c == '\n' || c == '\r') c = ' ';
@@ -57,11 +61,13 @@ std::vector<TfjsTensorSpec> tfjs_group_tensors(const nlohmann::json& group, cons
       if (!d.is_number_integer() || d.get<int64_t>() < 0)
         throw Error(where + ": tensor " + s.name + " has an invalid shape");
       s.shape.push_back(d.get<int64_t>());
-      n *= s.shape.back();
+      if (__builtin_mul_overflow(n, s.shape.back(), &n) || n > kMaxElements)
+        throw Error(where + ": tensor " + s.name + " is too large");
     }
     s.offset = need;
     s.nbytes = static_cast<std::size_t>(n) * 4;
-    need += s.nbytes;
+    if (__builtin_add_overflow(need, s.nbytes, &need) || need > kMaxElements * 4)
+      throw Error(gwhere + ": the tensors are too large");
     specs.push_back(std::move(s));
   }
   return specs;

@@ -32,7 +32,7 @@ void check_tfjs_group(const nlohmann::json& group, const std::string& gwhere);
 std::string tfjs_shard_path(const nlohmann::json& path, const std::string& gwhere);
 // The tensors of a group, packed one after another in shard order; `need` receives the bytes
 // they take. Refuses quantized tensors, dtypes other than float32/int32, negative or
-// non-integer dimensions and sizes that do not fit in memory.
+// non-integer dimensions and tensors (or groups) over 2^34 elements, so no size overflows.
 std::vector<TfjsTensorSpec> tfjs_group_tensors(const nlohmann::json& group, const std::string& where,
                                                const std::string& gwhere, std::size_t& need);
 // The group's shards must hold exactly `need` bytes.

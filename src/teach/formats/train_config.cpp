@@ -35,11 +35,12 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   static const std::vector<std::string> known = {"method", "model", "batch_size", "lr", "weight_decay", "steps", "log_every",
                                                  "val_every", "checkpoint_every", "val_batches", "max_frames", "seed", "comment"};
   for (const auto& [k, v] : j.items())
-    if (std::find(known.begin(), known.end(), k) == known.end()) throw Error("train config: unknown key '" + k + "'");
+    if (std::find(known.begin(), known.end(), k) == known.end()) throw Error("train config: unknown key '" + printable(k) + "'");
   TrainConfig c;
   read_key(j, "method", c.method);
   if (c.method != "teach" && c.method != "independent" && c.method != "joint")
-    throw Error("train config: method must be teach, independent or joint, got '" + c.method + "'");
+    throw Error("train config: method must be teach, independent or joint, got '" + printable(c.method) + "'");
+  if (j.contains("model") && !j["model"].is_object()) throw Error("train config: 'model' must be a JSON object");
   nlohmann::json m = j.value("model", nlohmann::json::object());
   m["kind"] = c.method == "teach" ? "teach" : "temos";
   c.model = model::ModelConfig::from_json(m);
