@@ -64,3 +64,10 @@ for size in ("small", "paper"):
             print(f"| {size} | {method} | {c['parameters']:,} | {c['step']['median']:.3f} [{c['step']['p25']:.3f}-{c['step']['p75']:.3f}] | "
                   f"{p['step']['median']:.3f} [{p['step']['p25']:.3f}-{p['step']['p75']:.3f}] | {c['step']['median'] / p['step']['median']:.2f} | "
                   f"{c['peak_rss_mb']:.0f} / {p['peak_rss_mb']:.0f} |")
+
+ev = {r["jobs"]: r["seconds"] for r in rows if r["mode"] == "eval"}
+if ev:
+    print("\n## Waste found and fixed\n")
+    print("| what | before | after |\n|---|---|---|")
+    print(f"| `teach eval` on 30 pairs (3 runs each): 1 worker x 2 torch threads (before) vs 2 workers x 1 thread "
+          f"(the default now) | {ev[1]:.1f} s | {ev[2]:.1f} s |")

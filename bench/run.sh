@@ -22,6 +22,7 @@ raw=bench/results.jsonl
 log() { echo "$1" >> "$raw.tmp"; echo "$1" | cut -c1-150 >&2; }
 tag() { "$py" -c 'import json,sys; d=json.loads(sys.argv[1]); d.update(json.loads(sys.argv[2])); print(json.dumps(d))' "$1" "$2"; }
 
+"$build/teach" prepare --bvh-labels ../shared/data/mocap/labels.tsv --out "$out/ds.npz" >/dev/null 2>&1
 log "$(tag "$("$bin" gemm)" '{}')"
 for size in small paper; do
   for method in teach joint; do
@@ -35,6 +36,12 @@ for size in small paper; do
       log "$(tag "$("$py" bench/bench_torch.py gen "$out/$size-$method/weights.npz" $method $k "$runs")" "{\"size\":\"$size\",\"impl\":\"pytorch\"}")"
     done
   done
+done
+# Oversubscription: eval generates pairs on 2 workers x 1 torch thread (default) or 1 x 2.
+for jobs in 1 2; do
+  t0=$(date +%s.%N)
+  "$build/teach" eval --data "$out/ds.npz" --model teach=models/teach/model.pt --max-pairs 30 --faith-texts 0 --jobs $jobs >/dev/null 2>&1
+  log "{\"mode\":\"eval\",\"jobs\":$jobs,\"seconds\":$(echo "$(date +%s.%N) - $t0" | bc)}"
 done
 mv "$raw.tmp" "$raw"
 "$py" bench/make_table.py "$raw" "$build/teach" > bench/RESULTS.md
