@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (fuzz/, clang, ASan + UBSan, no torch) in build-fuzz/ and runs
 # each for SECONDS, one at a time at the lowest priority, from the committed seeds in
-# fuzz/corpus/<target>/ (the growing corpus lives in build-fuzz/corpus/<target>/).
+# fuzz/corpus/<target>/ plus seeds cut from ../shared at run time (the growing corpus lives in
+# build-fuzz/corpus/<target>/).
 # Crashes land in build-fuzz/crashes/<target>/; the script exits non-zero if any target found one.
 # Usage: scripts/fuzz.sh SECONDS [TARGET...]     (default: every target)
 set -euo pipefail
@@ -28,6 +29,22 @@ if [ ! -f build-fuzz/CMakeCache.txt ]; then
     -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi
 flock /tmp/teach-build.lock cmake --build build-fuzz -j2 >/dev/null
+
+# Seeds cut from the real corpus in ../shared at run time (never committed): the header and
+# first 3 frames of a few BVH clips, the first 2 sequences of the BABEL val file.
+shared=../shared/data
+if [ -d "$shared/mocap/bvh" ]; then
+  mkdir -p build-fuzz/corpus/bvh
+  for f in $(find "$shared/mocap/bvh" -name '*.bvh' | sort | head -4); do
+    awk '/^Frames:/ {print "Frames: 3"; next} n && NR > n + 3 {exit} {print} /^Frame Time/ {n = NR}' "$f" \
+      > "build-fuzz/corpus/bvh/real_$(basename "$(dirname "$f")")_$(basename "$f")"
+  done
+fi
+if [ -f "$shared/babel/babel-teach_val.json" ]; then
+  mkdir -p build-fuzz/corpus/babel
+  /usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); k=list(d)[:2]; json.dump({x: d[x] for x in k}, open(sys.argv[2], "w"))' \
+    "$shared/babel/babel-teach_val.json" build-fuzz/corpus/babel/real_val_first2.json
+fi
 
 status=0
 for t in "${TARGETS[@]}"; do
