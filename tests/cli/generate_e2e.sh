@@ -47,6 +47,8 @@ echo "not a model" > "$work/junk.pt"
 fail "walk" 2 --model "$work/junk.pt"
 printf '{"text": ["walk"], "lengths": [1.5]}' > "$work/bad.json"
 fail --input "$work/bad.json"
+printf '{"text": ["walk\\nfast"], "lengths": [3]}' > "$work/newline.json"  # a text with a newline, too short
+fail --input "$work/newline.json"
 fail "walk" 2 --formats npz,fbx
 fail "walk" 2 --slerp -3
 fail "walk" 9999

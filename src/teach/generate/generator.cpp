@@ -40,7 +40,7 @@ void validate_actions(const std::vector<Action>& actions, const GenerateOptions&
   int64_t total = 0;
   for (size_t i = 0; i < actions.size(); ++i) {
     const auto& a = actions[i];
-    const std::string which = "action " + std::to_string(i + 1) + " (\"" + a.text + "\")";
+    const std::string which = "action " + std::to_string(i + 1) + " (\"" + printable(a.text) + "\")";  // texts may hold newlines
     if (a.text.find_first_not_of(" \t\r\n") == std::string::npos) throw Error("generate: action " + std::to_string(i + 1) + " has an empty text");
     const int64_t need = std::max(opt.slerp_window, P) + 1;
     if (a.frames < need)
