@@ -133,7 +133,7 @@ int run_gen(const std::map<std::string, std::string>& a) {
   teach::generate::GenerateOptions opt;
   const auto dir = std::filesystem::temp_directory_path() / ("teach_bench_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
-  std::vector<double> t_text, t_model, t_gen, t_export;
+  std::vector<double> t_text, t_model, t_gen, t_export, t_npz, t_bvh, t_glb;
   for (int64_t r = -2; r < runs; ++r) {  // two warm-up runs
     opt.seed = static_cast<uint64_t>(r + 2);
     if (cached) {
@@ -155,10 +155,17 @@ int run_gen(const std::map<std::string, std::string>& a) {
     const double gen_s = seconds_since(t0);
     t0 = Clock::now();
     teach::io::save_result_npz(dir / "r.npz", result);
+    const double npz_s = seconds_since(t0);
+    t0 = Clock::now();
     teach::io::write_smpl_bvh(dir / "r.bvh", result);
+    const double bvh_s = seconds_since(t0);
+    t0 = Clock::now();
     teach::io::write_glb(dir / "r.glb", result);
-    const double export_s = seconds_since(t0);
-    if (r >= 0) t_model.push_back(model_s), t_gen.push_back(gen_s), t_export.push_back(export_s);
+    const double glb_s = seconds_since(t0);
+    if (r >= 0) {
+      t_model.push_back(model_s), t_gen.push_back(gen_s);
+      t_npz.push_back(npz_s), t_bvh.push_back(bvh_s), t_glb.push_back(glb_s), t_export.push_back(npz_s + bvh_s + glb_s);
+    }
   }
   std::filesystem::remove_all(dir);
   std::vector<double> t_post;
@@ -172,6 +179,9 @@ int run_gen(const std::map<std::string, std::string>& a) {
                         {"model", summary(t_model)},
                         {"post", summary(t_post)},
                         {"export", summary(t_export)},
+                        {"export_npz", summary(t_npz)},
+                        {"export_bvh", summary(t_bvh)},
+                        {"export_glb", summary(t_glb)},
                         {"flops", generation_flops(cfg, l.method, K, 60, synthetic ? SyntheticText::kTokens : 8)},
                         {"peak_rss_mb", peak_rss_mb()}};
   if (!t_text.empty()) out["text"] = summary(t_text);
@@ -250,7 +260,7 @@ int run_gemm(const std::map<std::string, std::string>& a) {
 
 int main(int argc, char** argv) {
   try {
-    teach::configure_threads();
+    teach::configure_runtime();
     if (argc < 2) throw teach::Error("usage: bench_generate gen|train|gemm [--key value ...]");
     std::map<std::string, std::string> a;
     for (int i = 2; i < argc; ++i) {

@@ -3,6 +3,7 @@
 Usage: make_table.py RESULTS.jsonl TEACH_BIN"""
 import datetime
 import json
+import os
 import subprocess
 import sys
 
@@ -54,6 +55,15 @@ for size, title in (("small", "shipped models (small config: d 128, 2 layers)"),
                   f"{ratio:.2f} | {c['peak_rss_mb']:.0f} / {p['peak_rss_mb']:.0f} |")
     print()
 
+print("## Export by format (shipped TEACH model, real text)\n")
+print("| K | frames | npz | BVH | GLB | all, per frame (us) |\n|---|---|---|---|---|---|")
+for k in (1, 2, 4, 8, 16, 32):
+    c = find(mode="gen", size="small", method="teach", k=k, impl="cpp", synthetic_text=False)
+    if c and "export_npz" in c:
+        print(f"| {k} | {c['frames']} | {ms(c['export_npz'])} | {ms(c['export_bvh'])} | {ms(c['export_glb'])} | "
+              f"{1e6 * c['export']['median'] / c['frames']:.1f} |")
+print()
+
 print("## One training step (batch 16, ~100 frames: TEACH 50 + 50, Joint 100; AdamW)\n")
 print("| config | method | parameters | C++ (s) | PyTorch (s) | C++ / PyTorch | peak RSS (MB) C++ / PyTorch |\n|---|---|---|---|---|---|---|")
 for size in ("small", "paper"):
@@ -71,3 +81,24 @@ if ev:
     print("| what | before | after |\n|---|---|---|")
     print(f"| `teach eval` on 30 pairs (3 runs each): 1 worker x 2 torch threads (before) vs 2 workers x 1 thread "
           f"(the default now) | {ev[1]:.1f} s | {ev[2]:.1f} s |")
+
+# bench/before_after.sh: an older revision and this one, alternated case by case.
+ba_path = os.path.join(os.path.dirname(sys.argv[1]), "before_after.jsonl")
+ba = [json.loads(l) for l in open(ba_path) if l.strip()] if os.path.exists(ba_path) else []
+if ba:
+    revs = {r["which"]: r["rev"] for r in ba}
+    print(f"\n### Attention, allocator and export fixes: {revs['before']} (before) vs {revs['after']} (after)\n")
+    print("`bench/before_after.sh` timed both Release builds one case after the other (synthetic 8-token text "
+          "input, as in the PyTorch comparison).\n")
+    print("| case | stage | before (ms) | after (ms) | before / after |\n|---|---|---|---|---|")
+    size = lambda r: "paper" if "paper" in r["src"] else "small"
+    pairs = [(ba[i], ba[i + 1]) for i in range(0, len(ba) - 1, 2) if ba[i]["which"] == "before" and ba[i + 1]["which"] == "after"]
+    for b, a in pairs:
+        if b["mode"] == "gen":
+            case = f"{size(b)} {b['method']}, K = {b['k']} ({b['frames']} frames)"
+            stages = [("model", "model"), ("export", "export (npz + BVH + GLB)")]
+        else:
+            case = f"{size(b)} {'teach' if b['kind'] == 'teach' else 'temos'}, training step"
+            stages = [("step", "step")]
+        for key, name in stages:
+            print(f"| {case} | {name} | {ms(b[key])} | {ms(a[key])} | {b[key]['median'] / a[key]['median']:.2f} |")

@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    teach::configure_threads();
+    teach::configure_runtime();
     if (version) {
       std::cout << teach::runtime_report();
       return 0;

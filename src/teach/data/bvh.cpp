@@ -465,7 +465,7 @@ std::string format_bvh(const Bvh& bvh) {
   if (!std::isfinite(bvh.frame_time) || bvh.frame_time <= 0)
     throw Error(who + ": Frame Time must be positive and finite");
   for (std::size_t i = 0; i < bvh.motion.size(); ++i)
-    check_finite(bvh.motion[i], who, "motion value at index " + std::to_string(i));
+    if (!std::isfinite(bvh.motion[i])) throw Error(who + ": non-finite motion value at index " + std::to_string(i));
 
   std::string out = "HIERARCHY\n";
   const int n = int(bvh.joints.size());
@@ -517,6 +517,7 @@ std::string format_bvh(const Bvh& bvh) {
   out.append(buf, r.ptr);
   out += "\n";
   const std::size_t c = std::size_t(bvh.num_channels());
+  out.reserve(out.size() + bvh.motion.size() * 12);  // "-123.456789 " is the typical value
   for (int64_t f = 0; f < bvh.frames; ++f) {
     for (std::size_t k = 0; k < c; ++k) {
       if (k) out += ' ';

@@ -52,7 +52,7 @@ void save_result_npz(const std::filesystem::path& path, const MotionResult& m) {
   npz["lengths"] = data::NpyArray::from_i8({K}, m.lengths);
   const std::vector<double> fps = {m.fps};
   npz["fps"] = data::NpyArray::from_f8({}, fps);
-  data::write_npz(path, npz, true);
+  data::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
 }
 
 MotionResult load_result_npz(const std::filesystem::path& path) {
@@ -95,7 +95,7 @@ void save_amass_npz(const std::filesystem::path& path, const MotionResult& m) {
   npz["betas"] = data::NpyArray::from_f8({16}, betas);
   const std::vector<std::string> gender = {"neutral"};
   npz["gender"] = data::NpyArray::from_unicode({}, gender);
-  data::write_npz(path, npz, true);
+  data::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
 }
 
 }  // namespace teach::io

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "teach/core/error.h"
+#include "teach/model/transformer.h"
 
 namespace teach::model {
 namespace {
@@ -77,7 +78,7 @@ Distribution TextHistEncoderImpl::forward(const at::Tensor& text, const at::Tens
         throw Error("text encoder: past frames must be [B, P, nfeats], got " + c10::str(past.sizes()));
       // The released code encodes the past with the text encoder's own transformer.
       auto h = sequence_pos_encoding(skel_embedding(past).permute({1, 0, 2}));
-      seq.push_back(seqTransEncoder->forward(h));
+      seq.push_back(encoder_forward(*seqTransEncoder, h));
     }
     seq.push_back(token_rows(seperation_token, B));
     seq.push_back(x);
@@ -89,7 +90,7 @@ Distribution TextHistEncoderImpl::forward(const at::Tensor& text, const at::Tens
   if (!cfg.is_teach()) xseq = sequence_pos_encoding(xseq);
   const int64_t extra = xseq.size(0) - x.size(0);
   auto aug = torch::cat({torch::ones({B, extra}, torch::kBool), mask.to(torch::kBool)}, 1);
-  auto out = seqTransEncoder->forward(xseq, /*src_mask=*/at::Tensor(), /*src_key_padding_mask=*/aug.logical_not());
+  auto out = encoder_forward(*seqTransEncoder, xseq, aug.logical_not());
   return {out[0], out[1]};
 }
 
@@ -109,7 +110,7 @@ Distribution MotionEncoderImpl::forward(const at::Tensor& features, const std::v
   auto xseq = sequence_pos_encoding(torch::cat({token_rows(mu_token, B), token_rows(logvar_token, B), x}, 0));
   auto mask = lengths_to_mask(lengths, features.size(1));
   auto aug = torch::cat({torch::ones({B, 2}, torch::kBool), mask}, 1);
-  auto out = seqTransEncoder->forward(xseq, at::Tensor(), aug.logical_not());
+  auto out = encoder_forward(*seqTransEncoder, xseq, aug.logical_not());
   return {out[0], out[1]};
 }
 
@@ -133,7 +134,7 @@ at::Tensor MotionDecoderImpl::forward(const at::Tensor& z, const std::vector<int
   auto mask = lengths_to_mask(lengths);  // [B, T]
   const int64_t T = mask.size(1);
   auto queries = sequence_pos_encoding(torch::zeros({T, B, cfg.latent_dim}, z.options()));
-  auto out = seqTransDecoder->forward(queries, z.unsqueeze(0), at::Tensor(), at::Tensor(), mask.logical_not());
+  auto out = decoder_forward(*seqTransDecoder, queries, z.unsqueeze(0), mask.logical_not());
   out = final_layer(out).permute({1, 0, 2});  // [B, T, nfeats]
   return out * mask.unsqueeze(-1).to(out.dtype());
 }

@@ -1,6 +1,7 @@
 #include "teach/runtime/runtime.h"
 
 #include <dlfcn.h>
+#include <malloc.h>
 #include <torch/torch.h>
 #include <torch/version.h>
 
@@ -10,7 +11,14 @@
 
 namespace teach {
 
-int configure_threads() {
+int configure_runtime() {
+  // glibc hands blocks above its mmap threshold (128 KiB, raised only as such blocks are freed)
+  // back to the kernel and trims the heap top beyond 128 KiB, so the same multi-MiB attention
+  // and activation buffers were faulted in page by page again in every layer of every decode:
+  // 4 to 6x of the Joint decode at 480 to 960 frames. Keep blocks up to 32 MiB (glibc's
+  // ceiling) in the heap and let it keep its top; the cost is that RSS stays at its peak.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   int n = static_cast<int>(std::thread::hardware_concurrency());
   if (const char* env = std::getenv("TEACH_THREADS")) {
     char* end = nullptr;
