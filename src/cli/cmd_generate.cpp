@@ -55,7 +55,11 @@ Command register_generate(CLI::App& app) {
   sub->add_option("--model,-m", o->model, "Model file from teach train")->capture_default_str();
   sub->add_option("--out-dir,-o", o->out_dir, "Folder for the outputs")->capture_default_str();
   sub->add_option("--name", o->name, "Base name of the output files")->capture_default_str();
-  sub->add_option("--formats,-f", o->formats, "Comma-separated: npz,amass,bvh,glb,html,mp4,gif")->delimiter(',')->capture_default_str();
+  // One token per -f (else `-f npz walk 2` takes the actions as formats); -f may repeat.
+  sub->add_option("--formats,-f", o->formats, "Comma-separated: npz,amass,bvh,glb,html,mp4,gif")
+      ->delimiter(',')
+      ->allow_extra_args(false)
+      ->capture_default_str();
   sub->add_option("--seed", o->seed, "Seed of the first sample (sample k uses seed + k)")->capture_default_str();
   sub->add_option("--samples", o->samples, "Number of samples")->check(CLI::Range(1, 100))->capture_default_str();
   sub->add_flag("--mean", o->mean, "Decode the mean latent instead of a sample");
@@ -78,7 +82,7 @@ Command register_generate(CLI::App& app) {
             if (!std::filesystem::exists(o->model)) throw Error("generate: model " + o->model + " not found");
             const auto t0 = std::chrono::steady_clock::now();
             generate::Generator gen(o->model, text::make_default_text_encoder(o->text_model));
-            generate::validate_actions(actions, opt, gen.model_config().is_teach() ? gen.model_config().hist_frames : 0);
+            gen.validate(actions, opt);
             std::filesystem::create_directories(o->out_dir);
             for (int64_t k = 0; k < o->samples; ++k) {
               opt.seed = o->seed + uint64_t(k);

@@ -25,6 +25,9 @@ assert float(a["mocap_framerate"]) == 30.0 and a["betas"].shape == (16,) and str
 print("numpy reads the npz files")
 PY
 head -c 9 "$work/g.bvh" | grep -q HIERARCHY
+# -f takes one token: the actions after it stay actions, repeated -f adds formats.
+"$teach" generate -f npz -f bvh "walk" 2 -o "$work" --name f >/dev/null
+[ -s "$work/f.npz" ] && [ -s "$work/f.bvh" ] && [ ! -e "$work/f.glb" ]
 
 fail() {  # expects a one-line error, exit != 0, no file left
   local out rc

@@ -97,8 +97,20 @@ Generator::Generator(model::TeachModel model, Method method, features::Normalize
   model_->eval();  // once here: generate() may then run from several threads
 }
 
-std::vector<at::Tensor> Generator::decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt) {
+void Generator::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
   validate_actions(actions, opt, model_->cfg.is_teach() ? model_->cfg.hist_frames : 0);
+  if (method_ != Method::joint) return;
+  // One pass over the whole sequence: the positional encoding table bounds its length.
+  int64_t total = 0;
+  for (const auto& a : actions) total += a.frames;
+  const int64_t limit = model_->motiondecoder->sequence_pos_encoding->pe.size(0);
+  if (total > limit)
+    throw Error("generate: a Joint model decodes the whole sequence in one pass, at most " + std::to_string(limit) + " frames (" +
+                std::to_string(limit / 30) + " s); these actions last " + std::to_string(total) + " frames");
+}
+
+std::vector<at::Tensor> Generator::decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt) {
+  validate(actions, opt);
   torch::NoGradGuard no_grad;
   auto gen = at::make_generator<at::CPUGeneratorImpl>(opt.seed);
   const int64_t D = model_->cfg.latent_dim;

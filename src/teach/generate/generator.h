@@ -48,6 +48,8 @@ class Generator {
   Generator(const std::filesystem::path& model_path, std::shared_ptr<text::TextEncoder> text);
   Generator(model::TeachModel model, Method method, features::Normalizer norm, std::shared_ptr<text::TextEncoder> text);
 
+  // validate_actions for this model, and for Joint the one-pass length limit; throws Error.
+  void validate(const std::vector<Action>& actions, const GenerateOptions& opt) const;
   io::MotionResult generate(const std::vector<Action>& actions, const GenerateOptions& opt);
   // The normalized features of each action before inversion (for tests and benchmarks).
   std::vector<at::Tensor> decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt);
