@@ -37,14 +37,16 @@ for size, title in (("small", "shipped models (small config: d 128, 2 layers)"),
           "(cache cleared); model = the transformer passes (forward_seq's decode); post = feature inversion, "
           "alignment, Slerp, FK; export = npz + BVH + GLB files. FLOP/s = counted model FLOPs / model time. "
           "PyTorch = the same model and weights in eager PyTorch, model only, with synthetic 8-token text "
-          "features (C++ model time with the same input in the ratio).\n")
-    print("| method | K | frames | text | model | post | export | total | model GFLOP/s | % of peak | PyTorch model | C++ / PyTorch | peak RSS (MB) C++ / PyTorch |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "features (C++ model time with the same input in the ratios); tuned = PyTorch run with the glibc "
+          "allocator settings that teach applies to itself.\n")
+    print("| method | K | frames | text | model | post | export | total | model GFLOP/s | % of peak | PyTorch model | C++ / PyTorch | PyTorch tuned | C++ / tuned | peak RSS (MB) C++ / PyTorch |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for method in ("teach", "joint"):
         for k in (1, 2, 4, 8, 16, 32):
             c = find(mode="gen", size=size, method=method, k=k, impl="cpp", synthetic_text=False)
             s = find(mode="gen", size=size, method=method, k=k, impl="cpp", synthetic_text=True)
             p = find(mode="gen", size=size, method=method, k=k, impl="pytorch")
+            pt = find(mode="gen", size=size, method=method, k=k, impl="pytorch_tuned")
             if not c:
                 continue
             total = c["text"]["median"] + c["model"]["median"] + c["post"]["median"] + c["export"]["median"]
@@ -52,7 +54,9 @@ for size, title in (("small", "shipped models (small config: d 128, 2 layers)"),
             ratio = s["model"]["median"] / p["model"]["median"] if s and p else float("nan")
             print(f"| {method} | {k} | {c['frames']} | {ms(c['text'])} | {ms(c['model'])} | {ms(c['post'])} | {ms(c['export'])} | "
                   f"{1e3 * total:.1f} | {flops / 1e9:.2f} | {100 * flops / peak:.1f} % | {ms(p['model']) if p else 'n/a'} | "
-                  f"{ratio:.2f} | {c['peak_rss_mb']:.0f} / {p['peak_rss_mb']:.0f} |")
+                  f"{ratio:.2f} | {ms(pt['model']) if pt else 'n/a'} | "
+                  f"{s['model']['median'] / pt['model']['median'] if s and pt else float('nan'):.2f} | "
+                  f"{c['peak_rss_mb']:.0f} / {p['peak_rss_mb']:.0f} |")
     print()
 
 print("## Export by format (shipped TEACH model, real text)\n")

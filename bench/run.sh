@@ -34,6 +34,9 @@ for size in small paper; do
       log "$(tag "$("$bin" gen "${src[@]}" --k $k --runs "$runs")" "{\"size\":\"$size\",\"impl\":\"cpp\"}")"
       log "$(tag "$("$bin" gen "${src[@]}" --k $k --runs "$runs" --synthetic-text)" "{\"size\":\"$size\",\"impl\":\"cpp\"}")"
       log "$(tag "$("$py" bench/bench_torch.py gen "$out/$size-$method/weights.npz" $method $k "$runs")" "{\"size\":\"$size\",\"impl\":\"pytorch\"}")"
+      # PyTorch with the allocator settings teach applies itself (runtime.cpp), for a fair reading.
+      log "$(tag "$(GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:glibc.malloc.trim_threshold=1073741824 \
+                "$py" bench/bench_torch.py gen "$out/$size-$method/weights.npz" $method $k "$runs")" "{\"size\":\"$size\",\"impl\":\"pytorch_tuned\"}")"
     done
   done
 done
