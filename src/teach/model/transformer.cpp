@@ -19,6 +19,12 @@ at::Tensor activation(const torch::nn::activation_t& a, const at::Tensor& x) {
   return c10::get<std::function<at::Tensor(const at::Tensor&)>>(a)(x);
 }
 
+// linear2(dropout(activation(linear1(h)))) of an encoder or decoder layer.
+template <class Layer>
+at::Tensor feed_forward(Layer& l, const at::Tensor& h) {
+  return l.linear2(l.dropout(activation(l.options.activation(), l.linear1(h))));
+}
+
 // [B, S] padding mask -> additive [B*H, 1, S] bias, or undefined when nothing is padded.
 at::Tensor padding_bias(const at::Tensor& key_padding_mask, int64_t heads, at::ScalarType dtype) {
   if (!key_padding_mask.defined() || !key_padding_mask.any().item<bool>()) return {};
@@ -79,29 +85,25 @@ at::Tensor attention(MultiheadAttentionImpl& a, const at::Tensor& x, const at::T
 }  // namespace
 
 at::Tensor encoder_forward(torch::nn::TransformerEncoderImpl& stack, const at::Tensor& x, const at::Tensor& key_padding_mask) {
+  const auto bias = padding_bias(key_padding_mask, stack.options.encoder_layer()->options.nhead(), x.scalar_type());
   auto h = x;
-  at::Tensor bias;
-  bool first = true;
   for (const auto& m : *stack.layers) {
     auto& l = *m->as<torch::nn::TransformerEncoderLayerImpl>();
-    if (first) bias = padding_bias(key_padding_mask, l.self_attn->options.num_heads(), h.scalar_type()), first = false;
     h = l.norm1(h + l.dropout1(attention(*l.self_attn, h, h, true, bias)));
-    h = l.norm2(h + l.dropout2(l.linear2(l.dropout(activation(l.options.activation(), l.linear1(h))))));
+    h = l.norm2(h + l.dropout2(feed_forward(l, h)));
   }
   return stack.norm.is_empty() ? h : stack.norm.forward(h);
 }
 
 at::Tensor decoder_forward(torch::nn::TransformerDecoderImpl& stack, const at::Tensor& tgt, const at::Tensor& memory,
                            const at::Tensor& tgt_key_padding_mask) {
+  const auto bias = padding_bias(tgt_key_padding_mask, stack.options.decoder_layer()->options.nhead(), tgt.scalar_type());
   auto h = tgt;
-  at::Tensor bias;
-  bool first = true;
   for (const auto& m : *stack.layers) {
     auto& l = *m->as<torch::nn::TransformerDecoderLayerImpl>();
-    if (first) bias = padding_bias(tgt_key_padding_mask, l.self_attn->options.num_heads(), h.scalar_type()), first = false;
     h = l.norm1(h + l.dropout1(attention(*l.self_attn, h, h, true, bias)));
     h = l.norm2(h + l.dropout2(attention(*l.multihead_attn, h, memory, false, {})));
-    h = l.norm3(h + l.dropout3(l.linear2(l.dropout(activation(l.options.activation(), l.linear1(h))))));
+    h = l.norm3(h + l.dropout3(feed_forward(l, h)));
   }
   return stack.norm.is_empty() ? h : stack.norm.forward(h);
 }
