@@ -61,7 +61,8 @@ for t in "${TARGETS[@]}"; do
     -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
     -max_total_time="$SECONDS_PER_TARGET" -max_len=65536 -rss_limit_mb=2048 -timeout=20 \
     -artifact_prefix="build-fuzz/crashes/$t/" >"$log" 2>&1 || status=1
-  crashes=$(find "build-fuzz/crashes/$t" -type f | wc -l)
+  # libFuzzer also saves slow-unit-* files there (inputs slower than -report_slow_units): not failures.
+  crashes=$(find "build-fuzz/crashes/$t" -type f ! -name 'slow-unit-*' | wc -l)
   # Fork-mode progress lines: "#EXECS: cov: N ft: N corp: N exec/s: N oom/timeout/crash: a/b/c time: Ss ..."
   final=$(grep -aE '^#[0-9]+: cov:' "$log" | tail -1 || true)
   echo "fuzz: $t: ${final:-no progress line, see $log}; crash files: $crashes"
