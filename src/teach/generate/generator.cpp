@@ -34,7 +34,8 @@ void align_translation(at::Tensor transl, const at::Tensor& last_t) {
 
 }  // namespace
 
-void validate_actions(const std::vector<Action>& actions, const GenerateOptions& opt, int64_t P, int64_t max_frames) {
+void validate_actions(const std::vector<Action>& actions, const GenerateOptions& opt, int64_t P, int64_t max_frames,
+                      int64_t max_total) {
   if (actions.empty()) throw Error("generate: no actions given");
   if (opt.slerp_window < 0 || opt.slerp_window > 120) throw Error("generate: the Slerp window must be 0..120 frames");
   int64_t total = 0;
@@ -52,7 +53,9 @@ void validate_actions(const std::vector<Action>& actions, const GenerateOptions&
                   " frames (" + std::to_string(max_frames / 30) + " s) per action");
     total += a.frames;
   }
-  if (total > 100 * max_frames) throw Error("generate: the sequence is too long (" + std::to_string(total) + " frames)");
+  if (total > max_total)
+    throw Error("generate: the sequence is too long: these actions last " + std::to_string(total) + " frames, at most " +
+                std::to_string(max_total) + " frames (" + std::to_string(max_total / 30) + " s) in one sequence");
 }
 
 void align_and_slerp(at::Tensor& rots, at::Tensor& transl, const std::vector<int64_t>& lengths, const GenerateOptions& opt) {
@@ -98,15 +101,11 @@ Generator::Generator(model::TeachModel model, Method method, features::Normalize
 }
 
 void Generator::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
-  validate_actions(actions, opt, model_->cfg.is_teach() ? model_->cfg.hist_frames : 0);
-  if (method_ != Method::joint) return;
-  // One pass over the whole sequence: the positional encoding table bounds its length.
-  int64_t total = 0;
-  for (const auto& a : actions) total += a.frames;
-  const int64_t limit = model_->motiondecoder->sequence_pos_encoding->pe.size(0);
-  if (total > limit)
-    throw Error("generate: a Joint model decodes the whole sequence in one pass, at most " + std::to_string(limit) + " frames (" +
-                std::to_string(limit / 30) + " s); these actions last " + std::to_string(total) + " frames");
+  const int64_t P = model_->cfg.is_teach() ? model_->cfg.hist_frames : 0;
+  if (method_ == Method::joint)  // one pass over the whole sequence, bounded by the positional table
+    validate_actions(actions, opt, P, kMaxActionFrames, model_->motiondecoder->sequence_pos_encoding->pe.size(0));
+  else
+    validate_actions(actions, opt, P);
 }
 
 std::vector<at::Tensor> Generator::decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt) {

@@ -34,9 +34,11 @@ struct GenerateOptions {
 };
 
 // Checks the actions for a model with P past frames: texts non-empty, every duration longer
-// than W and P, and the sequence within the positional encoding's range. One-line errors.
+// than W and P and at most max_frames, the whole sequence at most max_total frames (a Joint
+// model's single pass is bounded by its positional encoding). One-line errors.
+inline constexpr int64_t kMaxActionFrames = 4000;
 void validate_actions(const std::vector<Action>& actions, const GenerateOptions& opt, int64_t hist_frames,
-                      int64_t max_frames = 4000);
+                      int64_t max_frames = kMaxActionFrames, int64_t max_total = 100 * kMaxActionFrames);
 
 // Step 2-3 of §6 on a concatenated motion: alignment and Slerp at every boundary, in place.
 // rots (T, 22, 3, 3), transl (T, 3), float64; lengths = frames per action (summing to T).
@@ -48,7 +50,7 @@ class Generator {
   Generator(const std::filesystem::path& model_path, std::shared_ptr<text::TextEncoder> text);
   Generator(model::TeachModel model, Method method, features::Normalizer norm, std::shared_ptr<text::TextEncoder> text);
 
-  // validate_actions for this model, and for Joint the one-pass length limit; throws Error.
+  // validate_actions with this model's past frames and, for Joint, its one-pass length limit.
   void validate(const std::vector<Action>& actions, const GenerateOptions& opt) const;
   io::MotionResult generate(const std::vector<Action>& actions, const GenerateOptions& opt);
   // The normalized features of each action before inversion (for tests and benchmarks).
