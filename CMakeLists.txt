@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(teach VERSION 0.1.0 LANGUAGES CXX)
+project(teach VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -10,7 +10,7 @@ endif()
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 
 option(TEACH_BUILD_TESTS "Build the test suite" ON)
-option(TEACH_TORCH "Build the torch parts (library, CLI); OFF builds only teach_core" ON)
+option(TEACH_TORCH "Build teach-train (LibTorch: training, checkpoints, converters); OFF builds the inference core only" ON)
 
 find_package(nlohmann_json REQUIRED)
 # Debian's libzip CMake config wants the zipcmp tools installed; pkg-config does not.
@@ -19,51 +19,75 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # video frames (src/teach/render)
 find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf (a shared library: TinyGLTF::TinyGLTF)
+find_package(ICU REQUIRED COMPONENTS uc)  # NFKC normalization in the text tokenizer
+find_package(OpenMP REQUIRED)  # threads of the inference kernels
 
-# ---- teach_core: everything that does not need torch (parsers, file formats, text, data).
-# Kept separate so that sanitizer and fuzz builds do not pay for torch.
-file(GLOB_RECURSE TEACH_CORE_SOURCES CONFIGURE_DEPENDS
-  src/teach/core/*.cpp src/teach/data/*.cpp src/teach/io/*.cpp src/teach/render/*.cpp src/teach/eval/*.cpp
-  src/teach/formats/*.cpp)  # formats: torch-free parsers of files the torch half reads
-# The evaluation driver generates motions (torch); the metrics themselves are plain C++.
-list(FILTER TEACH_CORE_SOURCES EXCLUDE REGEX "src/teach/eval/evaluator\\.cpp$")
-add_library(teach_core STATIC ${TEACH_CORE_SOURCES})
-target_include_directories(teach_core PUBLIC src)
-target_link_libraries(teach_core PUBLIC nlohmann_json::nlohmann_json PkgConfig::LIBZIP TinyGLTF::TinyGLTF)
-target_link_libraries(teach_core PUBLIC PkgConfig::CAIRO)
-target_compile_definitions(teach_core PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
-target_compile_options(teach_core PRIVATE -Wall -Wextra)
-set_target_properties(teach_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# ---- Inference kernels: src/teach/infer/kernels_isa.cpp once per instruction set, each with
+# its own flags; kernels.cpp picks one at run time (teach/infer/kernels.h).
+set(TEACH_KERNEL_ISAS generic)
+set(TEACH_KERNEL_FLAGS_generic "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  list(APPEND TEACH_KERNEL_ISAS avx2 avx512)
+  set(TEACH_KERNEL_FLAGS_avx2 -mavx2 -mfma)
+  set(TEACH_KERNEL_FLAGS_avx512 -mavx512f -mavx2 -mfma)
+endif()
+set(TEACH_KERNEL_OBJECTS "")
+foreach(isa ${TEACH_KERNEL_ISAS})
+  add_library(teach_kernels_${isa} OBJECT src/teach/infer/kernels_isa.cpp)
+  target_include_directories(teach_kernels_${isa} PRIVATE src)
+  target_compile_definitions(teach_kernels_${isa} PRIVATE TEACH_ISA_NAME=${isa})
+  target_compile_options(teach_kernels_${isa} PRIVATE -O3 -Wall -Wextra ${TEACH_KERNEL_FLAGS_${isa}})
+  set_target_properties(teach_kernels_${isa} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  list(APPEND TEACH_KERNEL_OBJECTS $<TARGET_OBJECTS:teach_kernels_${isa}>)
+endforeach()
+
+# ---- teach: the inference core and everything else that needs no LibTorch (data, geometry,
+# body, features, text encoders, inference, generation, evaluation, exports, render).
+file(GLOB_RECURSE TEACH_SOURCES CONFIGURE_DEPENDS src/teach/*.cpp)
+list(FILTER TEACH_SOURCES EXCLUDE REGEX "src/teach/infer/kernels_isa\\.cpp$")
+add_library(teach STATIC ${TEACH_SOURCES} ${TEACH_KERNEL_OBJECTS})
+target_include_directories(teach PUBLIC src)
+target_link_libraries(teach PUBLIC nlohmann_json::nlohmann_json PkgConfig::LIBZIP TinyGLTF::TinyGLTF PkgConfig::CAIRO
+                      PRIVATE ICU::uc OpenMP::OpenMP_CXX)
+target_compile_definitions(teach PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
+foreach(isa ${TEACH_KERNEL_ISAS})
+  string(TOUPPER ${isa} ISA)
+  target_compile_definitions(teach PRIVATE TEACH_KERNELS_${ISA}=1)
+endforeach()
+target_compile_definitions(teach PRIVATE TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
+target_compile_options(teach PRIVATE -Wall -Wextra)
+set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+file(GLOB TEACH_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+add_executable(teach_cli ${TEACH_CLI_SOURCES})
+set_target_properties(teach_cli PROPERTIES OUTPUT_NAME teach)
+target_link_libraries(teach_cli PRIVATE teach CLI11::CLI11)
+target_include_directories(teach_cli PRIVATE src)
+target_compile_definitions(teach_cli PRIVATE TEACH_DATA_DIR="${CMAKE_SOURCE_DIR}/data" TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
+target_compile_options(teach_cli PRIVATE -Wall -Wextra)
 
 if(TEACH_TORCH)
   find_package(Torch REQUIRED)
-  find_package(ICU REQUIRED COMPONENTS uc)  # NFKC normalization in the text tokenizer
-  # ---- teach: the torch half of the library (geometry, body, features, model, ...).
-  file(GLOB_RECURSE TEACH_TORCH_SOURCES CONFIGURE_DEPENDS
-    src/teach/geometry/*.cpp src/teach/body/*.cpp src/teach/features/*.cpp
-    src/teach/text/*.cpp src/teach/runtime/*.cpp src/teach/prepare/*.cpp
-    src/teach/model/*.cpp src/teach/train/*.cpp src/teach/generate/*.cpp
-    src/teach/eval/evaluator.cpp)
-  add_library(teach STATIC ${TEACH_TORCH_SOURCES})
-  target_link_libraries(teach PUBLIC teach_core ${TORCH_LIBRARIES} dl)
-  target_link_libraries(teach PRIVATE ICU::uc)
-  target_compile_options(teach PRIVATE -Wall -Wextra)
-  set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # ---- teach_train: TEACH/TEMOS as LibTorch modules, losses, training, checkpoints, the
+  # converter of teach 0.1 model files; it writes the model files the core reads.
+  file(GLOB_RECURSE TEACH_TRAIN_SOURCES CONFIGURE_DEPENDS src/teach_train/*.cpp)
+  list(FILTER TEACH_TRAIN_SOURCES EXCLUDE REGEX "src/teach_train/cli/")
+  add_library(teach_train STATIC ${TEACH_TRAIN_SOURCES})
+  target_link_libraries(teach_train PUBLIC teach ${TORCH_LIBRARIES})
+  target_compile_options(teach_train PRIVATE -Wall -Wextra)
+  set_target_properties(teach_train PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # One precompiled torch header serves every torch translation unit (~20 s saved per file).
-  target_precompile_headers(teach PRIVATE <torch/torch.h>)
-  # Executables reuse it; the PCH was built with -fPIC, so they must compile with it too.
+  target_precompile_headers(teach_train PRIVATE <torch/torch.h>)
   function(teach_reuse_pch target)
-    target_precompile_headers(${target} REUSE_FROM teach)
+    target_precompile_headers(${target} REUSE_FROM teach_train)
     target_compile_options(${target} PRIVATE -fPIC)
   endfunction()
 
-  file(GLOB TEACH_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
-  add_executable(teach_cli ${TEACH_CLI_SOURCES})
-  set_target_properties(teach_cli PROPERTIES OUTPUT_NAME teach)
-  target_link_libraries(teach_cli PRIVATE teach CLI11::CLI11)
-  target_include_directories(teach_cli PRIVATE src)
-  target_compile_definitions(teach_cli PRIVATE TEACH_DATA_DIR="${CMAKE_SOURCE_DIR}/data" TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
-  teach_reuse_pch(teach_cli)
+  file(GLOB TEACH_TRAIN_CLI_SOURCES CONFIGURE_DEPENDS src/teach_train/cli/*.cpp)
+  add_executable(teach_train_cli ${TEACH_TRAIN_CLI_SOURCES})
+  set_target_properties(teach_train_cli PROPERTIES OUTPUT_NAME teach-train)
+  target_link_libraries(teach_train_cli PRIVATE teach_train CLI11::CLI11)
+  teach_reuse_pch(teach_train_cli)
 endif()
 
 if(TEACH_BUILD_TESTS)
@@ -77,7 +101,7 @@ if(TEACH_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-option(TEACH_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
-if(TEACH_BUILD_BENCH AND TEACH_TORCH)
+option(TEACH_BUILD_BENCH "Build the benchmark programs in bench/" ON)
+if(TEACH_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

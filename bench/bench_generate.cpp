@@ -31,9 +31,9 @@
 #include "teach/io/bvh_export.h"
 #include "teach/io/gltf_export.h"
 #include "teach/io/result_npz.h"
-#include "teach/model/losses.h"
+#include "teach_train/model/losses.h"
 #include "teach/runtime/runtime.h"
-#include "teach/train/trainer.h"
+#include "teach_train/train/trainer.h"
 
 namespace {
 

@@ -29,7 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (ec == std::errc() && p == v->data() + v->size()) h.version = n;
   }
   const std::string path = checkpoint ? "fuzz/checkpoint.pt" : "fuzz/model.pt";
-  const char* format = checkpoint ? kCheckpointFormat : kModelFormat;
+  const char* format = checkpoint ? kCheckpointFormat : kModelFormatV1;
   teach::fuzz::refused_cleanly([&] { check_archive_header(h, format, checkpoint ? "checkpoint" : "model", path); });
   if (checkpoint) {
     TrainConfig c;

@@ -33,7 +33,7 @@ Command register_eval(CLI::App& app) {
   sub->add_option("--slerp", o->slerp, "Slerp window W of the main setting (0: no Slerp); Table 2 adds the no-Slerp runs")
       ->check(CLI::Range(0, 100))->capture_default_str();
   sub->add_option("--align", o->align, "Alignment of the main setting: full, translation or none")
-      ->check(CLI::IsMember({"full", "translation", "none"}))->capture_default_str();
+      ->check(CLI::IsMember(names_of<Align>()))->capture_default_str();
   sub->add_option("--max-pairs", o->max_pairs, "Score only the first N pairs (0: all)")->check(CLI::NonNegativeNumber);
   sub->add_option("--jobs,-j", o->jobs, "Pairs generated at once (0: one per hardware thread)")->check(CLI::Range(0, 256));
   sub->add_option("--faith-texts", o->faith_labels, "Text faithfulness over the N most frequent training texts (0: skip)")
@@ -59,7 +59,7 @@ Command register_eval(CLI::App& app) {
             opt.split = o->split;
             opt.samples = o->samples;
             opt.slerp_window = o->slerp;
-            opt.align = o->align == "full" ? generate::Align::full : o->align == "translation" ? generate::Align::translation : generate::Align::none;
+            opt.align = parse_align(o->align);
             opt.max_pairs = o->max_pairs;
             opt.jobs = o->jobs;
             opt.faith_labels = o->faith_labels;

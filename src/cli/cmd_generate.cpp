@@ -2,17 +2,10 @@
 // written as the files the user asks for (npz, AMASS npz, BVH, GLB, HTML viewer, MP4/GIF).
 #include <chrono>
 #include <cstdio>
-#include <iostream>
-#include <set>
-#include <sstream>
-
 #include <fstream>
 
 #include "cli/commands.h"
-#include "cli/exports.h"
-#include "teach/core/error.h"
-#include "teach/generate/generator.h"
-#include "teach/formats/prompts.h"
+#include "teach/api/teach.hpp"
 
 namespace teach::cli {
 
@@ -34,6 +27,12 @@ std::string vocabulary_help() {
                                 ". Full list: models/teach/vocabulary.tsv";
 }
 
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const auto& n : names) s += (s.empty() ? "" : ",") + n;
+  return s;
+}
+
 }  // namespace
 
 Command register_generate(CLI::App& app) {
@@ -42,53 +41,57 @@ Command register_generate(CLI::App& app) {
       "Generate a motion from instructions: teach generate \"walk\" 3 \"punch/strike\" 2 \"walk\" 3" + vocabulary_help());
   struct Opts {
     std::vector<std::string> actions, formats = {"npz", "bvh", "glb", "html", "mp4"};
-    std::string input, model = TEACH_MODELS_DIR "/teach/model.pt", out_dir = "out", name = "teach", 
-                text_model, align = "full";
-    int64_t slerp = 8, samples = 1;
+    std::string input, model = default_model_path().string(), out_dir = "out", name = "teach", text_model, align = "full";
+    int64_t slerp = -1, samples = 1;
     uint64_t seed = 0;
+    int threads = 0;
     bool mean = false;
     double bvh_scale = 1.0;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("ACTIONS", o->actions, "TEXT SECONDS pairs");
   sub->add_option("--input,-i", o->input, "Actions from a file: FlowMDM .json, .csv (text,seconds) or lines 'text # seconds'");
-  sub->add_option("--model,-m", o->model, "Model file from teach train")->capture_default_str();
+  sub->add_option("--model,-m", o->model, "Model file (.safetensors) from teach-train")->capture_default_str();
   sub->add_option("--out-dir,-o", o->out_dir, "Folder for the outputs")->capture_default_str();
   sub->add_option("--name", o->name, "Base name of the output files")->capture_default_str();
   // One token per -f (else `-f npz walk 2` takes the actions as formats); -f may repeat.
-  sub->add_option("--formats,-f", o->formats, "Comma-separated: npz,amass,bvh,glb,html,mp4,gif")
+  sub->add_option("--formats,-f", o->formats, "Comma-separated: " + joined(names_of<Format>()))
       ->delimiter(',')
       ->allow_extra_args(false)
       ->capture_default_str();
   sub->add_option("--seed", o->seed, "Seed of the first sample (sample k uses seed + k)")->capture_default_str();
   sub->add_option("--samples", o->samples, "Number of samples")->check(CLI::Range(1, 100))->capture_default_str();
   sub->add_flag("--mean", o->mean, "Decode the mean latent instead of a sample");
-  sub->add_option("--slerp", o->slerp, "Slerp window W in frames (0 disables)")->capture_default_str();
-  sub->add_option("--align", o->align, "Alignment at boundaries: full, translation or none")
-      ->check(CLI::IsMember({"full", "translation", "none"}))->capture_default_str();
+  sub->add_option("--slerp", o->slerp, "Slerp window W in frames (0 disables; default: the model's, 8)");
+  sub->add_option("--align", o->align, "Alignment at boundaries: " + joined(names_of<Align>()))
+      ->check(CLI::IsMember(names_of<Align>()))->capture_default_str();
+  sub->add_option("--threads", o->threads, "Threads (default: TEACH_THREADS, else every hardware thread)")->check(CLI::Range(1, 1024));
   sub->add_option("--bvh-scale", o->bvh_scale, "BVH units per metre (1 = metres, 100 = centimetres)")->capture_default_str();
   sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
   return {sub, [o] {
             if (!o->input.empty() && !o->actions.empty()) throw Error("generate: give actions as arguments or with --input, not both");
-            auto actions = o->input.empty() ? generate::actions_from_args(o->actions) : generate::actions_from_file(o->input);
-            std::string joined;
-            for (const auto& f : o->formats) joined += f + ",";
-            const auto formats = parse_formats(joined);
-            generate::GenerateOptions opt;
+            const auto actions = o->input.empty() ? actions_from_args(o->actions) : actions_from_file(o->input);
+            const auto formats = io::parse_formats(o->formats);
+            GenerateOptions opt;
             opt.slerp_window = o->slerp;
             opt.mean = o->mean;
-            opt.align = o->align == "full" ? generate::Align::full : o->align == "translation" ? generate::Align::translation : generate::Align::none;
+            opt.align = parse_align(o->align);
+            opt.threads = o->threads;
+            ExportOptions eo;
+            eo.bvh_scale = o->bvh_scale;
             if (!(o->bvh_scale > 0 && o->bvh_scale <= 1000)) throw Error("generate: --bvh-scale must be in (0, 1000]");
-            if (!std::filesystem::exists(o->model)) throw Error("generate: model " + o->model + " not found");
+            if (o->slerp < -1) throw Error("generate: --slerp must be 0 or more frames");
             const auto t0 = std::chrono::steady_clock::now();
-            generate::Generator gen(o->model, text::make_default_text_encoder(o->text_model));
-            gen.validate(actions, opt);
+            LoadOptions lo;
+            lo.text_encoder_dir = o->text_model;
+            const auto model = Model::load(o->model, lo);
+            model.validate(actions, opt);
             std::filesystem::create_directories(o->out_dir);
             for (int64_t k = 0; k < o->samples; ++k) {
               opt.seed = o->seed + uint64_t(k);
-              auto result = gen.generate(actions, opt);
+              const auto result = model.generate(actions, opt);
               const std::string base = o->name + (o->samples > 1 ? "_sample" + std::to_string(k) : "");
-              for (const auto& path : write_exports(result, std::filesystem::path(o->out_dir) / base, formats, o->bvh_scale))
+              for (const auto& path : io::write_exports(result, std::filesystem::path(o->out_dir) / base, formats, eo))
                 std::printf("wrote %s\n", path.c_str());
             }
             const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

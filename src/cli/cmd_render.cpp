@@ -3,10 +3,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "teach/core/error.h"
-#include "teach/io/html_viewer.h"
-#include "teach/io/result_npz.h"
-#include "teach/render/video.h"
+#include "teach/api/teach.hpp"
 
 namespace teach::cli {
 
@@ -30,15 +27,11 @@ Command register_render(CLI::App& app) {
             for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
             if (ext != ".mp4" && ext != ".gif" && ext != ".html")
               throw Error("render: " + out.string() + ": the output must end in .mp4, .gif or .html");
-            const auto m = io::load_result_npz(o->file);
-            if (ext == ".html") {
-              io::write_html_viewer(out, m);
-            } else {
-              render::RenderOptions opt;
-              opt.width = o->width;
-              opt.height = o->height;
-              render::render_video(out, m, opt);
-            }
+            const auto m = load_motion(o->file);
+            ExportOptions opt;
+            opt.video_width = o->width;
+            opt.video_height = o->height;
+            save(m, out, opt);
             const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             std::printf("wrote %s\n", out.c_str());
             std::fprintf(stderr, "render: %lld frames (%.2f s of motion, %zu actions) in %.2f s\n",

@@ -34,14 +34,14 @@ Command register_retarget(CLI::App& app) {
             auto r = body::retarget_bvh(bvh, map);
             print_retarget_quality(o->bvh, r.quality);
             std::printf("frames %lld at %.0f fps, unit %.6g m, up %c, leg scale %.3f\n",
-                        static_cast<long long>(r.rots.size(0)), r.fps, r.quality.unit_scale, r.quality.up_axis,
+                        static_cast<long long>(r.motion.frames()), r.fps, r.quality.unit_scale, r.quality.up_axis,
                         r.quality.scale);
             if (o->bones)
               for (const auto& b : r.quality.bones)
                 std::printf("  %-32s %-11s mean %6.2f  max %6.2f deg\n", b.bone.c_str(),
                             b.articulated ? "articulated" : "torso", b.mean_deg, b.max_deg);
             if (!o->out.empty()) {
-              io::save_amass_npz(o->out, generate::to_motion_result(r.rots, r.trans, {}, r.fps));
+              io::save_amass_npz(o->out, generate::to_motion_result(r.motion, {}, r.fps));
               std::printf("wrote %s\n", o->out.c_str());
             }
             return 0;

@@ -2,7 +2,6 @@
 #include <iomanip>
 #include <iostream>
 
-#include <torch/torch.h>
 
 #include "cli/commands.h"
 #include "teach/features/normalization.h"
@@ -17,8 +16,8 @@ Command register_stats(CLI::App& app) {
   return {sub, [file] {
             auto norm = features::Normalizer::load_tsv(*file);
             const auto& names = features::feature_names();
-            auto m = norm.mean().accessor<double, 1>();
-            auto s = norm.std().accessor<double, 1>();
+            const auto& m = norm.mean();
+            const auto& s = norm.std();
             std::cout << "ok: " << features::kFeatureDim << " dimensions in " << *file << "\n";
             std::cout << std::setprecision(6);
             for (int i : {0, 1, 2, 3, 134})

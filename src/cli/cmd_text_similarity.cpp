@@ -2,10 +2,8 @@
 #include <cstdio>
 #include <iostream>
 
-#include <torch/torch.h>
-
 #include "cli/commands.h"
-#include "teach/text/use_lite.h"
+#include "teach/api/teach.hpp"
 
 namespace teach::cli {
 
@@ -21,28 +19,23 @@ Command register_text_similarity(CLI::App& app) {
                   "cache of scripts/setup.sh)");
   sub->add_flag("--tokens", *show_tokens, "Also print each text's token pieces");
   return {sub, [texts, dir, show_tokens] {
-            text::UseLiteEncoder enc(*dir);
-            at::Tensor e = enc.embed(*texts);
-            e = e / e.norm(2, -1, true).clamp_min(1e-12);
-            at::Tensor sim = torch::matmul(e, e.t());
-            const int64_t n = static_cast<int64_t>(texts->size());
+            const auto enc = SentenceEncoder::load(*dir);
+            const auto e = enc.encode(*texts);
+            const int64_t n = static_cast<int64_t>(texts->size()), d = enc.dim();
             for (int64_t i = 0; i < n; ++i) {
               std::cout << "[" << i << "] " << (*texts)[i] << "\n";
               if (*show_tokens) {
                 std::cout << "     tokens:";
-                for (int32_t id : enc.tokenizer().encode((*texts)[i]))
-                  std::cout << " " << enc.tokenizer().piece(id) << "(" << id << ")";
+                for (const auto& [piece, id] : enc.tokens((*texts)[i])) std::cout << " " << piece << "(" << id << ")";
                 std::cout << "\n";
               }
             }
-            std::cout << "cosine similarity:\n     ";
+            std::cout << "cosine similarity:\n     " << std::flush;
             for (int64_t j = 0; j < n; ++j) std::printf("%8s", ("[" + std::to_string(j) + "]").c_str());
-            std::cout << std::flush;
             std::printf("\n");
-            auto a = sim.accessor<float, 2>();
             for (int64_t i = 0; i < n; ++i) {
               std::printf("%5s", ("[" + std::to_string(i) + "]").c_str());
-              for (int64_t j = 0; j < n; ++j) std::printf("%8.4f", a[i][j]);
+              for (int64_t j = 0; j < n; ++j) std::printf("%8.4f", similarity(&e[size_t(i * d)], &e[size_t(j * d)], d));
               std::printf("\n");
             }
             std::fflush(stdout);

@@ -1,41 +1,36 @@
-// teach train: TEACH, Independent or Joint from a prepared dataset, with a progress bar, a
-// metrics log, periodic validation, atomic checkpoints and exact resumption.
-#include <iostream>
+// teach train: training needs LibTorch, which the teach executable does not load; this
+// subcommand runs `teach-train train ...` from the folder of the teach executable with the
+// same arguments (teach-train --help lists them).
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 
 #include "cli/commands.h"
 #include "teach/core/error.h"
-#include "teach/data/dataset.h"
-#include "teach/text/text_encoder.h"
-#include "teach/train/trainer.h"
 
 namespace teach::cli {
 
 Command register_train(CLI::App& app) {
-  auto* sub = app.add_subcommand("train", "Train a TEACH, Independent or Joint model on a prepared dataset");
-  struct Opts {
-    std::string config, data, out, text_model;
-    std::vector<std::string> sets;
-    bool resume = false, quiet = false;
-  };
-  auto o = std::make_shared<Opts>();
-  sub->add_option("--config", o->config, "Training config JSON (configs/*.json)")->required();
-  sub->add_option("--set", o->sets, "Override a config value: key=value, dotted for nesting (model.latent_dim=64)");
-  sub->add_option("--data", o->data, "Dataset file from teach prepare")->required();
-  sub->add_option("--out", o->out, "Run folder (checkpoint.pt, metrics.jsonl, model.pt)")->required();
-  sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
-  sub->add_flag("--resume", o->resume, "Continue from OUT/checkpoint.pt");
-  sub->add_flag("--quiet", o->quiet, "No progress bar");
-  return {sub, [o] {
-            auto cfg = train::load_train_config(o->config, o->sets);
-            auto ds = data::load_dataset(o->data);
-            auto text = text::make_default_text_encoder(o->text_model);
-            train::Trainer trainer(cfg, ds, text, o->out);
-            int64_t params = 0;
-            for (const auto& p : trainer.model()->parameters()) params += p.numel();
-            std::cerr << "train: " << cfg.method << ", " << params << " parameters, " << cfg.steps << " steps\n";
-            trainer.run(o->resume, !o->quiet);
-            std::cout << "wrote " << o->out << "/model.pt\n";
-            return 0;
+  auto* sub = app.add_subcommand("train", "Train a TEACH, Independent or Joint model (runs teach-train train; see teach train --help)");
+  sub->prefix_command();  // every argument after `train`, --help included, goes to teach-train
+  sub->set_help_flag();
+  return {sub, [sub]() -> int {
+            std::error_code ec;
+            const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+            const auto exe = (ec ? std::filesystem::path(".") : self.parent_path()) / "teach-train";
+            if (!std::filesystem::exists(exe))
+              throw Error("train: " + exe.string() +
+                          " not found: training runs in teach-train, which links LibTorch (build it with "
+                          "cmake --build build --target teach_train_cli)");
+            std::vector<std::string> args = {exe.string(), "train"};
+            for (const auto& a : sub->remaining()) args.push_back(a);
+            std::vector<char*> argv;
+            for (auto& a : args) argv.push_back(a.data());
+            argv.push_back(nullptr);
+            ::execv(exe.c_str(), argv.data());
+            throw Error("train: cannot run " + exe.string() + " (" + std::strerror(errno) + ")");
           }};
 }
 

@@ -1,18 +1,17 @@
-// The teach command line: a thin front end over libteach. Every failure is one line on stderr
-// and a non-zero exit.
+// The teach command line: a thin front end over libteach's public API. Every failure is one
+// line on stderr and a non-zero exit.
 #include <CLI/CLI.hpp>
 
 #include <iostream>
 
 #include "cli/commands.h"
-#include "teach/core/error.h"
-#include "teach/runtime/runtime.h"
+#include "teach/api/teach.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"teach: compose 3D human motion from a sequence of text instructions (TEACH, 3DV 2022)", "teach"};
   app.require_subcommand(0, 1);
   bool version = false;
-  app.add_flag("--version", version, "Print the version, torch, BLAS and thread count");
+  app.add_flag("--version", version, "Print the version, the inference kernels and the thread count");
   std::vector<teach::cli::Command> commands = teach::cli::register_commands(app);
 
   try {
@@ -24,7 +23,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    teach::configure_runtime();
+    teach::configure_process();
     if (version) {
       std::cout << teach::runtime_report();
       return 0;
@@ -33,9 +32,6 @@ int main(int argc, char** argv) {
       if (c.app->parsed()) return c.run();
     std::cout << app.help();
     return 0;
-  } catch (const teach::Error& e) {
-    std::cerr << "teach: error: " << e.what() << "\n";
-    return 1;
   } catch (const std::exception& e) {
     std::cerr << "teach: error: " << e.what() << "\n";
     return 1;

@@ -1,45 +1,38 @@
 #include "teach/body/fk.h"
 
-#include <torch/torch.h>
-
-#include "teach/body/skeleton.h"
 #include "teach/core/error.h"
 
 namespace teach::body {
 
-at::Tensor rest_offsets(at::ScalarType dtype) {
-  auto t = torch::empty({kNumJoints, 3}, torch::kFloat64);
-  auto a = t.accessor<double, 2>();
-  for (int j = 0; j < kNumJoints; ++j)
-    for (int k = 0; k < 3; ++k) a[j][k] = kRestOffsets[j][k];
-  return t.to(dtype);
+const Offsets& rest_offsets() {
+  static const Offsets offsets = [] {
+    Offsets o;
+    for (int j = 0; j < kNumJoints; ++j) o[j] = {kRestOffsets[j][0], kRestOffsets[j][1], kRestOffsets[j][2]};
+    return o;
+  }();
+  return offsets;
 }
 
-FkResult forward_kinematics_full(const at::Tensor& rots, const at::Tensor& trans,
-                                 const at::Tensor& offsets_in) {
-  if (rots.dim() < 3 || rots.size(-3) != kNumJoints || rots.size(-2) != 3 || rots.size(-1) != 3)
-    throw Error("forward_kinematics: rots must be (..., 22, 3, 3), got " + c10::str(rots.sizes()));
-  if (trans.dim() < 1 || trans.size(-1) != 3 || trans.sizes().slice(0, trans.dim() - 1) !=
-                                                    rots.sizes().slice(0, rots.dim() - 3))
-    throw Error("forward_kinematics: trans must be (..., 3) matching rots, got " +
-                c10::str(trans.sizes()) + " for rots " + c10::str(rots.sizes()));
-  auto offsets = offsets_in.defined() ? offsets_in.to(rots.dtype()) : rest_offsets(rots.scalar_type());
-  if (offsets.sizes() != at::IntArrayRef({kNumJoints, 3}))
-    throw Error("forward_kinematics: offsets must be (22, 3), got " + c10::str(offsets.sizes()));
-
-  std::vector<at::Tensor> G(kNumJoints), p(kNumJoints);
-  G[0] = rots.select(-3, 0);
-  p[0] = trans + offsets[0];
+void forward_kinematics(const Mat3* rots, const Vec3& trans, Vec3* p, Mat3* global, const Offsets& off) {
+  std::array<Mat3, kNumJoints> local_G;
+  Mat3* G = global ? global : local_G.data();
+  G[0] = rots[0];
+  p[0] = trans + off[0];
   for (int i = 1; i < kNumJoints; ++i) {
     const int par = kParents[i];
-    G[i] = torch::matmul(G[par], rots.select(-3, i));
-    p[i] = p[par] + torch::matmul(G[par], offsets[i].unsqueeze(-1)).squeeze(-1);
+    G[i] = G[par] * rots[i];
+    p[i] = p[par] + G[par] * off[i];
   }
-  return {torch::stack(p, -2), torch::stack(G, -3)};
 }
 
-at::Tensor forward_kinematics(const at::Tensor& rots, const at::Tensor& trans, const at::Tensor& offsets) {
-  return forward_kinematics_full(rots, trans, offsets).joints;
+std::vector<Vec3> forward_kinematics(std::span<const Mat3> rots, std::span<const Vec3> trans, const Offsets& off) {
+  if (rots.size() != trans.size() * kNumJoints)
+    throw Error("forward_kinematics: " + std::to_string(rots.size()) + " rotations for " + std::to_string(trans.size()) +
+                " frames (expected 22 per frame)");
+  std::vector<Vec3> joints(rots.size());
+  for (size_t t = 0; t < trans.size(); ++t)
+    forward_kinematics(&rots[t * kNumJoints], trans[t], &joints[t * kNumJoints], nullptr, off);
+  return joints;
 }
 
 }  // namespace teach::body

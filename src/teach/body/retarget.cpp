@@ -1,8 +1,9 @@
 #include "teach/body/retarget.h"
 
-#include <torch/torch.h>
-
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <span>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
 #include "teach/data/amass.h"
+#include "teach/geometry/rotation.h"
 
 namespace teach::body {
 namespace {
@@ -34,45 +36,83 @@ double rest_length(int j) {
   return std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
 }
 
-// Orthonormal frames [x, y, z] as columns from an across (x) and an up (y) direction.
-at::Tensor frame_from(const at::Tensor& across, const at::Tensor& up) {
-  auto x = across / across.norm(2, -1, true).clamp_min(1e-9);
-  auto y = up - (up * x).sum(-1, true) * x;
-  y = y / y.norm(2, -1, true).clamp_min(1e-9);
-  auto z = torch::cross(x, y, -1);
-  return torch::stack({x, y, z}, -1);
+// Orthonormal frame [x, y, z] as columns from an across (x) and an up (y) direction.
+Mat3 frame_from(const Vec3& across, const Vec3& up) {
+  const Vec3 x = (1.0 / std::max(norm(across), 1e-9)) * across;
+  Vec3 y = up - dot(up, x) * x;
+  y = (1.0 / std::max(norm(y), 1e-9)) * y;
+  const Vec3 z = cross(x, y);
+  Mat3 F;
+  F.m = {x.x, y.x, z.x, x.y, y.y, z.y, x.z, y.z, z.z};
+  return F;
 }
 
-// The minimal rotation taking unit a to unit b, batched (..., 3) -> (..., 3, 3).
-at::Tensor swing(const at::Tensor& a_in, const at::Tensor& b_in) {
-  auto a = a_in / a_in.norm(2, -1, true).clamp_min(1e-12);
-  auto b = b_in / b_in.norm(2, -1, true).clamp_min(1e-12);
-  auto v = torch::cross(a, b, -1);
-  auto c = (a * b).sum(-1, true).unsqueeze(-1);  // (..., 1, 1)
-  auto vx = v.select(-1, 0), vy = v.select(-1, 1), vz = v.select(-1, 2);
-  auto o = torch::zeros_like(vx);
-  auto K = torch::stack({o, -vz, vy, vz, o, -vx, -vy, vx, o}, -1).unflatten(-1, {3, 3});
-  auto eye = torch::eye(3, a.options()).expand_as(K);
-  // Near-opposite directions: turn half-way round an axis perpendicular to a.
-  auto opposite = c < -1 + 1e-9;
-  auto safe_c = torch::where(opposite, torch::zeros_like(c), c);
-  auto R = eye + K + torch::matmul(K, K) / (1 + safe_c);
-  auto perp = torch::cross(a, torch::tensor({1.0, 0.0, 0.0}, a.options()).expand_as(a), -1);
-  auto perp2 = torch::cross(a, torch::tensor({0.0, 1.0, 0.0}, a.options()).expand_as(a), -1);
-  perp = torch::where(perp.norm(2, -1, true) < 1e-6, perp2, perp);
-  perp = perp / perp.norm(2, -1, true);
-  auto flip = 2 * torch::matmul(perp.unsqueeze(-1), perp.unsqueeze(-2)) - eye;
-  return torch::where(opposite, flip, R);
+// The minimal rotation taking direction a to direction b.
+Mat3 swing(const Vec3& a_in, const Vec3& b_in) {
+  const Vec3 a = (1.0 / std::max(norm(a_in), 1e-12)) * a_in;
+  const Vec3 b = (1.0 / std::max(norm(b_in), 1e-12)) * b_in;
+  const double c = dot(a, b);
+  Mat3 R;
+  if (c < -1 + 1e-9) {
+    // Near-opposite directions: turn half-way round an axis perpendicular to a.
+    Vec3 perp = cross(a, Vec3{1, 0, 0});
+    if (norm(perp) < 1e-6) perp = cross(a, Vec3{0, 1, 0});
+    perp = (1.0 / norm(perp)) * perp;
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) R(r, k) = 2 * perp[r] * perp[k] - (r == k ? 1.0 : 0.0);
+    return R;
+  }
+  const Vec3 v = cross(a, b);
+  Mat3 K;
+  K.m = {0, -v.z, v.y, v.z, 0, -v.x, -v.y, v.x, 0};
+  const Mat3 K2 = K * K;
+  for (int i = 0; i < 9; ++i) R.m[i] = (i % 4 == 0 ? 1.0 : 0.0) + K.m[i] + K2.m[i] / (1 + c);
+  return R;
 }
 
-// The rotation Q minimizing sum |Q u_i - d_i|^2 (Wahba), u and d (..., n, 3) unit rows.
-at::Tensor wahba(const at::Tensor& u, const at::Tensor& d) {
-  auto B = torch::matmul(d.transpose(-1, -2), u);  // sum d u^T
-  auto [U, S, Vh] = torch::linalg_svd(B, false);
-  auto det = torch::linalg_det(torch::matmul(U, Vh));
-  auto D = torch::ones_like(S);
-  D.select(-1, 2).copy_(det);
-  return torch::matmul(U * D.unsqueeze(-2), Vh);
+// The rotation Q maximizing sum d_i . (Q u_i) (Wahba's problem), by Horn's quaternion method:
+// the eigenvector of the largest eigenvalue of a symmetric 4x4 matrix, found by Jacobi sweeps.
+Mat3 wahba(std::span<const Vec3> u, std::span<const Vec3> d) {
+  double S[3][3] = {};
+  for (size_t i = 0; i < u.size(); ++i)
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) S[r][k] += u[i][r] * d[i][k];
+  const double xx = S[0][0], xy = S[0][1], xz = S[0][2], yx = S[1][0], yy = S[1][1], yz = S[1][2], zx = S[2][0],
+               zy = S[2][1], zz = S[2][2];
+  double N[4][4] = {{xx + yy + zz, yz - zy, zx - xz, xy - yx},
+                    {yz - zy, xx - yy - zz, xy + yx, zx + xz},
+                    {zx - xz, xy + yx, -xx + yy - zz, yz + zy},
+                    {xy - yx, zx + xz, yz + zy, -xx - yy + zz}};
+  double V[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    double off = 0;
+    for (int p = 0; p < 4; ++p)
+      for (int q = p + 1; q < 4; ++q) off += N[p][q] * N[p][q];
+    if (off < 1e-30) break;
+    for (int p = 0; p < 4; ++p)
+      for (int q = p + 1; q < 4; ++q) {
+        if (std::abs(N[p][q]) < 1e-300) continue;
+        const double theta = (N[q][q] - N[p][p]) / (2 * N[p][q]);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+        const double c = 1 / std::sqrt(t * t + 1), s = t * c;
+        for (int k = 0; k < 4; ++k) {  // N <- J^T N J, columns then rows
+          const double nkp = N[k][p], nkq = N[k][q];
+          N[k][p] = c * nkp - s * nkq, N[k][q] = s * nkp + c * nkq;
+        }
+        for (int k = 0; k < 4; ++k) {
+          const double npk = N[p][k], nqk = N[q][k];
+          N[p][k] = c * npk - s * nqk, N[q][k] = s * npk + c * nqk;
+        }
+        for (int k = 0; k < 4; ++k) {
+          const double vkp = V[k][p], vkq = V[k][q];
+          V[k][p] = c * vkp - s * vkq, V[k][q] = s * vkp + c * vkq;
+        }
+      }
+  }
+  int best = 0;
+  for (int k = 1; k < 4; ++k)
+    if (N[k][k] > N[best][best]) best = k;
+  return geometry::quaternion_to_matrix({V[0][best], V[1][best], V[2][best], V[3][best]});
 }
 
 char parse_axis(const nlohmann::json& v, const std::string& name) {
@@ -92,8 +132,11 @@ RigPoint parse_point(const nlohmann::json& v, const std::string& where) {
   return {s, false};
 }
 
-// Mapped source points of every frame, metres, Z up: (F, 22, 3); unmapped joints are NaN.
-at::Tensor source_points(const data::Bvh& bvh, const RigMap& map, char up, double unit) {
+// Mapped source points of every frame, metres, Z up: frames x 22; unmapped joints are NaN.
+using Points = std::vector<Vec3>;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Points source_points(const data::Bvh& bvh, const RigMap& map, char up, double unit) {
   std::array<std::vector<std::pair<int, bool>>, kNumJoints> idx;
   for (int j = 0; j < kNumJoints; ++j)
     for (const auto& p : map.points[j]) {
@@ -104,36 +147,37 @@ at::Tensor source_points(const data::Bvh& bvh, const RigMap& map, char up, doubl
       idx[j].push_back({b, p.end_site});
     }
   const auto poses = data::bvh_global_positions(bvh);
-  const int64_t F = static_cast<int64_t>(poses.size());
-  auto out = torch::full({F, kNumJoints, 3}, std::nan(""), torch::kFloat64);
-  auto a = out.accessor<double, 3>();
-  for (int64_t f = 0; f < F; ++f)
+  const size_t F = poses.size();
+  Points out(F * kNumJoints, Vec3{kNaN, kNaN, kNaN});
+  for (size_t f = 0; f < F; ++f)
     for (int j = 0; j < kNumJoints; ++j) {
       if (idx[j].empty()) continue;
       Vec3 s{};
       for (auto [b, end] : idx[j]) s = s + (end ? poses[f].end_sites[b] : poses[f].positions[b]);
       s = (unit / double(idx[j].size())) * s;
       if (up == 'Y') s = Vec3{s.x, -s.z, s.y};  // Y up -> Z up: a +90 degree turn about X
-      a[f][j][0] = s.x, a[f][j][1] = s.y, a[f][j][2] = s.z;
+      out[f * kNumJoints + j] = s;
     }
   return out;
 }
 
+int64_t frames_of(const Points& P) { return int64_t(P.size() / kNumJoints); }
+Vec3& at(Points& P, int64_t f, int j) { return P[size_t(f * kNumJoints + j)]; }
+const Vec3& at(const Points& P, int64_t f, int j) { return P[size_t(f * kNumJoints + j)]; }
+
 // Replaces short spikes (a main joint faster than `speed` that comes back within `max_len`
 // frames) by linear interpolation between the good frames around them. Returns the count.
-int repair_glitches(at::Tensor& P, double fps, const RetargetOptions& opt) {
-  const int64_t F = P.size(0);
-  auto mapped = ~torch::isnan(P.select(2, 0)[0]);
-  auto Pm = P.index({torch::indexing::Slice(), mapped});  // (F, M, 3)
-  auto a = Pm.accessor<double, 3>();
-  const int64_t M = Pm.size(1);
+int repair_glitches(Points& P, double fps, const RetargetOptions& opt) {
+  const int64_t F = frames_of(P);
+  std::vector<int> mapped;
+  for (int j = 0; j < kNumJoints; ++j)
+    if (!std::isnan(at(P, 0, j).x)) mapped.push_back(j);
   const double max_step = opt.glitch_speed / fps;
   auto too_far = [&](int64_t f0, int64_t f1) {
     const double lim = max_step * double(f1 - f0);
-    for (int64_t m = 0; m < M; ++m) {
-      double d2 = 0;
-      for (int k = 0; k < 3; ++k) d2 += (a[f1][m][k] - a[f0][m][k]) * (a[f1][m][k] - a[f0][m][k]);
-      if (d2 > lim * lim) return true;
+    for (int j : mapped) {
+      const Vec3 d = at(P, f1, j) - at(P, f0, j);
+      if (dot(d, d) > lim * lim) return true;
     }
     return false;
   };
@@ -144,66 +188,87 @@ int repair_glitches(at::Tensor& P, double fps, const RetargetOptions& opt) {
       if (too_far(f - 1, g)) continue;
       for (int64_t h = f; h < g; ++h) {
         const double w = double(h - f + 1) / double(g - f + 1);
-        for (int64_t m = 0; m < M; ++m)
-          for (int k = 0; k < 3; ++k) a[h][m][k] = (1 - w) * a[f - 1][m][k] + w * a[g][m][k];
+        for (int j : mapped) at(P, h, j) = (1 - w) * at(P, f - 1, j) + w * at(P, g, j);
       }
       repaired += static_cast<int>(g - f);
       f = g;
       break;
     }
   }
-  P.index_put_({torch::indexing::Slice(), mapped}, Pm);
   return repaired;
 }
 
 // 30 fps: the AMASS rule (pick frames on an even linspace) when downsampling, linear
 // interpolation when the source is slower than the target.
-at::Tensor resample(const at::Tensor& P, double fps, double target) {
-  const int64_t F = P.size(0);
+Points resample(const Points& P, double fps, double target) {
+  const int64_t F = frames_of(P);
+  Points out;
   if (fps >= target) {
-    auto idx = data::resample_indices(F, fps, target);
-    return P.index_select(0, torch::tensor(idx, torch::kInt64));
+    for (int64_t f : data::resample_indices(F, fps, target))
+      out.insert(out.end(), P.begin() + f * kNumJoints, P.begin() + (f + 1) * kNumJoints);
+    return out;
   }
   if (double(F) < data::kMinClipSeconds * fps)
     throw Error("clip too short: " + std::to_string(F) + " frames at " + std::to_string(fps) + " fps is under 0.5 s");
   const int64_t T = static_cast<int64_t>(std::floor(double(F - 1) / fps * target)) + 1;
-  auto t = torch::arange(T, torch::kFloat64) * (fps / target);
-  auto i0 = t.floor().clamp_max(double(F - 1)).to(torch::kInt64);
-  auto i1 = (i0 + 1).clamp_max(F - 1);
-  auto w = (t - i0.to(torch::kFloat64)).view({T, 1, 1});
-  return P.index_select(0, i0) * (1 - w) + P.index_select(0, i1) * w;
+  out.resize(size_t(T * kNumJoints));
+  for (int64_t k = 0; k < T; ++k) {
+    const double t = double(k) * (fps / target);
+    const int64_t i0 = std::min<int64_t>(int64_t(std::floor(t)), F - 1), i1 = std::min<int64_t>(i0 + 1, F - 1);
+    const double w = t - double(i0);
+    for (int j = 0; j < kNumJoints; ++j) at(out, k, j) = (1 - w) * at(P, i0, j) + w * at(P, i1, j);
+  }
+  return out;
 }
 
 // Places the joints a rig lacks on the segments between mapped neighbours.
-void synthesize_missing(at::Tensor& P, const std::array<bool, kNumJoints>& have) {
-  auto lerp = [&](int a, int b, double w) { return P.select(1, a) * (1 - w) + P.select(1, b) * w; };
+void synthesize_missing(Points& P, const std::array<bool, kNumJoints>& have) {
+  const int64_t F = frames_of(P);
+  auto lerp = [&](int dst, int a, int b, double w) {
+    for (int64_t f = 0; f < F; ++f) at(P, f, dst) = (1 - w) * at(P, f, a) + w * at(P, f, b);
+  };
   const double l1 = rest_length(kSpine1), l2 = rest_length(kSpine2), l3 = rest_length(kSpine3);
   if (!have[kSpine1] && !have[kSpine2]) {
-    P.select(1, kSpine1).copy_(lerp(kPelvis, kSpine3, l1 / (l1 + l2 + l3)));
-    P.select(1, kSpine2).copy_(lerp(kPelvis, kSpine3, (l1 + l2) / (l1 + l2 + l3)));
+    lerp(kSpine1, kPelvis, kSpine3, l1 / (l1 + l2 + l3));
+    lerp(kSpine2, kPelvis, kSpine3, (l1 + l2) / (l1 + l2 + l3));
   } else if (!have[kSpine1]) {
-    P.select(1, kSpine1).copy_(lerp(kPelvis, kSpine2, l1 / (l1 + l2)));
+    lerp(kSpine1, kPelvis, kSpine2, l1 / (l1 + l2));
   } else if (!have[kSpine2]) {
-    P.select(1, kSpine2).copy_(lerp(kSpine1, kSpine3, l2 / (l2 + l3)));
+    lerp(kSpine2, kSpine1, kSpine3, l2 / (l2 + l3));
   }
   for (auto [collar, shoulder] : {std::pair{kLeftCollar, kLeftShoulder}, std::pair{kRightCollar, kRightShoulder}})
     if (!have[collar]) {
       const double lc = rest_length(collar), ls = rest_length(shoulder);
-      P.select(1, collar).copy_(lerp(kSpine3, shoulder, lc / (lc + ls)));
+      lerp(collar, kSpine3, shoulder, lc / (lc + ls));
     }
 }
 
-double leg_length(const at::Tensor& P) {
-  auto len = [&](int a, int b) { return (P.select(1, a) - P.select(1, b)).norm(2, -1).mean().item<double>(); };
-  return 0.5 * (len(kLeftHip, kLeftKnee) + len(kLeftKnee, kLeftAnkle) + len(kRightHip, kRightKnee) +
-                len(kRightKnee, kRightAnkle));
+// Mean over frames of |P[a] - P[b]|.
+double mean_distance(const Points& P, int a, int b) {
+  const int64_t F = frames_of(P);
+  double s = 0;
+  for (int64_t f = 0; f < F; ++f) s += norm(at(P, f, a) - at(P, f, b));
+  return s / double(F);
 }
 
-at::Tensor lowest_foot(const at::Tensor& J) {
-  auto feet = torch::stack({J.select(1, kLeftAnkle), J.select(1, kRightAnkle), J.select(1, kLeftFoot),
-                            J.select(1, kRightFoot)}, 1);
-  return std::get<0>(feet.select(2, 2).min(1));
+double leg_length(const Points& P) {
+  return 0.5 * (mean_distance(P, kLeftHip, kLeftKnee) + mean_distance(P, kLeftKnee, kLeftAnkle) +
+                mean_distance(P, kRightHip, kRightKnee) + mean_distance(P, kRightKnee, kRightAnkle));
 }
+
+double lowest_foot(const Points& J, int64_t f) {
+  return std::min({at(J, f, kLeftAnkle).z, at(J, f, kRightAnkle).z, at(J, f, kLeftFoot).z, at(J, f, kRightFoot).z});
+}
+
+// The q-quantile with linear interpolation between the order statistics (torch.quantile).
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * double(v.size() - 1);
+  const size_t lo = size_t(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - double(lo)) * (v[hi] - v[lo]);
+}
+
+Vec3 hip_centre(const Points& J, int64_t f) { return 0.5 * (at(J, f, kLeftHip) + at(J, f, kRightHip)); }
 
 }  // namespace
 
@@ -252,17 +317,18 @@ RigMap load_rig_map(const std::filesystem::path& path) {
 }
 
 char detect_up_axis(const data::Bvh& bvh, const RigMap& map) {
-  auto P = source_points(bvh, map, 'Z', 1.0);  // file axes (Z-up means: no conversion)
-  auto v = (P[0][kHead] - 0.5 * (P[0][kLeftAnkle] + P[0][kRightAnkle]));
-  const int axis = v.abs().argmax().item<int>();
-  if (axis == 0 || v[axis].item<double>() <= 0)
+  const auto P = source_points(bvh, map, 'Z', 1.0);  // file axes (Z-up means: no conversion)
+  const Vec3 v = at(P, 0, kHead) - 0.5 * (at(P, 0, kLeftAnkle) + at(P, 0, kRightAnkle));
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(v[k]) > std::abs(v[axis])) axis = k;
+  if (axis == 0 || v[axis] <= 0)
     throw Error("rig '" + map.rig + "': cannot detect the up axis (the head is not above the ankles along +Y or +Z)");
   return axis == 1 ? 'Y' : 'Z';
 }
 
 double detect_unit_scale(const data::Bvh& bvh, const RigMap& map) {
-  auto P = source_points(bvh, map, 'Z', 1.0);
-  const double leg = leg_length(P);
+  const double leg = leg_length(source_points(bvh, map, 'Z', 1.0));
   if (!(leg > 0)) throw Error("rig '" + map.rig + "': zero leg length, cannot detect the unit");
   const double want = kSmplLegLength / leg;
   double best = 0, best_d = 1e9;
@@ -289,7 +355,7 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   for (int j = 0; j < kNumJoints; ++j) have[j] = !map.points[j].empty();
 
   auto raw = source_points(bvh, map, q.up_axis, q.unit_scale);
-  auto P = raw.clone();
+  auto P = raw;
   q.glitch_frames_repaired = repair_glitches(P, fps, opt);
   // Legs as long as the SMPL rest skeleton's, measured on the source frames: frames that
   // upsampling interpolates have shorter chords, which would bias the scale upwards.
@@ -297,55 +363,66 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
                     rest_length(kRightAnkle))) / leg_length(P);
   P = resample(P, fps, opt.target_fps);
   raw = resample(raw, fps, opt.target_fps);
-  P = P * q.scale;
-  raw = raw * q.scale;
+  for (auto& p : P) p = q.scale * p;
+  for (auto& p : raw) p = q.scale * p;
   synthesize_missing(P, have);
-  if (torch::isnan(P).any().item<bool>()) throw Error("retarget: rig '" + map.rig + "' gives non-finite joint positions");
+  for (const auto& p : P)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw Error("retarget: rig '" + map.rig + "' gives non-finite joint positions");
 
-  const int64_t T = P.size(0);
-  auto G = std::vector<at::Tensor>(kNumJoints);
-  auto R = std::vector<at::Tensor>(kNumJoints);
-  auto off = rest_offsets(torch::kFloat64);
-  // Pelvis: the frame of the hip line and the spine, against the same frame of the rest body.
-  auto Ft = frame_from(P.select(1, kLeftHip) - P.select(1, kRightHip), P.select(1, kSpine3) - P.select(1, kPelvis));
-  auto Fr = frame_from(off[kLeftHip] - off[kRightHip], off[kSpine1] + off[kSpine2] + off[kSpine3]);
-  G[0] = torch::matmul(Ft, Fr.transpose(0, 1));
-  R[0] = G[0];
-  for (int j = 1; j < kNumJoints; ++j) {
-    const auto& Gp = G[kParents[j]];
-    const auto ch = children_of(j);
-    if (ch.empty()) {
-      G[j] = Gp;
-    } else if (ch.size() == 1) {
-      auto u = torch::matmul(Gp, off[ch[0]].unsqueeze(-1)).squeeze(-1);
-      G[j] = torch::matmul(swing(u, P.select(1, ch[0]) - P.select(1, j)), Gp);
-    } else {
-      std::vector<at::Tensor> us, ds;
-      for (int c : ch) {
-        auto u = torch::matmul(Gp, off[c].unsqueeze(-1)).squeeze(-1);
-        auto d = P.select(1, c) - P.select(1, j);
-        us.push_back(u / u.norm(2, -1, true));
-        ds.push_back(d / d.norm(2, -1, true).clamp_min(1e-9));
-      }
-      G[j] = torch::matmul(wahba(torch::stack(us, 1), torch::stack(ds, 1)), Gp);
-    }
-    R[j] = torch::matmul(Gp.transpose(-1, -2), G[j]);
-  }
+  const int64_t T = frames_of(P);
+  const auto& off = rest_offsets();
   RetargetResult res;
   res.fps = opt.target_fps;
-  res.rots = torch::stack(R, 1);
+  res.motion.rots.resize(size_t(T * kNumJoints));
+  res.motion.trans.resize(static_cast<size_t>(T));
+  // Pelvis: the frame of the hip line and the spine, against the same frame of the rest body.
+  const Mat3 Fr_t = frame_from(off[kLeftHip] - off[kRightHip], off[kSpine1] + off[kSpine2] + off[kSpine3]).transpose();
+  std::vector<std::vector<int>> children(kNumJoints);
+  for (int j = 0; j < kNumJoints; ++j) children[j] = children_of(j);
+  std::array<Mat3, kNumJoints> G;
+  std::vector<Vec3> us, ds;
+  for (int64_t f = 0; f < T; ++f) {
+    Mat3* R = &res.motion.rots[size_t(f * kNumJoints)];
+    G[0] = frame_from(at(P, f, kLeftHip) - at(P, f, kRightHip), at(P, f, kSpine3) - at(P, f, kPelvis)) * Fr_t;
+    R[0] = G[0];
+    for (int j = 1; j < kNumJoints; ++j) {
+      const Mat3& Gp = G[kParents[j]];
+      const auto& ch = children[j];
+      if (ch.empty()) {
+        G[j] = Gp;
+      } else if (ch.size() == 1) {
+        G[j] = swing(Gp * off[ch[0]], at(P, f, ch[0]) - at(P, f, j)) * Gp;
+      } else {
+        us.clear(), ds.clear();
+        for (int c : ch) {
+          const Vec3 u = Gp * off[c], d = at(P, f, c) - at(P, f, j);
+          us.push_back((1.0 / norm(u)) * u);
+          ds.push_back((1.0 / std::max(norm(d), 1e-9)) * d);
+        }
+        G[j] = wahba(us, ds) * Gp;
+      }
+      R[j] = Gp.transpose() * G[j];
+    }
+  }
   // Rigs place their pelvis joint differently (CMU 10 cm above the hips, Daz below them), so
   // the body is placed by the hip centre, where the equally long legs start.
-  auto hip_centre = [](const at::Tensor& J) { return 0.5 * (J.select(1, kLeftHip) + J.select(1, kRightHip)); };
-  auto at_origin = forward_kinematics(res.rots, torch::zeros({T, 3}, torch::kFloat64));
-  res.trans = hip_centre(P) - hip_centre(at_origin);
+  const std::vector<Vec3> zeros(static_cast<size_t>(T));
+  auto J = forward_kinematics(res.motion.rots, zeros);  // at the origin
+  for (int64_t f = 0; f < T; ++f) res.motion.trans[f] = hip_centre(P, f) - hip_centre(J, f);
   // Then the feet at the source's height: SMPL's ankles and toes sit differently from a rig's.
   // Matched on the 5th percentile of the lowest foot over time, which short glitches (feet
   // shooting below the floor for a frame) do not move.
-  auto low = [](const at::Tensor& h) { return torch::quantile(h, 0.05).item<double>(); };
-  const double delta = low(lowest_foot(P)) - low(lowest_foot(at_origin + res.trans.unsqueeze(1)));
-  res.trans.select(1, 2).add_(delta);
-  res.joints = at_origin + res.trans.unsqueeze(1);
+  std::vector<double> low_src(static_cast<size_t>(T)), low_ours(static_cast<size_t>(T));
+  for (int64_t f = 0; f < T; ++f) {
+    low_src[f] = lowest_foot(P, f);
+    low_ours[f] = lowest_foot(J, f) + res.motion.trans[f].z;
+  }
+  const double delta = quantile(low_src, 0.05) - quantile(low_ours, 0.05);
+  for (auto& t : res.motion.trans) t.z += delta;
+  for (int64_t f = 0; f < T; ++f)
+    for (int j = 0; j < kNumJoints; ++j) at(J, f, j) = at(J, f, j) + res.motion.trans[f];
+  res.joints = std::move(J);
   q.floor_shift_m = delta;
 
   // Quality against the scaled source.
@@ -354,17 +431,21 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   for (int c = 1; c < kNumJoints; ++c) {
     const int j = kParents[c];
     if (!have[c] || !have[j]) continue;
-    auto ds = P.select(1, c) - P.select(1, j);
-    auto dr = res.joints.select(1, c) - res.joints.select(1, j);
-    auto cosang = ((ds * dr).sum(-1) / (ds.norm(2, -1) * dr.norm(2, -1)).clamp_min(1e-12)).clamp(-1, 1);
-    auto deg = torch::acos(cosang) * (180.0 / M_PI);
-    BoneError b{std::string(kJointNames[j]) + "->" + std::string(kJointNames[c]), children_of(j).size() == 1,
-                deg.mean().item<double>(), deg.max().item<double>()};
+    BoneError b{std::string(kJointNames[j]) + "->" + std::string(kJointNames[c]), children[j].size() == 1, 0, 0};
+    double sum = 0;
+    for (int64_t f = 0; f < T; ++f) {
+      const Vec3 ds_ = at(P, f, c) - at(P, f, j), dr = at(res.joints, f, c) - at(res.joints, f, j);
+      const double cosang = std::clamp(dot(ds_, dr) / std::max(norm(ds_) * norm(dr), 1e-12), -1.0, 1.0);
+      const double deg = std::acos(cosang) * (180.0 / M_PI);
+      sum += deg;
+      b.max_deg = std::max(b.max_deg, deg);
+    }
+    b.mean_deg = sum / double(T);
     if (b.articulated) {
-      art_sum += deg.sum().item<double>(), art_n += T;
+      art_sum += sum, art_n += T;
       q.bone_max_deg = std::max(q.bone_max_deg, b.max_deg);
     } else {
-      torso_sum += deg.sum().item<double>(), torso_n += T;
+      torso_sum += sum, torso_n += T;
     }
     q.bones.push_back(b);
   }
@@ -372,13 +453,17 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   q.torso_mean_deg = torso_n ? torso_sum / double(torso_n) : 0;
   // The root trajectory at the hip centre, against the source before glitch repair; it
   // includes the feet-height shift.
-  q.root_error_m = (hip_centre(res.joints) - hip_centre(raw)).norm(2, -1).mean().item<double>();
-  q.foot_height_error_m = (lowest_foot(res.joints) - lowest_foot(P)).abs().mean().item<double>();
-  std::vector<int64_t> mapped;
-  for (int j = 0; j < kNumJoints; ++j)
-    if (have[j]) mapped.push_back(j);
-  auto mi = torch::tensor(mapped, torch::kInt64);
-  q.joint_error_m = (res.joints.index_select(1, mi) - P.index_select(1, mi)).norm(2, -1).mean().item<double>();
+  double root = 0, foot = 0, joint = 0;
+  int64_t joint_n = 0;
+  for (int64_t f = 0; f < T; ++f) {
+    root += norm(hip_centre(res.joints, f) - hip_centre(raw, f));
+    foot += std::abs(lowest_foot(res.joints, f) - lowest_foot(P, f));
+    for (int j = 0; j < kNumJoints; ++j)
+      if (have[j]) joint += norm(at(res.joints, f, j) - at(P, f, j)), ++joint_n;
+  }
+  q.root_error_m = root / double(T);
+  q.foot_height_error_m = foot / double(T);
+  q.joint_error_m = joint_n ? joint / double(joint_n) : 0;
   res.quality = std::move(q);
   return res;
 }

@@ -11,14 +11,13 @@
 // no direction for their roll.
 #pragma once
 
-#include <ATen/core/Tensor.h>
-
 #include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "teach/body/motion.h"
 #include "teach/body/skeleton.h"
 #include "teach/data/bvh.h"
 
@@ -73,9 +72,8 @@ struct RetargetQuality {
 };
 
 struct RetargetResult {
-  at::Tensor rots;    // (T, 22, 3, 3) float64: global root + local rotations, Z-up world
-  at::Tensor trans;   // (T, 3) float64
-  at::Tensor joints;  // (T, 22, 3) FK of the above
+  Motion motion;             // global root + local rotations and translation, Z-up world
+  std::vector<Vec3> joints;  // frames x 22: FK of the motion
   double fps = 30;
   RetargetQuality quality;
 };

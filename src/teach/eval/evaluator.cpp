@@ -1,7 +1,5 @@
 #include "teach/eval/evaluator.h"
 
-#include <torch/torch.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -18,40 +16,23 @@
 #include "teach/core/error.h"
 #include "teach/core/progress.h"
 #include "teach/eval/faithfulness.h"
-#include "teach/prepare/prepare.h"
+#include "teach/runtime/runtime.h"
+#include "teach/data/dataset_motion.h"
 
 namespace teach::eval {
 namespace {
 
-const char* align_name(generate::Align a) {
-  switch (a) {
-    case generate::Align::full: return "full";
-    case generate::Align::translation: return "translation";
-    case generate::Align::none: return "none";
-  }
-  return "?";
-}
-
-const char* method_name(generate::Method m) {
-  switch (m) {
-    case generate::Method::teach: return "teach";
-    case generate::Method::independent: return "independent";
-    case generate::Method::joint: return "joint";
-  }
-  return "?";
-}
-
 struct Setting {
   int64_t window;
-  generate::Align align;
+  Align align;
   bool main;
 };
 
 // The settings a model is evaluated in (see the header).
-std::vector<Setting> settings_for(generate::Method method, const EvalOptions& opt) {
-  if (method == generate::Method::joint) return {{0, generate::Align::none, true}};
+std::vector<Setting> settings_for(Method method, const EvalOptions& opt) {
+  if (method == Method::joint) return {{0, Align::none, true}};
   std::vector<Setting> s = {{opt.slerp_window, opt.align, true}};
-  for (auto a : {generate::Align::full, generate::Align::none})
+  for (auto a : {Align::full, Align::none})
     if (!(opt.slerp_window == 0 && opt.align == a)) s.push_back({0, a, false});
   return s;
 }
@@ -75,15 +56,14 @@ std::string run_name(const RunResult& r) {
   return s;
 }
 
-// Runs fn(0 .. n-1) on `workers` threads (the caller's included); torch ops inside run on one
-// thread each then, since pairs are the better grain for small models. The first exception
+// Runs fn(0 .. n-1) on `workers` threads (the caller's included); each generation then runs on
+// one thread, since pairs are the better grain for small models. The first exception
 // stops the rest and is rethrown.
 void parallel_for(int64_t n, int workers, const std::function<void(int64_t)>& fn, const std::function<void()>& tick) {
   std::atomic<int64_t> next{0};
   std::exception_ptr failure;
   std::mutex mu;
   auto work = [&] {
-    if (workers > 1) at::set_num_threads(1);
     for (int64_t i; (i = next++) < n;) {
       try {
         fn(i);
@@ -96,11 +76,9 @@ void parallel_for(int64_t n, int workers, const std::function<void(int64_t)>& fn
       tick();
     }
   };
-  const int before = at::get_num_threads();
   std::vector<std::thread> threads;
   for (int w = 1; w < workers; ++w) threads.emplace_back(work);
   work();
-  if (workers > 1) at::set_num_threads(before);
   for (auto& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
 }
@@ -133,9 +111,9 @@ std::vector<data::DatasetPair> eval_pairs(const data::Dataset& ds, const std::st
 }
 
 JointSeq clip_joints(const data::Dataset& ds, int32_t clip, int64_t begin, int64_t end) {
-  auto m = prepare::clip_motion(ds, clip, begin, end);
-  auto j = body::forward_kinematics(m.rots.to(torch::kFloat64), m.trans.to(torch::kFloat64)).contiguous();
-  return from_zup(j.data_ptr<double>(), j.size(0));
+  const auto m = data::clip_motion(ds, clip, begin, end);
+  const auto j = body::forward_kinematics(m.rots, m.trans);
+  return from_zup(&j[0].x, m.frames());
 }
 
 JointSeq result_joints(const io::MotionResult& m) { return from_zup(m.joints.data(), m.frames); }
@@ -171,7 +149,7 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
   }
   const auto faith_texts = opt.faith_labels > 0 ? most_frequent_texts(ds, opt.faith_labels) : std::vector<std::string>{};
   texts.insert(faith_texts.begin(), faith_texts.end());
-  for (const auto& t : texts) text->encode({t});
+  for (const auto& t : texts) text->encode(t, default_threads());
   const int64_t FS = opt.faith_samples, FT = static_cast<int64_t>(faith_texts.size());
 
   std::vector<JointSeq> gt(P);
@@ -205,6 +183,7 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
           g.slerp_window = job.setting.window;
           g.align = job.setting.align;
           g.seed = static_cast<uint64_t>(i);  // pair k, sample s: k * S + s
+          g.threads = workers > 1 ? 1 : default_threads();
           const std::vector<generate::Action> actions = {{p.text_a, p.t_begin - p.a_begin}, {p.text_b, p.b_end - p.t_begin}};
           out[i] = result_joints(gens[job.model]->generate(actions, g));
         },
@@ -212,10 +191,10 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
 
     RunResult r;
     r.label = models[job.model].label;
-    r.method = method_name(gens[job.model]->method());
+    r.method = std::string(to_string(gens[job.model]->method()));
     r.hist_frames = gens[job.model]->model_config().hist_frames;
     r.slerp_window = job.setting.window;
-    r.align = r.method == "joint" ? "n/a" : align_name(job.setting.align);
+    r.align = r.method == "joint" ? "n/a" : std::string(to_string(job.setting.align));
     r.main = job.setting.main;
     ApeAveAccumulator acc;
     JerkAccumulator jerk;
@@ -291,13 +270,14 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
           [&](int64_t i) {
             generate::GenerateOptions g;
             g.seed = 1000000 + static_cast<uint64_t>(i);  // text k, sample s: k * FS + s
+            g.threads = workers > 1 ? 1 : default_threads();
             const auto motion = gens[m]->generate({{faith_texts[i / FS], opt.faith_frames}}, g);
             feats[i] = pose_features(result_joints(motion), motion.fps);
           },
           [&] { progress.update(++done, models[m].label + " faithfulness"); });
       FaithfulnessResult f;
       f.label = models[m].label;
-      f.method = method_name(gens[m]->method());
+      f.method = std::string(to_string(gens[m]->method()));
       for (int64_t k = 0; k < FT; ++k) {
         int64_t correct = 0;
         for (int64_t s = 0; s < FS; ++s) {

@@ -4,7 +4,7 @@
 //
 // Pair k (in dataset order) is generated with seed k * samples + s for its sample s, so a run
 // is a pure function of the dataset, the models and the options, whatever the number of
-// workers (the torch thread count alone moves float32 rounding, ~1e-6). Runs per model:
+// workers (each output of the inference kernels is summed in one order whatever the threads). Runs per model:
 //   TEACH, Independent: the main setting (Slerp window W, alignment `align`), then without
 //   Slerp with and without alignment (Table 2); Joint: one pass (nothing to align or Slerp).
 #pragma once
@@ -34,7 +34,7 @@ struct EvalOptions {
   std::string split = "val";     // val | train | all
   int64_t samples = 1;           // samples per pair
   int64_t slerp_window = 8;      // W of the main setting (0: no Slerp)
-  generate::Align align = generate::Align::full;
+  Align align = Align::full;
   int64_t max_pairs = 0;         // 0: every pair of the split
   int jobs = 0;                  // pairs generated at once; 0: one per hardware thread
   // Text faithfulness (faithfulness.h): the most frequent training texts, samples of each,

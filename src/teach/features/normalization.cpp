@@ -1,7 +1,5 @@
 #include "teach/features/normalization.h"
 
-#include <torch/torch.h>
-
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -26,15 +24,13 @@ double parse_double(const std::string& s, const std::string& where) {
 
 }  // namespace
 
-Normalizer::Normalizer(at::Tensor mean, at::Tensor std) : mean_(std::move(mean)), std_(std::move(std)) {
-  if (mean_.sizes() != at::IntArrayRef({kFeatureDim}) || std_.sizes() != at::IntArrayRef({kFeatureDim}))
-    throw Error("normalizer: mean and std must be (135,), got " + c10::str(mean_.sizes()) + " and " +
-                c10::str(std_.sizes()));
-  mean_ = mean_.to(torch::kFloat64).contiguous();
-  std_ = std_.to(torch::kFloat64).contiguous();
-  if (!torch::isfinite(mean_).all().item<bool>() || !torch::isfinite(std_).all().item<bool>() ||
-      (std_ < 0).any().item<bool>())
-    throw Error("normalizer: statistics must be finite with std >= 0");
+Normalizer::Normalizer(std::vector<double> mean, std::vector<double> std) : mean_(std::move(mean)), std_(std::move(std)) {
+  if (mean_.size() != size_t(kFeatureDim) || std_.size() != size_t(kFeatureDim))
+    throw Error("normalizer: mean and std must have 135 numbers each, got " + std::to_string(mean_.size()) + " and " +
+                std::to_string(std_.size()));
+  for (int i = 0; i < kFeatureDim; ++i)
+    if (!std::isfinite(mean_[i]) || !std::isfinite(std_[i]) || std_[i] < 0)
+      throw Error("normalizer: statistics must be finite with std >= 0");
 }
 
 Normalizer Normalizer::load_tsv(const std::filesystem::path& path) {
@@ -71,8 +67,7 @@ Normalizer Normalizer::load_tsv(const std::filesystem::path& path) {
   if (!header) throw Error("stats: " + path.string() + ": no header line (empty file?)");
   if (mean.size() != names.size())
     throw Error("stats: " + path.string() + ": expected 135 rows, got " + std::to_string(mean.size()));
-  auto opts = torch::TensorOptions().dtype(torch::kFloat64);
-  return Normalizer(torch::tensor(mean, opts), torch::tensor(std, opts));
+  return Normalizer(std::move(mean), std::move(std));
 }
 
 void Normalizer::save_tsv(const std::filesystem::path& path, const std::string& comment) const {
@@ -82,33 +77,44 @@ void Normalizer::save_tsv(const std::filesystem::path& path, const std::string& 
   if (!comment.empty()) out << "# " << comment << "\n";
   out << "# normalize: (x-mean)/(std+1e-12)\nidx\tname\tmean\tstd\n";
   const auto& names = feature_names();
-  auto m = mean_.accessor<double, 1>();
-  auto s = std_.accessor<double, 1>();
-  for (int i = 0; i < kFeatureDim; ++i) out << i << '\t' << names[i] << '\t' << m[i] << '\t' << s[i] << '\n';
+  for (int i = 0; i < kFeatureDim; ++i) out << i << '\t' << names[i] << '\t' << mean_[i] << '\t' << std_[i] << '\n';
   write_file_atomic(path, out.str());
 }
 
-Normalizer Normalizer::compute(const std::vector<at::Tensor>& clips) {
+Normalizer Normalizer::compute(const std::vector<std::vector<double>>& clips) {
   if (clips.empty()) throw Error("stats: no clips to compute statistics from");
-  std::vector<at::Tensor> flat;
+  int64_t n = 0;
+  std::vector<double> sum(kFeatureDim, 0.0);
   for (const auto& c : clips) {
-    if (c.dim() != 2 || c.size(1) != kFeatureDim)
-      throw Error("stats: each clip must be (T, 135), got " + c10::str(c.sizes()));
-    flat.push_back(c.to(torch::kFloat64));
+    if (c.size() % kFeatureDim) throw Error("stats: each clip must be frames x 135 numbers, got " + std::to_string(c.size()));
+    for (size_t i = 0; i < c.size(); ++i) sum[i % kFeatureDim] += c[i];
+    n += int64_t(c.size() / kFeatureDim);
   }
-  auto all = torch::cat(flat, 0);
-  if (all.size(0) < 2) throw Error("stats: need at least 2 frames, got " + std::to_string(all.size(0)));
-  return Normalizer(all.mean(0), all.std(0, /*unbiased=*/true));
+  if (n < 2) throw Error("stats: need at least 2 frames, got " + std::to_string(n));
+  std::vector<double> mean(kFeatureDim), var(kFeatureDim, 0.0);
+  for (int d = 0; d < kFeatureDim; ++d) mean[d] = sum[d] / double(n);
+  for (const auto& c : clips)  // two passes: the squares of centred values, not E[x^2] - E[x]^2
+    for (size_t i = 0; i < c.size(); ++i) {
+      const double x = c[i] - mean[i % kFeatureDim];
+      var[i % kFeatureDim] += x * x;
+    }
+  for (auto& v : var) v = std::sqrt(v / double(n - 1));
+  return Normalizer(std::move(mean), std::move(var));
 }
 
-at::Tensor Normalizer::normalize(const at::Tensor& f) const {
+void Normalizer::check_rows(size_t n) const {
   if (!defined()) throw Error("normalizer: no statistics loaded");
-  return (f - mean_.to(f.dtype())) / (std_.to(f.dtype()) + kStdEps);
+  if (n % kFeatureDim) throw Error("normalizer: expected frames x 135 numbers, got " + std::to_string(n));
 }
 
-at::Tensor Normalizer::unnormalize(const at::Tensor& f) const {
-  if (!defined()) throw Error("normalizer: no statistics loaded");
-  return f * (std_.to(f.dtype()) + kStdEps) + mean_.to(f.dtype());
+void Normalizer::normalize(std::span<double> f) const {
+  check_rows(f.size());
+  for (size_t i = 0; i < f.size(); ++i) f[i] = (f[i] - mean_[i % kFeatureDim]) / (std_[i % kFeatureDim] + kStdEps);
+}
+
+void Normalizer::unnormalize(std::span<double> f) const {
+  check_rows(f.size());
+  for (size_t i = 0; i < f.size(); ++i) f[i] = f[i] * (std_[i % kFeatureDim] + kStdEps) + mean_[i % kFeatureDim];
 }
 
 }  // namespace teach::features

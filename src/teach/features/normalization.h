@@ -1,9 +1,9 @@
 // Per-dimension normalization of the 135-D features: (f - mean) / (std + 1e-12) (SPEC §2.6).
 #pragma once
 
-#include <ATen/core/Tensor.h>
-
 #include <filesystem>
+#include <span>
+#include <string>
 #include <vector>
 
 namespace teach::features {
@@ -11,25 +11,27 @@ namespace teach::features {
 class Normalizer {
  public:
   Normalizer() = default;
-  Normalizer(at::Tensor mean, at::Tensor std);  // (135,) each
+  Normalizer(std::vector<double> mean, std::vector<double> std);  // 135 each
 
   // The TSV of the released statistics: '#' comment lines, a header "idx name mean std",
   // 135 rows whose names must equal feature_names().
   static Normalizer load_tsv(const std::filesystem::path& path);
   void save_tsv(const std::filesystem::path& path, const std::string& comment = "") const;
 
-  // Mean and (unbiased) standard deviation over every frame of every clip (T_i, 135).
-  static Normalizer compute(const std::vector<at::Tensor>& clips);
+  // Mean and (unbiased) standard deviation over every frame of every clip (frames x 135 each).
+  static Normalizer compute(const std::vector<std::vector<double>>& clips);
 
-  at::Tensor normalize(const at::Tensor& f) const;
-  at::Tensor unnormalize(const at::Tensor& f) const;
+  // In place, on frames x 135 numbers.
+  void normalize(std::span<double> f) const;
+  void unnormalize(std::span<double> f) const;
 
-  const at::Tensor& mean() const { return mean_; }
-  const at::Tensor& std() const { return std_; }
-  bool defined() const { return mean_.defined(); }
+  const std::vector<double>& mean() const { return mean_; }
+  const std::vector<double>& std() const { return std_; }
+  bool defined() const { return !mean_.empty(); }
 
  private:
-  at::Tensor mean_, std_;  // float64, (135,)
+  void check_rows(size_t n) const;
+  std::vector<double> mean_, std_;
 };
 
 }  // namespace teach::features

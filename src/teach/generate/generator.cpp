@@ -1,35 +1,40 @@
 #include "teach/generate/generator.h"
 
-#include <torch/torch.h>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
 
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
+#include "teach/core/random.h"
+#include "teach/features/rfeats.h"
 #include "teach/geometry/rotation.h"
 #include "teach/geometry/slerp.h"
-#include "teach/train/trainer.h"
+#include "teach/runtime/runtime.h"
 
 namespace teach::generate {
 namespace {
 
-// The z of the axis-angle of a root orientation: the released code's heading.
-double heading(const at::Tensor& G0) { return geometry::axis_angle_heading(G0).item<double>(); }
+using body::kNumJoints;
 
 // aligning_bodies: turn the action's root by the heading difference and re-integrate its
-// trajectory from the previous last frame.
-void align_full(at::Tensor rots, at::Tensor transl, const at::Tensor& last_R0, const at::Tensor& last_t) {
-  const double offset = heading(rots[0][0]) - heading(last_R0);
-  auto R = geometry::rotation_z(torch::tensor(offset, torch::kFloat64));
-  auto G0 = rots.select(1, 0);
-  G0.copy_(torch::matmul(R.transpose(0, 1), G0));
-  auto vel = features::trajectory_velocity(transl.narrow(1, 0, 2));
-  vel = torch::matmul(vel, R.narrow(0, 0, 2).narrow(1, 0, 2));  // rows v -> R2^T v
-  transl.narrow(1, 0, 2).copy_(vel.cumsum(0) + last_t.narrow(0, 0, 2));
-}
-
-// align_trajectory: the same re-integration without the turn.
-void align_translation(at::Tensor transl, const at::Tensor& last_t) {
-  auto vel = features::trajectory_velocity(transl.narrow(1, 0, 2));
-  transl.narrow(1, 0, 2).copy_(vel.cumsum(0) + last_t.narrow(0, 0, 2));
+// trajectory from the previous last frame. frames [begin, stop) of m; `last` = previous frame.
+void align(body::Motion& m, int64_t last, int64_t begin, int64_t stop, bool turn) {
+  Mat3 R;
+  if (turn) R = geometry::rotation_z(geometry::axis_angle_heading(m.rots[begin * kNumJoints]) -
+                                     geometry::axis_angle_heading(m.rots[last * kNumJoints]));
+  const Mat3 Rt = R.transpose();
+  // Velocities of the segment (vel[0] = 0), turned by R2^T, then integrated from the last frame.
+  double x = m.trans[last].x, y = m.trans[last].y, px = m.trans[begin].x, py = m.trans[begin].y;
+  for (int64_t t = begin; t < stop; ++t) {
+    const double vx = t == begin ? 0.0 : m.trans[t].x - px, vy = t == begin ? 0.0 : m.trans[t].y - py;
+    px = m.trans[t].x, py = m.trans[t].y;
+    x += turn ? vx * R(0, 0) + vy * R(1, 0) : vx;
+    y += turn ? vx * R(0, 1) + vy * R(1, 1) : vy;
+    m.trans[t].x = x, m.trans[t].y = y;
+    if (turn) m.rots[t * kNumJoints] = Rt * m.rots[t * kNumJoints];
+  }
 }
 
 }  // namespace
@@ -58,111 +63,123 @@ void validate_actions(const std::vector<Action>& actions, const GenerateOptions&
                 std::to_string(max_total) + " frames (" + std::to_string(max_total / 30) + " s) in one sequence");
 }
 
-void align_and_slerp(at::Tensor& rots, at::Tensor& transl, const std::vector<int64_t>& lengths, const GenerateOptions& opt) {
+void align_and_slerp(body::Motion& m, const std::vector<int64_t>& lengths, const GenerateOptions& opt) {
   const int64_t W = opt.slerp_window;
+  const auto w = geometry::slerp_weights(int(W));
   int64_t end = lengths[0] - 1;  // last frame of the previous action
   for (size_t i = 1; i < lengths.size(); ++i) {
     const int64_t begin = end + 1 + W, stop = end + 1 + lengths[i];
-    auto r = rots.narrow(0, begin, stop - begin), t = transl.narrow(0, begin, stop - begin);
-    if (opt.align == Align::full) align_full(r, t, rots[end][0], transl[end]);
-    else if (opt.align == Align::translation) align_translation(t, transl[end]);
+    if (opt.align != Align::none) align(m, end, begin, stop, opt.align == Align::full);
     if (W > 0) {
-      auto w = geometry::slerp_weights(W, torch::kFloat64);  // (W,)
-      auto q0 = geometry::matrix_to_quaternion(rots[end]).unsqueeze(0).expand({W, 22, 4});
-      auto q1 = geometry::matrix_to_quaternion(rots[begin]).unsqueeze(0).expand({W, 22, 4});
-      auto q = geometry::slerp(q0, q1, w.unsqueeze(1).expand({W, 22}));
-      rots.narrow(0, end + 1, W).copy_(geometry::quaternion_to_matrix(q));
-      auto wt = w.unsqueeze(1);
-      transl.narrow(0, end + 1, W).copy_((1 - wt) * transl[end].unsqueeze(0) + wt * transl[begin].unsqueeze(0));
+      std::array<geometry::Quat, kNumJoints> q0, q1;
+      for (int j = 0; j < kNumJoints; ++j) {
+        q0[j] = geometry::matrix_to_quaternion(m.rots[end * kNumJoints + j]);
+        q1[j] = geometry::matrix_to_quaternion(m.rots[begin * kNumJoints + j]);
+      }
+      for (int64_t k = 0; k < W; ++k) {
+        for (int j = 0; j < kNumJoints; ++j)
+          m.rots[(end + 1 + k) * kNumJoints + j] = geometry::quaternion_to_matrix(geometry::slerp(q0[j], q1[j], w[k]));
+        m.trans[end + 1 + k] = (1 - w[k]) * m.trans[end] + w[k] * m.trans[begin];
+      }
     }
     end += lengths[i];
   }
 }
 
-Generator::Generator(const std::filesystem::path& model_path, std::shared_ptr<text::TextEncoder> text) : text_(std::move(text)) {
-  nlohmann::json meta;
-  model_ = train::load_model(model_path, &meta);
-  model_->eval();
-  const std::string m = meta.value("method", model_->cfg.is_teach() ? "teach" : "independent");
-  method_ = m == "teach" ? Method::teach : m == "joint" ? Method::joint : Method::independent;
-  if (method_ == Method::teach && !model_->cfg.is_teach()) throw Error("model " + model_path.string() + ": method teach needs a teach model");
-  if (!meta.contains("feat_mean") || !meta.contains("feat_std"))
-    throw Error("model " + model_path.string() + ": no feature statistics in the file (train it again with this teach)");
-  norm_ = features::Normalizer(torch::tensor(meta["feat_mean"].get<std::vector<double>>(), torch::kFloat64),
-                               torch::tensor(meta["feat_std"].get<std::vector<double>>(), torch::kFloat64));
-  if (text_->dim() != model_->cfg.text_dim)
-    throw Error("model " + model_path.string() + ": expects " + std::to_string(model_->cfg.text_dim) + "-d text features, the text encoder gives " +
-                std::to_string(text_->dim()));
-}
+Generator::Generator(const std::filesystem::path& model_path, std::shared_ptr<text::TextEncoder> text)
+    : Generator(std::make_shared<infer::TeachNet>(formats::read_model_file(model_path)), std::move(text)) {}
 
-Generator::Generator(model::TeachModel model, Method method, features::Normalizer norm, std::shared_ptr<text::TextEncoder> text)
-    : model_(std::move(model)), method_(method), norm_(std::move(norm)), text_(std::move(text)) {
-  model_->eval();  // once here: generate() may then run from several threads
+Generator::Generator(std::shared_ptr<const infer::TeachNet> net, std::shared_ptr<text::TextEncoder> text)
+    : net_(std::move(net)), norm_(net_->meta().feat_mean, net_->meta().feat_std), text_(std::move(text)) {
+  formats::check_text_encoder(net_->meta(), text_->id(), "file");
 }
 
 void Generator::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
-  const int64_t P = model_->cfg.is_teach() ? model_->cfg.hist_frames : 0;
-  if (method_ == Method::joint)  // one pass over the whole sequence, bounded by the positional table
-    validate_actions(actions, opt, P, kMaxActionFrames, model_->motiondecoder->sequence_pos_encoding->pe.size(0));
+  const auto& cfg = model_config();
+  const int64_t P = cfg.is_teach() ? cfg.hist_frames : 0;
+  if (method() == Method::joint)  // one pass over the whole sequence, bounded by the positional table
+    validate_actions(actions, opt, P, kMaxActionFrames, net_->decoder().max_frames());
   else
     validate_actions(actions, opt, P);
 }
 
-std::vector<at::Tensor> Generator::decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt) {
+std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt,
+                                                          const NoiseFn& noise) const {
   validate(actions, opt);
-  torch::NoGradGuard no_grad;
-  auto gen = at::make_generator<at::CPUGeneratorImpl>(opt.seed);
-  const int64_t D = model_->cfg.latent_dim;
-  auto latent = [&](const model::Distribution& q) {
-    return opt.mean ? q.mu : q.sample(torch::randn({1, D}, gen));
+  const auto& cfg = model_config();
+  const int64_t D = cfg.latent_dim, F = cfg.nfeats, P = cfg.hist_frames, W = opt.slerp_window;
+  const int threads = opt.threads > 0 ? opt.threads : default_threads();
+  thread_local infer::Workspace ws;
+  NormalStream stream(opt.seed);
+  std::vector<float> mu(static_cast<size_t>(D)), logvar(static_cast<size_t>(D)), z(static_cast<size_t>(D)), eps(static_cast<size_t>(D));
+  size_t draws = 0;
+  // z = mu + exp(logvar / 2) * eps, or mu.
+  auto latent = [&] {
+    if (opt.mean) return mu;
+    if (noise) noise(draws, eps.data(), D);
+    else stream.fill(eps.data(), D);
+    ++draws;
+    for (int64_t i = 0; i < D; ++i) z[i] = mu[i] + std::exp(logvar[i] * 0.5f) * eps[i];
+    return z;
   };
-  std::vector<at::Tensor> out;
-  if (method_ == Method::joint) {
+  std::vector<std::vector<float>> out;
+  const auto& enc = net_->text_encoder();
+  const auto& dec = net_->decoder();
+  if (method() == Method::joint) {
     std::string text;
     int64_t total = 0;
     for (const auto& a : actions) text += (text.empty() ? "" : ", ") + a.text, total += a.frames;
-    auto enc = text_->encode({text});
-    auto z = latent(model_->textencoder(enc.features, enc.mask));
-    out.push_back(model_->motiondecoder->forward(z, std::vector<int64_t>{total})[0]);
+    const auto tf = text_->encode(text, threads);
+    enc.forward(tf->tokens.data(), tf->length, nullptr, mu.data(), logvar.data(), ws, threads);
+    const auto zz = latent();
+    out.emplace_back(size_t(total * F));
+    dec.forward(zz.data(), total, out.back().data(), ws, threads);
     return out;
   }
-  at::Tensor past;
-  const int64_t W = opt.slerp_window, P = model_->cfg.hist_frames;
+  std::vector<float> past;
   for (size_t i = 0; i < actions.size(); ++i) {
-    auto enc = text_->encode({actions[i].text});
-    auto q = method_ == Method::teach ? model_->textencoder(enc.features, enc.mask, past)
-                                      : model_->textencoder(enc.features, enc.mask);
-    const int64_t len = actions[i].frames - (W > 0 && i > 0 ? W : 0);
-    at::Tensor feats = model_->motiondecoder->forward(latent(q), std::vector<int64_t>{len})[0];  // (len, 135)
+    const auto tf = text_->encode(actions[i].text, threads);
+    enc.forward(tf->tokens.data(), tf->length, past.empty() ? nullptr : past.data(), mu.data(), logvar.data(), ws, threads);
+    const auto zz = latent();
     // The W frames before an action are placeholders that Slerp fills after inversion.
-    if (W > 0 && i > 0) feats = torch::cat({torch::zeros({W, feats.size(1)}, feats.options()), feats});
+    const int64_t gap = W > 0 && i > 0 ? W : 0, len = actions[i].frames - gap;
+    std::vector<float> feats(size_t((gap + len) * F), 0.0f);
+    dec.forward(zz.data(), len, feats.data() + gap * F, ws, threads);
     // The next action's past: this action's last P frames (as released, placeholders included
     // when the action is shorter than W + P).
-    if (method_ == Method::teach) past = feats.narrow(0, feats.size(0) - P, P).unsqueeze(0);
-    out.push_back(feats);
+    if (cfg.is_teach()) past.assign(feats.end() - P * F, feats.end());
+    out.push_back(std::move(feats));
   }
   return out;
 }
 
-io::MotionResult Generator::generate(const std::vector<Action>& actions, const GenerateOptions& opt) {
-  auto parts = decode_actions(actions, opt);
-  auto feats = norm_.unnormalize(torch::cat(parts).to(torch::kFloat64));
+body::Motion Generator::postprocess(const std::vector<std::vector<float>>& parts, const std::vector<Action>& actions,
+                                    const GenerateOptions& opt) const {
+  std::vector<double> feats;
+  for (const auto& p : parts) feats.insert(feats.end(), p.begin(), p.end());
+  norm_.unnormalize(feats);
   auto m = features::features_to_motion(feats);
   std::vector<int64_t> lengths;
   for (const auto& a : actions) lengths.push_back(a.frames);
-  if (method_ != Method::joint) align_and_slerp(m.rots, m.trans, lengths, opt);
-  return to_motion_result(m.rots, m.trans, actions);
+  if (method() != Method::joint) align_and_slerp(m, lengths, opt);
+  return m;
 }
 
-io::MotionResult to_motion_result(const at::Tensor& rots_in, const at::Tensor& transl_in, const std::vector<Action>& actions, double fps) {
-  auto rots = rots_in.to(torch::kFloat64).contiguous(), transl = transl_in.to(torch::kFloat64).contiguous();
-  auto joints = body::forward_kinematics(rots, transl).contiguous();
+io::MotionResult Generator::generate(const std::vector<Action>& actions, const GenerateOptions& opt, const NoiseFn& noise) const {
+  return to_motion_result(postprocess(decode_actions(actions, opt, noise), actions, opt), actions, meta().fps);
+}
+
+io::MotionResult to_motion_result(const body::Motion& m, const std::vector<Action>& actions, double fps) {
   io::MotionResult r;
   r.fps = fps;
-  r.frames = rots.size(0);
-  r.rots.assign(rots.data_ptr<double>(), rots.data_ptr<double>() + rots.numel());
-  r.transl.assign(transl.data_ptr<double>(), transl.data_ptr<double>() + transl.numel());
-  r.joints.assign(joints.data_ptr<double>(), joints.data_ptr<double>() + joints.numel());
+  r.frames = m.frames();
+  r.rots.reserve(m.rots.size() * 9);
+  for (const auto& R : m.rots) r.rots.insert(r.rots.end(), R.m.begin(), R.m.end());
+  r.transl.reserve(m.trans.size() * 3);
+  for (const auto& t : m.trans) r.transl.insert(r.transl.end(), {t.x, t.y, t.z});
+  const auto joints = body::forward_kinematics(m.rots, m.trans);
+  r.joints.reserve(joints.size() * 3);
+  for (const auto& p : joints) r.joints.insert(r.joints.end(), {p.x, p.y, p.z});
   for (const auto& a : actions) r.texts.push_back(a.text), r.lengths.push_back(a.frames);
   io::validate(r);
   return r;

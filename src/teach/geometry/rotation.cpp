@@ -1,157 +1,115 @@
 #include "teach/geometry/rotation.h"
 
-#include <torch/torch.h>
-
-#include "teach/core/error.h"
+#include <algorithm>
+#include <cmath>
 
 namespace teach::geometry {
 namespace {
 
-void check_last(const at::Tensor& t, int64_t n, const char* fn) {
-  if (t.dim() < 1 || t.size(-1) != n)
-    throw Error(std::string(fn) + ": expected a (..., " + std::to_string(n) + ") tensor, got " +
-                c10::str(t.sizes()));
-}
-
-void check_mat(const at::Tensor& t, const char* fn) {
-  if (t.dim() < 2 || t.size(-1) != 3 || t.size(-2) != 3)
-    throw Error(std::string(fn) + ": expected a (..., 3, 3) tensor, got " + c10::str(t.sizes()));
-}
-
-// Skew-symmetric matrices [v]x of (..., 3) vectors.
-at::Tensor skew(const at::Tensor& v) {
-  auto x = v.select(-1, 0), y = v.select(-1, 1), z = v.select(-1, 2);
-  auto o = torch::zeros_like(x);
-  return torch::stack({o, -z, y, z, o, -x, -y, x, o}, -1).unflatten(-1, {3, 3});
-}
-
 // sin(angle/2)/angle, with its Taylor series where angle is tiny.
-at::Tensor sin_half_over_angle(const at::Tensor& angle) {
-  auto small = angle.abs() < 1e-4;
-  auto safe = torch::where(small, torch::ones_like(angle), angle);
-  return torch::where(small, 0.5 - angle * angle / 48.0, torch::sin(0.5 * safe) / safe);
+double sin_half_over_angle(double angle) {
+  return std::abs(angle) < 1e-4 ? 0.5 - angle * angle / 48.0 : std::sin(0.5 * angle) / angle;
 }
+
+Quat scale(const Quat& q, double s) { return {q.w * s, q.x * s, q.y * s, q.z * s}; }
 
 }  // namespace
 
-at::Tensor axis_angle_to_matrix(const at::Tensor& aa) {
-  check_last(aa, 3, "axis_angle_to_matrix");
-  auto theta2 = (aa * aa).sum(-1, true).unsqueeze(-1);  // (..., 1, 1)
-  auto theta = theta2.sqrt();
-  auto small = theta < 1e-4;
-  auto safe = torch::where(small, torch::ones_like(theta), theta);
+Mat3 axis_angle_to_matrix(const Vec3& aa) {
+  const double theta2 = dot(aa, aa), theta = std::sqrt(theta2);
   // R = I + a K + b K^2 with K = [aa]x, a = sin t / t, b = (1 - cos t) / t^2.
-  auto a = torch::where(small, 1.0 - theta2 / 6.0 + theta2 * theta2 / 120.0, torch::sin(safe) / safe);
-  auto b = torch::where(small, 0.5 - theta2 / 24.0 + theta2 * theta2 / 720.0,
-                        (1.0 - torch::cos(safe)) / (safe * safe));
-  auto K = skew(aa);
-  auto eye = torch::eye(3, aa.options()).expand_as(K);
-  return eye + a * K + b * torch::matmul(K, K);
+  double a, b;
+  if (theta < 1e-4) {
+    a = 1.0 - theta2 / 6.0 + theta2 * theta2 / 120.0;
+    b = 0.5 - theta2 / 24.0 + theta2 * theta2 / 720.0;
+  } else {
+    a = std::sin(theta) / theta;
+    b = (1.0 - std::cos(theta)) / (theta * theta);
+  }
+  Mat3 K;
+  K.m = {0, -aa.z, aa.y, aa.z, 0, -aa.x, -aa.y, aa.x, 0};
+  const Mat3 K2 = K * K;
+  Mat3 R;
+  for (int i = 0; i < 9; ++i) R.m[i] = (i % 4 == 0 ? 1.0 : 0.0) + a * K.m[i] + b * K2.m[i];
+  return R;
 }
 
-at::Tensor quaternion_standardize(const at::Tensor& q) {
-  check_last(q, 4, "quaternion_standardize");
-  return torch::where(q.narrow(-1, 0, 1) < 0, -q, q);
+Quat quaternion_standardize(const Quat& q) { return q.w < 0 ? scale(q, -1) : q; }
+
+Quat quaternion_normalize(const Quat& q) {
+  const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+  return quaternion_standardize(scale(q, 1.0 / std::max(n, 1e-12)));
 }
 
-at::Tensor quaternion_normalize(const at::Tensor& q) {
-  check_last(q, 4, "quaternion_normalize");
-  return quaternion_standardize(q / q.norm(2, -1, true).clamp_min(1e-12));
+Quat axis_angle_to_quaternion(const Vec3& aa) {
+  const double angle = norm(aa), s = sin_half_over_angle(angle);
+  return quaternion_standardize({std::cos(0.5 * angle), aa.x * s, aa.y * s, aa.z * s});
 }
 
-at::Tensor axis_angle_to_quaternion(const at::Tensor& aa) {
-  check_last(aa, 3, "axis_angle_to_quaternion");
-  auto angle = aa.norm(2, -1, true);
-  auto q = torch::cat({torch::cos(0.5 * angle), aa * sin_half_over_angle(angle)}, -1);
-  return quaternion_standardize(q);
+Vec3 quaternion_to_axis_angle(const Quat& q_in) {
+  const Quat q = quaternion_standardize(q_in);
+  const Vec3 xyz{q.x, q.y, q.z};
+  const double half = std::atan2(norm(xyz), q.w);
+  return (1.0 / sin_half_over_angle(2.0 * half)) * xyz;
 }
 
-at::Tensor quaternion_to_axis_angle(const at::Tensor& q_in) {
-  check_last(q_in, 4, "quaternion_to_axis_angle");
-  auto q = quaternion_standardize(q_in);
-  auto xyz = q.narrow(-1, 1, 3);
-  auto half = torch::atan2(xyz.norm(2, -1, true), q.narrow(-1, 0, 1));
-  return xyz / sin_half_over_angle(2.0 * half);
+Mat3 quaternion_to_matrix(const Quat& q_in) {
+  const double n = std::sqrt(q_in.w * q_in.w + q_in.x * q_in.x + q_in.y * q_in.y + q_in.z * q_in.z);
+  const Quat q = scale(q_in, 1.0 / std::max(n, 1e-12));
+  const double w = q.w, x = q.x, y = q.y, z = q.z;
+  Mat3 R;
+  R.m = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w),     2 * (x * z + y * w),
+         2 * (x * y + z * w),     1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+         2 * (x * z - y * w),     2 * (y * z + x * w),     1 - 2 * (x * x + y * y)};
+  return R;
 }
 
-at::Tensor quaternion_to_matrix(const at::Tensor& q_in) {
-  check_last(q_in, 4, "quaternion_to_matrix");
-  auto q = q_in / q_in.norm(2, -1, true).clamp_min(1e-12);
-  auto w = q.select(-1, 0), x = q.select(-1, 1), y = q.select(-1, 2), z = q.select(-1, 3);
-  return torch::stack({1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-                       2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-                       2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)},
-                      -1)
-      .unflatten(-1, {3, 3});
-}
-
-at::Tensor matrix_to_quaternion(const at::Tensor& R) {
-  check_mat(R, "matrix_to_quaternion");
-  auto m = [&](int i, int j) { return R.select(-2, i).select(-1, j); };
-  auto m00 = m(0, 0), m11 = m(1, 1), m22 = m(2, 2);
-  // 4 * (w^2, x^2, y^2, z^2); each row below is 4 * q_k * q, so dividing by 2 * sqrt(4 q_k^2)
+Quat matrix_to_quaternion(const Mat3& R) {
+  const double m00 = R(0, 0), m11 = R(1, 1), m22 = R(2, 2);
+  // 4 * (w^2, x^2, y^2, z^2); each candidate row is 4 * q_k * q, so dividing by 2 * sqrt(4 q_k^2)
   // gives q. The largest q_k is the best-conditioned divisor.
-  auto q_abs = torch::stack({1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22,
-                             1 - m00 - m11 + m22},
-                            -1)
-                   .clamp_min(0)
-                   .sqrt();
-  auto a = m(2, 1) - m(1, 2), b = m(0, 2) - m(2, 0), c = m(1, 0) - m(0, 1);
-  auto d = m(1, 0) + m(0, 1), e = m(0, 2) + m(2, 0), f = m(2, 1) + m(1, 2);
-  auto sq = q_abs * q_abs;
-  auto cands = torch::stack({torch::stack({sq.select(-1, 0), a, b, c}, -1),
-                             torch::stack({a, sq.select(-1, 1), d, e}, -1),
-                             torch::stack({b, d, sq.select(-1, 2), f}, -1),
-                             torch::stack({c, e, f, sq.select(-1, 3)}, -1)},
-                            -2);
-  cands = cands / (2.0 * q_abs.clamp_min(0.1)).unsqueeze(-1);
-  auto leading = cands.sizes().vec();
-  leading[leading.size() - 2] = 1;
-  auto idx = q_abs.argmax(-1, true).unsqueeze(-1).expand(leading);
-  return quaternion_normalize(cands.gather(-2, idx).squeeze(-2));
+  const std::array<double, 4> q_abs = {std::sqrt(std::max(0.0, 1 + m00 + m11 + m22)),
+                                       std::sqrt(std::max(0.0, 1 + m00 - m11 - m22)),
+                                       std::sqrt(std::max(0.0, 1 - m00 + m11 - m22)),
+                                       std::sqrt(std::max(0.0, 1 - m00 - m11 + m22))};
+  const double a = R(2, 1) - R(1, 2), b = R(0, 2) - R(2, 0), c = R(1, 0) - R(0, 1);
+  const double d = R(1, 0) + R(0, 1), e = R(0, 2) + R(2, 0), f = R(2, 1) + R(1, 2);
+  const int k = int(std::max_element(q_abs.begin(), q_abs.end()) - q_abs.begin());  // first of ties
+  const double sq = q_abs[k] * q_abs[k];
+  const std::array<Quat, 4> cands = {Quat{sq, a, b, c}, Quat{a, sq, d, e}, Quat{b, d, sq, f}, Quat{c, e, f, sq}};
+  return quaternion_normalize(scale(cands[k], 1.0 / (2.0 * std::max(q_abs[k], 0.1))));
 }
 
-at::Tensor matrix_to_axis_angle(const at::Tensor& R) {
-  return quaternion_to_axis_angle(matrix_to_quaternion(R));
+Vec3 matrix_to_axis_angle(const Mat3& R) { return quaternion_to_axis_angle(matrix_to_quaternion(R)); }
+
+Quat quaternion_multiply(const Quat& a, const Quat& b) {
+  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
 }
 
-at::Tensor quaternion_multiply(const at::Tensor& a, const at::Tensor& b) {
-  check_last(a, 4, "quaternion_multiply");
-  check_last(b, 4, "quaternion_multiply");
-  auto aw = a.select(-1, 0), ax = a.select(-1, 1), ay = a.select(-1, 2), az = a.select(-1, 3);
-  auto bw = b.select(-1, 0), bx = b.select(-1, 1), by = b.select(-1, 2), bz = b.select(-1, 3);
-  return torch::stack({aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                       aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw},
-                      -1);
+std::array<double, 6> matrix_to_rot6d(const Mat3& R) { return {R.m[0], R.m[1], R.m[2], R.m[3], R.m[4], R.m[5]}; }
+
+template <class T>
+Mat3 rot6d_to_matrix(const T* d6) {
+  const Vec3 a1{double(d6[0]), double(d6[1]), double(d6[2])}, a2{double(d6[3]), double(d6[4]), double(d6[5])};
+  const Vec3 b1 = (1.0 / std::max(norm(a1), 1e-12)) * a1;
+  Vec3 b2 = a2 - dot(b1, a2) * b1;
+  b2 = (1.0 / std::max(norm(b2), 1e-12)) * b2;
+  const Vec3 b3 = cross(b1, b2);
+  Mat3 R;
+  R.m = {b1.x, b1.y, b1.z, b2.x, b2.y, b2.z, b3.x, b3.y, b3.z};
+  return R;
 }
+template Mat3 rot6d_to_matrix<float>(const float*);
+template Mat3 rot6d_to_matrix<double>(const double*);
 
-at::Tensor matrix_to_rot6d(const at::Tensor& R) {
-  check_mat(R, "matrix_to_rot6d");
-  return R.narrow(-2, 0, 2).flatten(-2);
-}
+Mat3 rotation_z(double angle) { return axis_rotation(2, angle); }
 
-at::Tensor rot6d_to_matrix(const at::Tensor& d6) {
-  check_last(d6, 6, "rot6d_to_matrix");
-  auto a1 = d6.narrow(-1, 0, 3), a2 = d6.narrow(-1, 3, 3);
-  auto b1 = a1 / a1.norm(2, -1, true).clamp_min(1e-12);
-  auto b2 = a2 - (b1 * a2).sum(-1, true) * b1;
-  b2 = b2 / b2.norm(2, -1, true).clamp_min(1e-12);
-  auto b3 = torch::cross(b1, b2, -1);
-  return torch::stack({b1, b2, b3}, -2);
-}
+double axis_angle_heading(const Mat3& R) { return matrix_to_axis_angle(R).z; }
 
-at::Tensor rotation_z(const at::Tensor& angle) {
-  auto c = torch::cos(angle), s = torch::sin(angle);
-  auto o = torch::zeros_like(angle), l = torch::ones_like(angle);
-  return torch::stack({c, -s, o, s, c, o, o, o, l}, -1).unflatten(-1, {3, 3});
-}
-
-at::Tensor axis_angle_heading(const at::Tensor& R) { return matrix_to_axis_angle(R).select(-1, 2); }
-
-at::Tensor yaw_of_axis(const at::Tensor& R, const at::Tensor& body_forward) {
-  check_mat(R, "yaw_of_axis");
-  auto v = torch::matmul(R, body_forward.to(R.dtype()).reshape({3, 1})).squeeze(-1);
-  return torch::atan2(v.select(-1, 1), v.select(-1, 0));
+double yaw_of_axis(const Mat3& R, const Vec3& body_forward) {
+  const Vec3 v = R * body_forward;
+  return std::atan2(v.y, v.x);
 }
 
 }  // namespace teach::geometry

@@ -1,4 +1,4 @@
-// Rotation conversions on batched torch tensors (any leading shape, float or double).
+// Rotation conversions on single rotations in double precision (no tensor library).
 //
 // Conventions (the ones of the released TEACH/TEMOS code, which follows pytorch3d):
 // - matrices act on column vectors: p' = R p;
@@ -7,45 +7,53 @@
 // - rot6d is the first two ROWS of the matrix, row-major; decoding is Gram-Schmidt on them.
 #pragma once
 
-#include <ATen/core/Tensor.h>
+#include <array>
+
+#include "teach/core/mat3.h"
 
 namespace teach::geometry {
 
-// (..., 3) -> (..., 3, 3). Exact for tiny angles (Taylor terms below 1e-4 rad).
-at::Tensor axis_angle_to_matrix(const at::Tensor& aa);
-// (..., 3, 3) -> (..., 3), through the standardized quaternion, angle in [0, pi].
-at::Tensor matrix_to_axis_angle(const at::Tensor& R);
+struct Quat {
+  double w = 1, x = 0, y = 0, z = 0;
+  friend bool operator==(const Quat&, const Quat&) = default;
+};
 
-// (..., 3) -> (..., 4), w >= 0.
-at::Tensor axis_angle_to_quaternion(const at::Tensor& aa);
-// (..., 4) -> (..., 3); q need not be standardized (q and -q give the same rotation).
-at::Tensor quaternion_to_axis_angle(const at::Tensor& q);
+// Exact for tiny angles (Taylor terms below 1e-4 rad).
+Mat3 axis_angle_to_matrix(const Vec3& aa);
+// Through the standardized quaternion, angle in [0, pi].
+Vec3 matrix_to_axis_angle(const Mat3& R);
 
-// (..., 4) -> (..., 3, 3); q is normalized first.
-at::Tensor quaternion_to_matrix(const at::Tensor& q);
-// (..., 3, 3) -> (..., 4), w >= 0. Picks the best-conditioned of the four solutions
-// (Shepperd), so it stays accurate near 180 degrees.
-at::Tensor matrix_to_quaternion(const at::Tensor& R);
+// w >= 0.
+Quat axis_angle_to_quaternion(const Vec3& aa);
+// q need not be standardized (q and -q give the same rotation).
+Vec3 quaternion_to_axis_angle(const Quat& q);
+
+// q is normalized first.
+Mat3 quaternion_to_matrix(const Quat& q);
+// w >= 0. Picks the best-conditioned of the four solutions (Shepperd), so it stays accurate
+// near 180 degrees.
+Quat matrix_to_quaternion(const Mat3& R);
 
 // Unit length; w >= 0.
-at::Tensor quaternion_normalize(const at::Tensor& q);
-at::Tensor quaternion_standardize(const at::Tensor& q);
+Quat quaternion_normalize(const Quat& q);
+Quat quaternion_standardize(const Quat& q);
 // Hamilton product a * b (the rotation b, then a).
-at::Tensor quaternion_multiply(const at::Tensor& a, const at::Tensor& b);
+Quat quaternion_multiply(const Quat& a, const Quat& b);
 
-// (..., 3, 3) -> (..., 6): rows 0 and 1.
-at::Tensor matrix_to_rot6d(const at::Tensor& R);
-// (..., 6) -> (..., 3, 3): b1 = n(a1), b2 = n(a2 - (b1.a2) b1), b3 = b1 x b2, as rows.
-at::Tensor rot6d_to_matrix(const at::Tensor& d6);
+// Rows 0 and 1.
+std::array<double, 6> matrix_to_rot6d(const Mat3& R);
+// b1 = n(a1), b2 = n(a2 - (b1.a2) b1), b3 = b1 x b2, as rows; d6 holds 6 numbers.
+template <class T>
+Mat3 rot6d_to_matrix(const T* d6);
 
-// Rotation about +Z (the vertical axis of the AMASS world) by `angle` (...) -> (..., 3, 3).
-at::Tensor rotation_z(const at::Tensor& angle);
+// Rotation about +Z (the vertical axis of the AMASS world) by `angle`.
+Mat3 rotation_z(double angle);
 
-// Heading as the released code measures it: the z component of the axis-angle of R
-// (an approximation of the yaw that TEACH's canonicalization and alignment use). (...,3,3)->(...)
-at::Tensor axis_angle_heading(const at::Tensor& R);
+// Heading as the released code measures it: the z component of the axis-angle of R (an
+// approximation of the yaw that TEACH's canonicalization and alignment use).
+double axis_angle_heading(const Mat3& R);
 // True yaw about +Z of the body's forward axis f (a body-frame vector, e.g. +Z of SMPL):
-// atan2 of the ground-plane (x, y) of R f. (..., 3, 3) -> (...).
-at::Tensor yaw_of_axis(const at::Tensor& R, const at::Tensor& body_forward);
+// atan2 of the ground-plane (x, y) of R f.
+double yaw_of_axis(const Mat3& R, const Vec3& body_forward);
 
 }  // namespace teach::geometry

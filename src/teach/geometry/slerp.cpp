@@ -1,33 +1,45 @@
 #include "teach/geometry/slerp.h"
 
-#include <torch/torch.h>
+#include <algorithm>
+#include <cmath>
 
 #include "teach/core/error.h"
-#include "teach/geometry/rotation.h"
 
 namespace teach::geometry {
+namespace {
 
-at::Tensor slerp(const at::Tensor& q0_in, const at::Tensor& q1_in, const at::Tensor& t_in) {
-  if (q0_in.size(-1) != 4 || q1_in.size(-1) != 4) throw Error("slerp: expected (..., 4) quaternions");
-  auto q0 = q0_in / q0_in.norm(2, -1, true).clamp_min(1e-12);
-  auto q1 = q1_in / q1_in.norm(2, -1, true).clamp_min(1e-12);
-  auto dot = (q0 * q1).sum(-1, true);
-  // q and -q are the same rotation: take the shorter arc.
-  q1 = torch::where(dot < 0, -q1, q1);
-  dot = dot.abs();
-  auto t = t_in.to(q0.dtype()).unsqueeze(-1);
-  auto linear = (1.0 - dot) < 0.01;
-  auto omega = torch::acos(torch::where(linear, torch::zeros_like(dot), dot));
-  auto sin_omega = torch::where(linear, torch::ones_like(omega), torch::sin(omega));
-  auto w0 = torch::where(linear, 1.0 - t, torch::sin((1.0 - t) * omega) / sin_omega);
-  auto w1 = torch::where(linear, t, torch::sin(t * omega) / sin_omega);
-  auto out = w0 * q0 + w1 * q1;
-  return out / out.norm(2, -1, true).clamp_min(1e-12);
+Quat unit(const Quat& q) {
+  const double n = std::max(std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z), 1e-12);
+  return {q.w / n, q.x / n, q.y / n, q.z / n};
 }
 
-at::Tensor slerp_weights(int64_t W, at::ScalarType dtype) {
+}  // namespace
+
+Quat slerp(const Quat& q0_in, const Quat& q1_in, double t) {
+  const Quat q0 = unit(q0_in);
+  Quat q1 = unit(q1_in);
+  double d = q0.w * q1.w + q0.x * q1.x + q0.y * q1.y + q0.z * q1.z;
+  // q and -q are the same rotation: take the shorter arc.
+  if (d < 0) q1 = {-q1.w, -q1.x, -q1.y, -q1.z};
+  d = std::abs(d);
+  double w0, w1;
+  if (1.0 - d < 0.01) {
+    w0 = 1.0 - t, w1 = t;
+  } else {
+    const double omega = std::acos(d), s = std::sin(omega);
+    w0 = std::sin((1.0 - t) * omega) / s, w1 = std::sin(t * omega) / s;
+  }
+  return unit({w0 * q0.w + w1 * q1.w, w0 * q0.x + w1 * q1.x, w0 * q0.y + w1 * q1.y, w0 * q0.z + w1 * q1.z});
+}
+
+std::vector<double> slerp_weights(int W) {
   if (W < 0) throw Error("slerp_weights: W must be >= 0, got " + std::to_string(W));
-  return torch::linspace(0.0, 1.0, W + 2, torch::TensorOptions().dtype(dtype)).narrow(0, 1, W);
+  // torch::linspace(0, 1, W + 2)[1:-1]: step 1 / (W + 1), the second half computed from the end.
+  std::vector<double> w(static_cast<size_t>(W));
+  const int n = W + 2;
+  const double step = 1.0 / double(n - 1);
+  for (int i = 1; i <= W; ++i) w[size_t(i - 1)] = i < n / 2 ? step * i : 1.0 - step * (n - 1 - i);
+  return w;
 }
 
 }  // namespace teach::geometry

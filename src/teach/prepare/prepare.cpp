@@ -1,7 +1,5 @@
 #include "teach/prepare/prepare.h"
 
-#include <torch/torch.h>
-
 #include <fstream>
 #include <map>
 #include <random>
@@ -12,6 +10,7 @@
 #include "teach/data/amass.h"
 #include "teach/data/babel.h"
 #include "teach/data/bvh.h"
+#include "teach/data/dataset_motion.h"
 #include "teach/features/normalization.h"
 #include "teach/geometry/rotation.h"
 
@@ -52,12 +51,11 @@ std::vector<Row> read_tsv(const std::filesystem::path& path) {
   return rows;
 }
 
-// Appends a clip's motion (float64 rots (T,22,3,3), trans (T,3)) to the dataset's arrays.
-void append_motion(data::Dataset& ds, const at::Tensor& rots, const at::Tensor& trans) {
-  auto r6 = geometry::matrix_to_rot6d(rots).to(torch::kFloat32).contiguous();
-  auto t = trans.to(torch::kFloat32).contiguous();
-  ds.rot6d.insert(ds.rot6d.end(), r6.data_ptr<float>(), r6.data_ptr<float>() + r6.numel());
-  ds.trans.insert(ds.trans.end(), t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+// Appends a clip's motion to the dataset's arrays (float32 rot6d and translation).
+void append_motion(data::Dataset& ds, const body::Motion& m) {
+  for (const auto& R : m.rots)
+    for (int k = 0; k < 6; ++k) ds.rot6d.push_back(float(R.m[k]));
+  for (const auto& t : m.trans) ds.trans.insert(ds.trans.end(), {float(t.x), float(t.y), float(t.z)});
 }
 
 std::string clip_name_of(const std::string& file) {
@@ -89,7 +87,7 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
     try {
       const auto bvh = data::load_bvh(root / row.at("file"));
       auto r = body::retarget_bvh(bvh, maps[rep.rig], opt.retarget);
-      rep.frames = r.rots.size(0);
+      rep.frames = r.motion.frames();
       rep.quality = r.quality;
       if (r.quality.bone_mean_deg >= opt.max_bone_deg) rep.reason = "bone-direction error over the limit";
       else if (r.quality.root_error_m >= opt.max_root_m) rep.reason = "root error over the limit";
@@ -101,7 +99,7 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
       const int32_t clip = int32_t(ds.clips.size());
       ds.clips.push_back({rep.name, row.count("text") ? row.at("text") : "", rep.rig, ds.total_frames(), rep.frames,
                           data::split_is_val(rep.name, opt.val_percent)});
-      append_motion(ds, r.rots, r.trans);
+      append_motion(ds, r.motion);
       ds.segments.push_back({clip, 0, rep.frames, ds.clips.back().text});
       // Consecutive windows of seeded random length; the last window takes the remainder when
       // it is long enough.
@@ -148,19 +146,18 @@ data::Dataset prepare_babel_amass(const BabelAmassOptions& opt, BabelReport& rep
       const auto clip = data::load_amass(file);
       const auto idx = data::resample_indices(clip.frames, clip.fps);
       const int64_t T = int64_t(idx.size());
-      auto aa = torch::empty({T, 22, 3}, torch::kFloat64);
-      auto tr = torch::empty({T, 3}, torch::kFloat64);
-      auto a = aa.accessor<double, 3>();
-      auto t = tr.accessor<double, 2>();
+      body::Motion m;
       for (int64_t i = 0; i < T; ++i) {
         const int64_t f = idx[i];
-        for (int j = 0; j < 22; ++j)
-          for (int k = 0; k < 3; ++k) a[i][j][k] = clip.poses[f * clip.pose_dim + j * 3 + k];
-        for (int k = 0; k < 3; ++k) t[i][k] = clip.trans[f * 3 + k];
+        for (int j = 0; j < body::kNumJoints; ++j) {
+          const double* aa = &clip.poses[size_t(f * clip.pose_dim + j * 3)];
+          m.rots.push_back(geometry::axis_angle_to_matrix({aa[0], aa[1], aa[2]}));
+        }
+        m.trans.push_back({clip.trans[size_t(f * 3)], clip.trans[size_t(f * 3 + 1)], clip.trans[size_t(f * 3 + 2)]});
       }
       const int32_t c = int32_t(ds.clips.size());
       ds.clips.push_back({"babel/" + seq.sid, "", "babel-amass", ds.total_frames(), T, val});
-      append_motion(ds, geometry::axis_angle_to_matrix(aa), tr);
+      append_motion(ds, m);
       for (const auto& s : data::frame_segments(seq, T))
         if (!data::is_pose_label(s.text)) ds.segments.push_back({c, s.start, s.end, s.text});
       for (const auto& p : data::sequence_pairs(seq, T)) {
@@ -177,31 +174,16 @@ data::Dataset prepare_babel_amass(const BabelAmassOptions& opt, BabelReport& rep
   return ds;
 }
 
-features::Motion clip_motion(const data::Dataset& ds, int32_t clip, int64_t begin, int64_t end) {
-  if (clip < 0 || clip >= int32_t(ds.clips.size())) throw Error("dataset: clip index out of range");
-  const auto& c = ds.clips[clip];
-  if (begin < 0 || end > c.frames || begin >= end) throw Error("dataset: frame range outside clip " + c.name);
-  const int64_t T = end - begin, f0 = c.start + begin;
-  auto r6 = torch::from_blob(const_cast<float*>(ds.rot6d.data()) + f0 * 132, {T, 22, 6}, torch::kFloat32);
-  auto tr = torch::from_blob(const_cast<float*>(ds.trans.data()) + f0 * 3, {T, 3}, torch::kFloat32);
-  return {geometry::rot6d_to_matrix(r6.to(torch::kFloat64)), tr.to(torch::kFloat64)};
-}
-
-at::Tensor pair_features(const data::Dataset& ds, const data::DatasetPair& p) {
-  return features::motion_to_features(clip_motion(ds, p.clip, p.a_begin, p.b_end));
-}
-
 void compute_statistics(data::Dataset& ds) {
-  std::vector<at::Tensor> feats;
+  std::vector<std::vector<double>> feats;
   for (const auto& p : ds.pairs)
-    if (!ds.clips[p.clip].val) feats.push_back(pair_features(ds, p));
+    if (!ds.clips[p.clip].val) feats.push_back(data::pair_features(ds, p));
   if (feats.empty())
-    for (const auto& p : ds.pairs) feats.push_back(pair_features(ds, p));  // val-only data: stats from it
+    for (const auto& p : ds.pairs) feats.push_back(data::pair_features(ds, p));  // val-only data: stats from it
   if (feats.empty()) throw Error("prepare: no pairs to compute statistics from");
-  auto norm = features::Normalizer::compute(feats);
-  auto m = norm.mean().contiguous(), s = norm.std().contiguous();
-  ds.mean.assign(m.data_ptr<double>(), m.data_ptr<double>() + 135);
-  ds.std.assign(s.data_ptr<double>(), s.data_ptr<double>() + 135);
+  const auto norm = features::Normalizer::compute(feats);
+  ds.mean = norm.mean();
+  ds.std = norm.std();
 }
 
 }  // namespace teach::prepare

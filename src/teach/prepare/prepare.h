@@ -4,15 +4,12 @@
 // pairs' 135-D features.
 #pragma once
 
-#include <ATen/core/Tensor.h>
-
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "teach/body/retarget.h"
 #include "teach/data/dataset.h"
-#include "teach/features/rfeats.h"
 
 namespace teach::prepare {
 
@@ -48,10 +45,6 @@ struct BabelReport {
 
 data::Dataset prepare_babel_amass(const BabelAmassOptions& opt, BabelReport& report);
 
-// Motion of frames [begin, end) of a clip, float64 (T, 22, 3, 3) and (T, 3).
-features::Motion clip_motion(const data::Dataset& ds, int32_t clip, int64_t begin, int64_t end);
-// Unnormalized features of a whole pair, canonicalized on its first frame (SPEC §3.8).
-at::Tensor pair_features(const data::Dataset& ds, const data::DatasetPair& pair);
 // Mean and std over every training pair's frames; written into ds.mean / ds.std.
 void compute_statistics(data::Dataset& ds);
 

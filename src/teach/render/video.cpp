@@ -90,7 +90,7 @@ struct Scene {
     for (int64_t t = 0; t < T; ++t) mean_z += m.joint(t, 0)[2] / double(T);
     target_z = std::max(0.5, 0.85 * mean_z);
     const int64_t win = std::max<int64_t>(1, int64_t(std::lround(m.fps / 2)));
-    follow.resize(size_t(T));
+    follow.resize(static_cast<size_t>(T));
     for (int64_t t = 0; t < T; ++t) {
       double x = 0, y = 0;
       int64_t n = 0;

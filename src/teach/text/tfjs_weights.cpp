@@ -1,34 +1,26 @@
 #include "teach/text/tfjs_weights.h"
 
-#include <torch/torch.h>
-
 #include <bit>
 #include <cstring>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "teach/core/error.h"
-#include "teach/formats/tfjs_manifest.h"
 
 namespace teach::text {
 namespace {
 
 static_assert(std::endian::native == std::endian::little, "tfjs shards are little-endian");
 
-std::string shape_str(at::IntArrayRef shape) {
-  std::ostringstream os;
-  os << "[";
-  for (size_t i = 0; i < shape.size(); ++i) os << (i ? ", " : "") << shape[i];
-  os << "]";
-  return os.str();
+std::string shape_str(const std::vector<int64_t>& shape) {
+  std::string s = "[";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
 }
 
-std::string dtype_name(at::ScalarType t) {
-  if (t == at::kFloat) return "float32";
-  if (t == at::kInt) return "int32";
-  return std::string(c10::toString(t));
-}
+const char* dtype_name(TfjsDType t) { return t == TfjsDType::int32 ? "int32" : "float32"; }
 
 std::string read_all(const std::filesystem::path& p, const std::string& what) {
   std::ifstream f(p, std::ios::binary);
@@ -51,18 +43,19 @@ TfjsWeights TfjsWeights::load(const std::filesystem::path& model_json) {
   for (const auto& group : j["weightsManifest"]) {
     const std::string gwhere = where + ": weightsManifest[" + std::to_string(gi) + "]";
     check_tfjs_group(group, gwhere);
-    std::string bytes;
-    for (const auto& p : group["paths"]) bytes += read_all(dir / tfjs_shard_path(p, gwhere), "tfjs weight shard");
+    std::vector<std::filesystem::path> paths;
+    for (const auto& p : group["paths"]) paths.push_back(dir / tfjs_shard_path(p, gwhere));
     // The manifest's byte count first, so a short shard is reported as such.
     size_t need = 0;
     const auto specs = tfjs_group_tensors(group, where, gwhere, need);
-    check_tfjs_shard_bytes(bytes.size(), need, gwhere);
+    auto shards = MappedFile::open_concatenated(paths, "tfjs weight shard");
+    check_tfjs_shard_bytes(shards->size(), need, gwhere);
     for (const auto& s : specs) {
-      const at::ScalarType dtype = s.dtype == TfjsDType::int32 ? at::kInt : at::kFloat;
-      at::Tensor t = torch::empty(s.shape, torch::TensorOptions().dtype(dtype));
-      if (s.nbytes) std::memcpy(t.data_ptr(), bytes.data() + s.offset, s.nbytes);
-      if (!w.tensors_.emplace(s.name, t).second) throw Error(where + ": tensor " + s.name + " is listed twice");
+      if (s.offset % 4) throw Error(gwhere + ": tensor " + s.name + " is not 4-byte aligned in its shards");
+      if (!w.tensors_.emplace(s.name, Entry{s, shards->data() + s.offset}).second)
+        throw Error(where + ": tensor " + s.name + " is listed twice");
     }
+    w.shards_.push_back(std::move(shards));
     ++gi;
   }
   return w;
@@ -74,22 +67,36 @@ std::vector<std::string> TfjsWeights::names() const {
   return out;
 }
 
-const at::Tensor& TfjsWeights::get(const std::string& name, const std::vector<int64_t>& shape,
-                                   at::ScalarType dtype) const {
+const TfjsWeights::Entry& TfjsWeights::get(const std::string& name, const std::vector<int64_t>& shape,
+                                           TfjsDType dtype) const {
   auto it = tensors_.find(name);
   if (it == tensors_.end()) throw Error(path_.string() + ": missing tensor " + name);
-  const at::Tensor& t = it->second;
-  if (t.sizes() != at::IntArrayRef(shape))
-    throw Error(path_.string() + ": tensor " + name + " has shape " + shape_str(t.sizes()) + ", expected " +
-                shape_str(shape));
-  if (t.scalar_type() != dtype)
-    throw Error(path_.string() + ": tensor " + name + " has dtype " + dtype_name(t.scalar_type()) +
-                ", expected " + dtype_name(dtype));
-  return t;
+  const auto& s = it->second.spec;
+  if (s.shape != shape)
+    throw Error(path_.string() + ": tensor " + name + " has shape " + shape_str(s.shape) + ", expected " + shape_str(shape));
+  if (s.dtype != dtype)
+    throw Error(path_.string() + ": tensor " + name + " has dtype " + dtype_name(s.dtype) + ", expected " + dtype_name(dtype));
+  return it->second;
 }
 
-double TfjsWeights::scalar(const std::string& name, at::ScalarType dtype) const {
-  return get(name, {}, dtype).item<double>();
+const float* TfjsWeights::f32(const std::string& name, const std::vector<int64_t>& shape) const {
+  return reinterpret_cast<const float*>(get(name, shape, TfjsDType::float32).data);
+}
+
+const int32_t* TfjsWeights::i32(const std::string& name, const std::vector<int64_t>& shape) const {
+  return reinterpret_cast<const int32_t*>(get(name, shape, TfjsDType::int32).data);
+}
+
+double TfjsWeights::scalar(const std::string& name, TfjsDType dtype) const {
+  const char* p = get(name, {}, dtype).data;
+  if (dtype == TfjsDType::int32) {
+    int32_t v;
+    std::memcpy(&v, p, 4);
+    return v;
+  }
+  float v;
+  std::memcpy(&v, p, 4);
+  return v;
 }
 
 }  // namespace teach::text

@@ -1,7 +1,7 @@
-// The header of a checkpoint (out/checkpoint.pt) or model file (model.pt): torch archives whose
+// The header of a checkpoint (out/checkpoint.pt) or a teach 0.1 model file (model.pt): torch archives whose
 // records "format" (string), "version" (int) and JSON strings "config" (checkpoint: the
 // TrainConfig) or "model_config" + "meta" (model file) say what the archive is before any
-// tensor is read. teach/train/trainer.cpp reads the records with torch and hands them here;
+// tensor is read. teach_train reads the records with torch and hands them here;
 // nothing here needs torch, so the fuzz target of checkpoint headers runs it.
 #pragma once
 
@@ -17,7 +17,7 @@
 namespace teach::train {
 
 inline constexpr const char* kCheckpointFormat = "teach-checkpoint";
-inline constexpr const char* kModelFormat = "teach-model";
+inline constexpr const char* kModelFormatV1 = "teach-model";  // model.pt of teach 0.1 (teach-train convert)
 inline constexpr int64_t kCheckpointVersion = 1;  // of both kinds
 
 // The records as found: nullopt where the record is absent or of another type.

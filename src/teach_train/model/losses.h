@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "teach/model/teach_model.h"
+#include "teach_train/model/teach_model.h"
 
 namespace teach::model {
 

@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "teach/body/motion.h"
 #include "teach/data/dataset.h"
 #include "teach/features/normalization.h"
 #include "teach/formats/train_config.h"
@@ -21,8 +22,8 @@
 
 #include <map>
 
-#include "teach/model/losses.h"
-#include "teach/model/teach_model.h"
+#include "teach_train/model/losses.h"
+#include "teach_train/model/teach_model.h"
 #include "teach/text/text_encoder.h"
 
 namespace teach::train {
@@ -32,7 +33,7 @@ namespace teach::train {
 struct Sample {
   std::string text_0, text_1;
   at::Tensor motion_0, motion_1;  // [T_i, 135]; motion_1 undefined for the TEMOS methods
-  at::Tensor rots, trans;         // independent: the segment's motion, cropped when drawn
+  body::Motion motion;            // independent: the segment's motion, cropped when drawn
   int32_t clip = 0;
   int64_t begin = 0, end = 0;
 };
@@ -47,7 +48,7 @@ class Trainer {
  public:
   Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text, std::filesystem::path out_dir);
   // Trains to cfg.steps; with `resume`, from out_dir/checkpoint.pt. Writes out_dir/metrics.jsonl,
-  // out_dir/checkpoint.pt (atomically) and out_dir/model.pt at the end.
+  // out_dir/checkpoint.pt (atomically) and out_dir/model.safetensors at the end.
   void run(bool resume, bool progress = true);
 
   // One optimizer step on the batch of `step`; returns the loss terms.
@@ -70,13 +71,10 @@ class Trainer {
   std::shared_ptr<text::TextEncoder> text_;
   std::filesystem::path out_;
   features::Normalizer norm_;
+  double fps_ = 30;
   model::TeachModel model_{nullptr};
   std::unique_ptr<torch::optim::AdamW> opt_;
   int64_t step_ = 0;
 };
-
-// Weights + config only, for shipping and generation (same atomic write).
-void save_model(const std::filesystem::path& path, model::TeachModel& m, const nlohmann::json& meta);
-model::TeachModel load_model(const std::filesystem::path& path, nlohmann::json* meta = nullptr);
 
 }  // namespace teach::train

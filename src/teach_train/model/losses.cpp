@@ -1,4 +1,4 @@
-#include "teach/model/losses.h"
+#include "teach_train/model/losses.h"
 
 #include <torch/torch.h>
 

@@ -1,11 +1,11 @@
-#include "teach/model/teach_model.h"
+#include "teach_train/model/teach_model.h"
 
 #include <torch/torch.h>
 
 #include <cmath>
 
 #include "teach/core/error.h"
-#include "teach/model/transformer.h"
+#include "teach_train/model/transformer.h"
 
 namespace teach::model {
 namespace {

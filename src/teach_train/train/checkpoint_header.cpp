@@ -1,4 +1,4 @@
-#include "teach/formats/checkpoint_header.h"
+#include "teach_train/train/checkpoint_header.h"
 
 #include "teach/core/error.h"
 

@@ -1,4 +1,4 @@
-#include "teach/train/trainer.h"
+#include "teach_train/train/trainer.h"
 
 #include <torch/torch.h>
 
@@ -12,8 +12,10 @@
 #include "teach/core/error.h"
 #include "teach/core/progress.h"
 #include "teach/features/normalization.h"
-#include "teach/formats/checkpoint_header.h"
-#include "teach/prepare/prepare.h"
+#include "teach/data/dataset_motion.h"
+#include "teach/features/rfeats.h"
+#include "teach_train/model/model_io.h"
+#include "teach_train/train/checkpoint_header.h"
 
 namespace teach::train {
 namespace {
@@ -40,6 +42,34 @@ torch::serialize::InputArchive open_archive(const std::filesystem::path& path, c
   return ar;
 }
 
+// Normalized features (frames x 135, double) as a float32 [T, 135] tensor.
+at::Tensor feature_tensor(std::vector<double> f, const features::Normalizer& norm) {
+  norm.normalize(f);
+  const int64_t T = int64_t(f.size() / features::kFeatureDim);
+  return torch::from_blob(f.data(), {T, features::kFeatureDim}, torch::kFloat64).to(torch::kFloat32);
+}
+
+// Token features of a batch of texts, [B, L, dim] zero-padded with L = max(1, longest), and
+// the [B, L] mask of the real tokens.
+std::pair<at::Tensor, at::Tensor> text_batch(text::TextEncoder& enc, const std::vector<std::string>& texts) {
+  std::vector<std::shared_ptr<const text::TextFeatures>> f;
+  int64_t L = 1;
+  for (const auto& t : texts) {
+    f.push_back(enc.encode(t));
+    L = std::max(L, f.back()->length);
+  }
+  const int64_t B = int64_t(texts.size()), D = enc.dim();
+  auto feats = torch::zeros({B, L, D});
+  auto mask = torch::zeros({B, L}, torch::kBool);
+  for (int64_t b = 0; b < B; ++b) {
+    const int64_t n = f[b]->length;
+    if (n == 0) continue;
+    feats[b].narrow(0, 0, n).copy_(torch::from_blob(const_cast<float*>(f[b]->tokens.data()), {n, D}, torch::kFloat32));
+    mask[b].narrow(0, 0, n).fill_(true);
+  }
+  return {feats, mask};
+}
+
 at::Tensor pad_stack(const std::vector<at::Tensor>& xs) {
   int64_t T = 0;
   for (const auto& x : xs) T = std::max(T, x.size(0));
@@ -51,15 +81,14 @@ at::Tensor pad_stack(const std::vector<at::Tensor>& xs) {
 }  // namespace
 
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
-  const features::Normalizer norm(torch::tensor(ds.mean, torch::kFloat64), torch::tensor(ds.std, torch::kFloat64));
+  const features::Normalizer norm(ds.mean, ds.std);
   std::vector<Sample> out;
   if (cfg.method == "independent") {
     for (const auto& s : ds.segments) {
       if (ds.clips[s.clip].val != val || s.end - s.begin < 16) continue;
       Sample smp;
       smp.text_0 = s.text, smp.clip = s.clip, smp.begin = s.begin, smp.end = s.end;
-      auto m = prepare::clip_motion(ds, s.clip, s.begin, s.end);
-      smp.rots = m.rots, smp.trans = m.trans;
+      smp.motion = data::clip_motion(ds, s.clip, s.begin, s.end);
       out.push_back(std::move(smp));
     }
     return out;
@@ -67,7 +96,7 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
   const int64_t P = cfg.model.hist_frames;
   for (const auto& p : ds.pairs) {
     if (ds.clips[p.clip].val != val) continue;
-    auto f = norm.normalize(prepare::pair_features(ds, p)).to(torch::kFloat32);
+    auto f = feature_tensor(data::pair_features(ds, p), norm);
     const int64_t len0 = p.t_begin - p.a_begin;
     Sample s;
     s.clip = p.clip;
@@ -87,7 +116,7 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
 
 Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text, std::filesystem::path out_dir)
     : cfg_(std::move(cfg)), text_(std::move(text)), out_(std::move(out_dir)),
-      norm_(torch::tensor(ds.mean, torch::kFloat64), torch::tensor(ds.std, torch::kFloat64)) {
+      norm_(ds.mean, ds.std), fps_(ds.fps) {
   if (text_->dim() != cfg_.model.text_dim)
     throw Error("train: the text encoder gives " + std::to_string(text_->dim()) + "-d token features but model.text_dim is " +
                 std::to_string(cfg_.model.text_dim));
@@ -124,13 +153,12 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     at::Tensor x = s.motion_0;
     if (cfg_.method == "independent") {
       // A random crop of at most max_frames, featurized (and canonicalized) on its own.
-      int64_t b0 = 0, n = s.rots.size(0);
+      int64_t b0 = 0, n = s.motion.frames();
       if (n > cfg_.max_frames) {
         std::uniform_int_distribution<int64_t> start(0, n - cfg_.max_frames);
         b0 = start(rng), n = cfg_.max_frames;
       }
-      auto f = features::motion_to_features({s.rots.narrow(0, b0, n), s.trans.narrow(0, b0, n)});
-      x = norm_.normalize(f).to(torch::kFloat32);
+      x = feature_tensor(features::motion_to_features(s.motion.slice(b0, n)), norm_);
     }
     m0.push_back(x);
     b.len_0.push_back(x.size(0));
@@ -140,11 +168,11 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
       b.len_1.push_back(s.motion_1.size(0));
     }
   }
-  auto e0 = text_->encode(t0);
-  b.text_0 = e0.features, b.mask_0 = e0.mask, b.motion_0 = pad_stack(m0);
+  std::tie(b.text_0, b.mask_0) = text_batch(*text_, t0);
+  b.motion_0 = pad_stack(m0);
   if (cfg_.method == "teach") {
-    auto e1 = text_->encode(t1);
-    b.text_1 = e1.features, b.mask_1 = e1.mask, b.motion_1 = pad_stack(m1);
+    std::tie(b.text_1, b.mask_1) = text_batch(*text_, t1);
+    b.motion_1 = pad_stack(m1);
   }
   return b;
 }
@@ -276,42 +304,15 @@ void Trainer::run(bool resume, bool progress) {
   }
   if (bar) bar->finish();
   // Generation needs the statistics the features were normalized with.
-  auto mean = norm_.mean().contiguous(), sd = norm_.std().contiguous();
-  save_model(out_ / "model.pt", model_,
-             {{"method", cfg_.method},
-              {"train", cfg_.to_json()},
-              {"step", step_},
-              {"feat_mean", std::vector<double>(mean.data_ptr<double>(), mean.data_ptr<double>() + mean.numel())},
-              {"feat_std", std::vector<double>(sd.data_ptr<double>(), sd.data_ptr<double>() + sd.numel())}});
-}
-
-void save_model(const std::filesystem::path& path, model::TeachModel& m, const nlohmann::json& meta) {
-  torch::serialize::OutputArchive ar, weights;
-  ar.write("format", c10::IValue(std::string(kModelFormat)));
-  ar.write("version", c10::IValue(kCheckpointVersion));
-  ar.write("model_config", c10::IValue(m->cfg.to_json().dump()));
-  ar.write("meta", c10::IValue(meta.dump()));
-  m->save(weights);
-  ar.write("model", weights);
-  write_file_atomic_via(path, [&](const std::filesystem::path& tmp) { ar.save_to(tmp.string()); });
-}
-
-model::TeachModel load_model(const std::filesystem::path& path, nlohmann::json* meta) {
-  auto ar = open_archive(path, kModelFormat, "model");
-  c10::IValue v;
-  std::optional<std::string> config;
-  if (ar.try_read("model_config", v) && v.isString()) config = v.toStringRef();
-  auto m = model::TeachModel(model_file_config(config, path.string()));
-  if (meta && ar.try_read("meta", v) && v.isString()) *meta = model_file_meta(v.toStringRef(), path.string());
-  try {
-    torch::serialize::InputArchive w;
-    ar.read("model", w);
-    m->load(w);
-  } catch (const c10::Error&) {
-    throw Error("model " + path.string() + ": its tensors do not match its config");
-  }
-  m->eval();
-  return m;
+  formats::ModelMeta meta;
+  meta.method = parse_method(cfg_.method);
+  meta.config = cfg_.model;
+  meta.feat_mean = norm_.mean();
+  meta.feat_std = norm_.std();
+  meta.fps = fps_;
+  meta.text_encoder = text_->id();
+  meta.train = {{"config", cfg_.to_json()}, {"step", step_}};
+  model::save_model_file(out_ / "model.safetensors", model_, meta);
 }
 
 }  // namespace teach::train

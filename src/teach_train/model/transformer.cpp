@@ -1,4 +1,4 @@
-#include "teach/model/transformer.h"
+#include "teach_train/model/transformer.h"
 
 #include <torch/torch.h>
 

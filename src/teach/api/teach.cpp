@@ -1,0 +1,108 @@
+#include "teach/api/teach.hpp"
+
+#include "teach/generate/generator.h"
+#include "teach/io/result_npz.h"
+#include "teach/runtime/runtime.h"
+#include "teach/text/use_lite.h"
+
+#ifndef TEACH_MODELS_DIR
+#error "TEACH_MODELS_DIR must name the shipped models' folder"
+#endif
+
+namespace teach {
+
+struct Model::Impl {
+  std::filesystem::path path;
+  std::unique_ptr<generate::Generator> gen;
+};
+
+struct SentenceEncoder::Impl {
+  std::shared_ptr<text::UseLiteEncoder> enc;
+};
+
+namespace {
+
+generate::GenerateOptions to_internal(const GenerateOptions& o, const formats::ModelMeta& meta) {
+  generate::GenerateOptions g;
+  g.slerp_window = o.slerp_window < 0 ? meta.slerp_window : o.slerp_window;
+  g.align = o.align;
+  g.mean = o.mean;
+  g.seed = o.seed;
+  g.threads = o.threads > 0 ? o.threads : default_threads();
+  return g;
+}
+
+}  // namespace
+
+const char* version() { return TEACH_VERSION; }
+
+std::filesystem::path default_model_path() { return shipped_model_path(Method::teach); }
+
+std::filesystem::path shipped_model_path(Method method) {
+  return std::filesystem::path(TEACH_MODELS_DIR) / std::string(to_string(method)) / "model.safetensors";
+}
+
+Model Model::load(const std::filesystem::path& path, const LoadOptions& opt) {
+  auto impl = std::make_shared<Impl>();
+  impl->path = path;
+  impl->gen = std::make_unique<generate::Generator>(path, text::make_default_text_encoder(opt.text_encoder_dir));
+  return Model(std::move(impl));
+}
+
+Method Model::method() const { return impl_->gen->method(); }
+double Model::fps() const { return impl_->gen->meta().fps; }
+int64_t Model::past_frames() const { return impl_->gen->model_config().is_teach() ? impl_->gen->model_config().hist_frames : 0; }
+int64_t Model::default_slerp_window() const { return impl_->gen->meta().slerp_window; }
+int64_t Model::max_action_frames() const { return generate::kMaxActionFrames; }
+int64_t Model::max_total_frames() const {
+  return method() == Method::joint ? impl_->gen->max_frames() : 100 * generate::kMaxActionFrames;
+}
+const std::filesystem::path& Model::path() const { return impl_->path; }
+
+void Model::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
+  impl_->gen->validate(actions, to_internal(opt, impl_->gen->meta()));
+}
+
+Motion Model::generate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
+  return impl_->gen->generate(actions, to_internal(opt, impl_->gen->meta()));
+}
+
+std::vector<float> Model::encode_text(const std::vector<std::string>& texts, int threads) const {
+  return impl_->gen->text_encoder().embed(texts, threads > 0 ? threads : default_threads());
+}
+
+int64_t Model::sentence_dim() const { return impl_->gen->text_encoder().sentence_dim(); }
+
+SentenceEncoder SentenceEncoder::load(const std::filesystem::path& dir) {
+  auto impl = std::make_shared<Impl>();
+  impl->enc = std::make_shared<text::UseLiteEncoder>(dir);
+  return SentenceEncoder(std::move(impl));
+}
+
+int64_t SentenceEncoder::dim() const { return impl_->enc->sentence_dim(); }
+
+std::vector<float> SentenceEncoder::encode(const std::vector<std::string>& texts, int threads) const {
+  return impl_->enc->embed(texts, threads > 0 ? threads : default_threads());
+}
+
+std::vector<std::pair<std::string, int32_t>> SentenceEncoder::tokens(const std::string& text) const {
+  std::vector<std::pair<std::string, int32_t>> out;
+  for (int32_t id : impl_->enc->tokenizer().encode(text)) out.emplace_back(impl_->enc->tokenizer().piece(id), id);
+  return out;
+}
+
+double similarity(const float* a, const float* b, int64_t n) { return text::cosine_similarity(a, b, n); }
+
+void save(const Motion& m, const std::filesystem::path& path, Format format, const ExportOptions& opt) {
+  io::save_motion(path, m, format, opt);
+}
+
+void save(const Motion& m, const std::filesystem::path& path, const ExportOptions& opt) {
+  io::save_motion(path, m, io::format_of_path(path), opt);
+}
+
+Motion load_motion(const std::filesystem::path& path) { return io::load_result_npz(path); }
+
+int configure_process() { return configure_runtime(); }
+
+}  // namespace teach

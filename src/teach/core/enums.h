@@ -1,0 +1,63 @@
+// The typed choices that cross modules: generation method, alignment at boundaries, export
+// format. Each has its names in one table here; parse_* throws teach::Error listing the names.
+#pragma once
+
+#include <array>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "teach/core/error.h"
+
+namespace teach {
+
+enum class Method { teach, independent, joint };
+enum class Align { full, translation, none };
+enum class Format { npz, amass, bvh, glb, html, mp4, gif };
+
+namespace detail {
+template <class E, size_t N>
+struct Names {
+  std::array<std::pair<E, std::string_view>, N> table;
+  std::string_view what;
+  constexpr std::string_view name(E e) const {
+    for (const auto& [v, n] : table)
+      if (v == e) return n;
+    return "?";
+  }
+  E parse(std::string_view s) const {
+    for (const auto& [v, n] : table)
+      if (n == s) return v;
+    std::string known;
+    for (const auto& [v, n] : table) known += (known.empty() ? "" : ", ") + std::string(n);
+    throw Error("unknown " + std::string(what) + " '" + printable(s) + "' (known: " + known + ")");
+  }
+};
+inline constexpr Names<Method, 3> kMethods{{{{Method::teach, "teach"}, {Method::independent, "independent"}, {Method::joint, "joint"}}}, "method"};
+inline constexpr Names<Align, 3> kAligns{{{{Align::full, "full"}, {Align::translation, "translation"}, {Align::none, "none"}}}, "alignment"};
+inline constexpr Names<Format, 7> kFormats{{{{Format::npz, "npz"}, {Format::amass, "amass"}, {Format::bvh, "bvh"}, {Format::glb, "glb"},
+                                             {Format::html, "html"}, {Format::mp4, "mp4"}, {Format::gif, "gif"}}},
+                                           "output format"};
+}  // namespace detail
+
+constexpr std::string_view to_string(Method m) { return detail::kMethods.name(m); }
+constexpr std::string_view to_string(Align a) { return detail::kAligns.name(a); }
+constexpr std::string_view to_string(Format f) { return detail::kFormats.name(f); }
+inline Method parse_method(std::string_view s) { return detail::kMethods.parse(s); }
+inline Align parse_align(std::string_view s) { return detail::kAligns.parse(s); }
+inline Format parse_format(std::string_view s) { return detail::kFormats.parse(s); }
+// Every name, in table order (for --help texts and CLI11 checks).
+template <class E>
+std::vector<std::string> names_of() {
+  std::vector<std::string> out;
+  auto add = [&](const auto& table) {
+    for (const auto& [v, n] : table.table) out.emplace_back(n);
+  };
+  if constexpr (std::is_same_v<E, Method>) add(detail::kMethods);
+  else if constexpr (std::is_same_v<E, Align>) add(detail::kAligns);
+  else add(detail::kFormats);
+  return out;
+}
+
+}  // namespace teach

@@ -1,0 +1,30 @@
+#include "teach/data/dataset_motion.h"
+
+#include "teach/core/error.h"
+#include "teach/features/rfeats.h"
+#include "teach/geometry/rotation.h"
+
+namespace teach::data {
+
+body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t end) {
+  if (clip < 0 || clip >= int32_t(ds.clips.size())) throw Error("dataset: clip index out of range");
+  const auto& c = ds.clips[clip];
+  if (begin < 0 || end > c.frames || begin >= end) throw Error("dataset: frame range outside clip " + c.name);
+  const int64_t T = end - begin, f0 = c.start + begin;
+  body::Motion m;
+  m.rots.resize(size_t(T * body::kNumJoints));
+  m.trans.resize(static_cast<size_t>(T));
+  for (int64_t t = 0; t < T; ++t) {
+    for (int j = 0; j < body::kNumJoints; ++j)
+      m.rots[size_t(t * body::kNumJoints + j)] = geometry::rot6d_to_matrix(&ds.rot6d[size_t(((f0 + t) * body::kNumJoints + j) * 6)]);
+    const float* tr = &ds.trans[size_t((f0 + t) * 3)];
+    m.trans[size_t(t)] = {tr[0], tr[1], tr[2]};
+  }
+  return m;
+}
+
+std::vector<double> pair_features(const Dataset& ds, const DatasetPair& p) {
+  return features::motion_to_features(clip_motion(ds, p.clip, p.a_begin, p.b_end));
+}
+
+}  // namespace teach::data

@@ -1,0 +1,18 @@
+// Multi-head scaled dot-product self-attention for the inference path, shared by the TEACH
+// transformers and the USE-Lite text encoder.
+#pragma once
+
+#include <cstdint>
+
+#include "teach/infer/workspace.h"
+
+namespace teach::infer {
+
+// qkv [B * S, 3 * D]: each row holds q | k | v, heads side by side within each. Sequence b has
+// lengths[b] valid positions (null: all S); its keys beyond that are not attended (as a -inf
+// padding bias would do), its query rows are computed all the same. q is scaled in place by
+// q_scale before the products, as torch does. out [B * S, D] (row stride ldo).
+void self_attention(float* qkv, int64_t B, int64_t S, const int64_t* lengths, int64_t D, int64_t heads, float q_scale,
+                    float* out, int64_t ldo, Workspace& ws, int threads);
+
+}  // namespace teach::infer

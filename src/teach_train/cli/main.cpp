@@ -1,0 +1,86 @@
+// teach-train: the LibTorch half of teach. `train` trains TEACH, Independent or Joint models and
+// writes the model files the torch-free `teach` reads; `convert` turns a teach 0.1 model.pt
+// into such a file. Every failure is one line on stderr and a non-zero exit.
+#include <CLI/CLI.hpp>
+#include <torch/torch.h>
+
+#include <iostream>
+
+#include "teach/core/error.h"
+#include "teach/data/dataset.h"
+#include "teach/runtime/runtime.h"
+#include "teach/text/text_encoder.h"
+#include "teach_train/import/convert_v1.h"
+#include "teach_train/train/trainer.h"
+
+namespace {
+
+using teach::Error;
+
+std::function<int()> register_train(CLI::App& app) {
+  auto* sub = app.add_subcommand("train", "Train a TEACH, Independent or Joint model on a prepared dataset");
+  struct Opts {
+    std::string config, data, out, text_model;
+    std::vector<std::string> sets;
+    bool resume = false, quiet = false;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("--config", o->config, "Training config JSON (configs/*.json)")->required();
+  sub->add_option("--set", o->sets, "Override a config value: key=value, dotted for nesting (model.latent_dim=64)");
+  sub->add_option("--data", o->data, "Dataset file from teach prepare")->required();
+  sub->add_option("--out", o->out, "Run folder (checkpoint.pt, metrics.jsonl, model.safetensors)")->required();
+  sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
+  sub->add_flag("--resume", o->resume, "Continue from OUT/checkpoint.pt");
+  sub->add_flag("--quiet", o->quiet, "No progress bar");
+  return [sub, o] {
+    if (!sub->parsed()) return -1;
+    auto cfg = teach::train::load_train_config(o->config, o->sets);
+    auto ds = teach::data::load_dataset(o->data);
+    auto text = teach::text::make_default_text_encoder(o->text_model);
+    teach::train::Trainer trainer(cfg, ds, text, o->out);
+    int64_t params = 0;
+    for (const auto& p : trainer.model()->parameters()) params += p.numel();
+    std::cerr << "train: " << cfg.method << ", " << params << " parameters, " << cfg.steps << " steps\n";
+    trainer.run(o->resume, !o->quiet);
+    std::cout << "wrote " << o->out << "/model.safetensors\n";
+    return 0;
+  };
+}
+
+std::function<int()> register_convert(CLI::App& app) {
+  auto* sub = app.add_subcommand("convert", "Convert a teach 0.1 model.pt into a model file (.safetensors) that teach reads");
+  auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+  sub->add_option("MODEL_PT", *in, "teach 0.1 model file (LibTorch archive)")->required();
+  sub->add_option("--out,-o", *out, "Output .safetensors")->required();
+  return [sub, in, out] {
+    if (!sub->parsed()) return -1;
+    teach::train::convert_v1_model(*in, *out);
+    std::cout << "wrote " << *out << "\n";
+    return 0;
+  };
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"teach-train: training and model conversion for teach (LibTorch)", "teach-train"};
+  app.require_subcommand(1, 1);
+  std::vector<std::function<int()>> commands = {register_train(app), register_convert(app)};
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "teach-train: error: " << e.what() << " (see teach-train --help)\n";
+    return 2;
+  }
+  try {
+    const int threads = teach::configure_runtime();
+    at::set_num_threads(threads);  // torch's intra-op threads default to 1 on these VMs
+    for (auto& run : commands)
+      if (int rc = run(); rc >= 0) return rc;
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "teach-train: error: " << e.what() << "\n";
+    return 1;
+  }
+}
