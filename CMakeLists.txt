@@ -66,14 +66,27 @@ target_include_directories(teach_cli PRIVATE src)
 target_compile_definitions(teach_cli PRIVATE TEACH_DATA_DIR="${CMAKE_SOURCE_DIR}/data" TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
 target_compile_options(teach_cli PRIVATE -Wall -Wextra)
 
+# The header records of training checkpoints and teach 0.1 model files: torch-free, so the
+# fuzz target and the sanitizer build check them too.
+add_library(teach_checkpoint_header STATIC src/teach_train/train/checkpoint_header.cpp)
+target_link_libraries(teach_checkpoint_header PUBLIC teach)
+target_compile_options(teach_checkpoint_header PRIVATE -Wall -Wextra)
+set_target_properties(teach_checkpoint_header PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The C API's example program (examples/c), built and run by the test suite.
+add_executable(teach_c_example examples/c/generate.c)
+set_source_files_properties(examples/c/generate.c PROPERTIES LANGUAGE C)
+target_link_libraries(teach_c_example PRIVATE teach)
+set_target_properties(teach_c_example PROPERTIES LINKER_LANGUAGE CXX)
+
 if(TEACH_TORCH)
   find_package(Torch REQUIRED)
   # ---- teach_train: TEACH/TEMOS as LibTorch modules, losses, training, checkpoints, the
   # converter of teach 0.1 model files; it writes the model files the core reads.
   file(GLOB_RECURSE TEACH_TRAIN_SOURCES CONFIGURE_DEPENDS src/teach_train/*.cpp)
-  list(FILTER TEACH_TRAIN_SOURCES EXCLUDE REGEX "src/teach_train/cli/")
+  list(FILTER TEACH_TRAIN_SOURCES EXCLUDE REGEX "src/teach_train/cli/|checkpoint_header\\.cpp$")
   add_library(teach_train STATIC ${TEACH_TRAIN_SOURCES})
-  target_link_libraries(teach_train PUBLIC teach ${TORCH_LIBRARIES})
+  target_link_libraries(teach_train PUBLIC teach teach_checkpoint_header ${TORCH_LIBRARIES})
   target_compile_options(teach_train PRIVATE -Wall -Wextra)
   set_target_properties(teach_train PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # One precompiled torch header serves every torch translation unit (~20 s saved per file).

@@ -10,61 +10,77 @@ set(TEST_DEFS
   TEACH_SHARED_DIR="${TEACH_SHARED_DIR}"
   TEACH_SYSTEM_PYTHON="${TEACH_SYSTEM_PYTHON}")
 
-# Tests of teach_core: no torch, fast to build, sanitizer friendly.
-file(GLOB_RECURSE CORE_TESTS CONFIGURE_DEPENDS core/*.cpp data/*.cpp io/*.cpp eval/*.cpp)
-add_executable(teach_core_tests ${CORE_TESTS} test_util.cpp)
-target_link_libraries(teach_core_tests PRIVATE teach_core GTest::gtest_main)
-target_compile_definitions(teach_core_tests PRIVATE ${TEST_DEFS})
-target_include_directories(teach_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-gtest_discover_tests(teach_core_tests DISCOVERY_TIMEOUT 60)
+# Helpers shared by every test program (paths, temp dirs, fixtures); no torch.
+add_library(teach_test_support STATIC support/test_util.cpp support/model_fixture.cpp)
+target_link_libraries(teach_test_support PUBLIC teach GTest::gtest)
+target_compile_definitions(teach_test_support PUBLIC ${TEST_DEFS})
+target_include_directories(teach_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+
+# Tests of the torch-free library, one program per module folder (the sanitizer job runs all).
+set(TEACH_CORE_TEST_DIRS core geometry body features data text infer formats generate eval io api)
+foreach(dir ${TEACH_CORE_TEST_DIRS})
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(srcs)
+    add_executable(teach_tests_${dir} ${srcs})
+    target_link_libraries(teach_tests_${dir} PRIVATE teach_test_support teach_checkpoint_header GTest::gtest_main)
+    target_compile_options(teach_tests_${dir} PRIVATE -Wall -Wextra)
+    gtest_discover_tests(teach_tests_${dir} DISCOVERY_TIMEOUT 60)
+  endif()
+endforeach()
 # Writes a large file slowly through the atomic writer, for the SIGKILL test below.
 add_executable(atomic_write_helper cli/atomic_write_helper.cpp)
-target_link_libraries(atomic_write_helper PRIVATE teach_core)
+target_link_libraries(atomic_write_helper PRIVATE teach)
+
+# The C API's example program, run as a test.
+add_test(NAME c_api.example COMMAND teach_c_example "${CMAKE_SOURCE_DIR}/models/teach/model.safetensors")
+set_tests_properties(c_api.example PROPERTIES PASS_REGULAR_EXPRESSION "c example: ok")
+
+# End-to-end tests through the CLI binary.
+add_test(NAME cli.version COMMAND teach_cli --version)
+set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "teach [0-9]+\\.[0-9]+.*kernels: .*threads")
+add_test(NAME cli.no_libtorch COMMAND bash -c "! ldd $<TARGET_FILE:teach_cli> | grep -E 'torch|c10'")
+add_test(NAME cli.help COMMAND teach_cli --help)
+add_test(NAME cli.unknown_subcommand COMMAND teach_cli frobnicate)
+set_tests_properties(cli.unknown_subcommand PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.babel_pairs_val COMMAND teach_cli babel-pairs "${TEACH_SHARED_DIR}/data/babel/babel-teach_val.json")
+set_tests_properties(cli.babel_pairs_val PROPERTIES PASS_REGULAR_EXPRESSION "\"pairs_eval\":5720[,}]")
+add_test(NAME cli.babel_pairs_missing_file COMMAND teach_cli babel-pairs "${CMAKE_CURRENT_BINARY_DIR}/no-such-babel.json")
+set_tests_properties(cli.babel_pairs_missing_file PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.babel_pairs_missing_amass_dir COMMAND teach_cli babel-pairs "${TEACH_SHARED_DIR}/data/babel/babel-teach_val.json" --amass "${CMAKE_CURRENT_BINARY_DIR}/no-such-amass")
+set_tests_properties(cli.babel_pairs_missing_amass_dir PROPERTIES WILL_FAIL TRUE)
+# teach render: a numpy-written result npz to MP4, GIF and HTML (ffprobe checks), bad inputs.
+add_test(NAME cli.render COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/render_e2e.sh $<TARGET_FILE:teach_cli> ${TEACH_SYSTEM_PYTHON})
+set_tests_properties(cli.render PROPERTIES PASS_REGULAR_EXPRESSION "render e2e ok")
+add_test(NAME cli.render_missing_file COMMAND teach_cli render "${CMAKE_CURRENT_BINARY_DIR}/no-such-result.npz")
+set_tests_properties(cli.render_missing_file PROPERTIES WILL_FAIL TRUE)
+# teach generate with the shipped model: outputs, numpy reads them, bad inputs fail cleanly.
+add_test(NAME cli.generate_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/generate_e2e.sh $<TARGET_FILE:teach_cli>)
+set_tests_properties(cli.generate_e2e PROPERTIES PASS_REGULAR_EXPRESSION "generate end to end: ok")
+# teach eval with the shipped models: tables, JSON, thread-count independence, bad inputs.
+add_test(NAME cli.eval_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/eval_e2e.sh $<TARGET_FILE:teach_cli> ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/models)
+set_tests_properties(cli.eval_e2e PROPERTIES PASS_REGULAR_EXPRESSION "eval end to end: ok")
+# The malformed-input table of every subcommand: exit code, one "teach: error:" line, no output left.
+add_test(NAME cli.bad_inputs COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bad_inputs/run.sh $<TARGET_FILE:teach_cli>
+                                     ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.bad_inputs PROPERTIES PASS_REGULAR_EXPRESSION "bad inputs: [0-9]+ cases, all ok")
+# SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
+add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>
+                                      $<TARGET_FILE:atomic_write_helper> ${TEACH_SYSTEM_PYTHON})
+set_tests_properties(cli.atomic_kill PROPERTIES PASS_REGULAR_EXPRESSION "atomic writes under SIGKILL: ok")
 
 if(TEACH_TORCH)
-  file(GLOB_RECURSE TORCH_TESTS CONFIGURE_DEPENDS geometry/*.cpp body/*.cpp features/*.cpp text/*.cpp
-    model/*.cpp train/*.cpp generate/*.cpp)
-  add_executable(teach_tests ${TORCH_TESTS} test_util.cpp)
-  target_link_libraries(teach_tests PRIVATE teach GTest::gtest_main)
-  target_compile_definitions(teach_tests PRIVATE ${TEST_DEFS})
-  target_include_directories(teach_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  teach_reuse_pch(teach_tests)
-  gtest_discover_tests(teach_tests DISCOVERY_TIMEOUT 120)
-
-  # End-to-end tests through the CLI binary.
-  add_test(NAME cli.version COMMAND teach_cli --version)
-  set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "torch [0-9]+\\.[0-9]+.*BLAS.*threads")
-  add_test(NAME cli.help COMMAND teach_cli --help)
-  add_test(NAME cli.unknown_subcommand COMMAND teach_cli frobnicate)
-  set_tests_properties(cli.unknown_subcommand PROPERTIES WILL_FAIL TRUE)
-  add_test(NAME cli.babel_pairs_val COMMAND teach_cli babel-pairs "${TEACH_SHARED_DIR}/data/babel/babel-teach_val.json")
-  set_tests_properties(cli.babel_pairs_val PROPERTIES PASS_REGULAR_EXPRESSION "\"pairs_eval\":5720[,}]")
-  add_test(NAME cli.babel_pairs_missing_file COMMAND teach_cli babel-pairs "${CMAKE_CURRENT_BINARY_DIR}/no-such-babel.json")
-  set_tests_properties(cli.babel_pairs_missing_file PROPERTIES WILL_FAIL TRUE)
-  add_test(NAME cli.babel_pairs_missing_amass_dir COMMAND teach_cli babel-pairs "${TEACH_SHARED_DIR}/data/babel/babel-teach_val.json" --amass "${CMAKE_CURRENT_BINARY_DIR}/no-such-amass")
-  set_tests_properties(cli.babel_pairs_missing_amass_dir PROPERTIES WILL_FAIL TRUE)
-  # Training killed with SIGKILL and resumed reproduces the uninterrupted curve.
+  # LibTorch tests: the modules against an independent PyTorch reference, training, and the
+  # equality suite of the torch-free inference path against the LibTorch modules.
+  file(GLOB_RECURSE TRAIN_TESTS CONFIGURE_DEPENDS model/*.cpp train/*.cpp equality/*.cpp)
+  add_executable(teach_train_tests ${TRAIN_TESTS})
+  target_link_libraries(teach_train_tests PRIVATE teach_train teach_test_support GTest::gtest_main)
+  teach_reuse_pch(teach_train_tests)
+  gtest_discover_tests(teach_train_tests DISCOVERY_TIMEOUT 120)
+  # Training killed with SIGKILL and resumed reproduces the uninterrupted curve (through teach train).
   add_test(NAME cli.train_kill_resume
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/train_kill_resume.sh $<TARGET_FILE:teach_cli>
                    ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/configs/teach_small.json)
   set_tests_properties(cli.train_kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "resumed curve equals")
-  # teach render: a numpy-written result npz to MP4, GIF and HTML (ffprobe checks), bad inputs.
-  add_test(NAME cli.render COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/render_e2e.sh $<TARGET_FILE:teach_cli> ${TEACH_SYSTEM_PYTHON})
-  set_tests_properties(cli.render PROPERTIES PASS_REGULAR_EXPRESSION "render e2e ok")
-  add_test(NAME cli.render_missing_file COMMAND teach_cli render "${CMAKE_CURRENT_BINARY_DIR}/no-such-result.npz")
-  set_tests_properties(cli.render_missing_file PROPERTIES WILL_FAIL TRUE)
-  # teach generate with the shipped model: outputs, numpy reads them, bad inputs fail cleanly.
-  add_test(NAME cli.generate_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/generate_e2e.sh $<TARGET_FILE:teach_cli>)
-  set_tests_properties(cli.generate_e2e PROPERTIES PASS_REGULAR_EXPRESSION "generate end to end: ok")
-  # teach eval with the shipped models: tables, JSON, thread-count independence, bad inputs.
-  add_test(NAME cli.eval_e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/eval_e2e.sh $<TARGET_FILE:teach_cli> ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/models)
-  set_tests_properties(cli.eval_e2e PROPERTIES PASS_REGULAR_EXPRESSION "eval end to end: ok")
-  # The malformed-input table of every subcommand: exit code, one "teach: error:" line, no output left.
-  add_test(NAME cli.bad_inputs COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bad_inputs/run.sh $<TARGET_FILE:teach_cli>
-                                       ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR})
-  set_tests_properties(cli.bad_inputs PROPERTIES PASS_REGULAR_EXPRESSION "bad inputs: [0-9]+ cases, all ok")
-  # SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
-  add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>
-                                        $<TARGET_FILE:atomic_write_helper> ${TEACH_SYSTEM_PYTHON})
-  set_tests_properties(cli.atomic_kill PROPERTIES PASS_REGULAR_EXPRESSION "atomic writes under SIGKILL: ok")
+  add_test(NAME cli.train_help COMMAND teach_cli train --help)
+  set_tests_properties(cli.train_help PROPERTIES PASS_REGULAR_EXPRESSION "teach-train.*--config")
 endif()

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "teach/data/npy.h"
-#include "teach/model/losses.h"
-#include "teach/model/teach_model.h"
+#include "teach_train/model/losses.h"
+#include "teach_train/model/teach_model.h"
 #include "test_util.h"
 
 using teach::data::NpyArray;

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include "teach/model/transformer.h"
+#include "teach_train/model/transformer.h"
 #include "tensor_util.h"
 
 namespace {

@@ -8,7 +8,7 @@
 #include "teach/features/rfeats.h"
 #include "teach/geometry/rotation.h"
 #include "teach/prepare/prepare.h"
-#include "teach/train/trainer.h"
+#include "teach_train/train/trainer.h"
 #include "test_util.h"
 #include "word_hash_encoder.h"
 

@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -51,6 +52,13 @@ int64_t seconds_to_frames(const std::string& value, const std::string& where, do
   if (s <= 0) throw Error(where + ": the duration must be positive, got " + v + " s");
   if (s > 3600) throw Error(where + ": " + v + " s is longer than an hour");
   return int64_t(std::llround(s * fps));
+}
+
+int64_t seconds_to_frames(double s, const std::string& where, double fps) {
+  if (!std::isfinite(s)) throw Error(where + ": the duration is not a finite number of seconds");
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", s);
+  return seconds_to_frames(std::string(buf), where, fps);
 }
 
 std::vector<Action> actions_from_args(const std::vector<std::string>& args, double fps) {

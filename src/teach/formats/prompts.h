@@ -24,5 +24,6 @@ std::vector<Action> actions_from_args(const std::vector<std::string>& args, doub
 std::vector<Action> actions_from_file(const std::filesystem::path& path, double fps = 30);
 // Seconds -> frames (rounded), with a one-line error naming the bad value.
 int64_t seconds_to_frames(const std::string& value, const std::string& where, double fps = 30);
+int64_t seconds_to_frames(double seconds, const std::string& where, double fps = 30);
 
 }  // namespace teach::generate

@@ -1,0 +1,147 @@
+#include "teach/api/teach.h"
+
+#include <new>
+#include <string>
+
+#include "teach/api/teach.hpp"
+
+struct teach_model {
+  teach::Model model;
+};
+struct teach_motion {
+  teach::Motion motion;
+};
+
+static_assert(int(teach::Method::joint) == TEACH_METHOD_JOINT && int(teach::Align::none) == TEACH_ALIGN_NONE &&
+                  int(teach::Format::gif) == TEACH_FORMAT_GIF && int(teach::Format::npz) == TEACH_FORMAT_NPZ,
+              "the C enums mirror teach/core/enums.h");
+
+namespace {
+
+thread_local std::string last_error;
+
+teach_status fail(teach_status s, const std::string& message) {
+  last_error = message;
+  return s;
+}
+
+// Runs fn, turning every exception into a status and a message.
+template <class Fn>
+teach_status guarded(Fn&& fn) {
+  try {
+    last_error.clear();
+    fn();
+    return TEACH_OK;
+  } catch (const std::bad_alloc&) {
+    return fail(TEACH_ERROR_OUT_OF_MEMORY, "out of memory");
+  } catch (const std::exception& e) {
+    return fail(TEACH_ERROR_FAILED, e.what());
+  } catch (...) {
+    return fail(TEACH_ERROR_FAILED, "unknown error");
+  }
+}
+
+}  // namespace
+
+extern "C" {
+
+int teach_api_version(void) { return TEACH_API_VERSION; }
+const char* teach_version(void) { return teach::version(); }
+const char* teach_last_error(void) { return last_error.c_str(); }
+
+void teach_generate_options_init(teach_generate_options* opt) {
+  if (!opt) return;
+  *opt = teach_generate_options{};
+  opt->struct_size = sizeof(teach_generate_options);
+  opt->slerp_window = -1;
+  opt->align = TEACH_ALIGN_FULL;
+}
+
+teach_status teach_model_load(const char* path, const char* text_encoder_dir, teach_model** out) {
+  if (!out) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_model_load: out is NULL");
+  *out = nullptr;
+  return guarded([&] {
+    teach::LoadOptions lo;
+    if (text_encoder_dir) lo.text_encoder_dir = text_encoder_dir;
+    *out = new teach_model{teach::Model::load(path ? std::filesystem::path(path) : teach::default_model_path(), lo)};
+  });
+}
+
+void teach_model_free(teach_model* model) { delete model; }
+
+teach_method teach_model_method(const teach_model* model) {
+  return model ? teach_method(int(model->model.method())) : TEACH_METHOD_TEACH;
+}
+double teach_model_fps(const teach_model* model) { return model ? model->model.fps() : 0.0; }
+int64_t teach_model_sentence_dim(const teach_model* model) { return model ? model->model.sentence_dim() : 0; }
+
+teach_status teach_generate(const teach_model* model, const teach_action* actions, size_t n_actions,
+                            const teach_generate_options* opt, teach_motion** out) {
+  if (!out) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: out is NULL");
+  *out = nullptr;
+  if (!model) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: model is NULL");
+  if (!actions && n_actions) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: actions is NULL");
+  if (opt && opt->struct_size < sizeof(teach_generate_options))
+    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: options not initialized (call teach_generate_options_init)");
+  if (opt && (int(opt->align) < 0 || int(opt->align) > 2))
+    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: unknown alignment " + std::to_string(int(opt->align)));
+  return guarded([&] {
+    std::vector<teach::Action> acts;
+    for (size_t i = 0; i < n_actions; ++i) {
+      const std::string where = "action " + std::to_string(i + 1);
+      if (!actions[i].text) throw teach::Error(where + ": text is NULL");
+      acts.push_back({actions[i].text, teach::generate::seconds_to_frames(actions[i].seconds, where, model->model.fps())});
+    }
+    teach::GenerateOptions g;
+    if (opt) {
+      g.slerp_window = opt->slerp_window;
+      g.align = teach::Align(int(opt->align));
+      g.mean = opt->mean != 0;
+      g.seed = opt->seed;
+      g.threads = opt->threads;
+    }
+    *out = new teach_motion{model->model.generate(acts, g)};
+  });
+}
+
+teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out, size_t out_len) {
+  if (!model || (!texts && n) || (!out && n)) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_encode_text: a NULL argument");
+  const size_t dim = size_t(model->model.sentence_dim());
+  if (out_len < n * dim)
+    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_encode_text: out holds " + std::to_string(out_len) + " floats, " +
+                                                  std::to_string(n * dim) + " needed");
+  return guarded([&] {
+    std::vector<std::string> t;
+    for (size_t i = 0; i < n; ++i) {
+      if (!texts[i]) throw teach::Error("teach_encode_text: text " + std::to_string(i + 1) + " is NULL");
+      t.emplace_back(texts[i]);
+    }
+    const auto e = model->model.encode_text(t);
+    std::copy(e.begin(), e.end(), out);
+  });
+}
+
+void teach_motion_free(teach_motion* motion) { delete motion; }
+int64_t teach_motion_frames(const teach_motion* m) { return m ? m->motion.frames : 0; }
+double teach_motion_fps(const teach_motion* m) { return m ? m->motion.fps : 0.0; }
+const double* teach_motion_joints(const teach_motion* m) { return m ? m->motion.joints.data() : nullptr; }
+const double* teach_motion_rotations(const teach_motion* m) { return m ? m->motion.rots.data() : nullptr; }
+const double* teach_motion_translation(const teach_motion* m) { return m ? m->motion.transl.data() : nullptr; }
+size_t teach_motion_action_count(const teach_motion* m) { return m ? m->motion.texts.size() : 0; }
+const char* teach_motion_action_text(const teach_motion* m, size_t i) {
+  return m && i < m->motion.texts.size() ? m->motion.texts[i].c_str() : nullptr;
+}
+int64_t teach_motion_action_frames(const teach_motion* m, size_t i) {
+  return m && i < m->motion.lengths.size() ? m->motion.lengths[i] : 0;
+}
+
+teach_status teach_motion_save(const teach_motion* motion, const char* path, teach_format format) {
+  if (!motion || !path) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_motion_save: a NULL argument");
+  if (int(format) < -1 || int(format) > 6) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_motion_save: unknown format " + std::to_string(int(format)));
+  return guarded([&] {
+    if (format == TEACH_FORMAT_FROM_EXTENSION) teach::save(motion->motion, path);
+    else teach::save(motion->motion, path, teach::Format(int(format)));
+  });
+}
+
+}  // extern "C"

@@ -1,0 +1,99 @@
+/* The C API of libteach: TEACH text-to-motion generation without LibTorch.
+ *
+ * Versioned (teach_api_version), opaque handles, status codes; no C++ exception crosses this
+ * boundary: a failed call returns a status other than TEACH_OK and teach_last_error() gives its
+ * one-line message (per thread, valid until the thread's next call). Handles are freed with
+ * their *_free function; a teach_model may be used by several threads at once.
+ *
+ *   teach_model* m = NULL;
+ *   if (teach_model_load(NULL, NULL, &m) != TEACH_OK) { puts(teach_last_error()); return 1; }
+ *   teach_action acts[] = {{"walk", 3.0}, {"wave hello", 2.0}};
+ *   teach_generate_options opt;
+ *   teach_generate_options_init(&opt);
+ *   teach_motion* x = NULL;
+ *   if (teach_generate(m, acts, 2, &opt, &x) == TEACH_OK) teach_motion_save(x, "a.glb", TEACH_FORMAT_FROM_EXTENSION);
+ *   teach_motion_free(x);
+ *   teach_model_free(m);
+ */
+#ifndef TEACH_H
+#define TEACH_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TEACH_API_VERSION 1
+
+typedef enum teach_status {
+  TEACH_OK = 0,
+  TEACH_ERROR_INVALID_ARGUMENT = 1, /* a null pointer, a bad enum value, too small a buffer */
+  TEACH_ERROR_FAILED = 2,           /* the operation failed: bad input, missing file, ... */
+  TEACH_ERROR_OUT_OF_MEMORY = 3
+} teach_status;
+
+typedef enum teach_method { TEACH_METHOD_TEACH = 0, TEACH_METHOD_INDEPENDENT = 1, TEACH_METHOD_JOINT = 2 } teach_method;
+typedef enum teach_align { TEACH_ALIGN_FULL = 0, TEACH_ALIGN_TRANSLATION = 1, TEACH_ALIGN_NONE = 2 } teach_align;
+typedef enum teach_format {
+  TEACH_FORMAT_FROM_EXTENSION = -1,
+  TEACH_FORMAT_NPZ = 0,
+  TEACH_FORMAT_AMASS = 1,
+  TEACH_FORMAT_BVH = 2,
+  TEACH_FORMAT_GLB = 3,
+  TEACH_FORMAT_HTML = 4,
+  TEACH_FORMAT_MP4 = 5,
+  TEACH_FORMAT_GIF = 6
+} teach_format;
+
+typedef struct teach_model teach_model;
+typedef struct teach_motion teach_motion;
+
+typedef struct teach_action {
+  const char* text; /* UTF-8 */
+  double seconds;
+} teach_action;
+
+typedef struct teach_generate_options {
+  uint32_t struct_size;  /* sizeof(teach_generate_options), set by teach_generate_options_init */
+  int32_t slerp_window;  /* frames; 0 disables Slerp; -1: the model's default */
+  teach_align align;
+  int32_t mean;          /* non-zero: decode the mean latent */
+  uint64_t seed;
+  int32_t threads;       /* 0: TEACH_THREADS, else every hardware thread */
+} teach_generate_options;
+
+int teach_api_version(void);
+const char* teach_version(void);
+const char* teach_last_error(void);
+void teach_generate_options_init(teach_generate_options* opt);
+
+/* path NULL: the shipped TEACH model; text_encoder_dir NULL: the default USE-Lite folder. */
+teach_status teach_model_load(const char* path, const char* text_encoder_dir, teach_model** out);
+void teach_model_free(teach_model* model);
+teach_method teach_model_method(const teach_model* model);
+double teach_model_fps(const teach_model* model);
+int64_t teach_model_sentence_dim(const teach_model* model);
+
+teach_status teach_generate(const teach_model* model, const teach_action* actions, size_t n_actions,
+                            const teach_generate_options* opt, teach_motion** out);
+/* Sentence embeddings of n texts into out (n * teach_model_sentence_dim floats, out_len). */
+teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out, size_t out_len);
+
+void teach_motion_free(teach_motion* motion);
+int64_t teach_motion_frames(const teach_motion* motion);
+double teach_motion_fps(const teach_motion* motion);
+const double* teach_motion_joints(const teach_motion* motion);      /* frames x 22 x 3, metres, Z up */
+const double* teach_motion_rotations(const teach_motion* motion);   /* frames x 22 x 3 x 3 */
+const double* teach_motion_translation(const teach_motion* motion); /* frames x 3 */
+size_t teach_motion_action_count(const teach_motion* motion);
+const char* teach_motion_action_text(const teach_motion* motion, size_t i);
+int64_t teach_motion_action_frames(const teach_motion* motion, size_t i);
+teach_status teach_motion_save(const teach_motion* motion, const char* path, teach_format format);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TEACH_H */
