@@ -1,21 +1,28 @@
 #include <gtest/gtest.h>
-#include <torch/torch.h>
 
+#include <array>
+#include <type_traits>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "arrays.h"
 #include "teach/body/fk.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
+#include "teach/core/mat3.h"
+#include "teach/core/random.h"
 #include "teach/geometry/rotation.h"
-#include "tensor_util.h"
 #include "test_util.h"
 
+using namespace teach;
 using namespace teach::body;
-using teach::test::json_tensor;
+using teach::test::flat;
+using teach::test::json_array;
 
 namespace {
 
-at::Tensor identity_pose(int64_t T) {
-  return torch::eye(3, torch::kFloat64).expand({T, kNumJoints, 3, 3}).clone();
-}
+std::vector<Mat3> identity_pose(int64_t T) { return std::vector<Mat3>(size_t(T * kNumJoints), Mat3::identity()); }
 
 // Rest positions by summing offsets along the chain, written out without FK.
 std::array<std::array<double, 3>, kNumJoints> rest_positions() {
@@ -31,6 +38,12 @@ bool is_descendant(int j, int of) {
   return false;
 }
 
+// Frames [begin, begin + n) of a frames x 22 array.
+template <class T>
+std::vector<T> frames_of(const std::vector<T>& v, size_t begin, size_t n) {
+  return std::vector<T>(v.begin() + begin * kNumJoints, v.begin() + (begin + n) * kNumJoints);
+}
+
 }  // namespace
 
 TEST(Skeleton, Tables) {
@@ -40,32 +53,34 @@ TEST(Skeleton, Tables) {
   EXPECT_EQ(joint_index("left_foot"), kLeftFoot);
   EXPECT_EQ(joint_index("nose"), -1);
   EXPECT_DOUBLE_EQ(kRestOffsets[kLeftKnee][1], -0.375198);
+  // rest_offsets() holds the same table.
+  for (int j = 0; j < kNumJoints; ++j)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(rest_offsets()[j][k], kRestOffsets[j][k]);
 }
 
 TEST(Fk, RestPoseGivesRestJoints) {
-  auto trans = torch::zeros({2, 3}, torch::kFloat64);
-  trans[1] = torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64);
-  auto J = forward_kinematics(identity_pose(2), trans);
-  ASSERT_EQ(J.sizes(), (std::vector<int64_t>{2, 22, 3}));
+  const std::vector<Vec3> trans = {{0, 0, 0}, {1.0, 2.0, 3.0}};
+  const auto J = forward_kinematics(identity_pose(2), trans);
+  ASSERT_EQ(J.size(), size_t(2 * 22));
   auto rest = rest_positions();
   for (int j = 0; j < kNumJoints; ++j)
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(J[0][j][k].item<double>(), rest[j][k], 1e-15);
-      EXPECT_NEAR(J[1][j][k].item<double>(), rest[j][k] + (k + 1.0), 1e-14);
+      EXPECT_NEAR(J[j][k], rest[j][k], 1e-15);
+      EXPECT_NEAR(J[kNumJoints + j][k], rest[j][k] + (k + 1.0), 1e-14);
     }
   // The posed pelvis is exactly trans + offset[0].
-  EXPECT_NEAR(J[1][0][1].item<double>(), 2.0 - 0.223333, 1e-15);
+  EXPECT_NEAR(J[kNumJoints + 0][1], 2.0 - 0.223333, 1e-15);
 }
 
 TEST(Fk, RotatingAJointMovesOnlyItsDescendants) {
   for (int joint : {kLeftKnee, kSpine3, kRightShoulder}) {
     auto rots = identity_pose(1);
-    rots[0][joint] = teach::geometry::axis_angle_to_matrix(torch::tensor({0.4, -0.7, 0.2}, torch::kFloat64));
-    auto trans = torch::zeros({1, 3}, torch::kFloat64);
-    auto rest = forward_kinematics(identity_pose(1), trans);
-    auto posed = forward_kinematics(rots, trans);
+    rots[joint] = geometry::axis_angle_to_matrix(Vec3{0.4, -0.7, 0.2});
+    const std::vector<Vec3> trans(1);
+    const auto rest = forward_kinematics(identity_pose(1), trans);
+    const auto posed = forward_kinematics(rots, trans);
     for (int j = 0; j < kNumJoints; ++j) {
-      const double moved = (posed[0][j] - rest[0][j]).norm().item<double>();
+      const double moved = norm(posed[j] - rest[j]);
       if (is_descendant(j, joint))
         EXPECT_GT(moved, 1e-3) << kJointNames[j] << " under " << kJointNames[joint];
       else
@@ -77,49 +92,101 @@ TEST(Fk, RotatingAJointMovesOnlyItsDescendants) {
 TEST(Fk, KneeBendByHand) {
   // 90 degrees about +X at the left knee: the shin offset (x, y, z) becomes (x, -z, y).
   auto rots = identity_pose(1);
-  rots[0][kLeftKnee] = teach::geometry::axis_angle_to_matrix(torch::tensor({M_PI / 2, 0.0, 0.0}, torch::kFloat64));
-  auto J = forward_kinematics(rots, torch::zeros({1, 3}, torch::kFloat64));
+  rots[kLeftKnee] = geometry::axis_angle_to_matrix(Vec3{M_PI / 2, 0.0, 0.0});
+  const auto J = forward_kinematics(rots, std::vector<Vec3>(1));
   auto rest = rest_positions();
   const auto& o = kRestOffsets[kLeftAnkle];
-  EXPECT_NEAR(J[0][kLeftAnkle][0].item<double>(), rest[kLeftKnee][0] + o[0], 1e-12);
-  EXPECT_NEAR(J[0][kLeftAnkle][1].item<double>(), rest[kLeftKnee][1] - o[2], 1e-12);
-  EXPECT_NEAR(J[0][kLeftAnkle][2].item<double>(), rest[kLeftKnee][2] + o[1], 1e-12);
+  EXPECT_NEAR(J[kLeftAnkle].x, rest[kLeftKnee][0] + o[0], 1e-12);
+  EXPECT_NEAR(J[kLeftAnkle].y, rest[kLeftKnee][1] - o[2], 1e-12);
+  EXPECT_NEAR(J[kLeftAnkle].z, rest[kLeftKnee][2] + o[1], 1e-12);
 }
 
 TEST(Fk, MatchesNumpyOnRandomPoses) {
   auto ref = nlohmann::json::parse(teach::test::run_python("tests/ref/geometry_ref.py"));
-  auto rots = json_tensor(ref["fk_rots"]);
-  auto J = forward_kinematics(rots, json_tensor(ref["fk_trans"]));
-  EXPECT_TENSOR_NEAR(J, json_tensor(ref["fk_joints"]), 1e-6);
-  EXPECT_TENSOR_NEAR(J, json_tensor(ref["fk_joints"]), 1e-12);  // double precision throughout
-  // float32 input gives the same within float precision.
-  auto Jf = forward_kinematics(rots.to(torch::kFloat32), json_tensor(ref["fk_trans"], torch::kFloat32));
-  EXPECT_EQ(Jf.scalar_type(), torch::kFloat32);
-  EXPECT_TENSOR_NEAR(Jf, json_tensor(ref["fk_joints"]), 1e-5);
+  const auto rots_a = json_array(ref["fk_rots"]), trans_a = json_array(ref["fk_trans"]);
+  const auto want = json_array(ref["fk_joints"]);
+  ASSERT_EQ(rots_a.shape, (std::vector<int64_t>{5, 22, 3, 3}));
+  ASSERT_EQ(trans_a.shape, (std::vector<int64_t>{5, 3}));
+  ASSERT_EQ(want.shape, (std::vector<int64_t>{5, 22, 3}));
+  std::vector<Mat3> rots(rots_a.size() / 9);
+  for (size_t i = 0; i < rots.size(); ++i) rots[i] = test::mat3_at(rots_a, i);
+  std::vector<Vec3> trans(trans_a.size() / 3);
+  for (size_t i = 0; i < trans.size(); ++i) trans[i] = test::vec3_at(trans_a, i);
+  const auto J = flat(forward_kinematics(rots, trans));
+  EXPECT_ALL_NEAR(J, want.v, 1e-6);
+  EXPECT_ALL_NEAR(J, want.v, 1e-12);  // double precision throughout
+  // Input rounded to float32 gives the same within float precision.
+  auto rots_f = rots;
+  for (auto& R : rots_f)
+    for (auto& x : R.m) x = double(float(x));
+  auto trans_f = trans;
+  for (auto& t : trans_f) t = {double(float(t.x)), double(float(t.y)), double(float(t.z))};
+  const auto Jf = flat(forward_kinematics(rots_f, trans_f));
+  EXPECT_GT(teach::test::max_abs_diff(Jf, want.v), 0.0);  // the rounding is really exercised
+  EXPECT_ALL_NEAR(Jf, want.v, 1e-5);
+  // The one-frame form gives the whole-motion form's frames exactly.
+  for (size_t t = 0; t < trans.size(); ++t) {
+    std::array<Vec3, kNumJoints> p;
+    forward_kinematics(&rots[t * kNumJoints], trans[t], p.data());
+    for (int j = 0; j < kNumJoints; ++j)
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(p[j][k], J[(t * kNumJoints + j) * 3 + k]);
+  }
 }
 
 TEST(Fk, GlobalRotationsAndBatches) {
-  auto aa = torch::randn({3, 4, kNumJoints, 3}, torch::kFloat64) * 0.5;
-  auto rots = teach::geometry::axis_angle_to_matrix(aa);
-  auto trans = torch::randn({3, 4, 3}, torch::kFloat64);
-  auto full = forward_kinematics_full(rots, trans);
-  ASSERT_EQ(full.joints.sizes(), (std::vector<int64_t>{3, 4, 22, 3}));
-  ASSERT_EQ(full.global_R.sizes(), (std::vector<int64_t>{3, 4, 22, 3, 3}));
-  // Batched equals per-sequence.
-  EXPECT_TENSOR_NEAR(full.joints[1], forward_kinematics(rots[1], trans[1]), 1e-14);
-  // G of the left wrist is the product down its chain.
-  auto G = rots[0][0][0];
-  for (int j : {3, 6, 9, 13, 16, 18, 20})
-    G = torch::matmul(G, rots[0][0][j]);
-  EXPECT_TENSOR_NEAR(full.global_R[0][0][kLeftWrist], G, 1e-13);
+  // 3 sequences of 4 frames, standard normal axis-angle * 0.5 and translations (seeded).
+  const int B = 3, T = 4;
+  NormalStream rng(20221213);
+  std::vector<Mat3> rots(size_t(B * T * kNumJoints));
+  for (auto& R : rots) {
+    const double x = rng.next(), y = rng.next(), z = rng.next();
+    R = geometry::axis_angle_to_matrix(Vec3{0.5 * x, 0.5 * y, 0.5 * z});
+  }
+  std::vector<Vec3> trans(size_t(B * T));
+  for (auto& t : trans) {
+    const double x = rng.next(), y = rng.next(), z = rng.next();
+    t = {x, y, z};
+  }
+  // All 12 frames at once.
+  const auto J = forward_kinematics(rots, trans);
+  ASSERT_EQ(J.size(), size_t(B * T * kNumJoints));
+  // One sequence alone equals its frames of the whole.
+  const auto J1 = forward_kinematics(frames_of(rots, T, T), std::vector<Vec3>(trans.begin() + T, trans.begin() + 2 * T));
+  EXPECT_ALL_NEAR(flat(J1), flat(frames_of(J, T, T)), 1e-14);
+  // The one-frame form with global rotations: same joints; G of the left wrist is the
+  // product down its chain.
+  std::array<Vec3, kNumJoints> p;
+  std::array<Mat3, kNumJoints> G;
+  forward_kinematics(&rots[0], trans[0], p.data(), G.data());
+  EXPECT_ALL_NEAR(flat(std::vector<Vec3>(p.begin(), p.end())), flat(frames_of(J, 0, 1)), 1e-14);
+  Mat3 Gw = rots[0];
+  for (int j : {3, 6, 9, 13, 16, 18, 20}) Gw = Gw * rots[j];
+  EXPECT_ALL_NEAR(G[kLeftWrist].m, Gw.m, 1e-13);
+  EXPECT_ALL_NEAR(G[0].m, rots[0].m, 0.0);
   // A scaled skeleton scales the offsets.
-  auto J2 = forward_kinematics(rots, trans, 2.0 * rest_offsets(torch::kFloat64));
-  EXPECT_TENSOR_NEAR(J2 - trans.unsqueeze(-2), 2.0 * (full.joints - trans.unsqueeze(-2)), 1e-13);
+  Offsets twice = rest_offsets();
+  for (auto& o : twice) o = 2.0 * o;
+  const auto J2 = forward_kinematics(rots, trans, twice);
+  std::vector<double> rel2, rel;
+  for (size_t f = 0; f < trans.size(); ++f)
+    for (int j = 0; j < kNumJoints; ++j) {
+      const Vec3 a = J2[f * kNumJoints + j] - trans[f], b = 2.0 * (J[f * kNumJoints + j] - trans[f]);
+      rel2.insert(rel2.end(), {a.x, a.y, a.z});
+      rel.insert(rel.end(), {b.x, b.y, b.z});
+    }
+  EXPECT_ALL_NEAR(rel2, rel, 1e-13);
+  // The one-frame form takes the offsets too.
+  forward_kinematics(&rots[0], trans[0], p.data(), nullptr, twice);
+  EXPECT_ALL_NEAR(flat(std::vector<Vec3>(p.begin(), p.end())), flat(frames_of(J2, 0, 1)), 1e-14);
 }
 
 TEST(Fk, RejectsBadShapes) {
-  EXPECT_THROW(forward_kinematics(torch::zeros({5, 21, 3, 3}), torch::zeros({5, 3})), teach::Error);
-  EXPECT_THROW(forward_kinematics(torch::zeros({5, 22, 3, 3}), torch::zeros({4, 3})), teach::Error);
-  EXPECT_THROW(forward_kinematics(torch::zeros({5, 22, 3, 3}), torch::zeros({5, 3}), torch::zeros({21, 3})),
-               teach::Error);
+  EXPECT_THROW(forward_kinematics(std::vector<Mat3>(5 * 21), std::vector<Vec3>(5)), teach::Error);
+  EXPECT_THROW(forward_kinematics(std::vector<Mat3>(5 * 22), std::vector<Vec3>(4)), teach::Error);
+  EXPECT_THROW(forward_kinematics(std::vector<Mat3>(5 * 22 + 1), std::vector<Vec3>(5)), teach::Error);
+  EXPECT_NO_THROW(forward_kinematics(std::vector<Mat3>(5 * 22), std::vector<Vec3>(5)));
+  EXPECT_TRUE(forward_kinematics(std::vector<Mat3>{}, std::vector<Vec3>{}).empty());
+  // Offsets of the wrong joint count (the old third case) no longer compile: they are a
+  // fixed-size array of 22.
+  static_assert(std::is_same_v<Offsets, std::array<Vec3, kNumJoints>>);
 }

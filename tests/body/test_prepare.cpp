@@ -1,13 +1,13 @@
 #include <gtest/gtest.h>
-#include <torch/torch.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "teach/data/amass.h"
 #include "teach/data/babel.h"
+#include "teach/data/dataset_motion.h"
 #include "teach/features/rfeats.h"
 #include "teach/prepare/prepare.h"
-#include "tensor_util.h"
 #include "test_util.h"
 
 using namespace teach;
@@ -57,9 +57,19 @@ TEST(Prepare, BabelAmassFixturesEndToEnd) {
   for (const auto& p : ds.pairs) got += p.clip == 0;
   EXPECT_EQ(got, expected);
   // Features of a pair: constant root height 0.9, walking 0.01 m per 120 fps frame = 0.04 per 30 fps frame.
-  auto f = prepare::pair_features(ds, ds.pairs[0]);
-  EXPECT_NEAR(f[3][0].item<double>(), 0.9, 1e-6);
-  EXPECT_NEAR(torch::hypot(f[3][1], f[3][2]).item<double>(), 0.04, 1e-3);
+  const auto f = data::pair_features(ds, ds.pairs[0]);
+  constexpr size_t kDim = 135;
+  const auto& p0 = ds.pairs[0];
+  ASSERT_EQ(f.size(), size_t(p0.b_end - p0.a_begin) * kDim);
+  ASSERT_GT(f.size(), 3 * kDim);
+  EXPECT_NEAR(f[3 * kDim + 0], 0.9, 1e-6);
+  EXPECT_NEAR(std::hypot(f[3 * kDim + 1], f[3 * kDim + 2]), 0.04, 1e-3);
+  // The pair's motion is the clip's frames: a 30 fps walk of 0.04 m per frame at height 0.9.
+  const auto m = data::clip_motion(ds, p0.clip, p0.a_begin, p0.b_end);
+  ASSERT_EQ(m.frames(), p0.b_end - p0.a_begin);
+  ASSERT_EQ(m.rots.size(), size_t(m.frames()) * 22);
+  EXPECT_NEAR(m.trans[1].x - m.trans[0].x, 0.04, 1e-6);
+  EXPECT_NEAR(m.trans[0].z, 0.9, 1e-6);
   // Saved and loaded, identical.
   data::save_dataset(dir / "ds.npz", ds);
   const auto back = data::load_dataset(dir / "ds.npz");

@@ -5,7 +5,6 @@
 // check that retargeting gives back the joint positions of that motion. The corpus test runs
 // one reference clip per rig of ../shared/data/mocap (rigs.md names it) with data/rigs/*.json.
 #include <gtest/gtest.h>
-#include <torch/torch.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,6 +16,7 @@
 #include <set>
 #include <sstream>
 
+#include "arrays.h"
 #include "teach/body/fk.h"
 #include "teach/body/retarget.h"
 #include "teach/body/skeleton.h"
@@ -25,76 +25,102 @@
 #include "teach/data/amass.h"
 #include "teach/data/bvh.h"
 #include "teach/geometry/rotation.h"
-#include "tensor_util.h"
 #include "test_util.h"
 
 using namespace teach;
 using namespace teach::body;
-using teach::test::max_abs_diff;
 
 namespace {
 
 constexpr double kTwoPi = 2 * 3.14159265358979323846;
 
-// SMPL motion in teach's Z-up world: (T, 22, 3, 3) global root + local rotations, (T, 3) trans.
-struct SmplMotion {
-  at::Tensor rots;
-  at::Tensor trans;
-};
-
-at::Tensor yup_to_zup() {
-  return torch::tensor({kYupToZup[0][0], kYupToZup[0][1], kYupToZup[0][2], kYupToZup[1][0], kYupToZup[1][1],
-                        kYupToZup[1][2], kYupToZup[2][0], kYupToZup[2][1], kYupToZup[2][2]},
-                       torch::kFloat64)
-      .view({3, 3});
-}
+const Mat3 kYupToZupM{{kYupToZup[0][0], kYupToZup[0][1], kYupToZup[0][2], kYupToZup[1][0], kYupToZup[1][1],
+                        kYupToZup[1][2], kYupToZup[2][0], kYupToZup[2][1], kYupToZup[2][2]}};
 
 // Smooth motion sampled at `times` (seconds): every joint turns by one sinusoid of up
 // to 0.35 rad per axis-angle component at 0.2..0.8 Hz (random, fixed seed), the root walks
 // forward at 0.6 m/s while swaying and bobbing. Moderate enough that no joint moves faster
-// than the 15 m/s glitch threshold.
+// than the 15 m/s glitch threshold. The result is in teach's Z-up world: global root + local
+// rotations, root translation.
 //
 // Without `bend_spine`, spine1 and spine2 keep their rest rotation: retarget_bvh orients the
 // pelvis by the hip line and the pelvis->spine3 direction, which is rigid with the pelvis only
 // then; the round trip is exact for that motion (RetargetRoundTrip.SpineBendTiltsThePelvis
 // measures what a bent lower spine costs).
-SmplMotion smooth_motion(const at::Tensor& times, bool bend_spine = false, uint64_t seed = 7) {
+Motion smooth_motion(const std::vector<double>& times, bool bend_spine = false, uint64_t seed = 7) {
   std::mt19937_64 rng(seed);
+  using Table = std::array<std::array<double, 3>, kNumJoints>;
   auto uniform = [&] {
-    auto u = torch::empty({kNumJoints, 3}, torch::kFloat64);
-    auto a = u.accessor<double, 2>();
+    Table u{};
     for (int j = 0; j < kNumJoints; ++j)
-      for (int k = 0; k < 3; ++k) a[j][k] = double(rng() >> 11) * 0x1.0p-53;  // [0, 1)
+      for (int k = 0; k < 3; ++k) u[j][k] = double(rng() >> 11) * 0x1.0p-53;  // [0, 1)
     return u;
   };
-  auto amp = (uniform() * 2 - 1) * 0.35;
-  auto freq = uniform() * 0.6 + 0.2;
-  auto phase = uniform() * kTwoPi;
-  auto t = times.view({-1, 1, 1});
-  auto aa = amp * torch::sin(kTwoPi * freq * t + phase);  // (T, 22, 3)
-  if (!bend_spine) {
-    aa.select(1, kSpine1).zero_();
-    aa.select(1, kSpine2).zero_();
+  // Drawn in this order (amp, freq, phase), each joint-major.
+  const Table amp = uniform(), freq = uniform(), phase = uniform();
+  Motion m;
+  m.rots.resize(times.size() * kNumJoints);
+  m.trans.resize(times.size());
+  for (size_t f = 0; f < times.size(); ++f) {
+    const double t = times[f];
+    for (int j = 0; j < kNumJoints; ++j) {
+      Vec3 aa{};
+      if (bend_spine || (j != kSpine1 && j != kSpine2))
+        for (int k = 0; k < 3; ++k)
+          aa[k] = ((amp[j][k] * 2 - 1) * 0.35) * std::sin(kTwoPi * (freq[j][k] * 0.6 + 0.2) * t + phase[j][k] * kTwoPi);
+      m.rots[f * kNumJoints + j] = geometry::axis_angle_to_matrix(aa);
+    }
+    // The root stands the Y-up body up in the Z-up world, as AMASS orientations do.
+    m.rots[f * kNumJoints] = kYupToZupM * m.rots[f * kNumJoints];
+    m.trans[f] = {0.6 * t, 0.3 * std::sin(0.8 * t), 0.95 + 0.05 * std::sin(kTwoPi * 0.7 * t)};
   }
-  SmplMotion m;
-  m.rots = geometry::axis_angle_to_matrix(aa);
-  // The root stands the Y-up body up in the Z-up world, as AMASS orientations do.
-  m.rots.select(1, 0).copy_(torch::matmul(yup_to_zup(), m.rots.select(1, 0)));
-  m.trans = torch::stack({0.6 * times, 0.3 * torch::sin(0.8 * times), 0.95 + 0.05 * torch::sin(kTwoPi * 0.7 * times)}, 1);
   return m;
 }
 
-SmplMotion motion_at_fps(int64_t frames, double fps, bool bend_spine = false) {
-  return smooth_motion(torch::arange(frames, torch::kFloat64) / fps, bend_spine);
+std::vector<double> frame_times(int64_t frames, double fps) {
+  std::vector<double> t(static_cast<size_t>(frames));
+  for (int64_t i = 0; i < frames; ++i) t[size_t(i)] = double(i) / fps;
+  return t;
 }
 
-Mat3 to_mat3(const at::Tensor& R) {
-  auto c = R.contiguous();
-  auto a = c.accessor<double, 2>();
-  Mat3 m;
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) m(r, k) = a[r][k];
+Motion motion_at_fps(int64_t frames, double fps, bool bend_spine = false) {
+  return smooth_motion(frame_times(frames, fps), bend_spine);
+}
+
+std::vector<Vec3> fk(const Motion& m) { return forward_kinematics(m.rots, m.trans); }
+
+int64_t num_frames(const std::vector<Vec3>& joints) { return int64_t(joints.size() / kNumJoints); }
+
+// Frame f of a frames x 22 array of joints.
+std::vector<Vec3> frame(const std::vector<Vec3>& J, int64_t f) {
+  return std::vector<Vec3>(J.begin() + f * kNumJoints, J.begin() + (f + 1) * kNumJoints);
+}
+
+// Largest coordinate difference of two joint arrays (infinity when the sizes differ).
+double max_abs_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  return test::max_abs_diff(test::flat(a), test::flat(b));
+}
+
+// Largest joint distance of frame f of A from frame g of B.
+double frame_dist(const std::vector<Vec3>& A, int64_t f, const std::vector<Vec3>& B, int64_t g) {
+  double m = 0;
+  for (int j = 0; j < kNumJoints; ++j) m = std::max(m, norm(A[f * kNumJoints + j] - B[g * kNumJoints + j]));
   return m;
+}
+
+// Largest joint distance over all frames (infinity when the sizes differ).
+double max_dist(const std::vector<Vec3>& A, const std::vector<Vec3>& B) {
+  if (A.size() != B.size()) return INFINITY;
+  double m = 0;
+  for (size_t i = 0; i < A.size(); ++i) m = std::max(m, norm(A[i] - B[i]));
+  return m;
+}
+
+template <class V>
+bool all_finite(const V& values) {
+  for (double v : values)
+    if (!std::isfinite(v)) return false;
+  return true;
 }
 
 // Euler angles (degrees) with R = Rz(z) Rx(x) Ry(y), the channel order "Zrotation Xrotation
@@ -128,7 +154,7 @@ struct BvhOptions {
 
 // The SMPL skeleton as a Y-up BVH playing `m`. The root has no OFFSET; its position channels
 // hold the pelvis (trans + offset[0]) turned into the Y-up world.
-data::Bvh smpl_bvh(const SmplMotion& m, const BvhOptions& opt) {
+data::Bvh smpl_bvh(const Motion& m, const BvhOptions& opt) {
   using C = data::BvhChannel;
   const auto order = dfs_order();
   std::array<int, kNumJoints> file_index{};
@@ -136,7 +162,7 @@ data::Bvh smpl_bvh(const SmplMotion& m, const BvhOptions& opt) {
   data::Bvh bvh;
   bvh.source = "smpl-test";
   bvh.frame_time = opt.frame_time > 0 ? opt.frame_time : 1.0 / opt.fps;
-  bvh.frames = m.rots.size(0);
+  bvh.frames = m.frames();
   for (int j : order) {
     data::BvhJoint bj;
     bj.name = std::string(kJointNames[j]);
@@ -164,9 +190,9 @@ data::Bvh smpl_bvh(const SmplMotion& m, const BvhOptions& opt) {
   const Vec3 off0{kRestOffsets[0][0], kRestOffsets[0][1], kRestOffsets[0][2]};
   for (int64_t f = 0; f < bvh.frames; ++f) {
     for (int j : order) {
-      Mat3 R = to_mat3(m.rots[f][j]);
+      Mat3 R = m.rots[size_t(f * kNumJoints + j)];
       if (j == 0) {
-        const Vec3 tr{m.trans[f][0].item<double>(), m.trans[f][1].item<double>(), m.trans[f][2].item<double>()};
+        const Vec3 tr = m.trans[size_t(f)];
         const Vec3 p = opt.offset_scale * (to_yup * (tr + off0));
         bvh.motion.insert(bvh.motion.end(), {p.x, p.y, p.z});
         R = to_yup * R;
@@ -196,11 +222,18 @@ std::string identity_map_json(const std::string& up_axis = "\"detect\"", const s
   return s + "}}";
 }
 
-double max_orthonormality_error(const at::Tensor& R) {
-  auto eye = torch::eye(3, torch::kFloat64).expand_as(R);
-  const double orth = (torch::matmul(R, R.transpose(-1, -2)) - eye).abs().max().item<double>();
-  const double det = (torch::linalg_det(R) - 1).abs().max().item<double>();
-  return std::max(orth, det);
+// Largest |R R^T - I| entry or |det R - 1| over the rotations.
+double max_orthonormality_error(const std::vector<Mat3>& rots) {
+  double err = 0;
+  for (const auto& R : rots) {
+    const Mat3 P = R * R.transpose();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) err = std::max(err, std::abs(P(r, c) - (r == c ? 1.0 : 0.0)));
+    const double det = R(0, 0) * (R(1, 1) * R(2, 2) - R(1, 2) * R(2, 1)) - R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
+                       R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0));
+    err = std::max(err, std::abs(det - 1));
+  }
+  return err;
 }
 
 // Checks a one-line teach::Error whose message contains `substr`.
@@ -218,8 +251,8 @@ void expect_error(F&& f, const std::string& substr) {
 
 // Round trip of `frames` at `fps` through the BVH text (format_bvh -> parse_bvh).
 struct RoundTrip {
-  SmplMotion motion;
-  at::Tensor expected;  // (T_out, 22, 3) FK of the motion at the kept frames, Z up
+  Motion motion;
+  std::vector<Vec3> expected;  // T_out x 22: FK of the motion at the kept frames, Z up
   RetargetResult result;
 };
 
@@ -233,20 +266,22 @@ RoundTrip round_trip(int64_t frames, double fps, const std::string& up, const st
   const auto bvh = data::parse_bvh(data::format_bvh(smpl_bvh(rt.motion, bo)), "smpl.bvh");
   const auto map = parse_rig_map(identity_map_json(up, unit), "smpl.json");
   rt.result = retarget_bvh(bvh, map);
-  auto J = forward_kinematics(rt.motion.rots, rt.motion.trans);
-  const auto idx = data::resample_indices(frames, fps, 30);
-  rt.expected = J.index_select(0, torch::tensor(idx, torch::kInt64));
+  const auto J = fk(rt.motion);
+  for (int64_t f : data::resample_indices(frames, fps, 30)) {
+    const auto jf = frame(J, f);
+    rt.expected.insert(rt.expected.end(), jf.begin(), jf.end());
+  }
   return rt;
 }
 
 void expect_exact_round_trip(const RoundTrip& rt, double pos_tol) {
   const auto& r = rt.result;
   const auto& q = r.quality;
-  ASSERT_EQ(r.joints.sizes(), rt.expected.sizes());
+  ASSERT_EQ(r.joints.size(), rt.expected.size());
   const double pos_err = max_abs_diff(r.joints, rt.expected);
   std::printf("[round trip] %lld frames: max joint position error %.3g m, bone %.3g deg (max %.3g), torso %.3g deg, "
               "root %.3g m, foot %.3g m, joints %.3g m, floor shift %.3g m, scale %.12f\n",
-              static_cast<long long>(r.joints.size(0)), pos_err, q.bone_mean_deg, q.bone_max_deg, q.torso_mean_deg,
+              static_cast<long long>(num_frames(r.joints)), pos_err, q.bone_mean_deg, q.bone_max_deg, q.torso_mean_deg,
               q.root_error_m, q.foot_height_error_m, q.joint_error_m, q.floor_shift_m, q.scale);
   // The BVH text has 6 decimals (1e-6 cm, 1e-6 degree): the round trip is exact to ~1e-7 m.
   EXPECT_LT(pos_err, pos_tol);
@@ -261,26 +296,28 @@ void expect_exact_round_trip(const RoundTrip& rt, double pos_tol) {
   EXPECT_EQ(q.glitch_frames_repaired, 0);
   EXPECT_EQ(r.fps, 30);
   // The result is self-consistent: its joints are the FK of its rotations and translation.
-  EXPECT_LT(max_abs_diff(forward_kinematics(r.rots, r.trans), r.joints), 1e-9);
-  EXPECT_LT(max_orthonormality_error(r.rots), 1e-9);
+  ASSERT_EQ(r.motion.frames(), num_frames(r.joints));
+  ASSERT_EQ(r.motion.rots.size(), r.joints.size());
+  EXPECT_LT(max_abs_diff(fk(r.motion), r.joints), 1e-9);
+  EXPECT_LT(max_orthonormality_error(r.motion.rots), 1e-9);
 }
 
 }  // namespace
 
 TEST(RetargetRoundTrip, EulerHelperInvertsZxy) {
   // The test's own Euler decomposition, against mat3.h's euler_matrix (BVH channel order).
-  auto R = geometry::axis_angle_to_matrix(torch::tensor({0.3, -0.5, 0.4}, torch::kFloat64));
-  const auto e = zxy_degrees(to_mat3(R));
+  const Mat3 R = geometry::axis_angle_to_matrix(Vec3{0.3, -0.5, 0.4});
+  const auto e = zxy_degrees(R);
   const std::array<int, 3> axes = {2, 0, 1};
   const std::array<double, 3> rad = {deg_to_rad(e[0]), deg_to_rad(e[1]), deg_to_rad(e[2])};
-  const Mat3 back = euler_matrix(axes, rad), want = to_mat3(R);
+  const Mat3 back = euler_matrix(axes, rad), want = R;
   for (int k = 0; k < 9; ++k) EXPECT_NEAR(back.m[k], want.m[k], 1e-12);
 }
 
 TEST(RetargetRoundTrip, SmplBvhAt120FpsGivesBackTheJointPositions) {
   // 2 s at 120 fps: resampled to 60 frames; unit and up axis detected.
   const auto rt = round_trip(240, 120, "\"detect\"", "\"detect\"");
-  EXPECT_EQ(rt.result.joints.size(0), 60);
+  EXPECT_EQ(num_frames(rt.result.joints), 60);
   EXPECT_EQ(rt.result.quality.unit_scale, 0.01);
   EXPECT_EQ(rt.result.quality.up_axis, 'Y');
   expect_exact_round_trip(rt, 1e-6);
@@ -288,7 +325,7 @@ TEST(RetargetRoundTrip, SmplBvhAt120FpsGivesBackTheJointPositions) {
 
 TEST(RetargetRoundTrip, SmplBvhAt30FpsMatchesFrameForFrame) {
   const auto rt = round_trip(45, 30, "\"Y\"", "0.01");
-  EXPECT_EQ(rt.result.joints.size(0), 45);
+  EXPECT_EQ(num_frames(rt.result.joints), 45);
   EXPECT_EQ(rt.result.quality.unit_scale, 0.01);
   EXPECT_EQ(rt.result.quality.up_axis, 'Y');
   expect_exact_round_trip(rt, 1e-6);
@@ -302,8 +339,8 @@ TEST(RetargetRoundTrip, RoundedFrameTimeKeepsEveryFrame) {
   bo.frame_time = 0.033333333;
   const auto bvh = data::parse_bvh(data::format_bvh(smpl_bvh(motion, bo)), "smpl.bvh");
   const auto r = retarget_bvh(bvh, parse_rig_map(identity_map_json(), "smpl.json"));
-  ASSERT_EQ(r.joints.size(0), 39);
-  EXPECT_LT(max_abs_diff(r.joints, forward_kinematics(motion.rots, motion.trans)), 1e-6);
+  ASSERT_EQ(num_frames(r.joints), 39);
+  EXPECT_LT(max_abs_diff(r.joints, fk(motion)), 1e-6);
 }
 
 TEST(RetargetRoundTrip, SpineBendTiltsThePelvis) {
@@ -314,7 +351,7 @@ TEST(RetargetRoundTrip, SpineBendTiltsThePelvis) {
   // approximation.
   const auto rt = round_trip(45, 30, "\"Y\"", "0.01", 0, true);
   const auto& q = rt.result.quality;
-  const double pos_err = (rt.result.joints - rt.expected).norm(2, -1).max().item<double>();
+  const double pos_err = max_dist(rt.result.joints, rt.expected);
   std::printf("[spine bend] max joint position error %.3g m, torso %.3g deg, bone %.3g deg, root %.3g m\n", pos_err,
               q.torso_mean_deg, q.bone_mean_deg, q.root_error_m);
   EXPECT_LT(q.bone_max_deg, 1e-3);
@@ -367,10 +404,10 @@ TEST(RetargetGlitch, OneFrameSpikesAreRepaired) {
   bvh.motion[spikes[2] * nch + column("left_wrist", 1)] += 100;  // Yposition: across the forearm
   bvh = data::parse_bvh(data::format_bvh(bvh), "spike.bvh");
   const auto map = parse_rig_map(identity_map_json("\"Y\"", "0.01"), "smpl.json");
-  const auto want = forward_kinematics(motion.rots, motion.trans);
+  const auto want = fk(motion);
   const auto ref = retarget_bvh(clean, map);
   ASSERT_LT(max_abs_diff(ref.joints, want), 1e-6);
-  auto frame_err = [&](const at::Tensor& J, int64_t f) { return (J[f] - want[f]).norm(2, -1).max().item<double>(); };
+  auto frame_err = [&](const std::vector<Vec3>& J, int64_t f) { return frame_dist(J, f, want, f); };
 
   // Without repair every spike reaches the output.
   RetargetOptions off;
@@ -381,14 +418,14 @@ TEST(RetargetGlitch, OneFrameSpikesAreRepaired) {
 
   const auto r = retarget_bvh(bvh, map);
   EXPECT_EQ(r.quality.glitch_frames_repaired, 3);
-  ASSERT_EQ(r.joints.size(0), T);
+  ASSERT_EQ(num_frames(r.joints), T);
   // The repaired frames are interpolations whose feet IK places a few mm off the source's,
   // which can move the floor rule (a low quantile of the lowest foot over time) a little;
   // the other frames are compared up to that vertical shift.
   const double floor_change = r.quality.floor_shift_m - ref.quality.floor_shift_m;
   EXPECT_LT(std::abs(floor_change), 0.005);
-  auto shifted = r.joints.clone();
-  shifted.select(2, 2).sub_(floor_change);
+  auto shifted = r.joints;
+  for (auto& p : shifted) p.z -= floor_change;
   double spike_err = 0, others_err = 0;
   for (int64_t f = 0; f < T; ++f) {
     const bool spiked = std::find(spikes.begin(), spikes.end(), f) != spikes.end();
@@ -404,8 +441,9 @@ TEST(RetargetGlitch, OneFrameSpikesAreRepaired) {
   // its true place in one frame, which moves the mean leg length (and so the scale) a little.
   EXPECT_LT(others_err, 1e-4);
   // No output joint moves faster than the glitch threshold any more.
-  auto speed = (r.joints.slice(0, 1) - r.joints.slice(0, 0, -1)).norm(2, -1) * 30;
-  EXPECT_LT(speed.max().item<double>(), 15);
+  double max_speed = 0;
+  for (int64_t f = 1; f < T; ++f) max_speed = std::max(max_speed, frame_dist(r.joints, f, r.joints, f - 1) * 30);
+  EXPECT_LT(max_speed, 15);
 }
 
 TEST(RetargetUpsample, SixteenFpsGivesThirtyWithInterpolatedFrames) {
@@ -417,21 +455,22 @@ TEST(RetargetUpsample, SixteenFpsGivesThirtyWithInterpolatedFrames) {
   const auto bvh = data::parse_bvh(data::format_bvh(smpl_bvh(motion, bo)), "slow.bvh");
   const auto map = parse_rig_map(identity_map_json(), "smpl.json");
   const auto r = retarget_bvh(bvh, map);
-  ASSERT_EQ(r.joints.size(0), 61);
+  ASSERT_EQ(num_frames(r.joints), 61);
   EXPECT_EQ(r.fps, 30);
-  const auto src = forward_kinematics(motion.rots, motion.trans);
+  const auto src = fk(motion);
   // Output frame k is time k / 30: the smooth motion there, within the error of linear
   // interpolation at 16 fps (a few millimetres).
-  const auto at30 = smooth_motion(torch::arange(61, torch::kFloat64) / 30);
-  const auto truth = forward_kinematics(at30.rots, at30.trans);
-  const double interp_err = (r.joints - truth).norm(2, -1).max().item<double>();
+  const auto at30 = smooth_motion(frame_times(61, 30));
+  const auto truth = fk(at30);
+  const double interp_err = max_dist(r.joints, truth);
   double on_grid_err = 0, min_gap = 1e9;
   for (int64_t k = 0; k < 61; ++k) {
     if (k % 15 == 0) {  // k / 30 s is source frame 8k/15
-      on_grid_err = std::max(on_grid_err, max_abs_diff(r.joints[k], src[k * 16 / 30]));
+      on_grid_err = std::max(on_grid_err, max_abs_diff(frame(r.joints, k), frame(src, k * 16 / 30)));
     } else {  // strictly between two source frames: matches neither
       const int64_t lo = k * 16 / 30;
-      min_gap = std::min({min_gap, max_abs_diff(r.joints[k], src[lo]), max_abs_diff(r.joints[k], src[lo + 1])});
+      min_gap = std::min({min_gap, max_abs_diff(frame(r.joints, k), frame(src, lo)),
+                                   max_abs_diff(frame(r.joints, k), frame(src, lo + 1))});
     }
   }
   std::printf("[upsample] 61 frames: source frames matched to %.3g m, in-between frames within %.3g m of the motion, "
@@ -512,23 +551,25 @@ TEST(RetargetCorpus, ReferenceClipPerRig) {
     const auto& q = r.quality;
     std::printf("[corpus] %-21s %-40s %4lld frames  bone %.3g deg (max %.3g)  torso %.2f deg  root %.4f m  "
                 "foot %.4f m  floor %+.4f m  joints %.3f m  scale %.3f  glitches %d\n",
-                rig.c_str(), file.c_str(), static_cast<long long>(r.joints.size(0)), q.bone_mean_deg,
+                rig.c_str(), file.c_str(), static_cast<long long>(num_frames(r.joints)), q.bone_mean_deg,
                 q.bone_max_deg, q.torso_mean_deg, q.root_error_m, q.foot_height_error_m, q.floor_shift_m,
                 q.joint_error_m, q.scale, q.glitch_frames_repaired);
     // 30 fps at the clip's true rate (labels.tsv), the AMASS rule for downsampling.
     const int64_t want_frames = lab.fps == 30 ? lab.frames
                                               : static_cast<int64_t>(data::resample_indices(lab.frames, lab.fps).size());
-    EXPECT_EQ(r.joints.size(0), want_frames);
+    EXPECT_EQ(num_frames(r.joints), want_frames);
+    ASSERT_EQ(r.motion.frames(), want_frames);
+    ASSERT_EQ(r.motion.rots.size(), r.joints.size());
     EXPECT_LT(q.bone_mean_deg, 5.0);
     EXPECT_LT(q.root_error_m, 0.03);
     EXPECT_LT(q.foot_height_error_m, 0.05);
     EXPECT_GT(q.scale, 0.5);
     EXPECT_LT(q.scale, 2.0);
-    EXPECT_TRUE(torch::isfinite(r.rots).all().item<bool>());
-    EXPECT_TRUE(torch::isfinite(r.trans).all().item<bool>());
-    EXPECT_TRUE(torch::isfinite(r.joints).all().item<bool>());
-    EXPECT_LT(max_orthonormality_error(r.rots), 1e-9);
-    EXPECT_LT(max_abs_diff(forward_kinematics(r.rots, r.trans), r.joints), 1e-9);
+    EXPECT_TRUE(all_finite(test::flat(r.motion.rots)));
+    EXPECT_TRUE(all_finite(test::flat(r.motion.trans)));
+    EXPECT_TRUE(all_finite(test::flat(r.joints)));
+    EXPECT_LT(max_orthonormality_error(r.motion.rots), 1e-9);
+    EXPECT_LT(max_abs_diff(fk(r.motion), r.joints), 1e-9);
     // Every mapped bone is reported; the articulated ones point along the source's.
     EXPECT_FALSE(q.bones.empty());
     for (const auto& b : q.bones) EXPECT_TRUE(std::isfinite(b.mean_deg) && std::isfinite(b.max_deg)) << b.bone;
@@ -586,7 +627,7 @@ TEST(RetargetRigMap, MapAgainstTheBvh) {
   // An End Site that exists is fine.
   const auto r = retarget_bvh(
       bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "\"End Site of head\""}}), "m"));
-  EXPECT_EQ(r.joints.size(0), 20);
+  EXPECT_EQ(num_frames(r.joints), 20);
   data::Bvh empty = bvh;
   empty.frames = 0;
   empty.motion.clear();

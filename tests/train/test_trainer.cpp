@@ -8,6 +8,7 @@
 #include "teach/features/rfeats.h"
 #include "teach/geometry/rotation.h"
 #include "teach/prepare/prepare.h"
+#include "teach_train/model/model_io.h"
 #include "teach_train/train/trainer.h"
 #include "test_util.h"
 #include "word_hash_encoder.h"
@@ -29,16 +30,17 @@ data::Dataset synthetic_dataset() {
                                                                         .mode(torch::kLinear)
                                                                         .align_corners(true))
              .permute({2, 0, 1});
-    auto rots = geometry::axis_angle_to_matrix(aa.contiguous());
-    auto trans = torch::zeros({T, 3}, torch::kFloat64);
-    trans.select(1, 0).copy_(torch::arange(T, torch::kFloat64) * 0.01);
-    trans.select(1, 2).fill_(0.9);
+    aa = aa.contiguous();
+    const double* a = aa.data_ptr<double>();
     const int32_t ci = int32_t(ds.clips.size());
     ds.clips.push_back({"clip" + std::to_string(c), clips[c].first, "synthetic", ds.total_frames(), T, clips[c].second});
-    auto r6 = geometry::matrix_to_rot6d(rots).to(torch::kFloat32).contiguous();
-    auto tr = trans.to(torch::kFloat32).contiguous();
-    ds.rot6d.insert(ds.rot6d.end(), r6.data_ptr<float>(), r6.data_ptr<float>() + r6.numel());
-    ds.trans.insert(ds.trans.end(), tr.data_ptr<float>(), tr.data_ptr<float>() + tr.numel());
+    for (int64_t t = 0; t < T; ++t) {
+      for (int j = 0; j < 22; ++j) {
+        const double* v = a + (t * 22 + j) * 3;
+        for (double x : geometry::matrix_to_rot6d(geometry::axis_angle_to_matrix({v[0], v[1], v[2]}))) ds.rot6d.push_back(float(x));
+      }
+      ds.trans.insert(ds.trans.end(), {float(t * 0.01), 0.0f, 0.9f});
+    }
     ds.segments.push_back({ci, 0, T, clips[c].first});
     for (int64_t a = 0; a + 60 <= T; a += 20)
       ds.pairs.push_back({ci, a, a + 30, a + 30, a + 60, clips[c].first, "turn around", false});
@@ -138,9 +140,12 @@ TEST(Trainer, RunWritesLogCheckpointAndModelAndResumes) {
     a[i].erase("seconds"), b[i].erase("seconds");
     EXPECT_EQ(a[i], b[i]) << i;
   }
-  nlohmann::json meta;
-  auto m = train::load_model(dir / "full" / "model.pt", &meta);
-  EXPECT_EQ(meta["step"], 12);
+  formats::ModelMeta meta;
+  auto m = model::load_model_file(dir / "full" / "model.safetensors", &meta);
+  EXPECT_EQ(meta.train["step"], 12);
+  EXPECT_EQ(meta.method, Method::teach);
+  EXPECT_EQ(meta.text_encoder.name, "word-hash");
+  EXPECT_EQ(meta.feat_mean, ds.mean);
   EXPECT_EQ(m->cfg.latent_dim, 16);
 }
 
@@ -165,6 +170,6 @@ TEST(Trainer, RefusesBadCheckpoints) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("config differs"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(train::load_model(dir / "ok.pt"), Error);  // a checkpoint is not a model file
+  EXPECT_THROW(model::load_model_file(dir / "ok.pt"), Error);  // a checkpoint is not a model file
   EXPECT_THROW(t.run(true, false), Error);                 // --resume without a checkpoint in the folder
 }

@@ -87,11 +87,11 @@ void align_and_slerp(body::Motion& m, const std::vector<int64_t>& lengths, const
 }
 
 Generator::Generator(const std::filesystem::path& model_path, std::shared_ptr<text::TextEncoder> text)
-    : Generator(std::make_shared<infer::TeachNet>(formats::read_model_file(model_path)), std::move(text)) {}
+    : Generator(std::make_shared<infer::TeachNet>(formats::read_model_file(model_path), model_path.string()), std::move(text)) {}
 
 Generator::Generator(std::shared_ptr<const infer::TeachNet> net, std::shared_ptr<text::TextEncoder> text)
     : net_(std::move(net)), norm_(net_->meta().feat_mean, net_->meta().feat_std), text_(std::move(text)) {
-  formats::check_text_encoder(net_->meta(), text_->id(), "file");
+  formats::check_text_encoder(net_->meta(), text_->id(), net_->name());
 }
 
 void Generator::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {

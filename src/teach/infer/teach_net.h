@@ -14,7 +14,9 @@ namespace teach::infer {
 
 class TeachNet {
  public:
-  explicit TeachNet(formats::ModelFile file);
+  // `name` (the file's path) labels errors.
+  TeachNet(formats::ModelFile file, std::string name);
+  const std::string& name() const { return name_; }
   const formats::ModelMeta& meta() const { return file_.meta; }
   const model::ModelConfig& config() const { return file_.meta.config; }
   const TextHistEncoder& text_encoder() const { return *text_; }
@@ -22,6 +24,7 @@ class TeachNet {
 
  private:
   formats::ModelFile file_;  // the mapped tensors the layers point into
+  std::string name_;
   PositionalTable pe_;
   FloatBuffer arena_;        // packed weights
   std::unique_ptr<TextHistEncoder> text_;

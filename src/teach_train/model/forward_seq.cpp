@@ -1,0 +1,59 @@
+#include "teach_train/model/forward_seq.h"
+
+#include <torch/torch.h>
+
+namespace teach::model {
+namespace {
+
+// [1, L, dim] token features and [1, L] mask of one text (L = max(1, tokens)).
+std::pair<at::Tensor, at::Tensor> one_text(text::TextEncoder& enc, const std::string& t) {
+  const auto f = enc.encode(t);
+  const int64_t L = std::max<int64_t>(1, f->length), D = enc.dim();
+  auto feats = torch::zeros({1, L, D});
+  auto mask = torch::zeros({1, L}, torch::kBool);
+  if (f->length > 0) {
+    feats[0].narrow(0, 0, f->length).copy_(torch::from_blob(const_cast<float*>(f->tokens.data()), {f->length, D}));
+    mask[0].narrow(0, 0, f->length).fill_(true);
+  }
+  return {feats, mask};
+}
+
+}  // namespace
+
+std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEncoder& text,
+                                    const std::vector<generate::Action>& actions, int64_t W, bool mean,
+                                    const generate::NoiseFn& noise) {
+  torch::NoGradGuard no_grad;
+  m->eval();
+  const int64_t D = m->cfg.latent_dim, P = m->cfg.hist_frames;
+  size_t draws = 0;
+  auto latent = [&](const Distribution& q) {
+    if (mean) return q.mu;
+    auto eps = torch::empty({1, D});
+    noise(draws++, eps.data_ptr<float>(), D);
+    return q.sample(eps);
+  };
+  std::vector<at::Tensor> out;
+  if (method == Method::joint) {
+    std::string t;
+    int64_t total = 0;
+    for (const auto& a : actions) t += (t.empty() ? "" : ", ") + a.text, total += a.frames;
+    auto [feats, mask] = one_text(text, t);
+    auto z = latent(m->textencoder(feats, mask));
+    out.push_back(m->motiondecoder->forward(z, std::vector<int64_t>{total})[0]);
+    return out;
+  }
+  at::Tensor past;
+  for (size_t i = 0; i < actions.size(); ++i) {
+    auto [feats, mask] = one_text(text, actions[i].text);
+    auto q = method == Method::teach ? m->textencoder(feats, mask, past) : m->textencoder(feats, mask);
+    const int64_t gap = W > 0 && i > 0 ? W : 0;
+    at::Tensor f = m->motiondecoder->forward(latent(q), std::vector<int64_t>{actions[i].frames - gap})[0];
+    if (gap) f = torch::cat({torch::zeros({gap, f.size(1)}, f.options()), f});
+    if (method == Method::teach) past = f.narrow(0, f.size(0) - P, P).unsqueeze(0);
+    out.push_back(f);
+  }
+  return out;
+}
+
+}  // namespace teach::model

@@ -1,0 +1,21 @@
+// forward_seq (SPEC §6) on the LibTorch modules: the normalized features of each action, the
+// way the inference core computes them (teach/generate/generator.h), for the equality suite
+// and the benchmarks' LibTorch column. Eval mode, no gradients.
+#pragma once
+
+#include <vector>
+
+#include "teach/core/enums.h"
+#include "teach/generate/generator.h"
+#include "teach/text/text_encoder.h"
+#include "teach_train/model/teach_model.h"
+
+namespace teach::model {
+
+// features [frames_i, nfeats] float32 per action (one tensor for Joint); the W placeholder
+// frames before an action are zeros, as in the core. `noise` gives the eps of each draw.
+std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEncoder& text,
+                                    const std::vector<generate::Action>& actions, int64_t slerp_window, bool mean,
+                                    const generate::NoiseFn& noise);
+
+}  // namespace teach::model
