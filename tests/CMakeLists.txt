@@ -14,7 +14,7 @@ set(TEST_DEFS
 add_library(teach_test_support STATIC support/test_util.cpp support/model_fixture.cpp)
 target_link_libraries(teach_test_support PUBLIC teach GTest::gtest)
 target_compile_definitions(teach_test_support PUBLIC ${TEST_DEFS})
-target_include_directories(teach_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_include_directories(teach_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support ${CMAKE_CURRENT_SOURCE_DIR})
 
 # Tests of the torch-free library, one program per module folder (the sanitizer job runs all).
 set(TEACH_CORE_TEST_DIRS core geometry body features data text infer formats generate eval io api)

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 
 #include "cli/commands.h"
 #include "teach/api/teach.hpp"
@@ -42,7 +43,8 @@ Command register_generate(CLI::App& app) {
   struct Opts {
     std::vector<std::string> actions, formats = {"npz", "bvh", "glb", "html", "mp4"};
     std::string input, model = default_model_path().string(), out_dir = "out", name = "teach", text_model, align = "full";
-    int64_t slerp = -1, samples = 1;
+    std::optional<int64_t> slerp;
+    int64_t samples = 1;
     uint64_t seed = 0;
     int threads = 0;
     bool mean = false;
@@ -73,14 +75,14 @@ Command register_generate(CLI::App& app) {
             const auto actions = o->input.empty() ? actions_from_args(o->actions) : actions_from_file(o->input);
             const auto formats = io::parse_formats(o->formats);
             GenerateOptions opt;
-            opt.slerp_window = o->slerp;
+            opt.slerp_window = o->slerp.value_or(-1);  // unset: the model's default
             opt.mean = o->mean;
             opt.align = parse_align(o->align);
             opt.threads = o->threads;
             ExportOptions eo;
             eo.bvh_scale = o->bvh_scale;
             if (!(o->bvh_scale > 0 && o->bvh_scale <= 1000)) throw Error("generate: --bvh-scale must be in (0, 1000]");
-            if (o->slerp < -1) throw Error("generate: --slerp must be 0 or more frames");
+            if (o->slerp && *o->slerp < 0) throw Error("generate: the Slerp window must be 0..120 frames, got " + std::to_string(*o->slerp));
             const auto t0 = std::chrono::steady_clock::now();
             LoadOptions lo;
             lo.text_encoder_dir = o->text_model;

@@ -24,7 +24,8 @@ Command register_train(CLI::App& app) {
               throw Error("train: " + exe.string() +
                           " not found: training runs in teach-train, which links LibTorch (build it with "
                           "cmake --build build --target teach_train_cli)");
-            std::vector<std::string> args = {exe.string(), "train"};
+            // argv[0] "teach": teach-train then names itself so in its messages.
+            std::vector<std::string> args = {"teach", "train"};
             for (const auto& a : sub->remaining()) args.push_back(a);
             std::vector<char*> argv;
             for (auto& a : args) argv.push_back(a.data());

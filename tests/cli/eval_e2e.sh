@@ -9,8 +9,8 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
 "$teach" prepare --bvh-labels "$shared/data/mocap/labels.tsv" --out "$work/ds.npz" >/dev/null 2>&1
-common=(--data "$work/ds.npz" --model "teach=$models/teach/model.pt" --model "independent=$models/independent/model.pt"
-        --model "joint=$models/joint/model.pt" --max-pairs 6 --faith-texts 3 --faith-samples 2)
+common=(--data "$work/ds.npz" --model "teach=$models/teach/model.safetensors" --model "independent=$models/independent/model.safetensors"
+        --model "joint=$models/joint/model.safetensors" --max-pairs 6 --faith-texts 3 --faith-samples 2)
 # One torch thread per worker either way: the thread count changes float32 rounding (~1e-6),
 # the number of workers must change nothing.
 TEACH_THREADS=1 "$teach" eval "${common[@]}" --jobs 2 --json "$work/e2.json" --markdown "$work/e2.md" > "$work/stdout.md" 2>/dev/null
@@ -64,11 +64,11 @@ fail() {  # expects a one-line error, exit != 0, no file left
   [ ! -e "$work/bad.json" ] || { echo "an output file was left for: $*"; exit 1; }
   echo "ok: $out"
 }
-m="teach=$models/teach/model.pt"
+m="teach=$models/teach/model.safetensors"
 fail --model "$m"
 fail --data "$work/ds.npz"
 fail --data "$work/ds.npz" --model teach
-fail --data "$work/ds.npz" --model "=$models/teach/model.pt"
+fail --data "$work/ds.npz" --model "=$models/teach/model.safetensors"
 fail --data "$work/ds.npz" --model "teach=$work/none.pt"
 fail --data "$work/ds.npz" --model "$m" --model "$m"
 fail --data "$work/none.npz" --model "$m"

@@ -9,7 +9,7 @@
 #include "teach/core/error.h"
 #include "teach/data/dataset.h"
 #include "teach/data/npy.h"
-#include "teach/formats/checkpoint_header.h"
+#include "teach_train/train/checkpoint_header.h"
 #include "teach/formats/prompts.h"
 #include "teach/formats/tfjs_manifest.h"
 #include "test_util.h"

@@ -60,7 +60,7 @@ TEST(HtmlViewer, SelfContainedWithMotionJsonAndPrompts) {
   // No resource is loaded from anywhere: no src/href attributes, no CSS url(), no imports; the
   // only absolute URL is the XHTML namespace name that three.js passes to createElementNS.
   EXPECT_EQ(html.find("src=\"http"), std::string::npos);
-  for (const std::regex re : {std::regex("<script[^>]*\\ssrc\\s*="), std::regex("<link[\\s>]"),
+  for (const std::regex& re : {std::regex("<script[^>]*\\ssrc\\s*="), std::regex("<link[\\s>]"),
                               std::regex("<(img|iframe|object|embed)[\\s>]"), std::regex("url\\("),
                               std::regex("@import"), std::regex("\\bimport\\s*\\(")})
     EXPECT_FALSE(std::regex_search(html, re));

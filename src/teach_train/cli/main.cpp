@@ -63,6 +63,8 @@ std::function<int()> register_convert(CLI::App& app) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Run by `teach train` as "teach": errors then read as the teach command's own.
+  const std::string prog = argc > 0 && std::string(argv[0]) == "teach" ? "teach" : "teach-train";
   CLI::App app{"teach-train: training and model conversion for teach (LibTorch)", "teach-train"};
   app.require_subcommand(1, 1);
   std::vector<std::function<int()>> commands = {register_train(app), register_convert(app)};
@@ -70,7 +72,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
-    std::cerr << "teach-train: error: " << e.what() << " (see teach-train --help)\n";
+    std::cerr << prog << ": error: " << e.what() << " (see " << prog << (prog == "teach" ? " train" : "") << " --help)\n";
     return 2;
   }
   try {
@@ -80,7 +82,7 @@ int main(int argc, char** argv) {
       if (int rc = run(); rc >= 0) return rc;
     return 0;
   } catch (const std::exception& e) {
-    std::cerr << "teach-train: error: " << e.what() << "\n";
+    std::cerr << prog << ": error: " << e.what() << "\n";
     return 1;
   }
 }
