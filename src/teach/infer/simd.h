@@ -10,7 +10,13 @@
 #include <cstring>
 
 #if defined(__AVX512F__)
+// GCC 12's AVX-512 intrinsics pass _mm512_undefined_*() as masked-off inputs, which its own
+// -Wuninitialized then reports at every use (GCC PR 105593).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
+#pragma GCC diagnostic pop
 #define TEACH_SIMD_AVX512 1
 #elif defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
