@@ -4,6 +4,7 @@
 #   bench_libtorch  teach-train's LibTorch modules: forward_seq, a training step, random paper-size models
 add_executable(bench_core bench_core.cpp)
 target_link_libraries(bench_core PRIVATE teach)
+teach_needs_plugins(bench_core)
 
 # Debian's dnnl CMake config insists on OpenCL (its GPU runtime): find the CPU library directly.
 find_library(TEACH_DNNL_LIB dnnl)

@@ -47,7 +47,7 @@ int run_init(const std::map<std::string, std::string>& a) {
   torch::manual_seed(0);
   model::TeachModel m(cfg.model);
   formats::ModelMeta meta;
-  meta.method = parse_method(cfg.method);
+  meta.method = cfg.method;
   meta.config = cfg.model;
   meta.feat_mean.assign(135, 0.0);
   meta.feat_std.assign(135, 1.0);

@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET=${1:?usage: scripts/fuzz.sh SECONDS [TARGET...]}
 shift
-ALL=(bvh npy npz babel dataset tfjs_manifest checkpoint_header prompts)
+ALL=(bvh npy npz babel dataset tfjs_manifest checkpoint_header prompts safetensors)
 [ $# -gt 0 ] && TARGETS=("$@") || TARGETS=("${ALL[@]}")
 
 # clang's libFuzzer runtime ships in libclang-rt-14-dev on Debian 12.
@@ -24,7 +24,7 @@ fi
 
 SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 if [ ! -f build-fuzz/CMakeCache.txt ]; then
-  CC=clang CXX=clang++ flock /tmp/teach-build.lock cmake -S . -B build-fuzz -DTEACH_TORCH=OFF -DTEACH_FUZZ=ON \
+  CC=clang CXX=clang++ flock /tmp/teach-build.lock cmake -S . -B build-fuzz -DTEACH_TORCH=OFF -DTEACH_FUZZ=ON -DTEACH_PLUGINS=OFF \
     -DTEACH_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi

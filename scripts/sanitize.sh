@@ -1,23 +1,23 @@
 #!/usr/bin/env bash
-# The torch-free half (teach_core: parsers, file formats, exporters, metrics) and its tests,
-# built with AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/ and run: any
-# sanitizer report fails the run (-fno-sanitize-recover=all, halt_on_error). Torch is left
-# out: LibTorch is not instrumented and its tests would take far longer under ASan.
-# The real-client tests (Blender, Chromium, the Khronos validator) run outside programs,
-# which the sanitizers do not see; the plain build's test suite runs them.
+# The torch-free library (the whole inference path, data, exports, evaluation), its tests and
+# the teach CLI, built with AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/ and run
+# with ctest: any sanitizer report fails the run (-fno-sanitize-recover=all, halt_on_error).
+# teach-train is left out: LibTorch is not instrumented. The real-client tests (Blender,
+# Chromium, the Khronos validator) run outside programs the sanitizers do not see; the plain
+# build's test suite runs them.
 # Usage: scripts/sanitize.sh      (used by .ci/run after scripts/test.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 if [ ! -f build-asan/CMakeCache.txt ]; then
-  flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$SAN" \
+  flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DTEACH_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_C_FLAGS="$SAN" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi
-flock /tmp/teach-build.lock cmake --build build-asan -j2 --target teach_core_tests
+flock /tmp/teach-build.lock cmake --build build-asan -j2
 cd build-asan
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/../tests/sanitizer/lsan.supp:print_suppressions=0
 ctest -j2 --output-on-failure --timeout 900 -E '^(ExportClients|HtmlViewerChromium)\.'
-echo "sanitize: teach_core_tests clean under ASan + UBSan"
+echo "sanitize: the torch-free library, its tests and the CLI clean under ASan + UBSan"

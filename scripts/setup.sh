@@ -1,41 +1,70 @@
 #!/usr/bin/env bash
-# Installs whatever the project needs that is missing (Debian packages), then configures and
-# builds teach in build/ with -j2. A fast no-op when everything is present and built.
-# Usage: scripts/setup.sh [--no-build]
+# Installs whatever the project needs that is missing (Debian packages, pinned npm packages),
+# then configures and builds teach in build/ with -j2. A fast no-op when everything is present
+# and built.
+#   scripts/setup.sh           everything: teach, teach-train (LibTorch), tests, benchmarks
+#   scripts/setup.sh --core    only what `teach` needs (no LibTorch): the main job's setup
+#   --no-build                 packages only
 set -euo pipefail
 cd "$(dirname "$0")/.."
+core=0 build=1
+for a in "$@"; do
+  case "$a" in
+    --core) core=1 ;;
+    --no-build) build=0 ;;
+    *) echo "setup: unknown option $a" >&2; exit 2 ;;
+  esac
+done
 
-DEBIAN_PACKAGES=(
+CORE_PACKAGES=(
   g++ cmake make pkg-config git
-  libtorch-dev libopenblas0-openmp        # LibTorch; OpenBLAS (without it torch is ~20x slower)
   nlohmann-json3-dev libcli11-dev libzip-dev libtinygltf-dev libcairo2-dev
   libicu-dev                              # NFKC normalization for the text tokenizer
-  libgtest-dev libgmock-dev libbenchmark-dev
-  ffmpeg python3 python3-numpy python3-torch  # video export; Debian's python for test references
+  ffmpeg                                  # MP4/GIF export
+)
+FULL_PACKAGES=(
+  libtorch-dev libopenblas0-openmp        # teach-train: LibTorch; OpenBLAS (without it torch is ~20x slower)
+  libgtest-dev libgmock-dev
+  python3 python3-numpy python3-torch     # Debian's python for the test references and the PyTorch comparison
   chromium                                # headless real-client test of the HTML viewer
   blender                                 # headless real-client test of the BVH and GLB exports
+  libdnnl-dev libeigen3-dev libblis-dev hyperfine  # benchmarks: the GEMM backends compared, whole-process timing
 )
+wanted=("${CORE_PACKAGES[@]}")
+[ $core = 1 ] || wanted+=("${FULL_PACKAGES[@]}")
 
 missing=()
-for p in "${DEBIAN_PACKAGES[@]}"; do
+for p in "${wanted[@]}"; do
   if [ "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" != "install ok installed" ]; then
     missing+=("$p")
   fi
 done
 if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${missing[*]}"
+  echo "setup: installing ${#missing[@]} Debian packages: ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
 # npm packages (pinned by version and integrity) go to a cache outside the source tree.
-if [ -f scripts/setup_npm.sh ]; then bash scripts/setup_npm.sh; fi
+bash scripts/setup_npm.sh
 
-[ "${1:-}" = "--no-build" ] && exit 0
+[ $build = 1 ] || exit 0
 
-if [ ! -f build/CMakeCache.txt ]; then
-  cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+if [ $core = 1 ]; then
+  opts=(-DTEACH_TORCH=OFF -DTEACH_BUILD_TESTS=OFF -DTEACH_BUILD_BENCH=OFF)
+  targets=(--target teach_cli)
+else
+  opts=(-DTEACH_TORCH=ON -DTEACH_BUILD_TESTS=ON -DTEACH_BUILD_BENCH=ON)
+  targets=()
+fi
+# Configure when there is no build yet or when it was configured for the other mode.
+cache=build/CMakeCache.txt
+want_torch=$([ $core = 1 ] && echo OFF || echo ON)
+if [ ! -f $cache ] || { [ $core = 0 ] && ! grep -q "^TEACH_TORCH:BOOL=ON" $cache; } ||
+   { [ $core = 0 ] && ! grep -q "^TEACH_BUILD_TESTS:BOOL=ON" $cache; }; then
+  echo "setup: configuring build/ (LibTorch $want_torch)"
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo "${opts[@]}" >/dev/null
 fi
 # One build at a time on this 2-core machine: every build goes through the same lock.
-flock /tmp/teach-build.lock cmake --build build -j2
+flock /tmp/teach-build.lock cmake --build build -j2 "${targets[@]}"

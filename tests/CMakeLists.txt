@@ -15,6 +15,7 @@ add_library(teach_test_support STATIC support/test_util.cpp support/model_fixtur
 target_link_libraries(teach_test_support PUBLIC teach GTest::gtest)
 target_compile_definitions(teach_test_support PUBLIC ${TEST_DEFS})
 target_include_directories(teach_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support ${CMAKE_CURRENT_SOURCE_DIR})
+teach_needs_plugins(teach_test_support)
 
 # Tests of the torch-free library, one program per module folder (the sanitizer job runs all).
 set(TEACH_CORE_TEST_DIRS core geometry body features data text infer formats generate eval io api)
@@ -27,9 +28,13 @@ foreach(dir ${TEACH_CORE_TEST_DIRS})
     gtest_discover_tests(teach_tests_${dir} DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+# The export tests read what they wrote with the libraries themselves: PNG frames with cairo,
+# GLB files with tinygltf (independent of the plugins that wrote them).
+target_link_libraries(teach_tests_io PRIVATE PkgConfig::CAIRO TinyGLTF::TinyGLTF)
 # Writes a large file slowly through the atomic writer, for the SIGKILL test below.
 add_executable(atomic_write_helper cli/atomic_write_helper.cpp)
 target_link_libraries(atomic_write_helper PRIVATE teach)
+teach_needs_plugins(atomic_write_helper)
 
 # The C API's example program, run as a test.
 add_test(NAME c_api.example COMMAND teach_c_example "${CMAKE_SOURCE_DIR}/models/teach/model.safetensors")

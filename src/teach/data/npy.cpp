@@ -1,6 +1,6 @@
 #include "teach/data/npy.h"
+#include "teach/data/zip_archive.h"
 
-#include <zip.h>
 
 #include <algorithm>
 #include <cstring>
@@ -351,88 +351,6 @@ std::vector<uint8_t> npy_image(const NpyArray& a, const std::string& label) {
   return out;
 }
 
-std::string error_text(int code) {
-  zip_error_t ze;
-  zip_error_init_with_code(&ze, code);
-  std::string s = zip_error_strerror(&ze);
-  zip_error_fini(&ze);
-  return s;
-}
-
-struct ZipDiscard {
-  void operator()(zip_t* z) const { zip_discard(z); }
-};
-
-std::vector<uint8_t> read_member(zip_t* za, zip_uint64_t index, const zip_stat_t& st, const std::string& label) {
-  if (!(st.valid & ZIP_STAT_SIZE)) throw Error(label + ": zip member has no size");
-  if (st.size > kMaxBytes)
-    throw Error(label + ": zip member claims " + std::to_string(st.size) + " bytes (over the 4 GiB limit)");
-  zip_file_t* zf = zip_fopen_index(za, index, 0);
-  if (!zf) throw Error(label + ": cannot open zip member: " + zip_strerror(za));
-  // Grow with what really decompresses rather than trusting the stated size up front.
-  std::vector<uint8_t> buf;
-  // Steps of the stated size (+1 to see the end) up to 1 MiB: small members do not pay for
-  // zero-filling a whole MiB.
-  const std::size_t step = std::min<std::size_t>(std::size_t(1) << 20, std::size_t(st.size) + 1);
-  while (true) {
-    const std::size_t old = buf.size();
-    buf.resize(old + step);
-    const zip_int64_t got = zip_fread(zf, buf.data() + old, step);
-    if (got < 0) {
-      const std::string msg = zip_file_strerror(zf);
-      zip_fclose(zf);
-      throw Error(label + ": corrupt zip member: " + msg);
-    }
-    buf.resize(old + std::size_t(got));
-    if (got == 0) break;
-    if (buf.size() > st.size) {
-      zip_fclose(zf);
-      throw Error(label + ": zip member holds more data than its header says");
-    }
-  }
-  const int rc = zip_fclose(zf);
-  if (rc != 0) throw Error(label + ": corrupt zip member: " + error_text(rc));
-  if (buf.size() != st.size)
-    throw Error(label + ": truncated zip member (" + std::to_string(buf.size()) + " of " +
-                std::to_string(st.size) + " bytes)");
-  return buf;
-}
-
-void write_npz_file(const fs::path& tmp, const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members,
-                    bool compress, const std::string& label) {
-  if (members.empty()) {
-    // libzip deletes archives without entries; numpy writes a bare end-of-central-directory.
-    static const char kEmptyZip[22] = {'P', 'K', 5, 6};
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(kEmptyZip, sizeof kEmptyZip);
-    f.close();
-    if (!f) throw Error(label + ": cannot write " + tmp.string());
-    return;
-  }
-  int err = 0;
-  zip_t* za = zip_open(tmp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &err);
-  if (!za) throw Error(label + ": cannot create " + tmp.string() + ": " + error_text(err));
-  auto fail = [&](const std::string& what) {
-    const std::string msg = zip_strerror(za);
-    zip_discard(za);
-    throw Error(label + ": " + what + ": " + msg);
-  };
-  for (const auto& [member, bytes] : members) {
-    zip_source_t* src = zip_source_buffer(za, bytes.data(), bytes.size(), 0);
-    if (!src) fail("cannot add " + member);
-    const zip_int64_t idx = zip_file_add(za, member.c_str(), src, ZIP_FL_ENC_UTF_8);
-    if (idx < 0) {
-      zip_source_free(src);
-      fail("cannot add " + member);
-    }
-    if (zip_set_file_compression(za, zip_uint64_t(idx), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0) != 0)
-      fail("cannot set compression of " + member);
-    // A fixed member time (1980-01-01, as numpy writes) makes equal content give equal bytes.
-    if (zip_file_set_mtime(za, zip_uint64_t(idx), 315532800, 0) != 0) fail("cannot set the time of " + member);
-  }
-  if (zip_close(za) != 0) fail("cannot write the archive");
-}
-
 }  // namespace
 
 // ---- NpyArray ----
@@ -582,26 +500,21 @@ NpyArray load_npy(const fs::path& path) { return read_npy(read_file_bytes(path),
 
 NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
   const std::string file = path.string();
-  int err = 0;
-  std::unique_ptr<zip_t, ZipDiscard> za(zip_open(path.c_str(), ZIP_RDONLY, &err));
-  if (!za) throw Error(file + ": not a readable .npz (zip) archive: " + error_text(err));
+  constexpr std::string_view kExt = ".npy";
+  auto is_npy = [&](const std::string& m) { return m.size() > kExt.size() && m.compare(m.size() - kExt.size(), kExt.size(), kExt) == 0; };
+  auto key_of = [&](const std::string& m) { return is_npy(m) ? m.substr(0, m.size() - kExt.size()) : m; };
+  auto wanted = [&](const std::string& m) {
+    return is_npy(m) && (only.empty() || std::find(only.begin(), only.end(), key_of(m)) != only.end());
+  };
+  const auto members = read_zip(path, wanted, [&](const std::string& m) { return file + ":" + printable(key_of(m)); });
   NpyMap out;
-  const zip_int64_t n = zip_get_num_entries(za.get(), 0);
-  for (zip_int64_t i = 0; i < n; ++i) {
-    zip_stat_t st;
-    if (zip_stat_index(za.get(), zip_uint64_t(i), 0, &st) != 0 || !(st.valid & ZIP_STAT_NAME))
-      throw Error(file + ": cannot read zip entry " + std::to_string(i) + ": " + zip_strerror(za.get()));
-    const std::string member = st.name;
-    if (!member.empty() && member.back() == '/') continue;  // a directory entry
-    constexpr std::string_view kExt = ".npy";
-    const bool is_npy =
-        member.size() > kExt.size() && member.compare(member.size() - kExt.size(), kExt.size(), kExt) == 0;
-    const std::string key = is_npy ? member.substr(0, member.size() - kExt.size()) : member;
+  for (const auto& z : members) {
+    const std::string key = key_of(z.name);
     if (!only.empty() && std::find(only.begin(), only.end(), key) == only.end()) continue;
-    if (!is_npy) throw Error(file + ": member '" + printable(member) + "' is not an .npy array");
+    if (!is_npy(z.name)) throw Error(file + ": member '" + printable(z.name) + "' is not an .npy array");
     const std::string label = file + ":" + printable(key);
     if (out.count(key)) throw Error(label + ": duplicate member");
-    out.emplace(key, read_npy(read_member(za.get(), zip_uint64_t(i), st, label), label));
+    out.emplace(key, read_npy(z.bytes, label));
   }
   return out;
 }
@@ -613,7 +526,7 @@ void write_npz(const fs::path& path, const NpyMap& arrays, bool compress) {
     if (key.empty()) throw Error(file + ": an array needs a non-empty name");
     members.emplace_back(key + ".npy", npy_image(a, file + ":" + key));
   }
-  write_file_atomic_via(path, [&](const fs::path& tmp) { write_npz_file(tmp, members, compress, file); });
+  write_file_atomic_via(path, [&](const fs::path& tmp) { write_zip(tmp, members, compress, file); });
 }
 
 }  // namespace teach::data

@@ -22,7 +22,7 @@ void read_key(const nlohmann::json& j, const char* key, T& out) {
 }  // namespace
 
 nlohmann::json TrainConfig::to_json() const {
-  return {{"method", method},         {"model", model.to_json()},
+  return {{"method", std::string(to_string(method))},         {"model", model.to_json()},
           {"batch_size", batch_size}, {"lr", lr},
           {"weight_decay", weight_decay}, {"steps", steps},
           {"log_every", log_every},   {"val_every", val_every},
@@ -37,12 +37,14 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end()) throw Error("train config: unknown key '" + printable(k) + "'");
   TrainConfig c;
-  read_key(j, "method", c.method);
-  if (c.method != "teach" && c.method != "independent" && c.method != "joint")
-    throw Error("train config: method must be teach, independent or joint, got '" + printable(c.method) + "'");
+  std::string method(to_string(c.method));
+  read_key(j, "method", method);
+  if (method != "teach" && method != "independent" && method != "joint")
+    throw Error("train config: method must be teach, independent or joint, got '" + printable(method) + "'");
+  c.method = parse_method(method);
   if (j.contains("model") && !j["model"].is_object()) throw Error("train config: 'model' must be a JSON object");
   nlohmann::json m = j.value("model", nlohmann::json::object());
-  m["kind"] = c.method == "teach" ? "teach" : "temos";
+  m["kind"] = c.method == Method::teach ? "teach" : "temos";
   c.model = model::ModelConfig::from_json(m);
   read_key(j, "batch_size", c.batch_size);
   read_key(j, "lr", c.lr);

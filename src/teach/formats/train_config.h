@@ -10,12 +10,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "teach/core/enums.h"
 #include "teach/formats/model_config.h"
 
 namespace teach::train {
 
 struct TrainConfig {
-  std::string method = "teach";  // teach | independent | joint
+  Method method = Method::teach;
   model::ModelConfig model;
   int64_t batch_size = 8;
   double lr = 7e-5;              // released config (the paper says 1e-4)

@@ -40,7 +40,7 @@ std::function<int()> register_train(CLI::App& app) {
     teach::train::Trainer trainer(cfg, ds, text, o->out);
     int64_t params = 0;
     for (const auto& p : trainer.model()->parameters()) params += p.numel();
-    std::cerr << "train: " << cfg.method << ", " << params << " parameters, " << cfg.steps << " steps\n";
+    std::cerr << "train: " << to_string(cfg.method) << ", " << params << " parameters, " << cfg.steps << " steps\n";
     trainer.run(o->resume, !o->quiet);
     std::cout << "wrote " << o->out << "/model.safetensors\n";
     return 0;

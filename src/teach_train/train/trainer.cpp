@@ -83,7 +83,7 @@ at::Tensor pad_stack(const std::vector<at::Tensor>& xs) {
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
   const features::Normalizer norm(ds.mean, ds.std);
   std::vector<Sample> out;
-  if (cfg.method == "independent") {
+  if (cfg.method == Method::independent) {
     for (const auto& s : ds.segments) {
       if (ds.clips[s.clip].val != val || s.end - s.begin < 16) continue;
       Sample smp;
@@ -100,7 +100,7 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
     const int64_t len0 = p.t_begin - p.a_begin;
     Sample s;
     s.clip = p.clip;
-    if (cfg.method == "teach") {
+    if (cfg.method == Method::teach) {
       if (len0 <= P) continue;
       s.text_0 = p.text_a, s.text_1 = p.text_b;
       s.motion_0 = f.narrow(0, 0, len0);
@@ -122,7 +122,7 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
                 std::to_string(cfg_.model.text_dim));
   train_ = make_samples(ds, cfg_, false);
   val_ = make_samples(ds, cfg_, true);
-  if (train_.empty()) throw Error("train: the dataset has no training samples for method '" + cfg_.method + "'");
+  if (train_.empty()) throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
   torch::manual_seed(cfg_.seed);
   model_ = model::TeachModel(cfg_.model);
   opt_ = std::make_unique<torch::optim::AdamW>(model_->parameters(),
@@ -151,7 +151,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     const auto& s = pool[i];
     t0.push_back(s.text_0);
     at::Tensor x = s.motion_0;
-    if (cfg_.method == "independent") {
+    if (cfg_.method == Method::independent) {
       // A random crop of at most max_frames, featurized (and canonicalized) on its own.
       int64_t b0 = 0, n = s.motion.frames();
       if (n > cfg_.max_frames) {
@@ -162,7 +162,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     }
     m0.push_back(x);
     b.len_0.push_back(x.size(0));
-    if (cfg_.method == "teach") {
+    if (cfg_.method == Method::teach) {
       t1.push_back(s.text_1);
       m1.push_back(s.motion_1);
       b.len_1.push_back(s.motion_1.size(0));
@@ -170,7 +170,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
   }
   std::tie(b.text_0, b.mask_0) = text_batch(*text_, t0);
   b.motion_0 = pad_stack(m0);
-  if (cfg_.method == "teach") {
+  if (cfg_.method == Method::teach) {
     std::tie(b.text_1, b.mask_1) = text_batch(*text_, t1);
     b.motion_1 = pad_stack(m1);
   }
@@ -274,7 +274,7 @@ void Trainer::run(bool resume, bool progress) {
   }
   std::ofstream log(log_path, std::ios::app);
   std::unique_ptr<Progress> bar;
-  if (progress) bar = std::make_unique<Progress>("train " + cfg_.method, cfg_.steps);
+  if (progress) bar = std::make_unique<Progress>("train " + std::string(to_string(cfg_.method)), cfg_.steps);
   auto t0 = std::chrono::steady_clock::now();
   while (step_ < cfg_.steps) {
     auto s = train_step(step_);
@@ -305,7 +305,7 @@ void Trainer::run(bool resume, bool progress) {
   if (bar) bar->finish();
   // Generation needs the statistics the features were normalized with.
   formats::ModelMeta meta;
-  meta.method = parse_method(cfg_.method);
+  meta.method = cfg_.method;
   meta.config = cfg_.model;
   meta.feat_mean = norm_.mean();
   meta.feat_std = norm_.std();

@@ -1,0 +1,647 @@
+// The teach_media plugin: the renderer's render_video, render_frame and write_frame_png of
+// teach/render/video.h on cairo and ffmpeg (the core forwards to these).
+#include "teach/render/media_backend.h"
+
+#include <cairo.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <sstream>
+
+#include "teach/body/skeleton.h"
+#include "teach/core/atomic_file.h"
+#include "teach/core/error.h"
+
+extern char** environ;
+
+namespace teach::render {
+
+namespace {
+
+using V3 = std::array<double, 3>;
+
+V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+V3 mul(const V3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+V3 cross(const V3& a, const V3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+V3 normalized(const V3& a) {
+  const double n = std::sqrt(dot(a, a));
+  return n > 1e-12 ? mul(a, 1 / n) : V3{0, 0, 0};
+}
+
+struct Rgb {
+  double r, g, b;
+};
+Rgb hex(unsigned c) { return {((c >> 16) & 255) / 255.0, ((c >> 8) & 255) / 255.0, (c & 255) / 255.0}; }
+void set(cairo_t* cr, const Rgb& c, double a = 1) { cairo_set_source_rgba(cr, c.r, c.g, c.b, a); }
+
+const Rgb kBgTop = hex(0xf1f4f7), kBgBottom = hex(0xd8dee5);
+const Rgb kGrid = hex(0x8a96a3), kInk = hex(0x1f2933), kMuted = hex(0x52606d);
+const Rgb kAccent = hex(0xe8663d);
+// Centre (spine, head), left limbs, right limbs.
+const std::array<Rgb, 3> kSide = {hex(0x3e4c59), hex(0x2f7fd1), hex(0xe8663d)};
+const std::array<Rgb, 3> kSideDark = {hex(0x1f2933), hex(0x1b4f86), hex(0x9c3b1d)};
+
+int side_of(int j) {
+  const auto n = body::kJointNames[size_t(j)];
+  return n.starts_with("left") ? 1 : n.starts_with("right") ? 2 : 0;
+}
+
+// A pinhole camera in teach's Z-up world that looks at a target.
+struct Camera {
+  V3 eye, right, up, fwd;
+  double focal = 1, cx = 0, cy = 0;
+  // Camera-space point: x right, y up, z depth (> 0 in front).
+  V3 to_cam(const V3& p) const {
+    const V3 d = sub(p, eye);
+    return {dot(d, right), dot(d, up), dot(d, fwd)};
+  }
+  std::array<double, 2> screen(const V3& c) const { return {cx + focal * c[0] / c[2], cy - focal * c[1] / c[2]}; }
+};
+
+constexpr double kNear = 0.15;
+
+// Everything about the motion that does not change from frame to frame.
+struct Scene {
+  const io::MotionResult& m;
+  int W, H;
+  double s;  // UI scale: 1 at 480 rows
+  std::vector<V3> follow;  // smoothed camera target per frame
+  double target_z = 0.8;
+  double azimuth = 0;  // horizontal direction from the target to the camera
+  std::vector<int64_t> starts;
+
+  Scene(const io::MotionResult& motion, int w, int h) : m(motion), W(w), H(h), s(h / 480.0) {
+    const int64_t T = m.frames;
+    double mean_z = 0;
+    for (int64_t t = 0; t < T; ++t) mean_z += m.joint(t, 0)[2] / double(T);
+    target_z = std::max(0.5, 0.85 * mean_z);
+    const int64_t win = std::max<int64_t>(1, int64_t(std::lround(m.fps / 2)));
+    follow.resize(static_cast<size_t>(T));
+    for (int64_t t = 0; t < T; ++t) {
+      double x = 0, y = 0;
+      int64_t n = 0;
+      for (int64_t u = std::max<int64_t>(0, t - win); u <= std::min(T - 1, t + win); ++u, ++n) {
+        x += m.joint(u, 0)[0];
+        y += m.joint(u, 0)[1];
+      }
+      follow[size_t(t)] = {x / double(n), y / double(n), target_z};
+    }
+    // Three-quarter front view of the body at frame 0: forward = (left hip - right hip) x up.
+    const V3 across = sub(m.joint(0, body::kLeftHip), m.joint(0, body::kRightHip));
+    const V3 fwd = normalized(cross({across[0], across[1], 0}, {0, 0, 1}));
+    azimuth = (fwd[0] == 0 && fwd[1] == 0 ? -M_PI / 2 : std::atan2(fwd[1], fwd[0])) + 0.6;
+    int64_t acc = 0;
+    for (auto l : m.lengths) starts.push_back(acc), acc += l;
+    if (starts.empty()) starts.push_back(0);
+  }
+
+  Camera camera(int64_t t) const {
+    const double el = 0.24, dist = 4.4, fov = 40 * M_PI / 180;
+    const V3& target = follow[size_t(t)];
+    const V3 dir{std::cos(el) * std::cos(azimuth), std::cos(el) * std::sin(azimuth), std::sin(el)};
+    Camera c;
+    c.eye = add(target, mul(dir, dist));
+    c.fwd = mul(dir, -1);
+    c.right = normalized(cross(c.fwd, {0, 0, 1}));
+    c.up = cross(c.right, c.fwd);
+    c.focal = (H / 2.0) / std::tan(fov / 2);
+    c.cx = W / 2.0;
+    c.cy = H * 0.52;
+    return c;
+  }
+};
+
+// A 3D segment clipped to the near plane; false when wholly behind it.
+bool clip_segment(const Camera& cam, V3 a, V3 b, std::array<double, 2>& pa, std::array<double, 2>& pb) {
+  V3 ca = cam.to_cam(a), cb = cam.to_cam(b);
+  if (ca[2] < kNear && cb[2] < kNear) return false;
+  if (ca[2] < kNear || cb[2] < kNear) {
+    const double u = (kNear - ca[2]) / (cb[2] - ca[2]);
+    const V3 c = add(ca, mul(sub(cb, ca), u));
+    (ca[2] < kNear ? ca : cb) = c;
+  }
+  pa = cam.screen(ca);
+  pb = cam.screen(cb);
+  return true;
+}
+
+void rounded_rect(cairo_t* cr, double x, double y, double w, double h, double r) {
+  r = std::min({r, w / 2, h / 2});
+  cairo_new_sub_path(cr);
+  cairo_arc(cr, x + w - r, y + r, r, -M_PI / 2, 0);
+  cairo_arc(cr, x + w - r, y + h - r, r, 0, M_PI / 2);
+  cairo_arc(cr, x + r, y + h - r, r, M_PI / 2, M_PI);
+  cairo_arc(cr, x + r, y + r, r, M_PI, 3 * M_PI / 2);
+  cairo_close_path(cr);
+}
+
+// `text` cut (at a UTF-8 boundary) and ended with "..." so that it fits `max_w`.
+std::string fit_text(cairo_t* cr, const std::string& text, double max_w) {
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, text.c_str(), &e);
+  if (e.x_advance <= max_w) return text;
+  std::string t = text;
+  while (!t.empty()) {
+    do t.pop_back();
+    while (!t.empty() && (static_cast<unsigned char>(t.back()) & 0xC0) == 0x80);
+    if (!t.empty()) t.pop_back();  // the lead byte of the cut character (or an ASCII one)
+    const std::string c = t + "...";
+    cairo_text_extents(cr, c.c_str(), &e);
+    if (e.x_advance <= max_w) return c;
+  }
+  return "";
+}
+
+void draw_background(cairo_t* cr, const Scene& sc) {
+  cairo_pattern_t* g = cairo_pattern_create_linear(0, 0, 0, sc.H);
+  cairo_pattern_add_color_stop_rgb(g, 0, kBgTop.r, kBgTop.g, kBgTop.b);
+  cairo_pattern_add_color_stop_rgb(g, 1, kBgBottom.r, kBgBottom.g, kBgBottom.b);
+  cairo_set_source(cr, g);
+  cairo_paint(cr);
+  cairo_pattern_destroy(g);
+}
+
+void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
+  const V3& c = sc.follow[size_t(t)];
+  const double step = 0.5, range = 9.0, piece = 0.25;
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+  const double gx = std::round(c[0] / step) * step, gy = std::round(c[1] / step) * step;
+  for (int axis = 0; axis < 2; ++axis) {
+    for (double k = -range; k <= range + 1e-9; k += step) {
+      const double line = (axis == 0 ? gx : gy) + k;
+      const bool major = std::abs(std::remainder(line, 1.0)) < 1e-6;
+      cairo_set_line_width(cr, (major ? 1.3 : 0.8) * sc.s);
+      for (double u = -range; u < range - 1e-9; u += piece) {
+        const double along = (axis == 0 ? gy : gx) + u;
+        V3 a = axis == 0 ? V3{line, along, 0} : V3{along, line, 0};
+        V3 b = axis == 0 ? V3{line, along + piece, 0} : V3{along + piece, line, 0};
+        const V3 mid = mul(add(a, b), 0.5);
+        const double d = std::hypot(mid[0] - c[0], mid[1] - c[1]);
+        const double fade = std::clamp(1 - d / range, 0.0, 1.0);
+        if (fade <= 0) continue;
+        std::array<double, 2> pa, pb;
+        if (!clip_segment(cam, a, b, pa, pb)) continue;
+        set(cr, kGrid, (major ? 0.55 : 0.3) * fade * fade);
+        cairo_move_to(cr, pa[0], pa[1]);
+        cairo_line_to(cr, pb[0], pb[1]);
+        cairo_stroke(cr);
+      }
+    }
+  }
+  // The root's path on the ground: all of it faint, the part walked so far stronger.
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  for (int pass = 0; pass < 2; ++pass) {
+    const int64_t end = pass == 0 ? sc.m.frames : t + 1;
+    cairo_new_path(cr);
+    for (int64_t u = 0; u + 1 < end; ++u) {
+      const V3 p0 = sc.m.joint(u, 0), p1 = sc.m.joint(u + 1, 0);
+      std::array<double, 2> pa, pb;
+      if (!clip_segment(cam, {p0[0], p0[1], 0.003}, {p1[0], p1[1], 0.003}, pa, pb)) continue;
+      cairo_move_to(cr, pa[0], pa[1]);
+      cairo_line_to(cr, pb[0], pb[1]);
+    }
+    set(cr, pass == 0 ? kGrid : kMuted, pass == 0 ? 0.35 : 0.75);
+    cairo_set_line_width(cr, (pass == 0 ? 1.5 : 2.2) * sc.s);
+    cairo_stroke(cr);
+  }
+  // A soft shadow under the pelvis, larger when it is low: a radial gradient on the ellipse
+  // that the ground circle projects to.
+  const V3 pel = sc.m.joint(t, 0);
+  const double r = 0.45 * (1 + 0.5 * std::max(0.0, 1.0 - pel[2]));
+  const V3 q0 = cam.to_cam({pel[0], pel[1], 0.005});
+  V3 across = cross(cam.fwd, {0, 0, 1});
+  across = normalized(across);
+  const V3 along = normalized(cross({0, 0, 1}, across));
+  const V3 qx = cam.to_cam(add({pel[0], pel[1], 0.005}, mul(across, r)));
+  const V3 qa = cam.to_cam(add({pel[0], pel[1], 0.005}, mul(along, r)));
+  const V3 qb = cam.to_cam(sub({pel[0], pel[1], 0.005}, mul(along, r)));
+  if (q0[2] > kNear && qx[2] > kNear && qa[2] > kNear && qb[2] > kNear) {
+    const auto c0 = cam.screen(q0), cx = cam.screen(qx), ca = cam.screen(qa), cb = cam.screen(qb);
+    const double rx = std::hypot(cx[0] - c0[0], cx[1] - c0[1]);
+    const double ry = std::max(0.5, std::abs(ca[1] - cb[1]) / 2);
+    if (rx > 0.5) {
+      cairo_save(cr);
+      cairo_translate(cr, c0[0], (ca[1] + cb[1]) / 2);
+      cairo_scale(cr, rx, ry);
+      cairo_pattern_t* g = cairo_pattern_create_radial(0, 0, 0, 0, 0, 1);
+      cairo_pattern_add_color_stop_rgba(g, 0, 0.06, 0.09, 0.16, 0.30);
+      cairo_pattern_add_color_stop_rgba(g, 0.5, 0.06, 0.09, 0.16, 0.14);
+      cairo_pattern_add_color_stop_rgba(g, 1, 0.06, 0.09, 0.16, 0);
+      cairo_arc(cr, 0, 0, 1, 0, 2 * M_PI);
+      cairo_set_source(cr, g);
+      cairo_fill(cr);
+      cairo_pattern_destroy(g);
+      cairo_restore(cr);
+    }
+  }
+}
+
+void draw_figure(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
+  struct Item {
+    double depth;
+    int kind;  // 0 bone, 1 joint, 2 head
+    int j;
+  };
+  std::array<V3, body::kNumJoints> cj;
+  for (int j = 0; j < body::kNumJoints; ++j) cj[size_t(j)] = cam.to_cam(sc.m.joint(t, j));
+  const V3 neck = sc.m.joint(t, body::kNeck), headj = sc.m.joint(t, body::kHead);
+  const V3 head = cam.to_cam(add(headj, mul(normalized(sub(headj, neck)), 0.07)));
+  std::vector<Item> items;
+  for (int j = 0; j < body::kNumJoints; ++j) {
+    items.push_back({cj[size_t(j)][2], 1, j});
+    if (const int p = body::kParents[size_t(j)]; p >= 0)
+      items.push_back({(cj[size_t(j)][2] + cj[size_t(p)][2]) / 2 + 1e-4, 0, j});
+  }
+  items.push_back({head[2] - 0.05, 2, body::kHead});
+  std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.depth > b.depth; });
+
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  const double bone_r = 0.024, joint_r = 0.036, head_r = 0.1, rim = 1.2 * sc.s;
+  for (const auto& it : items) {
+    const int sd = side_of(it.j);
+    if (it.kind == 0) {
+      const int p = body::kParents[size_t(it.j)];
+      V3 a = cj[size_t(it.j)], b = cj[size_t(p)];
+      if (a[2] < kNear || b[2] < kNear) continue;
+      const auto pa = cam.screen(a), pb = cam.screen(b);
+      const double w = 2 * bone_r * cam.focal / ((a[2] + b[2]) / 2);
+      set(cr, kSideDark[size_t(sd)]);
+      cairo_set_line_width(cr, w + 2 * rim);
+      cairo_move_to(cr, pa[0], pa[1]);
+      cairo_line_to(cr, pb[0], pb[1]);
+      cairo_stroke(cr);
+      set(cr, kSide[size_t(sd)]);
+      cairo_set_line_width(cr, w);
+      cairo_move_to(cr, pa[0], pa[1]);
+      cairo_line_to(cr, pb[0], pb[1]);
+      cairo_stroke(cr);
+    } else {
+      const V3& c = it.kind == 2 ? head : cj[size_t(it.j)];
+      if (c[2] < kNear) continue;
+      const auto p = cam.screen(c);
+      const double r = (it.kind == 2 ? head_r : joint_r) * cam.focal / c[2];
+      cairo_arc(cr, p[0], p[1], r + rim, 0, 2 * M_PI);
+      set(cr, kSideDark[size_t(sd)]);
+      cairo_fill(cr);
+      // A light from the upper left: a radial gradient gives the spheres some volume.
+      const Rgb& base = kSide[size_t(sd)];
+      cairo_pattern_t* g = cairo_pattern_create_radial(p[0] - 0.35 * r, p[1] - 0.35 * r, 0.1 * r, p[0], p[1], r);
+      cairo_pattern_add_color_stop_rgb(g, 0, std::min(1.0, base.r + 0.3), std::min(1.0, base.g + 0.3),
+                                       std::min(1.0, base.b + 0.3));
+      cairo_pattern_add_color_stop_rgb(g, 1, base.r, base.g, base.b);
+      cairo_arc(cr, p[0], p[1], r, 0, 2 * M_PI);
+      cairo_set_source(cr, g);
+      cairo_fill(cr);
+      cairo_pattern_destroy(g);
+    }
+  }
+}
+
+void draw_overlay(cairo_t* cr, const Scene& sc, int64_t t) {
+  const auto& m = sc.m;
+  const double s = sc.s, W = sc.W, H = sc.H;
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  const int act = m.action_at(t);
+  const size_t n_act = std::max<size_t>(1, m.texts.size());
+  cairo_text_extents_t e;
+
+  // Caption: "2 / 3  turn and squat" in a rounded box at the top.
+  if (!m.texts.empty()) {
+    const std::string step = std::to_string(act + 1) + " / " + std::to_string(n_act);
+    const double fs = 20 * s, pad = 12 * s, gap = 10 * s, box_h = fs * 1.9;
+    cairo_set_font_size(cr, fs * 0.68);
+    cairo_text_extents(cr, step.c_str(), &e);
+    const double step_w = e.x_advance;
+    cairo_set_font_size(cr, fs);
+    const std::string text = fit_text(cr, m.texts[size_t(act)], W - 2 * 16 * s - 2 * pad - step_w - gap);
+    cairo_text_extents(cr, text.c_str(), &e);
+    const double box_w = 2 * pad + step_w + gap + e.x_advance;
+    const double x = (W - box_w) / 2, y = 14 * s;
+    rounded_rect(cr, x + 1.5 * s, y + 2 * s, box_w, box_h, 10 * s);
+    cairo_set_source_rgba(cr, 0.06, 0.09, 0.16, 0.10);
+    cairo_fill(cr);
+    rounded_rect(cr, x, y, box_w, box_h, 10 * s);
+    cairo_set_source_rgba(cr, 1, 1, 1, 0.9);
+    cairo_fill(cr);
+    const double base = y + box_h / 2 + fs * 0.36;
+    cairo_set_font_size(cr, fs * 0.68);
+    set(cr, kAccent);
+    cairo_move_to(cr, x + pad, base);
+    cairo_show_text(cr, step.c_str());
+    cairo_set_font_size(cr, fs);
+    set(cr, kInk);
+    cairo_move_to(cr, x + pad + step_w + gap, base);
+    cairo_show_text(cr, text.c_str());
+  }
+
+  // Timeline: one segment per prompt (width by duration), the played part filled, a playhead.
+  const double margin = 16 * s, bar_h = 24 * s, gap = 3 * s;
+  const double bx = margin, bw = W - 2 * margin, by = H - margin - bar_h;
+  const double T = double(m.frames);
+  std::vector<int64_t> lens = m.lengths;
+  if (lens.empty()) lens = {m.frames};
+  cairo_set_font_size(cr, 11 * s);
+  for (size_t i = 0; i < lens.size(); ++i) {
+    const double x0 = bx + bw * double(sc.starts[i]) / T + (i ? gap / 2 : 0);
+    const double x1 = bx + bw * double(sc.starts[i] + lens[i]) / T - (i + 1 < lens.size() ? gap / 2 : 0);
+    if (x1 - x0 < 1) continue;
+    const bool cur = int(i) == act;
+    rounded_rect(cr, x0, by, x1 - x0, bar_h, 6 * s);
+    if (cur) cairo_set_source_rgb(cr, 0.984, 0.839, 0.78);
+    else cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+    cairo_fill_preserve(cr);
+    cairo_save(cr);
+    cairo_clip(cr);
+    const double played = std::clamp((double(t) + 1 - double(sc.starts[i])) / double(lens[i]), 0.0, 1.0);
+    cairo_rectangle(cr, x0, by, (x1 - x0) * played, bar_h);
+    cairo_set_source_rgba(cr, kAccent.r, kAccent.g, kAccent.b, cur ? 0.45 : 0.25);
+    cairo_fill(cr);
+    if (i < m.texts.size()) {
+      const std::string label = fit_text(cr, std::to_string(i + 1) + ". " + m.texts[i], x1 - x0 - 12 * s);
+      set(cr, cur ? hex(0x7c2d12) : kMuted);
+      cairo_move_to(cr, x0 + 6 * s, by + bar_h / 2 + 4 * s);
+      cairo_show_text(cr, label.c_str());
+    }
+    cairo_restore(cr);
+  }
+  const double px = bx + bw * (double(t) + 0.5) / T;
+  cairo_set_line_width(cr, 2 * s);
+  set(cr, kInk);
+  cairo_move_to(cr, px, by - 4 * s);
+  cairo_line_to(cr, px, by + bar_h + 4 * s);
+  cairo_stroke(cr);
+
+  // Time, and a small label.
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f / %.2f s", double(t) / m.fps, T / m.fps);
+  cairo_set_font_size(cr, 12 * s);
+  cairo_text_extents(cr, buf, &e);
+  set(cr, kMuted);
+  cairo_move_to(cr, bx + bw - e.x_advance, by - 8 * s);
+  cairo_show_text(cr, buf);
+  cairo_move_to(cr, bx, by - 8 * s);
+  cairo_show_text(cr, "teach");
+}
+
+void check_options(const RenderOptions& o) {
+  if (o.width < 64 || o.width > 7680 || o.width % 2 || o.height < 64 || o.height > 4320 || o.height % 2)
+    throw Error("render: size " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+                " is not allowed (even width 64..7680 and height 64..4320)");
+}
+
+// Draws frame t into a fresh surface; the caller owns it.
+cairo_surface_t* draw_frame(const Scene& sc, int64_t t) {
+  cairo_surface_t* surf = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, sc.W, sc.H);
+  cairo_t* cr = cairo_create(surf);
+  cairo_set_antialias(cr, CAIRO_ANTIALIAS_BEST);
+  const Camera cam = sc.camera(t);
+  draw_background(cr, sc);
+  draw_ground(cr, sc, cam, t);
+  draw_figure(cr, sc, cam, t);
+  draw_overlay(cr, sc, t);
+  const cairo_status_t st = cairo_status(cr);
+  cairo_destroy(cr);
+  if (st != CAIRO_STATUS_SUCCESS) {
+    cairo_surface_destroy(surf);
+    throw Error(std::string("render: cairo: ") + cairo_status_to_string(st));
+  }
+  cairo_surface_flush(surf);
+  return surf;
+}
+
+// BGRA bytes of an opaque ARGB32 surface, independent of the machine's byte order.
+void surface_bgra(cairo_surface_t* surf, std::vector<uint8_t>& out) {
+  const int w = cairo_image_surface_get_width(surf), h = cairo_image_surface_get_height(surf);
+  const int stride = cairo_image_surface_get_stride(surf);
+  const unsigned char* data = cairo_image_surface_get_data(surf);
+  out.resize(size_t(w) * size_t(h) * 4);
+  uint8_t* o = out.data();
+  for (int y = 0; y < h; ++y) {
+    const auto* row = reinterpret_cast<const uint32_t*>(data + size_t(y) * size_t(stride));
+    for (int x = 0; x < w; ++x, o += 4) {
+      const uint32_t p = row[x];
+      o[0] = uint8_t(p & 255);
+      o[1] = uint8_t((p >> 8) & 255);
+      o[2] = uint8_t((p >> 16) & 255);
+      o[3] = uint8_t(p >> 24);
+    }
+  }
+}
+
+std::string lower_ext(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  for (auto& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+std::string fmt_double(double v) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string first_line(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::string line;
+  while (std::getline(f, line))
+    if (!line.empty()) return line;
+  return "";
+}
+
+struct FileGuard {
+  std::filesystem::path p;
+  ~FileGuard() {
+    std::error_code ec;
+    if (!p.empty()) std::filesystem::remove(p, ec);
+  }
+};
+
+// Runs ffmpeg with raw BGRA frames on its standard input (frames produced by `frame(i)` for
+// i in [0, n)); stdout is discarded, stderr goes to a log whose first line names a failure.
+void run_ffmpeg(const RenderOptions& o, const std::vector<std::string>& args, int64_t n,
+                const std::function<void(int64_t, std::vector<uint8_t>&)>& frame, const std::string& what) {
+  char log_tmpl[] = "/tmp/teach-ffmpeg-XXXXXX";
+  const int log_fd = ::mkstemp(log_tmpl);
+  if (log_fd < 0) throw Error(std::string("render: cannot create a log file: ") + std::strerror(errno));
+  FileGuard log_guard{log_tmpl};
+  int pipe_fd[2];
+  if (::pipe2(pipe_fd, O_CLOEXEC) != 0) {
+    ::close(log_fd);
+    throw Error(std::string("render: pipe: ") + std::strerror(errno));
+  }
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, pipe_fd[0], 0);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_adddup2(&fa, log_fd, 2);
+  std::vector<std::string> argv_s = {o.ffmpeg};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = ::posix_spawnp(&pid, o.ffmpeg.c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  ::close(pipe_fd[0]);
+  ::close(log_fd);
+  if (rc != 0) {
+    ::close(pipe_fd[1]);
+    if (rc == ENOENT)
+      throw Error("render: ffmpeg not found ('" + o.ffmpeg + "'); install Debian's ffmpeg (scripts/setup.sh)");
+    throw Error("render: cannot run " + o.ffmpeg + ": " + std::strerror(rc));
+  }
+
+  // A write to a pipe whose reader died raises SIGPIPE: block it here, take EPIPE instead and
+  // consume the pending signal before unblocking.
+  sigset_t pipe_set, old_set;
+  sigemptyset(&pipe_set);
+  sigaddset(&pipe_set, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipe_set, &old_set);
+  bool broken = false;
+  std::string failure;
+  try {
+    std::vector<uint8_t> buf;
+    for (int64_t i = 0; i < n && !broken; ++i) {
+      frame(i, buf);
+      size_t done = 0;
+      while (done < buf.size()) {
+        const ssize_t w = ::write(pipe_fd[1], buf.data() + done, buf.size() - done);
+        if (w < 0) {
+          if (errno == EINTR) continue;
+          broken = true;
+          break;
+        }
+        done += size_t(w);
+      }
+    }
+  } catch (const std::exception& e) {
+    failure = e.what();
+  }
+  ::close(pipe_fd[1]);
+  if (broken) {
+    const timespec zero{0, 0};
+    sigtimedwait(&pipe_set, nullptr, &zero);
+  }
+  pthread_sigmask(SIG_SETMASK, &old_set, nullptr);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!failure.empty()) throw Error(failure);
+  const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  if (!ok || broken) {
+    std::string why = first_line(log_tmpl);
+    if (why.empty())
+      why = WIFEXITED(status) ? "exit status " + std::to_string(WEXITSTATUS(status)) : "killed by a signal";
+    throw Error("render: ffmpeg failed " + what + ": " + why);
+  }
+}
+
+std::vector<uint8_t> render_frame_cairo(const io::MotionResult& m, int64_t frame, const RenderOptions& opts) {
+  io::validate(m);
+  check_options(opts);
+  if (frame < 0 || frame >= m.frames)
+    throw Error("render: frame " + std::to_string(frame) + " is outside 0.." + std::to_string(m.frames - 1));
+  const Scene sc(m, opts.width, opts.height);
+  cairo_surface_t* surf = draw_frame(sc, frame);
+  std::vector<uint8_t> out;
+  surface_bgra(surf, out);
+  cairo_surface_destroy(surf);
+  return out;
+}
+
+void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
+                     const RenderOptions& opts) {
+  io::validate(m);
+  check_options(opts);
+  if (frame < 0 || frame >= m.frames)
+    throw Error("render: frame " + std::to_string(frame) + " is outside 0.." + std::to_string(m.frames - 1));
+  const Scene sc(m, opts.width, opts.height);
+  cairo_surface_t* surf = draw_frame(sc, frame);
+  write_file_atomic_via(out, [&](const std::filesystem::path& tmp) {
+    const cairo_status_t st = cairo_surface_write_to_png(surf, tmp.c_str());
+    if (st != CAIRO_STATUS_SUCCESS) {
+      cairo_surface_destroy(surf);
+      surf = nullptr;
+      throw Error("render: cannot write " + out.string() + ": " + cairo_status_to_string(st));
+    }
+  });
+  if (surf) cairo_surface_destroy(surf);
+}
+
+void render_video_cairo(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts) {
+  const std::string ext = lower_ext(out);
+  if (ext != ".mp4" && ext != ".gif")
+    throw Error("render: " + out.string() + ": the output must end in .mp4 or .gif");
+  io::validate(m);
+  check_options(opts);
+  const Scene sc(m, opts.width, opts.height);
+  const std::vector<std::string> input = {"-hide_banner", "-loglevel", "error", "-y",
+                                          "-f", "rawvideo", "-pix_fmt", "bgra",
+                                          "-s", std::to_string(opts.width) + "x" + std::to_string(opts.height),
+                                          "-framerate", fmt_double(m.fps), "-i", "pipe:0", "-an"};
+  auto frame = [&](int64_t t, std::vector<uint8_t>& buf) {
+    cairo_surface_t* surf = draw_frame(sc, t);
+    surface_bgra(surf, buf);
+    cairo_surface_destroy(surf);
+  };
+  const std::string what = "on " + out.string();
+  write_file_atomic_via(out, [&](const std::filesystem::path& tmp) {
+    std::vector<std::string> args = input;
+    if (ext == ".mp4") {
+      for (const char* a : {"-c:v", "libx264", "-preset", "medium", "-crf", "18", "-pix_fmt", "yuv420p",
+                            "-movflags", "+faststart", "-f", "mp4"})
+        args.push_back(a);
+      args.push_back(tmp.string());
+      run_ffmpeg(opts, args, m.frames, frame, what);
+      return;
+    }
+    // GIF, pass 1: one palette from up to 24 frames spread over the motion (streamed, so that
+    // no pass holds all frames in memory); pass 2: every frame with that palette.
+    FileGuard palette{temp_path_for(out.parent_path() / (out.filename().string() + ".palette.png"))};
+    const int64_t samples = std::min<int64_t>(24, m.frames);
+    std::vector<std::string> a1 = input;
+    for (const char* a : {"-vf", "palettegen=max_colors=256:stats_mode=full", "-frames:v", "1", "-update", "1",
+                          "-f", "image2"})
+      a1.push_back(a);
+    a1.push_back(palette.p.string());
+    run_ffmpeg(opts, a1, samples,
+               [&](int64_t i, std::vector<uint8_t>& buf) {
+                 frame(samples > 1 ? i * (m.frames - 1) / (samples - 1) : 0, buf);
+               },
+               what + " (palette)");
+    std::vector<std::string> a2 = input;
+    a2.pop_back();  // "-an" goes after the second input
+    a2.push_back("-i");
+    a2.push_back(palette.p.string());
+    for (const char* a : {"-an", "-lavfi", "[0:v][1:v]paletteuse=dither=bayer:bayer_scale=4:diff_mode=rectangle", "-loop", "0", "-f", "gif"})
+      a2.push_back(a);
+    a2.push_back(tmp.string());
+    run_ffmpeg(opts, a2, m.frames, frame, what);
+  });
+}
+
+constexpr MediaBackend kBackend = {&render_video_cairo, &render_frame_cairo, &write_frame_png_cairo};
+
+}  // namespace
+}  // namespace teach::render
+
+extern "C" __attribute__((visibility("default"))) const teach::render::MediaBackend* teach_media_backend_v1() {
+  return &teach::render::kBackend;
+}

@@ -1,0 +1,30 @@
+#include "teach/data/zip_archive.h"
+
+#include "teach/core/plugin.h"
+
+namespace teach::data {
+namespace {
+
+const ZipBackend& backend() {
+#if TEACH_PLUGINS
+  static const ZipBackend* b = reinterpret_cast<const ZipBackend* (*)()>(
+      plugin_symbol("teach_zip", "teach_zip_backend_v1", ".npz files, needs libzip"))();
+#else
+  static const ZipBackend* b = teach_zip_backend_v1();
+#endif
+  return *b;
+}
+
+}  // namespace
+
+std::vector<ZipMember> read_zip(const std::filesystem::path& path, const std::function<bool(const std::string&)>& want,
+                                const std::function<std::string(const std::string&)>& label) {
+  return backend().read(path, want, label);
+}
+
+void write_zip(const std::filesystem::path& path, const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members,
+               bool compress, const std::string& label) {
+  backend().write(path, members, compress, label);
+}
+
+}  // namespace teach::data
