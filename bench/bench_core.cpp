@@ -134,6 +134,10 @@ int run_decoder(const std::map<std::string, std::string>& a) {
   // steady-state FLOPs leave it out; "flops_full" counts it.
   const double full = transformer_flops(c, T, true) + 2.0 * double(T) * double(c.latent_dim) * double(c.nfeats);
   const double first = (2.0 * 4 * c.latent_dim * c.latent_dim * T + 2.0 * 2 * double(T) * T * c.latent_dim);
+  if (a.count("series")) {
+    for (double x : t) std::fprintf(stderr, "%.2f ", x * 1e3);
+    std::fprintf(stderr, "\n");
+  }
   std::printf("%s\n", nlohmann::json({{"mode", "decoder"}, {"frames", T}, {"threads", threads}, {"kernels", infer::kernels().name},
                                       {"time", summary(t)}, {"flops", full - first}, {"flops_full", full},
                                       {"latent_dim", c.latent_dim}, {"layers", c.num_layers}})

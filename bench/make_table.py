@@ -81,7 +81,7 @@ for size, title in (("small", "shipped models (small config: d 128, 2 layers)"),
             flops = s["flops"] / s["model"]["median"]
             sp = lambda o: f"{o['model']['median'] / s['model']['median']:.2f}x" if o else "n/a"
             print(f"| {method} | {k} | {c['frames']} | {ms(c['text'])} | {ms(c['model'])} | {ms(c['post'])} | {ms(c['export'])} | "
-                  f"{1e3 * total:.1f} | {flops / 1e9:.0f} | {100 * flops * 1e9 / (best_peak * 1e9):.0f} % | "
+                  f"{1e3 * total:.1f} | {flops / 1e9:.0f} | {100 * flops / (best_peak * 1e9):.0f} % | "
                   f"{ms(lt['model']) if lt else 'n/a'} | {sp(lt)} | {ms(p['model']) if p else 'n/a'} | {sp(p)} | "
                   f"{ms(pt['model']) if pt else 'n/a'} | {sp(pt)} | "
                   f"{c['peak_rss_mb']:.0f} / {lt['peak_rss_mb']:.0f} / {p['peak_rss_mb']:.0f} |")

@@ -68,24 +68,42 @@ const KernelTable& kernels() { return *current().load(std::memory_order_relaxed)
 
 void use_kernels(const std::string& name) { current().store(find(name)); }
 
-void gemm(const Gemm& g, int threads) {
-  if (g.M <= 0 || g.N <= 0) return;
+namespace {
+
+// Tiles of 48 rows (a multiple of every ISA's register tile) x one panel, panel-major so that a
+// thread's tiles share their B panels.
+constexpr int64_t kTileRows = 48;
+
+}  // namespace
+
+void gemm_shared(const Gemm& g) {
   const KernelTable& k = kernels();
-  const int64_t panels = (g.N + kPanel - 1) / kPanel;
-  // Below ~0.1 MFLOP a fork/join costs more than it saves.
-  if (threads <= 1 || g.M * g.N * g.K < (int64_t(1) << 16)) {
-    k.gemm_tiles(g, 0, g.M, 0, panels);
-    return;
-  }
-  // Tiles of 48 rows (a multiple of every ISA's register tile) x one panel, panel-major so that
-  // a thread's tiles share their B panels.
-  constexpr int64_t kRows = 48;
-  const int64_t chunks = (g.M + kRows - 1) / kRows, tiles = chunks * panels;
-#pragma omp parallel for num_threads(threads) schedule(static)
+  const int64_t panels = (g.N + kPanel - 1) / kPanel, chunks = (g.M + kTileRows - 1) / kTileRows;
+  const int64_t tiles = g.M > 0 ? chunks * panels : 0;
+#pragma omp for schedule(static)
   for (int64_t t = 0; t < tiles; ++t) {
     const int64_t p = t / chunks, c = t % chunks;
-    k.gemm_tiles(g, c * kRows, std::min(g.M, (c + 1) * kRows), p, p + 1);
+    k.gemm_tiles(g, c * kTileRows, std::min(g.M, (c + 1) * kTileRows), p, p + 1);
   }
+}
+
+void run_team(int threads, const std::function<void()>& fn) {
+  if (threads <= 1) {
+    fn();
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  fn();
+}
+
+void gemm(const Gemm& g, int threads) {
+  if (g.M <= 0 || g.N <= 0) return;
+  // Below ~0.1 MFLOP a fork/join costs more than it saves.
+  if (threads <= 1 || g.M * g.N * g.K < (int64_t(1) << 16)) {
+    kernels().gemm_tiles(g, 0, g.M, 0, (g.N + kPanel - 1) / kPanel);
+    return;
+  }
+  run_team(threads, [&] { gemm_shared(g); });
 }
 
 }  // namespace teach::infer

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,5 +61,11 @@ void use_kernels(const std::string& name);
 
 // C = A B (+ bias) (+ residual), activation; on up to `threads` threads (OpenMP).
 void gemm(const Gemm& g, int threads = 1);
+// The same with the tiles shared by the threads of the enclosing OpenMP team: every thread of
+// the team calls it, and it ends with a barrier. Outside a team the caller does every tile.
+void gemm_shared(const Gemm& g);
+// Runs fn on a team of `threads` threads (each runs fn; shared work inside goes through
+// gemm_shared and the other *_shared functions), or on the caller alone when threads <= 1.
+void run_team(int threads, const std::function<void()>& fn);
 
 }  // namespace teach::infer

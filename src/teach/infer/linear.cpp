@@ -4,17 +4,31 @@
 
 namespace teach::infer {
 
-void Linear::operator()(const float* x, int64_t rows, int64_t ldx, float* y, int64_t ldy, int threads, Activation act,
-                        const float* residual, int64_t ldr) const {
+namespace {
+
+Gemm make_gemm(const Linear& l, const float* x, int64_t rows, int64_t ldx, float* y, int64_t ldy, Activation act,
+               const float* residual, int64_t ldr) {
   Gemm g;
-  g.M = rows, g.N = out, g.K = in;
+  g.M = rows, g.N = l.out, g.K = l.in;
   g.A = x, g.lda = ldx;
-  g.B = w;
+  g.B = l.w;
   g.C = y, g.ldc = ldy;
-  g.bias = bias;
+  g.bias = l.bias;
   g.residual = residual, g.ldr = ldr;
   g.act = act;
-  gemm(g, threads);
+  return g;
+}
+
+}  // namespace
+
+void Linear::operator()(const float* x, int64_t rows, int64_t ldx, float* y, int64_t ldy, int threads, Activation act,
+                        const float* residual, int64_t ldr) const {
+  gemm(make_gemm(*this, x, rows, ldx, y, ldy, act, residual, ldr), threads);
+}
+
+void Linear::shared(const float* x, int64_t rows, int64_t ldx, float* y, int64_t ldy, Activation act,
+                    const float* residual, int64_t ldr) const {
+  gemm_shared(make_gemm(*this, x, rows, ldx, y, ldy, act, residual, ldr));
 }
 
 size_t packed_floats(int64_t out, int64_t in) { return size_t((out + kPanel - 1) / kPanel) * size_t(in) * kPanel; }

@@ -18,6 +18,9 @@ struct Linear {
   // out]) then act. `residual` may be y itself (each element is read before it is written).
   void operator()(const float* x, int64_t rows, int64_t ldx, float* y, int64_t ldy, int threads,
                   Activation act = Activation::none, const float* residual = nullptr, int64_t ldr = 0) const;
+  // The same inside an OpenMP team (kernels.h gemm_shared): every thread of the team calls it.
+  void shared(const float* x, int64_t rows, int64_t ldx, float* y, int64_t ldy, Activation act = Activation::none,
+              const float* residual = nullptr, int64_t ldr = 0) const;
 };
 
 // Floats that pack_linear writes for an [out, in] weight.

@@ -137,7 +137,7 @@ struct V {
   friend V operator-(V a, V b) { return {a.v - b.v}; }
   friend V operator*(V a, V b) { return {a.v * b.v}; }
   friend V operator/(V a, V b) { return {a.v / b.v}; }
-  friend V fma(V a, V b, V c) { return {std::fma(a.v, b.v, c.v)}; }
+  friend V fma(V a, V b, V c) { return {a.v * b.v + c.v}; }  // std::fma is a slow library call without hardware FMA
   friend V max(V a, V b) { return {a.v > b.v ? a.v : b.v}; }
   friend V min(V a, V b) { return {a.v < b.v ? a.v : b.v}; }
   friend V abs(V a) { return {std::fabs(a.v)}; }
