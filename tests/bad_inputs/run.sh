@@ -9,13 +9,16 @@ table=${4:-$(dirname "$0")/cases.tsv}
 export SHARED SRC
 root=$(mktemp -d)
 trap 'rm -rf "$root"' EXIT
-n=0 bad=0
+n=0 bad=0 skipped=0
 declare -A seen=()
+# The train cases need teach-train beside teach (the sanitizer build has no LibTorch).
+have_train=0; [ -x "$(dirname "$teach")/teach-train" ] && have_train=1
 while IFS=$'\t' read -r id code expect setup cmdline; do
   case "$id" in ''|'#'*) continue ;; esac
   n=$((n + 1))
   if [ -n "${seen[$id]:-}" ]; then echo "FAIL $id: duplicate case id"; bad=$((bad + 1)); continue; fi
   seen[$id]=1
+  if [ $have_train = 0 ] && [[ "$cmdline" == train* ]]; then skipped=$((skipped + 1)); continue; fi
   W="$root/$id"
   mkdir -p "$W"
   export W
@@ -57,4 +60,4 @@ if [ "$bad" -ne 0 ]; then
   echo "bad inputs: $bad of $n cases failed"
   exit 1
 fi
-echo "bad inputs: $n cases, all ok"
+echo "bad inputs: $n cases, all ok${skipped:+$([ $skipped -gt 0 ] && echo " ($skipped train cases skipped: no teach-train beside teach)")}"
