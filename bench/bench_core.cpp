@@ -24,26 +24,6 @@ namespace {
 using namespace teach;
 using namespace teach::bench;
 
-// Fixed random token features (NormalStream 7), under the model's own encoder identity.
-class SyntheticText final : public text::TextEncoder {
- public:
-  explicit SyntheticText(formats::TextEncoderId id) : id_(std::move(id)) {}
-  formats::TextEncoderId id() const override { return id_; }
-  int64_t dim() const override { return 512; }
-  int64_t sentence_dim() const override { return 512; }
-  std::shared_ptr<const text::TextFeatures> encode(const std::string&, int) override {
-    auto f = std::make_shared<text::TextFeatures>();
-    NormalStream s(7);
-    f->length = kSyntheticTokens;
-    f->tokens.resize(size_t(kSyntheticTokens * 512));
-    s.fill(f->tokens.data(), int64_t(f->tokens.size()));
-    f->sentence.assign(512, 0.0f);
-    return f;
-  }
-
- private:
-  formats::TextEncoderId id_;
-};
 
 int run_gen(const std::map<std::string, std::string>& a) {
   const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")), runs = std::stoll(get(a, "runs", "10"));

@@ -25,22 +25,6 @@ namespace {
 using namespace teach;
 using namespace teach::bench;
 
-// The same fixed token features as bench_core's SyntheticText.
-class SyntheticText final : public text::TextEncoder {
- public:
-  formats::TextEncoderId id() const override { return {"use-lite", "", 512}; }
-  int64_t dim() const override { return 512; }
-  int64_t sentence_dim() const override { return 512; }
-  std::shared_ptr<const text::TextFeatures> encode(const std::string&, int) override {
-    auto f = std::make_shared<text::TextFeatures>();
-    NormalStream s(7);
-    f->length = kSyntheticTokens;
-    f->tokens.resize(size_t(kSyntheticTokens * 512));
-    s.fill(f->tokens.data(), int64_t(f->tokens.size()));
-    f->sentence.assign(512, 0.0f);
-    return f;
-  }
-};
 
 int run_init(const std::map<std::string, std::string>& a) {
   const auto cfg = train::load_train_config(a.at("config"));
@@ -78,7 +62,7 @@ int run_gen(const std::map<std::string, std::string>& a) {
   const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")), runs = std::stoll(get(a, "runs", "10"));
   formats::ModelMeta meta;
   auto m = model::load_model_file(a.at("model"), &meta);
-  SyntheticText text;
+  SyntheticText text(meta.text_encoder);
   std::vector<generate::Action> actions;
   for (const auto& t : action_texts(K)) actions.push_back({t, F});
   std::vector<double> t;

@@ -14,6 +14,8 @@
 
 #include "teach/core/enums.h"
 #include "teach/core/error.h"
+#include "teach/core/random.h"
+#include "teach/text/text_encoder.h"
 #include "teach/formats/model_config.h"
 
 namespace teach::bench {
@@ -87,5 +89,27 @@ inline std::vector<std::string> action_texts(int64_t K) {
 }
 
 inline constexpr int64_t kSyntheticTokens = 8;
+
+// Fixed random token features (8 tokens, NormalStream 7) under a given encoder identity: the
+// same text input for the core, LibTorch and PyTorch timings.
+class SyntheticText final : public text::TextEncoder {
+ public:
+  explicit SyntheticText(formats::TextEncoderId id) : id_(std::move(id)) {}
+  formats::TextEncoderId id() const override { return id_; }
+  int64_t dim() const override { return 512; }
+  int64_t sentence_dim() const override { return 512; }
+  std::shared_ptr<const text::TextFeatures> encode(const std::string&, int) override {
+    auto f = std::make_shared<text::TextFeatures>();
+    NormalStream s(7);
+    f->length = kSyntheticTokens;
+    f->tokens.resize(size_t(kSyntheticTokens * 512));
+    s.fill(f->tokens.data(), int64_t(f->tokens.size()));
+    f->sentence.assign(512, 0.0f);
+    return f;
+  }
+
+ private:
+  formats::TextEncoderId id_;
+};
 
 }  // namespace teach::bench

@@ -1,4 +1,4 @@
-// Checkpoint and model-file headers (teach/formats/checkpoint_header.h). The input is the
+// Checkpoint and model-file headers (teach_train/train/checkpoint_header.h). The input is the
 // records the torch archive would hold, separated by NUL bytes:
 //   kind ("checkpoint" or anything else: model) \0 format \0 version \0 config JSON \0 meta JSON
 // A missing field is an absent record; a version that is not a decimal integer is a record of
@@ -7,7 +7,7 @@
 #include <optional>
 
 #include "fuzz_util.h"
-#include "teach/formats/checkpoint_header.h"
+#include "teach_train/train/checkpoint_header.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace teach::train;

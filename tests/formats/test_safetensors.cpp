@@ -114,3 +114,14 @@ TEST(SafeTensors, TypedAccessNamesTheProblem) {
     EXPECT_STREQ(e.what(), "safetensors file m.safetensors: missing tensor v");
   }
 }
+
+TEST(SafeTensors, FuzzRegressions) {
+  // Found by fuzz/fuzz_safetensors.cpp: a header "{}" followed by NUL bytes inside its stated
+  // length was accepted (the JSON parser stopped at the NUL), and a file without tensors or
+  // metadata was serialized with the header "null".
+  const auto bytes = test::read_text(test::source_path("tests/fuzz_regressions/safetensors_header_nul_and_empty.safetensors"));
+  expect_error(bytes, "the header is not valid JSON (it holds a NUL byte)");
+  const auto empty = serialize_safetensors({}, {});
+  EXPECT_EQ(empty.substr(8, 2), "{}");
+  EXPECT_TRUE(SafeTensors::parse(empty, "f.safetensors").tensors().empty());
+}

@@ -9,10 +9,13 @@
 #include <vector>
 
 #include "teach/core/error.h"
+#include "errors.h"
 #include "test_util.h"
 
 namespace teach::text {
 namespace {
+
+using teach::test::error_of;
 
 std::string bytes_of(const std::vector<float>& f, const std::vector<int32_t>& i) {
   std::string out(f.size() * 4 + i.size() * 4, '\0');
@@ -36,18 +39,6 @@ void write_model(const test::TempDir& d, const std::string& manifest = kManifest
   test::write_text(d / "model.json", manifest);
   test::write_text(d / "group1-shard1of2", all.substr(0, 10));
   test::write_text(d / "group1-shard2of2", all.substr(10));
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    return m;
-  }
-  ADD_FAILURE() << "no teach::Error";
-  return "";
 }
 
 TEST(TextTfjsWeights, LoadsAcrossShards) {

@@ -19,10 +19,13 @@
 
 #include "arrays.h"
 #include "teach/core/error.h"
+#include "errors.h"
 #include "test_util.h"
 
 namespace teach::text {
 namespace {
+
+using teach::test::error_of;
 
 struct Reference {
   std::vector<std::string> sentences;
@@ -46,18 +49,6 @@ double norm2(const std::vector<float>& v) {
 // Features are unnormalized (|x| up to ~10): their difference relative to their scale.
 double rel_diff(const std::vector<float>& got, const std::vector<float>& want) {
   return test::max_abs_diff(got, want) / std::max(max_abs(want), 1e-30);
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
-    return m;
-  }
-  ADD_FAILURE() << "no teach::Error";
-  return "";
 }
 
 class UseLiteTest : public ::testing::Test {

@@ -339,6 +339,7 @@ std::string glb_bytes_tinygltf(const MotionResult& m) {  // exported below
 
 }  // namespace teach::io
 
-extern "C" __attribute__((visibility("default"))) std::string teach_gltf_glb_bytes_v1(const teach::io::MotionResult& m) {
-  return teach::io::glb_bytes_tinygltf(m);
+extern "C" __attribute__((visibility("default"))) const teach::io::GltfBackend* teach_gltf_backend_v1() {
+  static constexpr teach::io::GltfBackend backend = {&teach::io::glb_bytes_tinygltf};
+  return &backend;
 }

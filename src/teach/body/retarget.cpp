@@ -62,10 +62,7 @@ Mat3 swing(const Vec3& a_in, const Vec3& b_in) {
       for (int k = 0; k < 3; ++k) R(r, k) = 2 * perp[r] * perp[k] - (r == k ? 1.0 : 0.0);
     return R;
   }
-  const Vec3 v = cross(a, b);
-  Mat3 K;
-  K.m = {0, -v.z, v.y, v.z, 0, -v.x, -v.y, v.x, 0};
-  const Mat3 K2 = K * K;
+  const Mat3 K = skew(cross(a, b)), K2 = K * K;
   for (int i = 0; i < 9; ++i) R.m[i] = (i % 4 == 0 ? 1.0 : 0.0) + K.m[i] + K2.m[i] / (1 + c);
   return R;
 }

@@ -58,6 +58,13 @@ struct Mat3 {
   friend bool operator==(const Mat3&, const Mat3&) = default;
 };
 
+// The cross-product matrix [v]x: [v]x w = v x w.
+inline Mat3 skew(const Vec3& v) {
+  Mat3 k;
+  k.m = {0, -v.z, v.y, v.z, 0, -v.x, -v.y, v.x, 0};
+  return k;
+}
+
 // Right-handed rotation by `radians` about coordinate axis 0 (X), 1 (Y) or 2 (Z).
 inline Mat3 axis_rotation(int axis, double radians) {
   const double c = std::cos(radians), s = std::sin(radians);

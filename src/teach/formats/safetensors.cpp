@@ -64,9 +64,13 @@ SafeTensors SafeTensors::parse(std::string_view bytes, const std::string& name, 
   if (n > kMaxHeader) throw Error(where + ": header length " + std::to_string(n) + " exceeds 100 MiB (not a safetensors file?)");
   if (n > bytes.size() - 8)
     throw Error(where + ": truncated (header of " + std::to_string(n) + " bytes, file of " + std::to_string(bytes.size()) + ")");
+  // The header is a JSON object, padded with spaces at most (the format's rule); a NUL byte would
+  // let the JSON parser stop early and accept trailing garbage.
+  const std::string_view text = bytes.substr(8, size_t(n));
+  if (text.find('\0') != std::string_view::npos) throw Error(where + ": the header is not valid JSON (it holds a NUL byte)");
   nlohmann::json header;
   try {
-    header = nlohmann::json::parse(bytes.substr(8, size_t(n)));
+    header = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception&) {
     throw Error(where + ": the header is not valid JSON");
   }
@@ -154,7 +158,7 @@ const float* SafeTensors::f32(const std::string& tensor, const std::vector<int64
 }
 
 std::string serialize_safetensors(const std::vector<TensorData>& tensors, const std::map<std::string, std::string>& metadata) {
-  nlohmann::ordered_json header;
+  nlohmann::ordered_json header = nlohmann::ordered_json::object();
   if (!metadata.empty()) header["__metadata__"] = metadata;
   uint64_t off = 0;
   for (const auto& t : tensors) {

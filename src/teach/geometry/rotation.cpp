@@ -26,9 +26,7 @@ Mat3 axis_angle_to_matrix(const Vec3& aa) {
     a = std::sin(theta) / theta;
     b = (1.0 - std::cos(theta)) / (theta * theta);
   }
-  Mat3 K;
-  K.m = {0, -aa.z, aa.y, aa.z, 0, -aa.x, -aa.y, aa.x, 0};
-  const Mat3 K2 = K * K;
+  const Mat3 K = skew(aa), K2 = K * K;
   Mat3 R;
   for (int i = 0; i < 9; ++i) R.m[i] = (i % 4 == 0 ? 1.0 : 0.0) + a * K.m[i] + b * K2.m[i];
   return R;

@@ -4,18 +4,16 @@
 #include "teach/core/error.h"
 #include "teach/core/plugin.h"
 
-extern "C" std::string teach_gltf_glb_bytes_v1(const teach::io::MotionResult& m);  // the teach_gltf plugin
-
 namespace teach::io {
 
 std::string glb_bytes(const MotionResult& m) {
 #if TEACH_PLUGINS
-  using Fn = std::string (*)(const MotionResult&);
-  static const Fn fn = reinterpret_cast<Fn>(plugin_symbol("teach_gltf", "teach_gltf_glb_bytes_v1", "GLB output, needs tinygltf"));
-  return fn(m);
+  static const GltfBackend* b = reinterpret_cast<const GltfBackend* (*)()>(
+      plugin_symbol("teach_gltf", "teach_gltf_backend_v1", "GLB output, needs tinygltf"))();
 #else
-  return teach_gltf_glb_bytes_v1(m);
+  static const GltfBackend* b = teach_gltf_backend_v1();
 #endif
+  return b->glb_bytes(m);
 }
 
 void write_glb(const std::filesystem::path& path, const MotionResult& m) {

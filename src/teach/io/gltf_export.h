@@ -31,4 +31,11 @@ std::string glb_bytes(const MotionResult& m);
 // file is left behind.
 void write_glb(const std::filesystem::path& path, const MotionResult& m);
 
+// What the teach_gltf plugin exports (teach/core/plugin.h): glb_bytes on tinygltf.
+struct GltfBackend {
+  std::string (*glb_bytes)(const MotionResult&);
+};
+
 }  // namespace teach::io
+
+extern "C" const teach::io::GltfBackend* teach_gltf_backend_v1();
