@@ -43,7 +43,8 @@ set_tests_properties(c_api.example PROPERTIES PASS_REGULAR_EXPRESSION "c example
 # End-to-end tests through the CLI binary.
 add_test(NAME cli.version COMMAND teach_cli --version)
 set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "teach [0-9]+\\.[0-9]+.*kernels: .*threads")
-add_test(NAME cli.no_libtorch COMMAND bash -c "! ldd $<TARGET_FILE:teach_cli> | grep -E 'torch|c10'")
+# Library names only: ldd's load addresses are hex and may contain "c10".
+add_test(NAME cli.no_libtorch COMMAND bash -c "! ldd $<TARGET_FILE:teach_cli> | awk '{print $1}' | grep -E 'torch|c10'")
 add_test(NAME cli.help COMMAND teach_cli --help)
 add_test(NAME cli.unknown_subcommand COMMAND teach_cli frobnicate)
 set_tests_properties(cli.unknown_subcommand PROPERTIES WILL_FAIL TRUE)
