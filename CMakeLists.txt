@@ -141,6 +141,15 @@ if(TEACH_TORCH)
   teach_reuse_pch(teach_train_cli)
 endif()
 
+# ---- The Python module (python/): Debian's system python3 and pybind11.
+option(TEACH_PYTHON "Build the Python module teach (pybind11)" ON)
+if(TEACH_PYTHON)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's system python3 (Blender's too)")
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  add_subdirectory(python)
+endif()
+
 if(TEACH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

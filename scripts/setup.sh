@@ -21,11 +21,12 @@ CORE_PACKAGES=(
   nlohmann-json3-dev libcli11-dev libzip-dev libtinygltf-dev libcairo2-dev
   libicu-dev                              # NFKC normalization for the text tokenizer
   ffmpeg                                  # MP4/GIF export
+  python3 python3-dev python3-numpy pybind11-dev  # the Python module (Debian's system python3, Blender's)
 )
 FULL_PACKAGES=(
   libtorch-dev libopenblas0-openmp        # teach-train: LibTorch; OpenBLAS (without it torch is ~20x slower)
   libgtest-dev libgmock-dev
-  python3 python3-numpy python3-torch     # Debian's python for the test references and the PyTorch comparison
+  python3-torch python3-pytest python3-wheel  # test references, the PyTorch comparison, the module's tests, its wheel
   chromium                                # headless real-client test of the HTML viewer
   blender                                 # headless real-client test of the BVH and GLB exports
   libdnnl-dev libeigen3-dev libblis-dev hyperfine  # benchmarks: the GEMM backends compared, whole-process timing
@@ -53,7 +54,7 @@ bash scripts/setup_npm.sh
 
 if [ $core = 1 ]; then
   opts=(-DTEACH_TORCH=OFF -DTEACH_BUILD_TESTS=OFF -DTEACH_BUILD_BENCH=OFF)
-  targets=(--target teach_cli)
+  targets=(--target teach_cli teach_python)
 else
   opts=(-DTEACH_TORCH=ON -DTEACH_BUILD_TESTS=ON -DTEACH_BUILD_BENCH=ON)
   targets=()
@@ -68,3 +69,12 @@ if [ ! -f $cache ] || { [ $core = 0 ] && ! grep -q "^TEACH_TORCH:BOOL=ON" $cache
 fi
 # One build at a time on this 2-core machine: every build goes through the same lock.
 flock /tmp/teach-build.lock cmake --build build -j2 "${targets[@]}"
+
+# `import teach` for Debian's python3 and Blender (same interpreter): a .pth file in the system
+# site folder names build/python (rewritten only when it names another checkout).
+site=$(/usr/bin/python3 -c 'import site; print(site.getsitepackages()[0])')
+pth=$site/teach.pth
+if [ "$(cat "$pth" 2>/dev/null)" != "$PWD/build/python" ]; then
+  mkdir -p "$site" && echo "$PWD/build/python" > "$pth"
+  echo "setup: python3 -c 'import teach' now loads build/python ($pth)"
+fi

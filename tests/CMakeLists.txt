@@ -36,6 +36,17 @@ add_executable(atomic_write_helper cli/atomic_write_helper.cpp)
 target_link_libraries(atomic_write_helper PRIVATE teach)
 teach_needs_plugins(atomic_write_helper)
 
+# The Python module under Debian's system python3 (pytest), and the Blender add-on in headless
+# Blender, both against the same build's teach executable and module.
+if(TEACH_PYTHON)
+  add_test(NAME python.module COMMAND ${TEACH_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.module PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TEACH_CLI=$<TARGET_FILE:teach_cli>")
+  add_test(NAME python.wheel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/wheel_test.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(python.wheel PROPERTIES TIMEOUT 300)
+  add_test(NAME blender.addon COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.sh ${CMAKE_BINARY_DIR}/teach_blender.zip)
+  set_tests_properties(blender.addon PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 300)
+endif()
+
 # The C API's example program, run as a test.
 add_test(NAME c_api.example COMMAND teach_c_example "${CMAKE_SOURCE_DIR}/models/teach/model.safetensors")
 set_tests_properties(c_api.example PROPERTIES PASS_REGULAR_EXPRESSION "c example: ok")

@@ -2,7 +2,6 @@
 // written as the files the user asks for (npz, AMASS npz, BVH, GLB, HTML viewer, MP4/GIF).
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <optional>
 
 #include "cli/commands.h"
@@ -12,18 +11,11 @@ namespace teach::cli {
 
 namespace {
 
-// The shipped model's vocabulary (models/teach/vocabulary.tsv: text, clips, seconds, pairs),
-// the texts with training pairs, for --help.
+// The texts the shipped model was trained on (its card's vocabulary.tsv), for --help.
 std::string vocabulary_help() {
-  std::ifstream in(TEACH_MODELS_DIR "/teach/vocabulary.tsv");
-  std::string line, out;
-  int n = 0;
-  std::getline(in, line);  // header
-  while (std::getline(in, line) && n < 25) {
-    const auto tab = line.find('\t'), last = line.rfind('\t');
-    if (tab == std::string::npos || line.substr(last + 1) == "0") continue;
-    out += (n++ ? "; " : "") + line.substr(0, tab);
-  }
+  const auto texts = model_vocabulary(default_model_path());
+  std::string out;
+  for (size_t i = 0; i < texts.size() && i < 25; ++i) out += (i ? "; " : "") + texts[i];
   return out.empty() ? "" : "\nThe shipped model knows these texts (most data first): " + out +
                                 ". Full list: models/teach/vocabulary.tsv";
 }

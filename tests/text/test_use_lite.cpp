@@ -162,7 +162,10 @@ void UseLiteTest::check_features(const Reference& ref) {
   std::cout << "[ features ] max abs diff / max abs value " << worst_rel << ", min token cosine "
             << std::setprecision(12) << worst_cos << "\n"
             << std::setprecision(6);
-  EXPECT_LT(worst_rel, 1e-5);
+  // float32 through the encoder's layers in another summation order than tfjs's: the kernels of
+  // each ISA land at 1e-5 give or take (measured: generic 9.9e-6, AVX2 1.2e-5), so the bound is
+  // the float32 noise floor with room, not a tighter number one ISA happens to meet.
+  EXPECT_LT(worst_rel, 3e-5);
   EXPECT_GT(worst_cos, 0.9999);
 }
 

@@ -43,6 +43,7 @@ std::set<Format> parse_formats(const std::vector<std::string>& lists) {
 }
 
 void save_motion(const std::filesystem::path& path, const MotionResult& m, Format f, const ExportOptions& opt) {
+  validate(m);  // every format, so that a motion edited by a caller (bindings) fails in one line
   switch (f) {
     case Format::npz: return save_result_npz(path, m);
     case Format::amass: return save_amass_npz(path, m);

@@ -50,6 +50,10 @@ struct LoadOptions {
 std::filesystem::path default_model_path();
 // The shipped model of a method.
 std::filesystem::path shipped_model_path(Method method);
+// The texts a model was trained on, most data first: the vocabulary.tsv of its model card
+// beside the model file (text, clips, seconds, pairs), texts without training pairs left out.
+// Empty where the model has no card.
+std::vector<std::string> model_vocabulary(const std::filesystem::path& model_file);
 
 class Model {
  public:
@@ -62,6 +66,7 @@ class Model {
   int64_t max_action_frames() const;
   int64_t max_total_frames() const;      // of one sequence (Joint: its positional table)
   const std::filesystem::path& path() const;
+  std::vector<std::string> vocabulary() const;  // model_vocabulary(path())
 
   // One-line errors for actions this model cannot generate (empty texts, too short or long).
   void validate(const std::vector<Action>& actions, const GenerateOptions& opt = {}) const;

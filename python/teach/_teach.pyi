@@ -1,0 +1,53 @@
+# Type stubs of the native half of `teach` (src/python/teach_module.cpp). Use the package
+# (teach/__init__.py): it checks arguments and wraps these in Model and Motion.
+import os
+from typing import Any
+
+import numpy as np
+
+API_VERSION: int
+JOINT_NAMES: list[str]
+PARENTS: list[int]
+REST_OFFSETS: np.ndarray  # (22, 3) float64
+Y_UP_TO_Z_UP: np.ndarray  # (3, 3) float64
+
+class TeachError(ValueError): ...
+
+def version() -> str: ...
+def runtime_report() -> str: ...
+def default_model_path() -> os.PathLike[str]: ...
+def shipped_model_path(method: str) -> os.PathLike[str]: ...
+def model_vocabulary(model_file: str) -> list[str]: ...
+def names(what: str) -> list[str]: ...
+def seconds_to_frames(seconds: float, where: str, fps: float) -> int: ...
+
+# A motion as a dict: rotations (T,22,3,3), translation (T,3), joints (T,22,3) float64 arrays,
+# fps, texts, lengths.
+MotionDict = dict[str, Any]
+
+class Model:
+    @staticmethod
+    def load(path: str, text_encoder_dir: str) -> Model: ...
+    method: str
+    fps: float
+    past_frames: int
+    default_slerp_window: int
+    max_action_frames: int
+    max_total_frames: int
+    path: os.PathLike[str]
+    vocabulary: list[str]
+    sentence_dim: int
+    def generate(self, texts: list[str], frames: list[int], seed: int, slerp: int, align: str, mean: bool,
+                 threads: int) -> MotionDict: ...
+    def encode_text(self, texts: list[str], threads: int) -> np.ndarray: ...
+
+class SentenceEncoder:
+    @staticmethod
+    def load(dir: str) -> SentenceEncoder: ...
+    dim: int
+    def encode(self, texts: list[str], threads: int) -> np.ndarray: ...
+
+def similarity(a: np.ndarray, b: np.ndarray) -> float: ...
+def save_motion(path: str, format: str, rotations: np.ndarray, translation: np.ndarray, joints: np.ndarray,
+                fps: float, texts: list[str], lengths: list[int], bvh_scale: float) -> None: ...
+def load_motion(path: str) -> MotionDict: ...
