@@ -24,7 +24,7 @@ fi
 
 SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 if [ ! -f build-fuzz/CMakeCache.txt ]; then
-  CC=clang CXX=clang++ flock /tmp/teach-build.lock cmake -S . -B build-fuzz -DTEACH_TORCH=OFF -DTEACH_FUZZ=ON -DTEACH_PLUGINS=OFF \
+  CC=clang CXX=clang++ flock /tmp/teach-build.lock cmake -S . -B build-fuzz -DTEACH_TORCH=OFF -DTEACH_PYTHON=OFF -DTEACH_FUZZ=ON -DTEACH_PLUGINS=OFF \
     -DTEACH_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi

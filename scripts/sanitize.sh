@@ -2,7 +2,8 @@
 # The torch-free library (the whole inference path, data, exports, evaluation), its tests and
 # the teach CLI, built with AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/ and run
 # with ctest: any sanitizer report fails the run (-fno-sanitize-recover=all, halt_on_error).
-# teach-train is left out: LibTorch is not instrumented. The real-client tests (Blender,
+# teach-train is left out: LibTorch is not instrumented; so is the Python module (python3 would
+# need the ASan runtime preloaded), whose C++ side is the same public API the CLI tests cover. The real-client tests (Blender,
 # Chromium, the Khronos validator) run outside programs the sanitizers do not see; the plain
 # build's test suite runs them.
 # Usage: scripts/sanitize.sh      (used by .ci/run after scripts/test.sh)
@@ -10,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 if [ ! -f build-asan/CMakeCache.txt ]; then
-  flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DTEACH_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DTEACH_PYTHON=OFF -DTEACH_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_C_FLAGS="$SAN" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi
