@@ -1,4 +1,4 @@
-// teach babel-pairs: the TEACH action pairs of a BABEL json (SPEC §3), counted. Prints the
+// teach babel-pairs: the TEACH action pairs of a BABEL json (DEFINITIONS §3), counted. Prints the
 // pair statistics as one JSON object on stdout (the keys of teach::data::BabelPairStats, as
 // tests/ref/babel_pairs.py prints them). With --amass, sequence lengths are the 30 fps frame
 // counts of the AMASS clips found under that root; the others come from BABEL's dur.

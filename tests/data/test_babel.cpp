@@ -1,4 +1,4 @@
-// BABEL parsing and TEACH pair extraction (SPEC section 3): hand-computed cases, the
+// BABEL parsing and TEACH pair extraction (DEFINITIONS §3): hand-computed cases, the
 // fixture, malformed input, and the real val file against tests/ref/babel_pairs.py.
 #include "teach/data/babel.h"
 

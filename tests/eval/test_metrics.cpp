@@ -1,4 +1,4 @@
-// SPEC §7 metrics: golden values from the independent numpy implementation
+// DEFINITIONS §7 metrics: golden values from the independent numpy implementation
 // (tests/ref/eval_metrics_ref.py) on fixed random motions, and hand-checkable cases.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Generation (SPEC §6): alignment and Slerp at the boundaries on hand-made motions, and the
+// Generation (DEFINITIONS §6): alignment and Slerp at the boundaries on hand-made motions, and the
 // Generator's contract on tiny models with random weights for every method (frames, seeds,
 // the mean, TEACH's conditioning on the past, fixed noise, validation errors); the prompt
 // readers.

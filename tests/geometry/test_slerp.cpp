@@ -1,4 +1,4 @@
-// Quaternion slerp of the transition smoothing (SPEC §6.2), on single quaternions in double
+// Quaternion slerp of the transition smoothing (DEFINITIONS §6.2), on single quaternions in double
 // precision (the old LibTorch version also built float32 weights; the library is double only).
 #include <gtest/gtest.h>
 

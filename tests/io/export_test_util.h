@@ -1,4 +1,4 @@
-// Helpers shared by the exporter tests (BVH, glTF): the SPEC §1 forward kinematics in teach's
+// Helpers shared by the exporter tests (BVH, glTF): the DEFINITIONS §1 forward kinematics in teach's
 // Z-up world, written here independently of the exporters, and Y-up conversion.
 #pragma once
 
@@ -27,7 +27,7 @@ inline void set_motion_rot(io::MotionResult& m, int64_t t, int j, const Mat3& r)
   for (int k = 0; k < 9; ++k) m.rots[size_t((t * 22 + j) * 9 + k)] = r.m[size_t(k)];
 }
 
-// Recomputes m.joints from m.rots and m.transl (SPEC §1: G0 = R0, p0 = trans + offset0;
+// Recomputes m.joints from m.rots and m.transl (DEFINITIONS §1: G0 = R0, p0 = trans + offset0;
 // Gi = Gparent Ri, pi = pparent + Gparent offseti).
 inline void recompute_joints(io::MotionResult& m) {
   for (int64_t t = 0; t < m.frames; ++t) {

@@ -68,7 +68,7 @@ TEST(SmplBvhExport, RoundTripFkMatchesJointsInCentimetres) {
   const data::Bvh bvh = data::load_bvh(dir / "m.bvh");
   ASSERT_EQ(bvh.frames, 60);
   EXPECT_NEAR(bvh.frame_time, 1.0 / 20, 1e-15);
-  // Offsets are in centimetres: the left knee's is 100x SPEC §1's.
+  // Offsets are in centimetres: the left knee's is 100x DEFINITIONS §1's.
   const auto& knee = bvh.joints[size_t(bvh.find_joint("left_knee"))];
   EXPECT_NEAR(knee.offset.y, -37.5198, 1e-9);
   EXPECT_LT(max_fk_error(bvh, m, 100.0), 1e-4);  // in centimetres

@@ -1,5 +1,5 @@
 // The C++ TEACH / TEMOS modules and training loss against an independent torch.nn reference
-// (tests/ref/teach_model_ref.py, SPEC §4-§5, parameter names of the released modules), in
+// (tests/ref/teach_model_ref.py, DEFINITIONS §4-§5, parameter names of the released modules), in
 // float64: encoder distributions, decoder outputs, every loss term and every parameter
 // gradient. Plus a small overfit run: the training loss must be able to go down.
 #include <gtest/gtest.h>
@@ -117,7 +117,7 @@ struct Errors {
 };
 
 // Builds a small model of `kind`, writes its parameters and a batch, runs the reference and
-// compares everything. `w` are the loss weights (SPEC §5 by default).
+// compares everything. `w` are the loss weights (DEFINITIONS §5 by default).
 Errors compare_with_reference(const std::string& kind, const LossWeights& w, uint64_t seed) {
   torch::manual_seed(seed);
   const ModelConfig cfg = small_config(kind);
@@ -177,7 +177,7 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
     return e;
   }
 
-  // 2. Modules, called through their public API, the way SPEC §5 chains them.
+  // 2. Modules, called through their public API, the way DEFINITIONS §5 chains them.
   const int64_t P = cfg.hist_frames;
   auto check = [&](double& acc, const at::Tensor& got, const std::string& key) {
     const double r = rel_err(got, get(ref, key));
@@ -269,7 +269,7 @@ TEST(ModelReference, TemosMatchesPythonReference) {
   EXPECT_LT(e.grad, 1e-5);
 }
 
-// With SPEC's 1e-5 weights the KL and latent terms hardly reach the gradients; weights of
+// With the 1e-5 weights of DEFINITIONS §5 the KL and latent terms hardly reach the gradients; weights of
 // order one make the gradient comparison see those paths too.
 TEST(ModelReference, TeachGradientsWithHeavyKlAndLatentWeights) {
   auto e = compare_with_reference("teach", LossWeights{1.0, 0.5, 0.25}, 3);

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
-"""Independent reference for TEACH pair extraction from a BABEL json (SPEC section 3).
+"""Independent reference for TEACH pair extraction from a BABEL json (DEFINITIONS §3).
 
 Prints one JSON object of counts; tests compare it with the C++ `babel_pair_stats`.
 Standard library only. Sequence lengths come from `dur` (no AMASS here): int(dur * 30).
 
-Decisions shared with the C++ side (where SPEC section 3 leaves room, the released
+Decisions shared with the C++ side (where DEFINITIONS §3 leaves room, the released
 TEACH code decides):
   * labels are compared verbatim (no spelling fixes) with the pose names of step 2;
   * segments with the same frame range are one segment whose text is the last one in

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Independent numpy implementation of the paper's metrics (SPEC section 7), for golden tests.
+"""Independent numpy implementation of the paper's metrics (DEFINITIONS §7), for golden tests.
 
 Written from the released TEMOS/TEACH metric code's definitions (Rifke transform, its inverse
 in ComputeMetrics.transform, the soft minimum floor, APE/AVE sums) and FlowMDM's jerk, in
@@ -39,7 +39,7 @@ def rifke_transform(joints):
     poses[..., [0, 2]] -= trajectory[:, None, :]
     vel_trajectory = np.diff(trajectory, axis=0)
     vel_trajectory = np.concatenate((0 * vel_trajectory[[0]], vel_trajectory), axis=0)
-    # hips and shoulders (SPEC section 7), indices of the full skeleton minus the removed root
+    # hips and shoulders (DEFINITIONS §7), indices of the full skeleton minus the removed root
     across = (poses[:, RH - 1] - poses[:, LH - 1]) + (poses[:, RS - 1] - poses[:, LS - 1])
     forward = np.stack((-across[:, 2], across[:, 0]), axis=-1)
     forward = forward / np.linalg.norm(forward, axis=-1, keepdims=True)

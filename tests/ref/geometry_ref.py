@@ -3,7 +3,7 @@
 
 Written from the textbook definitions, not from the C++: Rodrigues for axis-angle -> matrix,
 the log map for matrix -> axis-angle, Bar-Itzhack's eigenvector method for matrix ->
-quaternion, scalar loops for slerp (SPEC §6.2) and FK (SPEC §1). Prints one JSON object with
+quaternion, scalar loops for slerp (DEFINITIONS §6.2) and FK (DEFINITIONS §1). Prints one JSON object with
 the inputs it drew (seeded) and the expected outputs.
 """
 import json

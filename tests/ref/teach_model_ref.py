@@ -2,7 +2,7 @@
 """Independent torch.nn reference of the TEACH / TEMOS modules and of TEACH's training loss,
 for tests/model/test_model_reference.cpp. Run with Debian's /usr/bin/python3 (python3-torch).
 
-Written from docs SPEC §4 (model) and §5 (training) and from the behaviour of the authors'
+Written from DEFINITIONS §4 (model) and §5 (training) and from the behaviour of the authors'
 released modules (athn-nik/teach: TextHist, ActorAgnosticEncoder/Decoder, PositionalEncoding,
 TeachComputeLosses; TEMOS's DistilBERT + transformer text encoder), not from the C++. The
 parameter names are those of the released modules, which the C++ reproduces one to one.
@@ -14,7 +14,7 @@ IN members
   cfg/kind                       0-d unicode, "teach" or "temos"
   cfg/{nfeats,text_dim,latent_dim,ff_size,num_layers,num_heads,hist_frames}   0-d int64
   cfg/dropout                    0-d float (must be 0: the reference has no randomness)
-  cfg/w_{recons,kl,latent}       optional 0-d floats (default SPEC §5: 1, 1e-5, 1e-5)
+  cfg/w_{recons,kl,latent}       optional 0-d floats (default DEFINITIONS §5: 1, 1e-5, 1e-5)
   param/<name>                   every parameter, by its released name
   text_0 [B,L0,text_dim], mask_0 [B,L0] (u1/bool, 1 = token), motion_0 [B,T0,nfeats], len_0 [B]
   text_1, mask_1, motion_1, len_1                                   (TEACH only)

@@ -1,4 +1,4 @@
-// Forward kinematics on the SMPL body skeleton (SPEC §1).
+// Forward kinematics on the SMPL body skeleton (DEFINITIONS §1).
 #pragma once
 
 #include <array>

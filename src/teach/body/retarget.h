@@ -1,4 +1,4 @@
-// Retargeting any humanoid BVH rig onto the 22-joint SMPL body (SPEC §1).
+// Retargeting any humanoid BVH rig onto the 22-joint SMPL body (DEFINITIONS §1).
 //
 // Method: bone-direction IK. The rig's joints are mapped onto SMPL joints by a per-rig JSON map
 // (data/rigs/*.json), their world positions come from the BVH's own FK, converted to metres and

@@ -1,4 +1,4 @@
-// The 22-joint SMPL(-H) body skeleton (hands dropped), SPEC §1: the one place these numbers live.
+// The 22-joint SMPL(-H) body skeleton (hands dropped), DEFINITIONS §1: the one place these numbers live.
 //
 // Rest offsets are child minus parent in SMPL's body frame (Y up, +X the subject's left,
 // +Z forward), metres, neutral body with betas = 0. Offset 0 is the rest pelvis relative to

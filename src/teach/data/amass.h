@@ -1,5 +1,5 @@
 // AMASS motion clips (.npz with SMPL(-H/-X) axis-angle poses) and the 30 fps resampling that
-// the released TEACH preprocessing applies to them (SPEC section 2).
+// the released TEACH preprocessing applies to them (DEFINITIONS §2).
 #pragma once
 
 #include <cstdint>

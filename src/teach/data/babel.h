@@ -1,7 +1,7 @@
 // BABEL annotation files (the TEACH form of BABEL v2.1: one JSON object keyed by babel_sid)
-// and the extraction of TEACH action pairs from their frame labels (SPEC section 3).
+// and the extraction of TEACH action pairs from their frame labels (DEFINITIONS §3).
 //
-// Where SPEC section 3 leaves room, the released TEACH code (athn-nik/teach,
+// Where DEFINITIONS §3 leaves room, the released TEACH code (athn-nik/teach,
 // teach/data/babel.py) decides; each such choice is noted where it applies.
 #pragma once
 
@@ -50,7 +50,7 @@ struct BabelFile {
 BabelFile parse_babel(const std::string& json_text, const std::string& name_for_errors);
 BabelFile load_babel(const std::filesystem::path& path);
 
-// Step 1 of SPEC section 3, one frame-labelled segment: start = int(start_t * 30),
+// Step 1 of DEFINITIONS §3, one frame-labelled segment: start = int(start_t * 30),
 // end = min(int(end_t * 30), seqlen), truncating as Python's int() does.
 struct BabelSegment {
   int64_t start = 0;

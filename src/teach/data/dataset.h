@@ -40,7 +40,7 @@ struct DatasetSegment {
 
 // A TEACH pair inside one clip: action A = [a_begin, t_begin), the transition
 // [t_begin, b_begin) (empty unless explicit), action B = [b_begin, b_end). The transition
-// belongs to the second action (SPEC §3.7).
+// belongs to the second action (DEFINITIONS §3.7).
 struct DatasetPair {
   int32_t clip = 0;
   int64_t a_begin = 0, t_begin = 0, b_begin = 0, b_end = 0;

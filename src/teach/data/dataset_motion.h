@@ -13,7 +13,7 @@ namespace teach::data {
 // Frames [begin, end) of a clip, in double precision.
 body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t end);
 // Unnormalized features (frames x 135) of a whole pair, canonicalized on its first frame
-// (SPEC §3.8).
+// (DEFINITIONS §3.8).
 std::vector<double> pair_features(const Dataset& ds, const DatasetPair& pair);
 
 }  // namespace teach::data

@@ -1,7 +1,7 @@
 // Text faithfulness by nearest neighbour: a generated motion counts as faithful when the real
 // window closest to it in a pose-feature space carries the text it was generated from.
 //
-// Pose features of a window (after the SPEC §7 canonicalization, so placement and heading do
+// Pose features of a window (after the DEFINITIONS §7 canonicalization, so placement and heading do
 // not matter): the mean and standard deviation over time of each non-root joint's local
 // position (21 x 3 x 2), of the root height (2), and the mean horizontal root speed (1):
 // 129 numbers. Distances are Euclidean after z-scoring every dimension with the statistics

@@ -1,4 +1,4 @@
-// The paper's metrics (SPEC §7) on joint positions of the SMPL 22-joint skeleton: APE and AVE
+// The paper's metrics (DEFINITIONS §7) on joint positions of the SMPL 22-joint skeleton: APE and AVE
 // after the released "rifke" canonicalization, transition distance, and the FlowMDM jerk
 // metrics (Peak Jerk, AUJ). Plain C++ (no torch): everything is a few loops over (T, 22, 3).
 //
@@ -32,7 +32,7 @@ JointSeq from_zup(const double* joints_zup, int64_t frames);
 // bound on min(x): for a constant x it lies log(1 + softness) below it.
 double soft_min(const std::vector<double>& x, double softness);
 
-// SPEC §7 canonicalization of one sequence (the released Rifke transform and its inverse).
+// DEFINITIONS §7 canonicalization of one sequence (the released Rifke transform and its inverse).
 struct Canonical {
   int64_t frames = 0;
   std::vector<double> root;    // (T, 3): trajectory x, floored root height, trajectory z

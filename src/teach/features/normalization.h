@@ -1,4 +1,4 @@
-// Per-dimension normalization of the 135-D features: (f - mean) / (std + 1e-12) (SPEC §2.6).
+// Per-dimension normalization of the 135-D features: (f - mean) / (std + 1e-12) (DEFINITIONS §2.6).
 #pragma once
 
 #include <filesystem>

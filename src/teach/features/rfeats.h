@@ -1,4 +1,4 @@
-// TEACH's 135-D motion features ("rfeats", SPEC §2):
+// TEACH's 135-D motion features ("rfeats", DEFINITIONS §2):
 //   [root_height (1), canonical xy velocity (2), rot6d of 22 joints (132)]
 // computed in the AMASS world (Z up) at 30 fps, in double precision. A feature sequence is
 // frames x 135 numbers, row-major.

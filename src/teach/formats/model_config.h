@@ -1,4 +1,4 @@
-// The TEACH / TEMOS model hyper-parameters (SPEC section 4) and their JSON form, as training
+// The TEACH / TEMOS model hyper-parameters (DEFINITIONS §4) and their JSON form, as training
 // configs, checkpoints and model files carry them. No torch: teach_core compiles this, the
 // fuzz target of checkpoint headers runs it.
 #pragma once

@@ -1,4 +1,4 @@
-// Generating one continuous motion from a sequence of instructions (SPEC §6, forward_seq).
+// Generating one continuous motion from a sequence of instructions (DEFINITIONS §6, forward_seq).
 //
 // TEACH: each action is decoded from z_i ~ q_text(text_i | last P frames of action i-1); the
 // actions' features are concatenated and inverted once (velocities integrate across the whole

@@ -1,4 +1,4 @@
-// Quaternion slerp with the rules of TEACH's transition smoothing (SPEC §6.2).
+// Quaternion slerp with the rules of TEACH's transition smoothing (DEFINITIONS §6.2).
 #pragma once
 
 #include <vector>

@@ -1,4 +1,4 @@
-// TEACH's MotionDecoder for inference, SPEC §4: queries are the positional encoding of frames
+// TEACH's MotionDecoder for inference, DEFINITIONS §4: queries are the positional encoding of frames
 // 0..T-1, the memory is the single latent z, a transformer decoder without causal mask, then
 // final_layer to the features. Non-autoregressive within an action.
 //

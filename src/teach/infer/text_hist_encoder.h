@@ -1,5 +1,5 @@
 // The past-conditioned text encoder of TEACH (model kind "teach") or TEMOS's text encoder
-// ("temos") for inference, SPEC §4:
+// ("temos") for inference, DEFINITIONS §4:
 //   TEACH: [mu, logvar, PastEncoder(past) (P tokens), SEP, text + pe]; the past frames are
 //          skel_embedding + pe, encoded alone by the same transformer.
 //   TEMOS: [mu, logvar, text] + pe over the whole sequence.

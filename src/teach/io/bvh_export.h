@@ -1,7 +1,7 @@
-// BVH export of a MotionResult on the SMPL skeleton (SPEC §8), no torch.
+// BVH export of a MotionResult on the SMPL skeleton (DEFINITIONS §8), no torch.
 //
 // Y up (teach's Z-up world converted with body::kZupToYup), the subject facing +Z in the rest
-// pose (an upright T-pose: the SPEC §1 offsets); 22 joints named as SMPL, End Sites on the
+// pose (an upright T-pose: the DEFINITIONS §1 offsets); 22 joints named as SMPL, End Sites on the
 // leaves (head, feet, wrists). ROOT pelvis: OFFSET 0 0 0 and 6 channels "Xposition Yposition
 // Zposition Zrotation Xrotation Yrotation" (its world position and rotation); the other joints
 // 3 channels "Zrotation Xrotation Yrotation" (local rotation Rz*Rx*Ry, degrees). Frame Time

@@ -1,9 +1,9 @@
-// glTF 2.0 binary (GLB) export of a MotionResult (SPEC §8), written with tinygltf; no torch.
+// glTF 2.0 binary (GLB) export of a MotionResult (DEFINITIONS §8), written with tinygltf; no torch.
 //
 // Y up, metres (teach's Z-up world converted with body::kZupToYup, the same rig as the BVH
 // export: teach/io/smpl_rig.h). Contents:
 // - nodes 0..21: the SMPL joints, named as SMPL, in SMPL index order under the root "pelvis";
-//   rest translations are the SPEC §1 offsets (an upright T-pose facing +Z);
+//   rest translations are the DEFINITIONS §1 offsets (an upright T-pose facing +Z);
 // - node 22 "body": a skinned mesh of one box per bone (parent joint to child joint, plus a
 //   short box past each leaf), every vertex weighted 1.0 to the box's joint, one material;
 //   a skin over the 22 joints with inverse bind matrices of the rest pose;

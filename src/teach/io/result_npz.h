@@ -1,4 +1,4 @@
-// The .npz files of a generated motion (SPEC §8):
+// The .npz files of a generated motion (DEFINITIONS §8):
 // - the result: rots (T,22,3,3), transl (T,3), joints (T,22,3), texts, lengths, fps
 //   (the SMPL-style format external benchmarks accept);
 // - an AMASS-style clip: poses (T,66) axis-angle, trans, mocap_framerate, betas, gender.

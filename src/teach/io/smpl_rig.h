@@ -2,7 +2,7 @@
 // gltf_export, no torch.
 //
 // teach's world is Z-up (AMASS); BVH and glTF are Y-up. With C = body::kZupToYup, the exported
-// world positions are C * joints. The rest offsets (SPEC §1) already live in SMPL's Y-up body
+// world positions are C * joints. The rest offsets (DEFINITIONS §1) already live in SMPL's Y-up body
 // frame (+X the subject's left, +Z forward), and the AMASS root orientation R_0 contains the
 // turn that stands that frame up in the Z-up world. So the Y-up rig keeps the rest offsets as
 // they are (the rest pose is an upright T-pose facing +Z), gives the root the world rotation

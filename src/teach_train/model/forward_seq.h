@@ -1,4 +1,4 @@
-// forward_seq (SPEC §6) on the LibTorch modules: the normalized features of each action, the
+// forward_seq (DEFINITIONS §6) on the LibTorch modules: the normalized features of each action, the
 // way the inference core computes them (teach/generate/generator.h), for the equality suite
 // and the benchmarks' LibTorch column. Eval mode, no gradients.
 #pragma once

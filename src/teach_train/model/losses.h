@@ -1,4 +1,4 @@
-// TEACH's training objective (SPEC §5) and one training forward pass over a batch of pairs.
+// TEACH's training objective (DEFINITIONS §5) and one training forward pass over a batch of pairs.
 #pragma once
 
 #include <ATen/core/Tensor.h>

@@ -1,5 +1,5 @@
 // TEACH (past-conditioned) and TEMOS (the Independent / Joint baselines) as LibTorch modules,
-// SPEC §4. Parameter names follow the authors' released modules one to one (see
+// DEFINITIONS §4. Parameter names follow the authors' released modules one to one (see
 // docs/MODEL_PARAMETERS.md), so a converted official checkpoint maps by name:
 //   textencoder.{projection.1, mu_token, logvar_token, seperation_token, skel_embedding,
 //                seqTransEncoder.layers.N.*}

@@ -1,4 +1,4 @@
-// Training TEACH and its baselines (SPEC §5): `teach train`.
+// Training TEACH and its baselines (DEFINITIONS §5): `teach train`.
 //
 // Methods: "teach" (past-conditioned, trained on pairs with two decoder passes), "independent"
 // (TEMOS on single segments, random 5 s crops) and "joint" (TEMOS on whole pairs with the two
