@@ -25,7 +25,7 @@ CORE_PACKAGES=(
 )
 FULL_PACKAGES=(
   libtorch-dev libopenblas0-openmp        # teach-train: LibTorch; OpenBLAS (without it torch is ~20x slower)
-  libgtest-dev libgmock-dev
+  libgtest-dev libgmock-dev clang-format
   python3-torch python3-pytest python3-wheel  # test references, the PyTorch comparison, the module's tests, its wheel
   chromium                                # headless real-client test of the HTML viewer
   blender                                 # headless real-client test of the BVH and GLB exports

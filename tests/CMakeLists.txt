@@ -47,6 +47,9 @@ if(TEACH_PYTHON)
   set_tests_properties(blender.addon PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 300)
 endif()
 
+# Every C/C++ source formatted as .clang-format says.
+add_test(NAME format.check COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_format.sh)
+
 # The C API's example program, run as a test.
 add_test(NAME c_api.example COMMAND teach_c_example "${CMAKE_SOURCE_DIR}/models/teach/model.safetensors")
 set_tests_properties(c_api.example PROPERTIES PASS_REGULAR_EXPRESSION "c example: ok")

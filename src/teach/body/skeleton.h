@@ -16,6 +16,7 @@ namespace teach::body {
 
 inline constexpr int kNumJoints = 22;
 
+// clang-format off: tables laid out by hand
 inline constexpr std::array<std::string_view, kNumJoints> kJointNames = {
     "pelvis",      "left_hip",      "right_hip",      "spine1",      "left_knee",  "right_knee",
     "spine2",      "left_ankle",    "right_ankle",    "spine3",      "left_foot",  "right_foot",
@@ -38,6 +39,7 @@ inline constexpr std::array<std::array<double, 3>, kNumJoints> kRestOffsets = {{
     {0.259612, -0.012772, -0.027456},  {-0.253742, -0.013329, -0.021400},
     {0.249234, 0.008986, -0.001171},   {-0.255299, 0.007773, -0.005560},
 }};
+// clang-format on
 
 // Named indices used across the pipeline (metrics, retargeting, exporters).
 enum Joint : int {
