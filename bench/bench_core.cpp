@@ -6,9 +6,9 @@
 //
 // Prints one JSON object. --synthetic-text replaces the sentence encoder by fixed random token
 // features (8 tokens), the input the LibTorch and PyTorch timings get too.
+#include <unistd.h>
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 
 #include "bench_util.h"
 #include "teach/core/random.h"
@@ -24,14 +24,15 @@ namespace {
 using namespace teach;
 using namespace teach::bench;
 
-
 int run_gen(const std::map<std::string, std::string>& a) {
-  const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")), runs = std::stoll(get(a, "runs", "10"));
+  const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")),
+                runs = std::stoll(get(a, "runs", "10"));
   const bool synthetic = a.count("synthetic-text");
   const int threads = std::stoi(get(a, "threads", std::to_string(default_threads())));
   auto net = std::make_shared<infer::TeachNet>(formats::read_model_file(a.at("model")), a.at("model"));
-  std::shared_ptr<text::TextEncoder> txt = synthetic ? std::shared_ptr<text::TextEncoder>(std::make_shared<SyntheticText>(net->meta().text_encoder))
-                                                     : text::make_default_text_encoder();
+  std::shared_ptr<text::TextEncoder> txt =
+      synthetic ? std::shared_ptr<text::TextEncoder>(std::make_shared<SyntheticText>(net->meta().text_encoder))
+                : text::make_default_text_encoder();
   auto* cached = dynamic_cast<text::CachedTextEncoder*>(txt.get());
   const generate::Generator gen(net, txt);
   std::vector<generate::Action> actions;
@@ -75,21 +76,22 @@ int run_gen(const std::map<std::string, std::string>& a) {
     }
   }
   std::filesystem::remove_all(dir);
-  nlohmann::json out = {{"mode", "gen"},
-                        {"method", std::string(to_string(gen.method()))},
-                        {"k", K},
-                        {"frames", K * F},
-                        {"threads", threads},
-                        {"kernels", infer::kernels().name},
-                        {"synthetic_text", synthetic},
-                        {"model", summary(t_model)},
-                        {"post", summary(t_post)},
-                        {"export", summary(t_export)},
-                        {"export_npz", summary(t_npz)},
-                        {"export_bvh", summary(t_bvh)},
-                        {"export_glb", summary(t_glb)},
-                        {"flops", generation_flops(gen.model_config(), gen.method(), K, F, synthetic ? kSyntheticTokens : 8)},
-                        {"peak_rss_mb", peak_rss_mb()}};
+  nlohmann::json out = {
+      {"mode", "gen"},
+      {"method", std::string(to_string(gen.method()))},
+      {"k", K},
+      {"frames", K * F},
+      {"threads", threads},
+      {"kernels", infer::kernels().name},
+      {"synthetic_text", synthetic},
+      {"model", summary(t_model)},
+      {"post", summary(t_post)},
+      {"export", summary(t_export)},
+      {"export_npz", summary(t_npz)},
+      {"export_bvh", summary(t_bvh)},
+      {"export_glb", summary(t_glb)},
+      {"flops", generation_flops(gen.model_config(), gen.method(), K, F, synthetic ? kSyntheticTokens : 8)},
+      {"peak_rss_mb", peak_rss_mb()}};
   if (!t_text.empty()) out["text"] = summary(t_text);
   std::printf("%s\n", out.dump().c_str());
   return 0;
@@ -118,9 +120,15 @@ int run_decoder(const std::map<std::string, std::string>& a) {
     for (double x : t) std::fprintf(stderr, "%.2f ", x * 1e3);
     std::fprintf(stderr, "\n");
   }
-  std::printf("%s\n", nlohmann::json({{"mode", "decoder"}, {"frames", T}, {"threads", threads}, {"kernels", infer::kernels().name},
-                                      {"time", summary(t)}, {"flops", full - first}, {"flops_full", full},
-                                      {"latent_dim", c.latent_dim}, {"layers", c.num_layers}})
+  std::printf("%s\n", nlohmann::json({{"mode", "decoder"},
+                                      {"frames", T},
+                                      {"threads", threads},
+                                      {"kernels", infer::kernels().name},
+                                      {"time", summary(t)},
+                                      {"flops", full - first},
+                                      {"flops_full", full},
+                                      {"latent_dim", c.latent_dim},
+                                      {"layers", c.num_layers}})
                           .dump()
                           .c_str());
   return 0;

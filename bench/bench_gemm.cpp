@@ -27,7 +27,8 @@ namespace {
 using namespace teach;
 using namespace teach::bench;
 
-using CblasSgemm = void (*)(int, int, int, int, int, int, float, const float*, int, const float*, int, float, float*, int);
+using CblasSgemm = void (*)(int, int, int, int, int, int, float, const float*, int, const float*, int, float, float*,
+                            int);
 constexpr int kRowMajor = 101, kNoTrans = 111, kTrans = 112;
 
 struct Cblas {
@@ -70,12 +71,13 @@ double time_it(const std::function<void()>& fn, double flops, int runs) {
 int main(int argc, char** argv) {
   const auto a = parse_args(argc, argv, 1);
   const int runs = std::stoi(get(a, "runs", "7"));
-  const std::vector<std::array<int, 3>> shapes = {{60, 256, 768},   {60, 256, 256},   {60, 256, 1024},  {60, 1024, 256},
-                                                  {480, 256, 768},  {480, 256, 256},  {480, 256, 1024}, {480, 1024, 256},
-                                                  {1920, 256, 768}, {1920, 256, 256}, {1920, 256, 1024}, {1920, 1024, 256},
-                                                  {60, 128, 384},   {60, 128, 256},   {60, 256, 128},   {1024, 1024, 1024}};
-  std::vector<Cblas> blas = {open_cblas("openblas", "/usr/lib/x86_64-linux-gnu/openblas-openmp/libopenblas.so.0", "openblas_set_num_threads"),
-                             open_cblas("blis", "/usr/lib/x86_64-linux-gnu/libblis.so.4", "bli_thread_set_num_threads")};
+  const std::vector<std::array<int, 3>> shapes = {
+      {60, 256, 768},   {60, 256, 256},   {60, 256, 1024},  {60, 1024, 256},   {480, 256, 768},   {480, 256, 256},
+      {480, 256, 1024}, {480, 1024, 256}, {1920, 256, 768}, {1920, 256, 256},  {1920, 256, 1024}, {1920, 1024, 256},
+      {60, 128, 384},   {60, 128, 256},   {60, 256, 128},   {1024, 1024, 1024}};
+  std::vector<Cblas> blas = {
+      open_cblas("openblas", "/usr/lib/x86_64-linux-gnu/openblas-openmp/libopenblas.so.0", "openblas_set_num_threads"),
+      open_cblas("blis", "/usr/lib/x86_64-linux-gnu/libblis.so.4", "bli_thread_set_num_threads")};
   nlohmann::json rows = nlohmann::json::array();
   std::mt19937 rng(1);
   std::normal_distribution<float> nd;
@@ -91,10 +93,16 @@ int main(int argc, char** argv) {
     const auto lin = infer::pack_linear(W.data(), nullptr, N, K, packed.data());
     for (int threads : {1, 2}) {
       auto add = [&](const std::string& backend, double seconds, const nlohmann::json& extra = {}) {
-        nlohmann::json r = {{"backend", backend}, {"threads", threads}, {"m", M}, {"k", K}, {"n", N}, {"gflops", flops / seconds / 1e9}};
+        nlohmann::json r = {{"backend", backend},
+                            {"threads", threads},
+                            {"m", M},
+                            {"k", K},
+                            {"n", N},
+                            {"gflops", flops / seconds / 1e9}};
         if (!extra.is_null()) r.update(extra);
         rows.push_back(r);
-        std::fprintf(stderr, "%-16s %d thr  %4d x %4d x %4d  %6.1f GFLOP/s\n", backend.c_str(), threads, M, K, N, flops / seconds / 1e9);
+        std::fprintf(stderr, "%-16s %d thr  %4d x %4d x %4d  %6.1f GFLOP/s\n", backend.c_str(), threads, M, K, N,
+                     flops / seconds / 1e9);
       };
       for (const auto* t : infer::available_kernels()) {
         infer::use_kernels(t->name);
@@ -104,26 +112,34 @@ int main(int argc, char** argv) {
       for (auto& b : blas) {
         if (!b.sgemm) continue;
         b.set_threads(threads);
-        add(b.name, time_it([&] { b.sgemm(kRowMajor, kNoTrans, kTrans, M, N, K, 1.f, A.data(), K, W.data(), K, 0.f, C.data(), N); },
-                            flops, runs));
+        add(b.name,
+            time_it(
+                [&] { b.sgemm(kRowMajor, kNoTrans, kTrans, M, N, K, 1.f, A.data(), K, W.data(), K, 0.f, C.data(), N); },
+                flops, runs));
       }
       omp_set_num_threads(threads);
       {  // oneDNN matmul: W as B in its [K, N] "ba" view; the primitive made once (creation reported)
         using tag = dnnl::memory::format_tag;
         using dt = dnnl::memory::data_type;
-        dnnl::memory::desc a_md({M, K}, dt::f32, tag::ab), b_md({K, N}, dt::f32, tag::ba), c_md({M, N}, dt::f32, tag::ab);
+        dnnl::memory::desc a_md({M, K}, dt::f32, tag::ab), b_md({K, N}, dt::f32, tag::ba),
+            c_md({M, N}, dt::f32, tag::ab);
         auto t0 = Clock::now();
         dnnl::matmul::primitive_desc pd(dnnl::matmul::desc(a_md, b_md, c_md), eng);
         dnnl::matmul prim(pd);
         const double create = seconds_since(t0);
         dnnl::memory am(a_md, eng, A.data()), bm(b_md, eng, W.data()), cm(c_md, eng, C.data());
-        add("onednn-matmul", time_it([&] {
-              prim.execute(strm, {{DNNL_ARG_SRC, am}, {DNNL_ARG_WEIGHTS, bm}, {DNNL_ARG_DST, cm}});
-              strm.wait();
-            }, flops, runs),
+        add("onednn-matmul",
+            time_it(
+                [&] {
+                  prim.execute(strm, {{DNNL_ARG_SRC, am}, {DNNL_ARG_WEIGHTS, bm}, {DNNL_ARG_DST, cm}});
+                  strm.wait();
+                },
+                flops, runs),
             {{"impl", pd.impl_info_str()}, {"create_ms", create * 1e3}});
       }
-      add("onednn-sgemm", time_it([&] { dnnl_sgemm('N', 'T', M, N, K, 1.f, A.data(), K, W.data(), K, 0.f, C.data(), N); }, flops, runs));
+      add("onednn-sgemm",
+          time_it([&] { dnnl_sgemm('N', 'T', M, N, K, 1.f, A.data(), K, W.data(), K, 0.f, C.data(), N); }, flops,
+                  runs));
       add("eigen-x86-64-v3", time_it([&] { eigen_gemm(A.data(), W.data(), C.data(), M, N, K, threads); }, flops, runs));
     }
   }

@@ -25,7 +25,6 @@ namespace {
 using namespace teach;
 using namespace teach::bench;
 
-
 int run_init(const std::map<std::string, std::string>& a) {
   const auto cfg = train::load_train_config(a.at("config"));
   torch::manual_seed(0);
@@ -59,7 +58,8 @@ int run_dump(const std::map<std::string, std::string>& a) {
 }
 
 int run_gen(const std::map<std::string, std::string>& a) {
-  const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")), runs = std::stoll(get(a, "runs", "10"));
+  const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")),
+                runs = std::stoll(get(a, "runs", "10"));
   formats::ModelMeta meta;
   auto m = model::load_model_file(a.at("model"), &meta);
   SyntheticText text(meta.text_encoder);
@@ -69,18 +69,25 @@ int run_gen(const std::map<std::string, std::string>& a) {
   for (int64_t r = -2; r < runs; ++r) {
     NormalStream stream(uint64_t(r + 2));
     auto t0 = Clock::now();
-    model::forward_seq(m, meta.method, text, actions, 8, false, [&](size_t, float* eps, int64_t D) { stream.fill(eps, D); });
+    model::forward_seq(m, meta.method, text, actions, 8, false,
+                       [&](size_t, float* eps, int64_t D) { stream.fill(eps, D); });
     if (r >= 0) t.push_back(seconds_since(t0));
   }
-  std::printf("%s\n", nlohmann::json({{"mode", "gen"}, {"method", std::string(to_string(meta.method))}, {"k", K}, {"frames", K * F},
-                                      {"threads", at::get_num_threads()}, {"model", summary(t)}, {"peak_rss_mb", peak_rss_mb()}})
+  std::printf("%s\n", nlohmann::json({{"mode", "gen"},
+                                      {"method", std::string(to_string(meta.method))},
+                                      {"k", K},
+                                      {"frames", K * F},
+                                      {"threads", at::get_num_threads()},
+                                      {"model", summary(t)},
+                                      {"peak_rss_mb", peak_rss_mb()}})
                           .dump()
                           .c_str());
   return 0;
 }
 
 int run_train(const std::map<std::string, std::string>& a) {
-  const int64_t B = std::stoll(get(a, "batch", "16")), F = std::stoll(get(a, "frames", "100")), runs = std::stoll(get(a, "runs", "10"));
+  const int64_t B = std::stoll(get(a, "batch", "16")), F = std::stoll(get(a, "frames", "100")),
+                runs = std::stoll(get(a, "runs", "10"));
   auto model = model::load_model_file(a.at("model"));
   model->train();
   const bool teach_kind = model->cfg.is_teach();
@@ -108,8 +115,13 @@ int run_train(const std::map<std::string, std::string>& a) {
   }
   int64_t params = 0;
   for (const auto& p : model->parameters()) params += p.numel();
-  std::printf("%s\n", nlohmann::json({{"mode", "train"}, {"kind", model->cfg.kind}, {"batch", B}, {"frames", F},
-                                      {"threads", at::get_num_threads()}, {"parameters", params}, {"step", summary(t)},
+  std::printf("%s\n", nlohmann::json({{"mode", "train"},
+                                      {"kind", model->cfg.kind},
+                                      {"batch", B},
+                                      {"frames", F},
+                                      {"threads", at::get_num_threads()},
+                                      {"parameters", params},
+                                      {"step", summary(t)},
                                       {"peak_rss_mb", peak_rss_mb()}})
                           .dump()
                           .c_str());

@@ -15,8 +15,8 @@
 #include "teach/core/enums.h"
 #include "teach/core/error.h"
 #include "teach/core/random.h"
-#include "teach/text/text_encoder.h"
 #include "teach/formats/model_config.h"
+#include "teach/text/text_encoder.h"
 
 namespace teach::bench {
 
@@ -27,7 +27,8 @@ inline double seconds_since(Clock::time_point t0) { return std::chrono::duration
 inline nlohmann::json summary(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   auto q = [&](double p) { return v[static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5)]; };
-  return {{"median", q(0.5)}, {"p25", q(0.25)}, {"p75", q(0.75)}, {"min", v.front()}, {"max", v.back()}, {"runs", v.size()}};
+  return {{"median", q(0.5)}, {"p25", q(0.25)},  {"p75", q(0.75)},
+          {"min", v.front()}, {"max", v.back()}, {"runs", v.size()}};
 }
 
 inline double peak_rss_mb() {
@@ -58,7 +59,7 @@ inline std::string get(const std::map<std::string, std::string>& a, const std::s
 inline double transformer_flops(const model::ModelConfig& c, int64_t tokens, bool decoder) {
   const double d = double(c.latent_dim), ff = double(c.ff_size), n = double(tokens), L = double(c.num_layers);
   double per_layer = n * (2 * 4 * d * d + 2 * 2 * d * ff) + 2 * 2 * n * n * d;  // projections, FF, QK^T and AV
-  if (decoder) per_layer += 2 * 2 * d * d;                                    // cross-attention: V and out of z
+  if (decoder) per_layer += 2 * 2 * d * d;                                      // cross-attention: V and out of z
   return L * per_layer;
 }
 
@@ -81,8 +82,14 @@ inline double generation_flops(const model::ModelConfig& c, Method m, int64_t k,
 
 // The K action texts of a generation case.
 inline std::vector<std::string> action_texts(int64_t K) {
-  static const char* vocab[] = {"walk", "punch/strike", "stealthy walk", "swordplay", "dance", "jump up to grab, reach for, tiptoe",
-                                "basketball - forward dribble", "playground - climb, hang, swing"};
+  static const char* vocab[] = {"walk",
+                                "punch/strike",
+                                "stealthy walk",
+                                "swordplay",
+                                "dance",
+                                "jump up to grab, reach for, tiptoe",
+                                "basketball - forward dribble",
+                                "playground - climb, hang, swing"};
   std::vector<std::string> out;
   for (int64_t i = 0; i < K; ++i) out.push_back(vocab[i % 8] + std::string(i >= 8 ? " " + std::to_string(i / 8) : ""));
   return out;

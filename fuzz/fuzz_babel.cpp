@@ -11,7 +11,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   BabelPairSet set;
   if (!teach::fuzz::refused_cleanly([&] { set = babel_pairs(file); })) return 0;
   for (const auto& p : set.pairs) {
-    if (p.a.end != p.transition.begin || p.transition.end != p.b.begin) teach::fuzz::invariant_failed("a pair does not tile");
+    if (p.a.end != p.transition.begin || p.transition.end != p.b.begin)
+      teach::fuzz::invariant_failed("a pair does not tile");
     (void)accepted(p, kTrainLimits);
   }
   (void)stats_to_json(set.stats).dump();

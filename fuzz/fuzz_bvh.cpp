@@ -17,7 +17,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     teach::fuzz::invariant_failed("format_bvh round trip changed the structure");
   for (size_t j = 0; j < bvh.joints.size(); ++j)
     if (back.joints[j].name != bvh.joints[j].name || back.joints[j].parent != bvh.joints[j].parent ||
-        back.joints[j].channels != bvh.joints[j].channels || back.joints[j].end_site.has_value() != bvh.joints[j].end_site.has_value())
+        back.joints[j].channels != bvh.joints[j].channels ||
+        back.joints[j].end_site.has_value() != bvh.joints[j].end_site.has_value())
       teach::fuzz::invariant_failed("format_bvh round trip changed a joint");
   return 0;
 }

@@ -13,8 +13,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace teach::train;
   std::vector<std::string> f(1);
   for (size_t i = 0; i < size; ++i) {
-    if (data[i] == 0 && f.size() < 5) f.emplace_back();
-    else f.back() += char(data[i]);
+    if (data[i] == 0 && f.size() < 5)
+      f.emplace_back();
+    else
+      f.back() += char(data[i]);
   }
   auto field = [&](size_t i) -> std::optional<std::string> {
     if (i < f.size()) return f[i];

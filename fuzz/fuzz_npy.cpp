@@ -9,7 +9,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace teach::data;
   NpyArray a;
   if (!teach::fuzz::refused_cleanly([&] { a = read_npy(std::span<const uint8_t>(data, size), "fuzz.npy"); })) return 0;
-  if (a.data.size() != size_t(a.size()) * a.item_size) teach::fuzz::invariant_failed("data size != elements * item size");
+  if (a.data.size() != size_t(a.size()) * a.item_size)
+    teach::fuzz::invariant_failed("data size != elements * item size");
   teach::fuzz::refused_cleanly([&] { (void)a.to_doubles(); });
   teach::fuzz::refused_cleanly([&] { (void)a.to_floats(); });
   teach::fuzz::refused_cleanly([&] { (void)a.to_int64s(); });

@@ -21,8 +21,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<std::string> args;
   std::string cur;
   for (size_t i = 1; i < size; ++i) {
-    if (data[i] == 0) args.push_back(std::move(cur)), cur.clear();
-    else cur += char(data[i]);
+    if (data[i] == 0)
+      args.push_back(std::move(cur)), cur.clear();
+    else
+      cur += char(data[i]);
   }
   args.push_back(cur);
   if (teach::fuzz::refused_cleanly([&] { actions = actions_from_args(args); })) check(actions);

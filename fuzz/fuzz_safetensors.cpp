@@ -22,8 +22,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (d < 0) teach::fuzz::invariant_failed("a negative dimension was accepted");
       n *= (unsigned __int128)d;
     }
-    if (n * dtype_size(t.dtype) != t.nbytes) teach::fuzz::invariant_failed("a tensor's byte count does not match its shape");
-    if (reinterpret_cast<uintptr_t>(t.data) % dtype_size(t.dtype)) teach::fuzz::invariant_failed("a tensor is misaligned");
+    if (n * dtype_size(t.dtype) != t.nbytes)
+      teach::fuzz::invariant_failed("a tensor's byte count does not match its shape");
+    if (reinterpret_cast<uintptr_t>(t.data) % dtype_size(t.dtype))
+      teach::fuzz::invariant_failed("a tensor is misaligned");
     const char* p = static_cast<const char*>(t.data);
     const bool inside = p >= bytes.data() && p + t.nbytes <= bytes.data() + bytes.size();
     if (!inside && t.nbytes) {  // a copied (misaligned) tensor: readable all the same

@@ -17,7 +17,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (!teach::fuzz::refused_cleanly([&] { (void)tfjs_shard_path(p, gwhere); })) return 0;
     size_t need = 0;
     std::vector<TfjsTensorSpec> specs;
-    if (!teach::fuzz::refused_cleanly([&] { specs = tfjs_group_tensors(group, "fuzz/model.json", gwhere, need); })) return 0;
+    if (!teach::fuzz::refused_cleanly([&] { specs = tfjs_group_tensors(group, "fuzz/model.json", gwhere, need); }))
+      return 0;
     size_t at = 0;
     for (const auto& s : specs) {
       if (s.offset != at) teach::fuzz::invariant_failed("tensors are not packed one after another");

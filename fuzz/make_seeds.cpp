@@ -34,12 +34,16 @@ int main(int argc, char** argv) {
     const std::vector<float> w = {1, 2, 3, 4, 5, 6};
     const std::vector<double> d = {0.5};
     const std::vector<int32_t> i = {7, 8};
-    teach::write_file_atomic(root / "safetensors" / "model.safetensors",
-                             teach::formats::serialize_safetensors(
-                                 {{"textencoder.mu_token", teach::formats::DType::f32, {2, 3}, {reinterpret_cast<const char*>(w.data()), 24}},
-                                  {"x.f64", teach::formats::DType::f64, {1}, {reinterpret_cast<const char*>(d.data()), 8}},
-                                  {"x.i32", teach::formats::DType::i32, {2}, {reinterpret_cast<const char*>(i.data()), 8}}},
-                                 teach::formats::model_meta_strings(meta)));
+    teach::write_file_atomic(
+        root / "safetensors" / "model.safetensors",
+        teach::formats::serialize_safetensors(
+            {{"textencoder.mu_token",
+              teach::formats::DType::f32,
+              {2, 3},
+              {reinterpret_cast<const char*>(w.data()), 24}},
+             {"x.f64", teach::formats::DType::f64, {1}, {reinterpret_cast<const char*>(d.data()), 8}},
+             {"x.i32", teach::formats::DType::i32, {2}, {reinterpret_cast<const char*>(i.data()), 8}}},
+            teach::formats::model_meta_strings(meta)));
   }
 
   Dataset ds;
@@ -85,11 +89,27 @@ int main(int argc, char** argv) {
   write_npz(root / "npz" / "teach_deflated.npz", m, true);
 
   Bvh b;
-  b.joints = {{"Hips", -1, {0, 0, 0}, {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition,
-                                        BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation}, std::nullopt},
-              {"LeftUpLeg", 0, {0.1, -0.05, 0}, {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation}, std::nullopt},
-              {"LeftFoot", 1, {0, -0.8, 0}, {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation}, teach::Vec3{0, -0.1, 0.1}},
-              {"Spine", 0, {0, 0.2, 0}, {BvhChannel::Yrotation, BvhChannel::Xrotation, BvhChannel::Zrotation}, teach::Vec3{0, 0.3, 0}}};
+  b.joints = {{"Hips",
+               -1,
+               {0, 0, 0},
+               {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition, BvhChannel::Zrotation,
+                BvhChannel::Xrotation, BvhChannel::Yrotation},
+               std::nullopt},
+              {"LeftUpLeg",
+               0,
+               {0.1, -0.05, 0},
+               {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation},
+               std::nullopt},
+              {"LeftFoot",
+               1,
+               {0, -0.8, 0},
+               {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation},
+               teach::Vec3{0, -0.1, 0.1}},
+              {"Spine",
+               0,
+               {0, 0.2, 0},
+               {BvhChannel::Yrotation, BvhChannel::Xrotation, BvhChannel::Zrotation},
+               teach::Vec3{0, 0.3, 0}}};
   b.frame_time = 1.0 / 30;
   b.frames = 3;
   for (int fr = 0; fr < 3; ++fr)

@@ -29,12 +29,14 @@ int main(int argc, char** argv) {
   if (!check(teach_generate(model, actions, 3, &opt, &motion), "teach_generate")) return 1;
   const int64_t T = teach_motion_frames(motion);
   const double* j = teach_motion_joints(motion);
-  printf("motion: %lld frames at %.0f fps, %zu actions\n", (long long)T, teach_motion_fps(motion), teach_motion_action_count(motion));
+  printf("motion: %lld frames at %.0f fps, %zu actions\n", (long long)T, teach_motion_fps(motion),
+         teach_motion_action_count(motion));
   for (size_t i = 0; i < teach_motion_action_count(motion); ++i)
     printf("  action %zu: \"%s\", %lld frames\n", i + 1, teach_motion_action_text(motion, i),
            (long long)teach_motion_action_frames(motion, i));
-  printf("head (joint 15) at frame 0: %.3f %.3f %.3f m; at the last frame: %.3f %.3f %.3f m\n", j[15 * 3], j[15 * 3 + 1],
-         j[15 * 3 + 2], j[((T - 1) * 22 + 15) * 3], j[((T - 1) * 22 + 15) * 3 + 1], j[((T - 1) * 22 + 15) * 3 + 2]);
+  printf("head (joint 15) at frame 0: %.3f %.3f %.3f m; at the last frame: %.3f %.3f %.3f m\n", j[15 * 3],
+         j[15 * 3 + 1], j[15 * 3 + 2], j[((T - 1) * 22 + 15) * 3], j[((T - 1) * 22 + 15) * 3 + 1],
+         j[((T - 1) * 22 + 15) * 3 + 2]);
   if (T != 240) return fprintf(stderr, "expected 240 frames\n"), 1;
 
   char path[1024];

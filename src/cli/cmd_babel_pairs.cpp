@@ -12,7 +12,8 @@
 namespace teach::cli {
 
 Command register_babel_pairs(CLI::App& app) {
-  auto* sub = app.add_subcommand("babel-pairs", "Extract the TEACH action pairs of a BABEL json and print their counts as JSON");
+  auto* sub = app.add_subcommand("babel-pairs",
+                                 "Extract the TEACH action pairs of a BABEL json and print their counts as JSON");
   struct Opts {
     std::string file, amass;
   };
@@ -22,8 +23,8 @@ Command register_babel_pairs(CLI::App& app) {
       ->check(CLI::ExistingDirectory);
   return {sub, [o] {
             const auto babel = data::load_babel(o->file);
-            const data::SequenceLengthFn seqlen = o->amass.empty() ? data::SequenceLengthFn{}
-                                                                   : data::amass_sequence_length(o->amass);
+            const data::SequenceLengthFn seqlen =
+                o->amass.empty() ? data::SequenceLengthFn{} : data::amass_sequence_length(o->amass);
             const auto set = data::babel_pairs(babel, seqlen);
             std::cout << data::stats_to_json(set.stats).dump() << std::endl;
             std::fprintf(stderr, "babel-pairs: %lld of %lld frame-labelled sequences took their length from dur%s\n",

@@ -26,21 +26,34 @@ Command register_eval(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--data,-d", o->data, "Dataset from teach prepare")->required();
-  sub->add_option("--model,-m", o->models, "LABEL=MODEL_FILE (repeatable; the method is read from the file)")->required();
-  sub->add_option("--split", o->split, "Pairs to score: val, train or all")->check(CLI::IsMember({"val", "train", "all"}))->capture_default_str();
+  sub->add_option("--model,-m", o->models, "LABEL=MODEL_FILE (repeatable; the method is read from the file)")
+      ->required();
+  sub->add_option("--split", o->split, "Pairs to score: val, train or all")
+      ->check(CLI::IsMember({"val", "train", "all"}))
+      ->capture_default_str();
   sub->add_option("--samples", o->samples, "Samples per pair (pair k, sample s uses seed k * samples + s)")
-      ->check(CLI::Range(1, 100))->capture_default_str();
-  sub->add_option("--slerp", o->slerp, "Slerp window W of the main setting (0: no Slerp); Table 2 adds the no-Slerp runs")
-      ->check(CLI::Range(0, 100))->capture_default_str();
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  sub->add_option("--slerp", o->slerp,
+                  "Slerp window W of the main setting (0: no Slerp); Table 2 adds the no-Slerp runs")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   sub->add_option("--align", o->align, "Alignment of the main setting: full, translation or none")
-      ->check(CLI::IsMember(names_of<Align>()))->capture_default_str();
+      ->check(CLI::IsMember(names_of<Align>()))
+      ->capture_default_str();
   sub->add_option("--max-pairs", o->max_pairs, "Score only the first N pairs (0: all)")->check(CLI::NonNegativeNumber);
-  sub->add_option("--jobs,-j", o->jobs, "Pairs generated at once (0: one per hardware thread)")->check(CLI::Range(0, 256));
-  sub->add_option("--faith-texts", o->faith_labels, "Text faithfulness over the N most frequent training texts (0: skip)")
-      ->check(CLI::Range(0, 1000))->capture_default_str();
-  sub->add_option("--faith-samples", o->faith_samples, "Samples per text for text faithfulness")->check(CLI::Range(1, 100))->capture_default_str();
+  sub->add_option("--jobs,-j", o->jobs, "Pairs generated at once (0: one per hardware thread)")
+      ->check(CLI::Range(0, 256));
+  sub->add_option("--faith-texts", o->faith_labels,
+                  "Text faithfulness over the N most frequent training texts (0: skip)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  sub->add_option("--faith-samples", o->faith_samples, "Samples per text for text faithfulness")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   sub->add_option("--faith-seconds", o->faith_seconds, "Length of the faithfulness samples and reference windows")
-      ->check(CLI::Range(0.5, 20.0))->capture_default_str();
+      ->check(CLI::Range(0.5, 20.0))
+      ->capture_default_str();
   sub->add_option("--json", o->json, "Write every number as JSON to this file");
   sub->add_option("--markdown", o->markdown, "Also write the tables to this markdown file");
   sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");

@@ -16,8 +16,9 @@ std::string vocabulary_help() {
   const auto texts = model_vocabulary(default_model_path());
   std::string out;
   for (size_t i = 0; i < texts.size() && i < 25; ++i) out += (i ? "; " : "") + texts[i];
-  return out.empty() ? "" : "\nThe shipped model knows these texts (most data first): " + out +
-                                ". Full list: models/teach/vocabulary.tsv";
+  return out.empty() ? ""
+                     : "\nThe shipped model knows these texts (most data first): " + out +
+                           ". Full list: models/teach/vocabulary.tsv";
 }
 
 std::string joined(const std::vector<std::string>& names) {
@@ -30,11 +31,12 @@ std::string joined(const std::vector<std::string>& names) {
 
 Command register_generate(CLI::App& app) {
   auto* sub = app.add_subcommand(
-      "generate",
-      "Generate a motion from instructions: teach generate \"walk\" 3 \"punch/strike\" 2 \"walk\" 3" + vocabulary_help());
+      "generate", "Generate a motion from instructions: teach generate \"walk\" 3 \"punch/strike\" 2 \"walk\" 3" +
+                      vocabulary_help());
   struct Opts {
     std::vector<std::string> actions, formats = {"npz", "bvh", "glb", "html", "mp4"};
-    std::string input, model = default_model_path().string(), out_dir = "out", name = "teach", text_model, align = "full";
+    std::string input, model = default_model_path().string(), out_dir = "out", name = "teach", text_model,
+                       align = "full";
     std::optional<int64_t> slerp;
     int64_t samples = 1;
     uint64_t seed = 0;
@@ -44,7 +46,8 @@ Command register_generate(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("ACTIONS", o->actions, "TEXT SECONDS pairs");
-  sub->add_option("--input,-i", o->input, "Actions from a file: FlowMDM .json, .csv (text,seconds) or lines 'text # seconds'");
+  sub->add_option("--input,-i", o->input,
+                  "Actions from a file: FlowMDM .json, .csv (text,seconds) or lines 'text # seconds'");
   sub->add_option("--model,-m", o->model, "Model file (.safetensors) from teach-train")->capture_default_str();
   sub->add_option("--out-dir,-o", o->out_dir, "Folder for the outputs")->capture_default_str();
   sub->add_option("--name", o->name, "Base name of the output files")->capture_default_str();
@@ -58,12 +61,16 @@ Command register_generate(CLI::App& app) {
   sub->add_flag("--mean", o->mean, "Decode the mean latent instead of a sample");
   sub->add_option("--slerp", o->slerp, "Slerp window W in frames (0 disables; default: the model's, 8)");
   sub->add_option("--align", o->align, "Alignment at boundaries: " + joined(names_of<Align>()))
-      ->check(CLI::IsMember(names_of<Align>()))->capture_default_str();
-  sub->add_option("--threads", o->threads, "Threads (default: TEACH_THREADS, else every hardware thread)")->check(CLI::Range(1, 1024));
-  sub->add_option("--bvh-scale", o->bvh_scale, "BVH units per metre (1 = metres, 100 = centimetres)")->capture_default_str();
+      ->check(CLI::IsMember(names_of<Align>()))
+      ->capture_default_str();
+  sub->add_option("--threads", o->threads, "Threads (default: TEACH_THREADS, else every hardware thread)")
+      ->check(CLI::Range(1, 1024));
+  sub->add_option("--bvh-scale", o->bvh_scale, "BVH units per metre (1 = metres, 100 = centimetres)")
+      ->capture_default_str();
   sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
   return {sub, [o] {
-            if (!o->input.empty() && !o->actions.empty()) throw Error("generate: give actions as arguments or with --input, not both");
+            if (!o->input.empty() && !o->actions.empty())
+              throw Error("generate: give actions as arguments or with --input, not both");
             const auto actions = o->input.empty() ? actions_from_args(o->actions) : actions_from_file(o->input);
             const auto formats = io::parse_formats(o->formats);
             GenerateOptions opt;
@@ -74,7 +81,8 @@ Command register_generate(CLI::App& app) {
             ExportOptions eo;
             eo.bvh_scale = o->bvh_scale;
             if (!(o->bvh_scale > 0 && o->bvh_scale <= 1000)) throw Error("generate: --bvh-scale must be in (0, 1000]");
-            if (o->slerp && *o->slerp < 0) throw Error("generate: the Slerp window must be 0..120 frames, got " + std::to_string(*o->slerp));
+            if (o->slerp && *o->slerp < 0)
+              throw Error("generate: the Slerp window must be 0..120 frames, got " + std::to_string(*o->slerp));
             const auto t0 = std::chrono::steady_clock::now();
             LoadOptions lo;
             lo.text_encoder_dir = o->text_model;
@@ -89,7 +97,8 @@ Command register_generate(CLI::App& app) {
                 std::printf("wrote %s\n", path.c_str());
             }
             const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::fprintf(stderr, "generate: %zu actions, %lld sample(s) in %.2f s\n", actions.size(), (long long)o->samples, secs);
+            std::fprintf(stderr, "generate: %zu actions, %lld sample(s) in %.2f s\n", actions.size(),
+                         (long long)o->samples, secs);
             return 0;
           }};
 }

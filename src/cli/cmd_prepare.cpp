@@ -30,8 +30,10 @@ struct Sum {
   }
   void print(const std::string& label) const {
     const double n = frames ? double(frames) : 1.0;
-    std::printf("%-22s clips %3d kept %3d  bone mean %5.2f max %6.2f deg  torso %5.2f deg  root mean %5.3f max %5.3f m  foot-height %5.3f m\n",
-                label.c_str(), clips, kept, bone / n, bone_max, torso / n, root / n, root_max, foot / n);
+    std::printf(
+        "%-22s clips %3d kept %3d  bone mean %5.2f max %6.2f deg  torso %5.2f deg  root mean %5.3f max %5.3f m  "
+        "foot-height %5.3f m\n",
+        label.c_str(), clips, kept, bone / n, bone_max, torso / n, root / n, root_max, foot / n);
   }
 };
 
@@ -51,54 +53,56 @@ Command register_prepare(CLI::App& app) {
   sub->add_option("--babel-val", o->babel_val, "BABEL val json (with --amass)");
   sub->add_option("--amass", o->amass, "AMASS root folder (feat_p paths are relative to it)");
   sub->add_option("--val-percent", o->val_percent, "Share of clips in the validation split (BVH corpus)")
-      ->check(CLI::Range(0, 100))->capture_default_str();
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   sub->add_option("--out", o->out, "Dataset file to write (.npz)")->required();
   sub->add_flag("--quiet", o->quiet, "Only the per-rig and total summary");
-  return {sub, [o] {
-            data::Dataset ds;
-            if (!o->labels.empty()) {
-              if (!o->amass.empty() || !o->babel_train.empty() || !o->babel_val.empty())
-                throw Error("prepare: give either --bvh-labels or --babel-* with --amass, not both");
-              prepare::BvhCorpusOptions opt;
-              opt.labels = o->labels;
-              opt.rigs_dir = o->rigs;
-              opt.val_percent = o->val_percent;
-              std::vector<prepare::ClipReport> report;
-              ds = prepare::prepare_bvh_corpus(opt, report);
-              std::map<std::string, Sum> per_rig;
-              Sum total;
-              for (const auto& r : report) {
-                if (!o->quiet) {
-                  if (r.frames) print_retarget_quality(r.name, r.quality);
-                  if (!r.kept) std::printf("  skipped %s: %s\n", r.name.c_str(), r.reason.c_str());
-                }
-                per_rig[r.rig].add(r);
-                total.add(r);
-              }
-              std::printf("\nper rig (means weighted by frames; bone = articulated bones, torso = rigid torso bones)\n");
-              for (const auto& [rig, s] : per_rig) s.print(rig);
-              total.print("total");
-              ds.meta["source"] = "bvh-corpus";
-            } else {
-              if (o->amass.empty() || (o->babel_train.empty() && o->babel_val.empty()))
-                throw Error("prepare: give --bvh-labels FILE, or --babel-train/--babel-val with --amass DIR");
-              prepare::BabelAmassOptions opt{o->babel_train, o->babel_val, o->amass};
-              prepare::BabelReport rep;
-              ds = prepare::prepare_babel_amass(opt, rep);
-              std::printf("sequences %lld, with frame labels %lld, AMASS file missing %lld, clips %lld, pairs %lld\n",
-                          (long long)rep.sequences, (long long)rep.with_frame_labels, (long long)rep.missing_amass,
-                          (long long)rep.clips, (long long)rep.pairs);
-              ds.meta["source"] = "babel-amass";
+  return {
+      sub, [o] {
+        data::Dataset ds;
+        if (!o->labels.empty()) {
+          if (!o->amass.empty() || !o->babel_train.empty() || !o->babel_val.empty())
+            throw Error("prepare: give either --bvh-labels or --babel-* with --amass, not both");
+          prepare::BvhCorpusOptions opt;
+          opt.labels = o->labels;
+          opt.rigs_dir = o->rigs;
+          opt.val_percent = o->val_percent;
+          std::vector<prepare::ClipReport> report;
+          ds = prepare::prepare_bvh_corpus(opt, report);
+          std::map<std::string, Sum> per_rig;
+          Sum total;
+          for (const auto& r : report) {
+            if (!o->quiet) {
+              if (r.frames) print_retarget_quality(r.name, r.quality);
+              if (!r.kept) std::printf("  skipped %s: %s\n", r.name.c_str(), r.reason.c_str());
             }
-            int64_t val_clips = 0, val_pairs = 0;
-            for (const auto& c : ds.clips) val_clips += c.val;
-            for (const auto& p : ds.pairs) val_pairs += ds.clips[p.clip].val;
-            data::save_dataset(o->out, ds);
-            std::printf("wrote %s: %zu clips (%lld val), %lld frames, %zu segments, %zu pairs (%lld val)\n", o->out.c_str(),
-                        ds.clips.size(), (long long)val_clips, (long long)ds.total_frames(), ds.segments.size(),
-                        ds.pairs.size(), (long long)val_pairs);
-            return 0;
-          }};
+            per_rig[r.rig].add(r);
+            total.add(r);
+          }
+          std::printf("\nper rig (means weighted by frames; bone = articulated bones, torso = rigid torso bones)\n");
+          for (const auto& [rig, s] : per_rig) s.print(rig);
+          total.print("total");
+          ds.meta["source"] = "bvh-corpus";
+        } else {
+          if (o->amass.empty() || (o->babel_train.empty() && o->babel_val.empty()))
+            throw Error("prepare: give --bvh-labels FILE, or --babel-train/--babel-val with --amass DIR");
+          prepare::BabelAmassOptions opt{o->babel_train, o->babel_val, o->amass};
+          prepare::BabelReport rep;
+          ds = prepare::prepare_babel_amass(opt, rep);
+          std::printf("sequences %lld, with frame labels %lld, AMASS file missing %lld, clips %lld, pairs %lld\n",
+                      (long long)rep.sequences, (long long)rep.with_frame_labels, (long long)rep.missing_amass,
+                      (long long)rep.clips, (long long)rep.pairs);
+          ds.meta["source"] = "babel-amass";
+        }
+        int64_t val_clips = 0, val_pairs = 0;
+        for (const auto& c : ds.clips) val_clips += c.val;
+        for (const auto& p : ds.pairs) val_pairs += ds.clips[p.clip].val;
+        data::save_dataset(o->out, ds);
+        std::printf("wrote %s: %zu clips (%lld val), %lld frames, %zu segments, %zu pairs (%lld val)\n", o->out.c_str(),
+                    ds.clips.size(), (long long)val_clips, (long long)ds.total_frames(), ds.segments.size(),
+                    ds.pairs.size(), (long long)val_pairs);
+        return 0;
+      }};
 }
 
 }  // namespace teach::cli

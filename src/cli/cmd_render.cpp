@@ -8,7 +8,8 @@
 namespace teach::cli {
 
 Command register_render(CLI::App& app) {
-  auto* sub = app.add_subcommand("render", "Render a result .npz as a video (.mp4, .gif) or a self-contained HTML viewer (.html)");
+  auto* sub = app.add_subcommand(
+      "render", "Render a result .npz as a video (.mp4, .gif) or a self-contained HTML viewer (.html)");
   struct Opts {
     std::string file, out;
     int width = 640, height = 480;

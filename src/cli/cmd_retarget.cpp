@@ -12,9 +12,11 @@
 namespace teach::cli {
 
 void print_retarget_quality(const std::string& label, const body::RetargetQuality& q) {
-  std::printf("%-40s bone %5.2f deg (max %6.2f)  torso %5.2f deg  root %5.3f m  foot-height %5.3f m  floor shift %+6.3f m  joints %5.3f m  glitch frames %d\n",
-              label.c_str(), q.bone_mean_deg, q.bone_max_deg, q.torso_mean_deg, q.root_error_m,
-              q.foot_height_error_m, q.floor_shift_m, q.joint_error_m, q.glitch_frames_repaired);
+  std::printf(
+      "%-40s bone %5.2f deg (max %6.2f)  torso %5.2f deg  root %5.3f m  foot-height %5.3f m  floor shift %+6.3f m  "
+      "joints %5.3f m  glitch frames %d\n",
+      label.c_str(), q.bone_mean_deg, q.bone_max_deg, q.torso_mean_deg, q.root_error_m, q.foot_height_error_m,
+      q.floor_shift_m, q.joint_error_m, q.glitch_frames_repaired);
 }
 
 Command register_retarget(CLI::App& app) {

@@ -2,7 +2,6 @@
 #include <iomanip>
 #include <iostream>
 
-
 #include "cli/commands.h"
 #include "teach/features/normalization.h"
 #include "teach/features/rfeats.h"
@@ -21,8 +20,8 @@ Command register_stats(CLI::App& app) {
             std::cout << "ok: " << features::kFeatureDim << " dimensions in " << *file << "\n";
             std::cout << std::setprecision(6);
             for (int i : {0, 1, 2, 3, 134})
-              std::cout << "  " << std::setw(3) << i << " " << std::left << std::setw(32) << names[i]
-                        << std::right << " mean " << std::setw(12) << m[i] << "  std " << s[i] << "\n";
+              std::cout << "  " << std::setw(3) << i << " " << std::left << std::setw(32) << names[i] << std::right
+                        << " mean " << std::setw(12) << m[i] << "  std " << s[i] << "\n";
             return 0;
           }};
 }

@@ -13,7 +13,8 @@
 namespace teach::cli {
 
 Command register_train(CLI::App& app) {
-  auto* sub = app.add_subcommand("train", "Train a TEACH, Independent or Joint model (runs teach-train train; see teach train --help)");
+  auto* sub = app.add_subcommand(
+      "train", "Train a TEACH, Independent or Joint model (runs teach-train train; see teach train --help)");
   sub->prefix_command();  // every argument after `train`, --help included, goes to teach-train
   sub->set_help_flag();
   return {sub, [sub]() -> int {

@@ -82,14 +82,17 @@ PYBIND11_MODULE(_teach, m) {
   m.def("version", [] { return std::string(teach::version()); });
   m.def("runtime_report", &teach::runtime_report);
   m.def("default_model_path", &teach::default_model_path);
-  m.def("shipped_model_path", [](const std::string& method) { return teach::shipped_model_path(teach::parse_method(method)); });
+  m.def("shipped_model_path",
+        [](const std::string& method) { return teach::shipped_model_path(teach::parse_method(method)); });
   m.def("model_vocabulary", &teach::model_vocabulary);
   m.def("names", [](const std::string& what) {
     if (what == "method") return teach::names_of<teach::Method>();
     if (what == "align") return teach::names_of<teach::Align>();
     return teach::names_of<teach::Format>();
   });
-  m.def("seconds_to_frames", [](double s, const std::string& where, double fps) { return teach::generate::seconds_to_frames(s, where, fps); });
+  m.def("seconds_to_frames", [](double s, const std::string& where, double fps) {
+    return teach::generate::seconds_to_frames(s, where, fps);
+  });
 
   // The skeleton the motions are posed on (teach/body/skeleton.h).
   m.attr("JOINT_NAMES") = std::vector<std::string>(teach::body::kJointNames.begin(), teach::body::kJointNames.end());
@@ -101,13 +104,15 @@ PYBIND11_MODULE(_teach, m) {
   m.attr("Y_UP_TO_Z_UP") = array_of(yz, {3, 3});
 
   py::class_<teach::Model>(m, "Model")
-      .def_static("load", [](const std::filesystem::path& path, const std::filesystem::path& text_encoder_dir) {
-        teach::LoadOptions opt;
-        opt.text_encoder_dir = text_encoder_dir;
-        py::gil_scoped_release nogil;
-        return teach::Model::load(path, opt);
-      })
-      .def_property_readonly("method", [](const teach::Model& self) { return std::string(teach::to_string(self.method())); })
+      .def_static("load",
+                  [](const std::filesystem::path& path, const std::filesystem::path& text_encoder_dir) {
+                    teach::LoadOptions opt;
+                    opt.text_encoder_dir = text_encoder_dir;
+                    py::gil_scoped_release nogil;
+                    return teach::Model::load(path, opt);
+                  })
+      .def_property_readonly("method",
+                             [](const teach::Model& self) { return std::string(teach::to_string(self.method())); })
       .def_property_readonly("fps", &teach::Model::fps)
       .def_property_readonly("past_frames", &teach::Model::past_frames)
       .def_property_readonly("default_slerp_window", &teach::Model::default_slerp_window)
@@ -146,10 +151,11 @@ PYBIND11_MODULE(_teach, m) {
       });
 
   py::class_<teach::SentenceEncoder>(m, "SentenceEncoder")
-      .def_static("load", [](const std::filesystem::path& dir) {
-        py::gil_scoped_release nogil;
-        return teach::SentenceEncoder::load(dir);
-      })
+      .def_static("load",
+                  [](const std::filesystem::path& dir) {
+                    py::gil_scoped_release nogil;
+                    return teach::SentenceEncoder::load(dir);
+                  })
       .def_property_readonly("dim", &teach::SentenceEncoder::dim)
       .def("encode", [](const teach::SentenceEncoder& self, const std::vector<std::string>& texts, int threads) {
         std::vector<float> e;
@@ -174,8 +180,10 @@ PYBIND11_MODULE(_teach, m) {
     teach::ExportOptions opt;
     opt.bvh_scale = bvh_scale;
     py::gil_scoped_release nogil;
-    if (format.empty()) teach::save(motion, path, opt);
-    else teach::save(motion, path, teach::parse_format(format), opt);
+    if (format.empty())
+      teach::save(motion, path, opt);
+    else
+      teach::save(motion, path, teach::parse_format(format), opt);
   });
   m.def("load_motion", [](const std::filesystem::path& path) {
     teach::Motion motion;

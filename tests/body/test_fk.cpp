@@ -151,7 +151,8 @@ TEST(Fk, GlobalRotationsAndBatches) {
   const auto J = forward_kinematics(rots, trans);
   ASSERT_EQ(J.size(), size_t(B * T * kNumJoints));
   // One sequence alone equals its frames of the whole.
-  const auto J1 = forward_kinematics(frames_of(rots, T, T), std::vector<Vec3>(trans.begin() + T, trans.begin() + 2 * T));
+  const auto J1 =
+      forward_kinematics(frames_of(rots, T, T), std::vector<Vec3>(trans.begin() + T, trans.begin() + 2 * T));
   EXPECT_ALL_NEAR(flat(J1), flat(frames_of(J, T, T)), 1e-14);
   // The one-frame form with global rotations: same joints; G of the left wrist is the
   // product down its chain.

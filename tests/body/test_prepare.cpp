@@ -82,8 +82,10 @@ TEST(Prepare, BvhCorpusSubsetIsDeterministic) {
   test::TempDir dir;
   const auto mocap = test::shared_path("data/mocap");
   std::ofstream(dir / "labels.tsv") << "file\trig\ttext\n"
-                                    << (mocap / "bvh/cmu_cgspeed_max/131_01.bvh").string() << "\tcmu_max\tStart Walk Stop\n"
-                                    << (mocap / "bvh/deepmimic/humanoid3d_walk.bvh").string() << "\tdeepmimic_humanoid3d\twalk\n"
+                                    << (mocap / "bvh/cmu_cgspeed_max/131_01.bvh").string()
+                                    << "\tcmu_max\tStart Walk Stop\n"
+                                    << (mocap / "bvh/deepmimic/humanoid3d_walk.bvh").string()
+                                    << "\tdeepmimic_humanoid3d\twalk\n"
                                     << (mocap / "bvh/assimp_boxing/Boxing_Toes.bvh").string() << "\tboxing\tboxing\n";
   prepare::BvhCorpusOptions opt;
   opt.labels = dir / "labels.tsv";

@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 #include <set>
@@ -35,7 +35,7 @@ namespace {
 constexpr double kTwoPi = 2 * 3.14159265358979323846;
 
 const Mat3 kYupToZupM{{kYupToZup[0][0], kYupToZup[0][1], kYupToZup[0][2], kYupToZup[1][0], kYupToZup[1][1],
-                        kYupToZup[1][2], kYupToZup[2][0], kYupToZup[2][1], kYupToZup[2][2]}};
+                       kYupToZup[1][2], kYupToZup[2][0], kYupToZup[2][1], kYupToZup[2][2]}};
 
 // Smooth motion sampled at `times` (seconds): every joint turns by one sinusoid of up
 // to 0.35 rad per axis-angle component at 0.2..0.8 Hz (random, fixed seed), the root walks
@@ -147,8 +147,8 @@ std::vector<int> dfs_order() {
 
 struct BvhOptions {
   double fps = 30;
-  double frame_time = 0;       // 0: 1 / fps
-  double offset_scale = 100;   // metres -> file units (centimetres)
+  double frame_time = 0;           // 0: 1 / fps
+  double offset_scale = 100;       // metres -> file units (centimetres)
   bool position_channels = false;  // left_wrist and left_knee get Xposition Yposition Zposition too
 };
 
@@ -172,16 +172,18 @@ data::Bvh smpl_bvh(const Motion& m, const BvhOptions& opt) {
       bj.offset = Vec3{o[0] * opt.offset_scale, o[1] * opt.offset_scale, o[2] * opt.offset_scale};
     }
     const bool moved = opt.position_channels && (j == kLeftWrist || j == kLeftKnee);
-    if (j == 0 || moved)
-      bj.channels = {C::Xposition, C::Yposition, C::Zposition};
+    if (j == 0 || moved) bj.channels = {C::Xposition, C::Yposition, C::Zposition};
     for (auto c : {C::Zrotation, C::Xrotation, C::Yrotation}) bj.channels.push_back(c);
     bool leaf = true;
     for (int c = 0; c < kNumJoints; ++c) leaf = leaf && kParents[c] != j;
     if (leaf) {
       const double s = opt.offset_scale / 100;
-      if (j == kHead) bj.end_site = Vec3{0, 12 * s, 2 * s};
-      else if (j == kLeftFoot || j == kRightFoot) bj.end_site = Vec3{0, -3 * s, 6 * s};
-      else bj.end_site = Vec3{(j == kLeftWrist ? 9 : -9) * s, 0, 0};
+      if (j == kHead)
+        bj.end_site = Vec3{0, 12 * s, 2 * s};
+      else if (j == kLeftFoot || j == kRightFoot)
+        bj.end_site = Vec3{0, -3 * s, 6 * s};
+      else
+        bj.end_site = Vec3{(j == kLeftWrist ? 9 : -9) * s, 0, 0};
     }
     bvh.joints.push_back(bj);
   }
@@ -229,7 +231,8 @@ double max_orthonormality_error(const std::vector<Mat3>& rots) {
     const Mat3 P = R * R.transpose();
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) err = std::max(err, std::abs(P(r, c) - (r == c ? 1.0 : 0.0)));
-    const double det = R(0, 0) * (R(1, 1) * R(2, 2) - R(1, 2) * R(2, 1)) - R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
+    const double det = R(0, 0) * (R(1, 1) * R(2, 2) - R(1, 2) * R(2, 1)) -
+                       R(0, 1) * (R(1, 0) * R(2, 2) - R(1, 2) * R(2, 0)) +
                        R(0, 2) * (R(1, 0) * R(2, 1) - R(1, 1) * R(2, 0));
     err = std::max(err, std::abs(det - 1));
   }
@@ -256,8 +259,8 @@ struct RoundTrip {
   RetargetResult result;
 };
 
-RoundTrip round_trip(int64_t frames, double fps, const std::string& up, const std::string& unit,
-                     double frame_time = 0, bool bend_spine = false) {
+RoundTrip round_trip(int64_t frames, double fps, const std::string& up, const std::string& unit, double frame_time = 0,
+                     bool bend_spine = false) {
   RoundTrip rt;
   rt.motion = motion_at_fps(frames, fps, bend_spine);
   BvhOptions bo;
@@ -279,10 +282,11 @@ void expect_exact_round_trip(const RoundTrip& rt, double pos_tol) {
   const auto& q = r.quality;
   ASSERT_EQ(r.joints.size(), rt.expected.size());
   const double pos_err = max_abs_diff(r.joints, rt.expected);
-  std::printf("[round trip] %lld frames: max joint position error %.3g m, bone %.3g deg (max %.3g), torso %.3g deg, "
-              "root %.3g m, foot %.3g m, joints %.3g m, floor shift %.3g m, scale %.12f\n",
-              static_cast<long long>(num_frames(r.joints)), pos_err, q.bone_mean_deg, q.bone_max_deg, q.torso_mean_deg,
-              q.root_error_m, q.foot_height_error_m, q.joint_error_m, q.floor_shift_m, q.scale);
+  std::printf(
+      "[round trip] %lld frames: max joint position error %.3g m, bone %.3g deg (max %.3g), torso %.3g deg, "
+      "root %.3g m, foot %.3g m, joints %.3g m, floor shift %.3g m, scale %.12f\n",
+      static_cast<long long>(num_frames(r.joints)), pos_err, q.bone_mean_deg, q.bone_max_deg, q.torso_mean_deg,
+      q.root_error_m, q.foot_height_error_m, q.joint_error_m, q.floor_shift_m, q.scale);
   // The BVH text has 6 decimals (1e-6 cm, 1e-6 degree): the round trip is exact to ~1e-7 m.
   EXPECT_LT(pos_err, pos_tol);
   EXPECT_LT(q.bone_mean_deg, 1e-4);
@@ -429,13 +433,16 @@ TEST(RetargetGlitch, OneFrameSpikesAreRepaired) {
   double spike_err = 0, others_err = 0;
   for (int64_t f = 0; f < T; ++f) {
     const bool spiked = std::find(spikes.begin(), spikes.end(), f) != spikes.end();
-    if (spiked) spike_err = std::max(spike_err, frame_err(r.joints, f));
-    else others_err = std::max(others_err, frame_err(shifted, f));
+    if (spiked)
+      spike_err = std::max(spike_err, frame_err(r.joints, f));
+    else
+      others_err = std::max(others_err, frame_err(shifted, f));
   }
-  std::printf("[glitch] spiked frames off by %.3g / %.3g / %.3g m without repair; repaired: %.3g m; other frames %.3g m "
-              "(after a floor change of %.3g m; scale %.9f)\n",
-              frame_err(raw.joints, spikes[0]), frame_err(raw.joints, spikes[1]), frame_err(raw.joints, spikes[2]),
-              spike_err, others_err, floor_change, r.quality.scale);
+  std::printf(
+      "[glitch] spiked frames off by %.3g / %.3g / %.3g m without repair; repaired: %.3g m; other frames %.3g m "
+      "(after a floor change of %.3g m; scale %.9f)\n",
+      frame_err(raw.joints, spikes[0]), frame_err(raw.joints, spikes[1]), frame_err(raw.joints, spikes[2]), spike_err,
+      others_err, floor_change, r.quality.scale);
   EXPECT_LT(spike_err, 0.02);  // interpolated between the frames either side
   // Nothing else is touched, but for the leg-length scale: the repaired knee is a few mm off
   // its true place in one frame, which moves the mean leg length (and so the scale) a little.
@@ -470,11 +477,13 @@ TEST(RetargetUpsample, SixteenFpsGivesThirtyWithInterpolatedFrames) {
     } else {  // strictly between two source frames: matches neither
       const int64_t lo = k * 16 / 30;
       min_gap = std::min({min_gap, max_abs_diff(frame(r.joints, k), frame(src, lo)),
-                                   max_abs_diff(frame(r.joints, k), frame(src, lo + 1))});
+                          max_abs_diff(frame(r.joints, k), frame(src, lo + 1))});
     }
   }
-  std::printf("[upsample] 61 frames: source frames matched to %.3g m, in-between frames within %.3g m of the motion, "
-              "at least %.3g m from either neighbour\n", on_grid_err, interp_err, min_gap);
+  std::printf(
+      "[upsample] 61 frames: source frames matched to %.3g m, in-between frames within %.3g m of the motion, "
+      "at least %.3g m from either neighbour\n",
+      on_grid_err, interp_err, min_gap);
   EXPECT_LT(on_grid_err, 1e-6);
   EXPECT_LT(interp_err, 0.01);
   EXPECT_GT(min_gap, 1e-3);
@@ -549,14 +558,15 @@ TEST(RetargetCorpus, ReferenceClipPerRig) {
     ASSERT_EQ(bvh.frames, lab.frames);
     const auto r = retarget_bvh(bvh, map);
     const auto& q = r.quality;
-    std::printf("[corpus] %-21s %-40s %4lld frames  bone %.3g deg (max %.3g)  torso %.2f deg  root %.4f m  "
-                "foot %.4f m  floor %+.4f m  joints %.3f m  scale %.3f  glitches %d\n",
-                rig.c_str(), file.c_str(), static_cast<long long>(num_frames(r.joints)), q.bone_mean_deg,
-                q.bone_max_deg, q.torso_mean_deg, q.root_error_m, q.foot_height_error_m, q.floor_shift_m,
-                q.joint_error_m, q.scale, q.glitch_frames_repaired);
+    std::printf(
+        "[corpus] %-21s %-40s %4lld frames  bone %.3g deg (max %.3g)  torso %.2f deg  root %.4f m  "
+        "foot %.4f m  floor %+.4f m  joints %.3f m  scale %.3f  glitches %d\n",
+        rig.c_str(), file.c_str(), static_cast<long long>(num_frames(r.joints)), q.bone_mean_deg, q.bone_max_deg,
+        q.torso_mean_deg, q.root_error_m, q.foot_height_error_m, q.floor_shift_m, q.joint_error_m, q.scale,
+        q.glitch_frames_repaired);
     // 30 fps at the clip's true rate (labels.tsv), the AMASS rule for downsampling.
-    const int64_t want_frames = lab.fps == 30 ? lab.frames
-                                              : static_cast<int64_t>(data::resample_indices(lab.frames, lab.fps).size());
+    const int64_t want_frames =
+        lab.fps == 30 ? lab.frames : static_cast<int64_t>(data::resample_indices(lab.frames, lab.fps).size());
     EXPECT_EQ(num_frames(r.joints), want_frames);
     ASSERT_EQ(r.motion.frames(), want_frames);
     ASSERT_EQ(r.motion.rots.size(), r.joints.size());
@@ -580,21 +590,35 @@ TEST(RetargetRigMap, ParseErrors) {
   expect_error([] { parse_rig_map("{\"joints\": {", "bad.json"); }, "rig map bad.json: invalid JSON");
   expect_error([] { parse_rig_map("[1, 2]", "bad.json"); }, "expected a JSON object");
   expect_error([] { parse_rig_map("{\"rig\": \"x\"}", "bad.json"); }, "missing the \"joints\" object");
-  expect_error([] {
-    auto j = identity_map_json("\"Y\"", "0.01");
-    j.insert(j.size() - 2, ", \"nose\": \"head\"");
-    parse_rig_map(j, "bad.json");
-  }, "rig map bad.json: 'nose' is not an SMPL body joint");
+  expect_error(
+      [] {
+        auto j = identity_map_json("\"Y\"", "0.01");
+        j.insert(j.size() - 2, ", \"nose\": \"head\"");
+        parse_rig_map(j, "bad.json");
+      },
+      "rig map bad.json: 'nose' is not an SMPL body joint");
   expect_error([] { parse_rig_map(identity_map_json("\"Y\"", "0.01", {}, {"left_knee"}), "bad.json"); },
                "left_knee must be mapped");
-  expect_error([] { parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"right_elbow", "null"}}), "bad.json"); },
-               "right_elbow must be mapped");
-  expect_error([] { parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "[]"}}), "bad.json"); },
-               "head must be mapped");
-  expect_error([] { parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "\"\""}}), "bad.json"); },
-               "joints.head: expected a joint name");
-  expect_error([] { parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "3"}}), "bad.json"); },
-               "joints.head: expected a joint name");
+  expect_error(
+      [] {
+        parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"right_elbow", "null"}}), "bad.json");
+      },
+      "right_elbow must be mapped");
+  expect_error(
+      [] {
+        parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "[]"}}), "bad.json");
+      },
+      "head must be mapped");
+  expect_error(
+      [] {
+        parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "\"\""}}), "bad.json");
+      },
+      "joints.head: expected a joint name");
+  expect_error(
+      [] {
+        parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "3"}}), "bad.json");
+      },
+      "joints.head: expected a joint name");
   expect_error([] { parse_rig_map(identity_map_json("\"X\""), "bad.json"); },
                "up_axis must be \"Y\", \"Z\" or \"detect\", got \"X\"");
   expect_error([] { parse_rig_map(identity_map_json("1"), "bad.json"); }, "up_axis must be");
@@ -619,14 +643,20 @@ TEST(RetargetRigMap, ParseErrors) {
 TEST(RetargetRigMap, MapAgainstTheBvh) {
   auto motion = motion_at_fps(20, 30);
   const auto bvh = smpl_bvh(motion, BvhOptions{});
-  expect_error([&] { retarget_bvh(bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"left_knee", "\"LeftKnee\""}}), "m")); },
-               "rig map 'smpl': joint 'LeftKnee' (for left_knee) is not in the BVH");
-  expect_error([&] {
-    retarget_bvh(bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"left_ankle", "\"End Site of left_knee\""}}), "m"));
-  }, "joint 'left_knee' has no End Site");
+  expect_error(
+      [&] {
+        retarget_bvh(bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"left_knee", "\"LeftKnee\""}}), "m"));
+      },
+      "rig map 'smpl': joint 'LeftKnee' (for left_knee) is not in the BVH");
+  expect_error(
+      [&] {
+        retarget_bvh(
+            bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"left_ankle", "\"End Site of left_knee\""}}), "m"));
+      },
+      "joint 'left_knee' has no End Site");
   // An End Site that exists is fine.
-  const auto r = retarget_bvh(
-      bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "\"End Site of head\""}}), "m"));
+  const auto r =
+      retarget_bvh(bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "\"End Site of head\""}}), "m"));
   EXPECT_EQ(num_frames(r.joints), 20);
   data::Bvh empty = bvh;
   empty.frames = 0;

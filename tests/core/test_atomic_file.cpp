@@ -67,7 +67,7 @@ TEST(AtomicFile, NextWriteRemovesTheTempsOfDeadWritersOnly) {
   const pid_t dead = dead_pid();
   const auto stale = dir / (".a.txt.tmp." + std::to_string(dead) + ".0");
   const auto live = dir / (".a.txt.tmp." + std::to_string(::getppid()) + ".3");  // our parent is alive
-  const auto other = dir / (".b.txt.tmp." + std::to_string(dead) + ".0");         // another target's
+  const auto other = dir / (".b.txt.tmp." + std::to_string(dead) + ".0");        // another target's
   const auto unrelated = dir / ".a.txt.tmp.notes";
   for (const auto& p : {stale, live, other, unrelated}) write_text(p, "partial");
   teach::write_file_atomic(dir / "a.txt", "new");

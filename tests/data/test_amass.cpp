@@ -137,7 +137,7 @@ TEST(Amass, OtherSpellingsAndGenderEncodings) {
   m.erase("mocap_framerate");
   m["mocap_frame_rate"] = NpyArray::from_f8({1}, fps);  // SMPL-X spelling, a 1-element array
   const std::string gender[] = {"neutral"};
-  m["gender"] = NpyArray::from_bytes({1}, gender);  // bytes, as in some AMASS subsets
+  m["gender"] = NpyArray::from_bytes({1}, gender);                                 // bytes, as in some AMASS subsets
   m["poses"] = NpyArray::from_f4({10, 165}, std::vector<float>(10 * 165, 0.25f));  // SMPL-X, float32
   write_npz(dir / "x.npz", m, true);
   const AmassClip c = load_amass(dir / "x.npz");
@@ -285,9 +285,9 @@ TEST(Resample, RefusesUpsamplingAndBadRates) {
 }
 
 TEST(Resample, MatchesNumpyLinspace) {
-  const std::vector<std::pair<int64_t, double>> cases = {{61, 120},    {1000, 120}, {3070, 100}, {777, 59.94},
-                                                         {60, 59},     {12345, 250}, {301, 60},  {4511, 120},
-                                                         {150, 30.5},  {97, 50}};
+  const std::vector<std::pair<int64_t, double>> cases = {{61, 120},   {1000, 120},  {3070, 100}, {777, 59.94},
+                                                         {60, 59},    {12345, 250}, {301, 60},   {4511, 120},
+                                                         {150, 30.5}, {97, 50}};
   const auto want = numpy_indices(cases);
   ASSERT_EQ(want.size(), cases.size());
   for (std::size_t i = 0; i < cases.size(); ++i)

@@ -37,8 +37,8 @@ BabelSequence sequence(const std::vector<Seg>& segs, const std::string& sid = "7
   return seq;
 }
 
-BabelPair pair(std::string a_text, std::string b_text, FrameRange a, FrameRange t, FrameRange b,
-               bool from_transition, const std::string& sid = "7") {
+BabelPair pair(std::string a_text, std::string b_text, FrameRange a, FrameRange t, FrameRange b, bool from_transition,
+               const std::string& sid = "7") {
   return {sid, std::move(a_text), std::move(b_text), a, t, b, from_transition};
 }
 
@@ -105,9 +105,8 @@ TEST(BabelPairs, TransitionTriplet) {
   EXPECT_EQ(pairs[1], pair("throw", "catch", {30, 131}, {131, 131}, {131, 240}, true));
 
   // Two actions on each side: every before x after combination.
-  pairs = sequence_pairs(sequence({{"a1", 0, 100}, {"a2", 10, 105}, {"transition", 100, 130},
-                                   {"b1", 125, 200}, {"b2", 128, 210}}),
-                         300);
+  pairs = sequence_pairs(
+      sequence({{"a1", 0, 100}, {"a2", 10, 105}, {"transition", 100, 130}, {"b1", 125, 200}, {"b2", 128, 210}}), 300);
   int triplets = 0;
   for (const auto& p : pairs) triplets += p.from_transition;
   EXPECT_EQ(triplets, 4);
@@ -127,8 +126,7 @@ TEST(BabelPairs, PoseSegmentsAreDropped) {
   ASSERT_EQ(pairs.size(), 1u);
   EXPECT_EQ(pairs[0].text_a, "tposes");
   // A dropped pose cannot bridge a triplet either.
-  EXPECT_TRUE(sequence_pairs(sequence({{"tpose", 0, 100}, {"transition", 100, 130}, {"sit", 130, 250}}), 300)
-                  .empty());
+  EXPECT_TRUE(sequence_pairs(sequence({{"tpose", 0, 100}, {"transition", 100, 130}, {"sit", 130, 250}}), 300).empty());
 }
 
 TEST(BabelPairs, LengthLimitsAreInclusive) {
@@ -186,9 +184,15 @@ TEST(BabelPairs, SequenceLengthCallback) {
 }
 
 nlohmann::json fixture_stats() {
-  return {{"sequences", 5},         {"sequences_with_frame_labels", 4}, {"sequences_length_from_dur", 4},
-          {"segments", 13},         {"segments_dropped_pose", 2},       {"pairs_found", 7},
-          {"pairs_from_transition", 2}, {"pairs_eval", 6},              {"pairs_train", 5}};
+  return {{"sequences", 5},
+          {"sequences_with_frame_labels", 4},
+          {"sequences_length_from_dur", 4},
+          {"segments", 13},
+          {"segments_dropped_pose", 2},
+          {"pairs_found", 7},
+          {"pairs_from_transition", 2},
+          {"pairs_eval", 6},
+          {"pairs_train", 5}};
 }
 
 TEST(BabelFixture, LayoutAndPairs) {
@@ -287,7 +291,9 @@ TEST(BabelMalformed, Fields) {
   expect_bad(edited([](J& j) { j["1001"]["frame_ann"]["labels"] = J::object(); }),
              "frame_ann.labels is not a list (got an object)");
   expect_bad(edited([](J& j) { j["1001"]["frame_ann"] = 3; }), "frame_ann is not an object (got 3)");
-  expect_bad(edited([](J& j) { j["1001"]["seq_ann"]["labels"][0]["act_cat"] = J::array({"walk", 4}); }),
+  expect_bad(edited([](J& j) {
+               j["1001"]["seq_ann"]["labels"][0]["act_cat"] = J::array({"walk", 4});
+             }),
              "seq_ann.labels[0].act_cat[1] is not a string (got 4)");
   expect_bad(edited([](J& j) { j["1001"]["frame_ann"]["labels"][2].erase("proc_label"); }),
              "frame_ann.labels[2].proc_label is missing");

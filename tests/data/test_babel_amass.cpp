@@ -88,7 +88,8 @@ TEST(BabelAmassLength, UnreadableClipsAreErrors) {
   EXPECT_THROW(fn(seq(file, "1001")), Error);
   // A clip slower than 30 fps cannot be resampled the released way.
   write_clip(dir / "Fixture/subject1002/1002_poses.npz", 100, 20);
-  expect_error([&] { fn(seq(file, "1002")); }, "1002_poses.npz (BABEL sequence 1002): resample_indices: cannot upsample");
+  expect_error([&] { fn(seq(file, "1002")); },
+               "1002_poses.npz (BABEL sequence 1002): resample_indices: cannot upsample");
   // Under 0.5 s.
   write_clip(dir / "Fixture/subject1003/1003_poses.npz", 10, 60);
   expect_error([&] { fn(seq(file, "1003")); }, "clip too short");

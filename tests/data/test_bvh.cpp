@@ -135,12 +135,12 @@ TEST(Bvh, TinyFileKnownAnswer) {
 TEST(Bvh, ExporterQuirksParseTheSame) {
   const Bvh want = parse_bvh(join(tiny_lines()), "tiny");
   auto lines = tiny_lines();
-  lines.insert(lines.begin() + 27, "");                     // blank line among the frames
-  lines.insert(lines.begin() + 25, "# exported by a tool"); // comment after MOTION
-  lines.insert(lines.begin() + 6, "   ");                   // whitespace-only line
+  lines.insert(lines.begin() + 27, "");                      // blank line among the frames
+  lines.insert(lines.begin() + 25, "# exported by a tool");  // comment after MOTION
+  lines.insert(lines.begin() + 6, "   ");                    // whitespace-only line
   lines.insert(lines.begin() + 2, "// a comment line");
-  lines[6] = "\tJOINT Chest {";                             // brace on the JOINT line
-  lines.erase(lines.begin() + 8);                           // ... so drop the old "{" line
+  lines[6] = "\tJOINT Chest {";    // brace on the JOINT line
+  lines.erase(lines.begin() + 8);  // ... so drop the old "{" line
   lines.push_back("");
   lines.push_back("");
   const std::string text = "\xEF\xBB\xBF" + join(lines, "\r\n");  // BOM + CRLF
@@ -172,9 +172,10 @@ TEST(Bvh, MultipleRootsZeroChannelJointsAndNoFrames) {
   expect_vec(p.positions[1], {1.5, 1, 0}, 1e-12, "B slides on X");
   expect_vec(p.end_sites[2], {5, 5, 4}, 1e-12, "C's End Site after Ry(90)");
 
-  const Bvh empty = parse_bvh("HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n}\n"
-                              "MOTION\nFrames: 0\nFrame Time: 0.033333\n",
-                              "empty");
+  const Bvh empty = parse_bvh(
+      "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n}\n"
+      "MOTION\nFrames: 0\nFrame Time: 0.033333\n",
+      "empty");
   EXPECT_EQ(empty.frames, 0);
   EXPECT_TRUE(empty.motion.empty());
   EXPECT_TRUE(bvh_global_positions(empty).empty());
@@ -213,10 +214,14 @@ std::vector<LabelRow> read_labels() {
 
 TEST(BvhCorpus, EveryFileParsesWithTheLabelledCounts) {
   // Joints and channels per frame of each rig, from rigs.md.
-  const std::map<std::string, std::pair<int, int>> rigs = {
-      {"cmu_cgspeed", {31, 96}}, {"cmu_max", {31, 96}},        {"cmu_asf", {31, 96}},
-      {"cmu_daz", {43, 132}},    {"cmu_iclone_cc", {100, 303}}, {"boxing", {21, 66}},
-      {"deepmimic_humanoid3d", {15, 48}}, {"amp_humanoid", {15, 48}}};
+  const std::map<std::string, std::pair<int, int>> rigs = {{"cmu_cgspeed", {31, 96}},
+                                                           {"cmu_max", {31, 96}},
+                                                           {"cmu_asf", {31, 96}},
+                                                           {"cmu_daz", {43, 132}},
+                                                           {"cmu_iclone_cc", {100, 303}},
+                                                           {"boxing", {21, 66}},
+                                                           {"deepmimic_humanoid3d", {15, 48}},
+                                                           {"amp_humanoid", {15, 48}}};
   const auto rows = read_labels();
   ASSERT_EQ(rows.size(), 137u);
   std::size_t on_disk = 0;
@@ -276,8 +281,7 @@ void expect_matches_numpy(const std::string& rel, int64_t frame) {
   const fs::path path = teach::test::shared_path("data/mocap/bvh/" + rel);
   const Bvh b = load_bvh(path);
   const BvhPose p = bvh_global_positions(b, frame);
-  std::istringstream out(
-      teach::test::run_python("tests/ref/bvh_fk.py", path.string() + " " + std::to_string(frame)));
+  std::istringstream out(teach::test::run_python("tests/ref/bvh_fk.py", path.string() + " " + std::to_string(frame)));
   int joints = 0, ends = 0;
   for (std::string line; std::getline(out, line);) {
     std::istringstream ls(line);
@@ -446,9 +450,7 @@ TEST(BvhMalformed, ZeroOrNegativeFrameTime) {
   expect_bvh_error(tiny_with(27, "Frame Time: fast"), 27, "bad Frame Time 'fast'");
 }
 
-TEST(BvhMalformed, MissingFrameTime) {
-  expect_bvh_error(tiny_with(27, ""), 27, "expected 'Frame Time: ...'");
-}
+TEST(BvhMalformed, MissingFrameTime) { expect_bvh_error(tiny_with(27, ""), 27, "expected 'Frame Time: ...'"); }
 
 TEST(BvhMalformed, DuplicateJointName) {
   expect_bvh_error(tiny_with(10, "\t\tJOINT Chest"), 10, "duplicate joint name 'Chest'");

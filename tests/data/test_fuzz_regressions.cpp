@@ -9,9 +9,9 @@
 #include "teach/core/error.h"
 #include "teach/data/dataset.h"
 #include "teach/data/npy.h"
-#include "teach_train/train/checkpoint_header.h"
 #include "teach/formats/prompts.h"
 #include "teach/formats/tfjs_manifest.h"
+#include "teach_train/train/checkpoint_header.h"
 #include "test_util.h"
 
 using namespace teach::data;
@@ -80,7 +80,8 @@ TEST(FuzzRegressions, TfjsManifestSizesCannotOverflow) {
   }
   // The largest real shapes still pass.
   const auto ok = parse_tfjs_model_json(
-      R"({"weightsManifest": [{"paths": [], "weights": [{"name": "w", "shape": [8002, 512], "dtype": "float32"}]}]})", "ok");
+      R"({"weightsManifest": [{"paths": [], "weights": [{"name": "w", "shape": [8002, 512], "dtype": "float32"}]}]})",
+      "ok");
   size_t need = 0;
   EXPECT_EQ(tfjs_group_tensors(ok["weightsManifest"][0], "ok", "ok", need).size(), 1u);
   EXPECT_EQ(need, 8002u * 512u * 4u);
@@ -92,8 +93,10 @@ namespace {
 std::vector<std::string> records(const std::string& bytes) {
   std::vector<std::string> f(1);
   for (char c : bytes) {
-    if (c == 0) f.emplace_back();
-    else f.back() += c;
+    if (c == 0)
+      f.emplace_back();
+    else
+      f.back() += c;
   }
   return f;
 }

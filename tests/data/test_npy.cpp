@@ -332,8 +332,7 @@ TEST(NpyMalformed, FortranOrder) {
 }
 
 TEST(NpyMalformed, BigEndian) {
-  expect_npy_error(raw_npy("{'descr': '>f8', 'fortran_order': False, 'shape': (1,), }", f8_payload(1)),
-                   "big-endian");
+  expect_npy_error(raw_npy("{'descr': '>f8', 'fortran_order': False, 'shape': (1,), }", f8_payload(1)), "big-endian");
 }
 
 TEST(NpyMalformed, ObjectArray) {

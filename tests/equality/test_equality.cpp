@@ -6,8 +6,8 @@
 // sequence) and joints within 1e-4 m (both feature sets through the same inversion, alignment,
 // Slerp and FK), on every frame of the shipped models; random weights also decode frames whose
 // two rot6d rows are nearly collinear, where Gram-Schmidt turns 1e-6 of rounding into
-// millimetres: those frames are counted and reported apart. The text features come from the core's USE-Lite in both (its equality with the
-// TensorFlow.js original is tests/text).
+// millimetres: those frames are counted and reported apart. The text features come from the core's USE-Lite in both
+// (its equality with the TensorFlow.js original is tests/text).
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -29,8 +29,9 @@ using namespace teach;
 
 namespace {
 
-const std::vector<std::string> kTexts = {"walk", "punch/strike", "run", "jump", "kick", "wave hello", "sit down",
-                                         "turn around", "walk backwards", "a person dances", "boxing", "stand still"};
+const std::vector<std::string> kTexts = {"walk",           "punch/strike",    "run",      "jump",
+                                         "kick",           "wave hello",      "sit down", "turn around",
+                                         "walk backwards", "a person dances", "boxing",   "stand still"};
 
 struct Setting {
   int64_t W;
@@ -102,7 +103,8 @@ Stats compare(const std::filesystem::path& path, bool skip_ill_conditioned) {
     for (const auto& a : actions) total += a.frames;
     if (meta.method == Method::joint && total > gen.max_frames()) continue;
     const auto ours = gen.decode_actions(actions, opt, noise_for());
-    const auto theirs = model::forward_seq(torch_model, meta.method, *use_lite(), actions, setting.W, false, noise_for());
+    const auto theirs =
+        model::forward_seq(torch_model, meta.method, *use_lite(), actions, setting.W, false, noise_for());
     EXPECT_EQ(ours.size(), theirs.size());
     double diff = 0, scale = 0;
     std::vector<std::vector<float>> theirs_v;
@@ -136,7 +138,8 @@ Stats compare(const std::filesystem::path& path, bool skip_ill_conditioned) {
       jd = std::max(jd, d);
     }
     s.frames += ma.frames();
-    EXPECT_LE(jd, 1e-4) << path << " sequence " << k << " (" << actions.size() << " actions, " << total << " frames, W " << setting.W << ", align " << to_string(setting.align) << ")";
+    EXPECT_LE(jd, 1e-4) << path << " sequence " << k << " (" << actions.size() << " actions, " << total << " frames, W "
+                        << setting.W << ", align " << to_string(setting.align) << ")";
     s.sequences++;
     s.feat_abs = std::max(s.feat_abs, diff), s.feat_rel = std::max(s.feat_rel, rel), s.joints = std::max(s.joints, jd);
   }
@@ -144,10 +147,11 @@ Stats compare(const std::filesystem::path& path, bool skip_ill_conditioned) {
 }
 
 void report(const std::string& name, const Stats& s) {
-  std::printf("equality %-30s %2d sequences %5lld frames  features max |diff| %.2e  relative %.2e  joints %.2e m"
-              "  (ill-conditioned rot6d: %lld frames, joints %.2e m)\n",
-              name.c_str(), s.sequences, (long long)s.frames, s.feat_abs, s.feat_rel, s.joints, (long long)s.ill_conditioned,
-              s.ill_joints);
+  std::printf(
+      "equality %-30s %2d sequences %5lld frames  features max |diff| %.2e  relative %.2e  joints %.2e m"
+      "  (ill-conditioned rot6d: %lld frames, joints %.2e m)\n",
+      name.c_str(), s.sequences, (long long)s.frames, s.feat_abs, s.feat_rel, s.joints, (long long)s.ill_conditioned,
+      s.ill_joints);
 }
 
 // A paper-size model (d 256, 6 layers, ff 1024, 4 heads) with LibTorch's default initialization.

@@ -66,7 +66,8 @@ TEST(EvalMetrics, MatchesNumpyReference) {
   }
   teach::test::TempDir dir;
   teach::data::write_npz(dir / "in.npz", npz, false);
-  const auto ref = nlohmann::json::parse(teach::test::run_python("tests/ref/eval_metrics_ref.py", (dir / "in.npz").string()));
+  const auto ref =
+      nlohmann::json::parse(teach::test::run_python("tests/ref/eval_metrics_ref.py", (dir / "in.npz").string()));
 
   teach::eval::ApeAveAccumulator acc;
   teach::eval::JerkAccumulator jerk;
@@ -115,7 +116,8 @@ TEST(EvalMetrics, IdenticalMotionsGiveZero) {
   teach::eval::ApeAveAccumulator acc;
   acc.add(a, a);
   const auto m = acc.result();
-  for (double v : {m.ape_root, m.ape_traj, m.ape_local, m.ape_global, m.ave_root, m.ave_traj, m.ave_local, m.ave_global})
+  for (double v :
+       {m.ape_root, m.ape_traj, m.ape_local, m.ape_global, m.ave_root, m.ave_traj, m.ave_local, m.ave_global})
     EXPECT_EQ(v, 0.0);
   teach::eval::JerkAccumulator jerk;
   jerk.add(a, a, {35});
@@ -140,7 +142,8 @@ TEST(EvalMetrics, InvariantToPlacementAndHeading) {
   teach::eval::ApeAveAccumulator acc;
   acc.add(b, a);
   const auto m = acc.result();
-  for (double v : {m.ape_root, m.ape_traj, m.ape_local, m.ape_global, m.ave_root, m.ave_traj, m.ave_local, m.ave_global})
+  for (double v :
+       {m.ape_root, m.ape_traj, m.ape_local, m.ape_global, m.ave_root, m.ave_traj, m.ave_local, m.ave_global})
     EXPECT_NEAR(v, 0.0, 1e-12);
 }
 

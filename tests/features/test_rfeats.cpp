@@ -352,7 +352,8 @@ TEST(Normalizer, RejectsBadFiles) {
       EXPECT_EQ(msg.find('\n'), std::string::npos) << "one line: " << msg;
     }
   };
-  std::string good = teach::test::read_text(teach::test::shared_path("data/stats/teach_babel-amass_rfeats_mean_std.tsv"));
+  std::string good =
+      teach::test::read_text(teach::test::shared_path("data/stats/teach_babel-amass_rfeats_mean_std.tsv"));
   expect_error("", "no header");
   expect_error("idx\tname\tmean\n", "header");
   expect_error(good.substr(0, good.size() / 2), "");  // truncated mid-row or mid-file

@@ -39,12 +39,12 @@ TEST(SafeTensors, RoundTripKeepsTensorsAndMetadata) {
   const std::vector<float> a = {1, 2, 3, 4, 5, 6};
   const std::vector<double> b = {-1.5};
   const std::vector<int32_t> c = {7, 8, 9};
-  const std::string bytes = serialize_safetensors(
-      {{"a", DType::f32, {2, 3}, {reinterpret_cast<const char*>(a.data()), 24}},
-       {"b", DType::f64, {}, {reinterpret_cast<const char*>(b.data()), 8}},
-       {"c.int", DType::i32, {3}, {reinterpret_cast<const char*>(c.data()), 12}},
-       {"empty", DType::f32, {0, 4}, {}}},
-      {{"format", "x"}, {"note", "héllo"}});
+  const std::string bytes =
+      serialize_safetensors({{"a", DType::f32, {2, 3}, {reinterpret_cast<const char*>(a.data()), 24}},
+                             {"b", DType::f64, {}, {reinterpret_cast<const char*>(b.data()), 8}},
+                             {"c.int", DType::i32, {3}, {reinterpret_cast<const char*>(c.data()), 12}},
+                             {"empty", DType::f32, {0, 4}, {}}},
+                            {{"format", "x"}, {"note", "héllo"}});
   EXPECT_EQ((bytes.size() - 8 - 24 - 8 - 12) % 8, 0u) << "header padded to 8 bytes";
   const auto st = SafeTensors::parse(bytes, "f.safetensors");
   EXPECT_EQ(st.metadata().at("note"), "héllo");
@@ -57,14 +57,16 @@ TEST(SafeTensors, RoundTripKeepsTensorsAndMetadata) {
   EXPECT_EQ(st.tensors().at("empty").nbytes, 0u);
   // Through a file and mmap.
   test::TempDir dir;
-  write_safetensors(dir / "t.safetensors", {{"a", DType::f32, {2, 3}, {reinterpret_cast<const char*>(a.data()), 24}}}, {});
+  write_safetensors(dir / "t.safetensors", {{"a", DType::f32, {2, 3}, {reinterpret_cast<const char*>(a.data()), 24}}},
+                    {});
   const auto fs = SafeTensors::open(dir / "t.safetensors");
   EXPECT_EQ(fs.f32("a", {2, 3})[5], 6.0f);
 }
 
 TEST(SafeTensors, ReadsTheReferenceLayout) {
   // As written by the Python package: tensors sorted by name, no padding, dtype strings.
-  const std::string json = R"({"x":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"y":{"dtype":"U8","shape":[3],"data_offsets":[8,11]}})";
+  const std::string json =
+      R"({"x":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"y":{"dtype":"U8","shape":[3],"data_offsets":[8,11]}})";
   std::string bytes = header_file(json, 0);
   const float x[2] = {0.5f, -2.0f};
   bytes.append(reinterpret_cast<const char*>(x), 8);
@@ -83,24 +85,30 @@ TEST(SafeTensors, MalformedFilesAreOneLineErrors) {
   expect_error(header_file("[1,2]", 0), "not a JSON object");
   expect_error(header_file(ok, 4), "outside the 4 data bytes");  // truncated data
   expect_error(header_file(ok, 12), "4 bytes after the last tensor");
-  expect_error(header_file(R"({"x":{"dtype":"F32","shape":[3],"data_offsets":[0,8]}})", 8), "F32 [3] needs 12 bytes, data_offsets give 8");
+  expect_error(header_file(R"({"x":{"dtype":"F32","shape":[3],"data_offsets":[0,8]}})", 8),
+               "F32 [3] needs 12 bytes, data_offsets give 8");
   expect_error(header_file(R"({"x":{"dtype":"F16","shape":[2],"data_offsets":[0,8]}})", 8), "F16 [2] needs 4 bytes");
   expect_error(header_file(R"({"x":{"dtype":"Q4","shape":[2],"data_offsets":[0,8]}})", 8), "unsupported dtype 'Q4'");
-  expect_error(header_file(R"({"x":{"dtype":"F32","shape":[-2],"data_offsets":[0,8]}})", 8), "not a non-negative integer");
+  expect_error(header_file(R"({"x":{"dtype":"F32","shape":[-2],"data_offsets":[0,8]}})", 8),
+               "not a non-negative integer");
   expect_error(header_file(R"({"x":{"dtype":"F32","shape":[4294967296,4294967296,16],"data_offsets":[0,8]}})", 8),
                "larger than the file");
   expect_error(header_file(R"({"x":{"dtype":"F32","shape":[2],"data_offsets":[8,0]}})", 8), "outside the 8 data bytes");
-  expect_error(header_file(R"({"x":{"dtype":"F32","shape":[2]}})", 8), "expected exactly dtype, shape and data_offsets");
-  expect_error(header_file(R"({"x":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"y":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})", 8),
-               "overlaps");
+  expect_error(header_file(R"({"x":{"dtype":"F32","shape":[2]}})", 8),
+               "expected exactly dtype, shape and data_offsets");
+  expect_error(
+      header_file(
+          R"({"x":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"y":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
+          8),
+      "overlaps");
   expect_error(header_file(R"({"x":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})", 8), "has a hole at byte 0");
   expect_error(header_file(R"({"__metadata__":{"a":1}})", 0), "__metadata__.a is not a string");
 }
 
 TEST(SafeTensors, TypedAccessNamesTheProblem) {
   const float a[4] = {};
-  const auto st = SafeTensors::parse(serialize_safetensors({{"w", DType::f32, {2, 2}, {reinterpret_cast<const char*>(a), 16}}}, {}),
-                                     "m.safetensors");
+  const auto st = SafeTensors::parse(
+      serialize_safetensors({{"w", DType::f32, {2, 2}, {reinterpret_cast<const char*>(a), 16}}}, {}), "m.safetensors");
   try {
     st.f32("w", {4});
     FAIL();
@@ -119,7 +127,8 @@ TEST(SafeTensors, FuzzRegressions) {
   // Found by fuzz/fuzz_safetensors.cpp: a header "{}" followed by NUL bytes inside its stated
   // length was accepted (the JSON parser stopped at the NUL), and a file without tensors or
   // metadata was serialized with the header "null".
-  const auto bytes = test::read_text(test::source_path("tests/fuzz_regressions/safetensors_header_nul_and_empty.safetensors"));
+  const auto bytes =
+      test::read_text(test::source_path("tests/fuzz_regressions/safetensors_header_nul_and_empty.safetensors"));
   expect_error(bytes, "the header is not valid JSON (it holds a NUL byte)");
   const auto empty = serialize_safetensors({}, {});
   EXPECT_EQ(empty.substr(8, 2), "{}");

@@ -55,14 +55,16 @@ Mat3& root(body::Motion& m, int64_t t) { return m.rots[size_t(t * kNumJoints)]; 
 std::vector<double> speeds(const body::Motion& m, int64_t begin, int64_t n) {
   std::vector<double> s;
   for (int64_t t = begin + 1; t < begin + n; ++t)
-    s.push_back(std::hypot(m.trans[size_t(t)].x - m.trans[size_t(t - 1)].x, m.trans[size_t(t)].y - m.trans[size_t(t - 1)].y));
+    s.push_back(
+        std::hypot(m.trans[size_t(t)].x - m.trans[size_t(t - 1)].x, m.trans[size_t(t)].y - m.trans[size_t(t - 1)].y));
   return s;
 }
 
 std::vector<double> xy_velocities(const body::Motion& m, int64_t begin, int64_t n) {
   std::vector<double> v;
   for (int64_t t = begin + 1; t < begin + n; ++t)
-    v.insert(v.end(), {m.trans[size_t(t)].x - m.trans[size_t(t - 1)].x, m.trans[size_t(t)].y - m.trans[size_t(t - 1)].y});
+    v.insert(v.end(),
+             {m.trans[size_t(t)].x - m.trans[size_t(t - 1)].x, m.trans[size_t(t)].y - m.trans[size_t(t - 1)].y});
   return v;
 }
 
@@ -109,7 +111,8 @@ TEST(AlignSlerp, FullAlignmentJoinsHeadingAndPosition) {
   // The first action is untouched.
   for (int64_t t = 0; t < 30; ++t) {
     EXPECT_EQ(m.trans[size_t(t)], before.trans[size_t(t)]) << t;
-    for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(m.rots[size_t(t * kNumJoints + j)], before.rots[size_t(t * kNumJoints + j)]);
+    for (int j = 0; j < kNumJoints; ++j)
+      EXPECT_EQ(m.rots[size_t(t * kNumJoints + j)], before.rots[size_t(t * kNumJoints + j)]);
   }
   // The aligned action starts exactly at the previous last frame's ground position, height kept.
   EXPECT_NEAR(m.trans[30 + W].x, m.trans[29].x, 1e-12);
@@ -124,7 +127,8 @@ TEST(AlignSlerp, FullAlignmentJoinsHeadingAndPosition) {
   for (int64_t t = 30 + W; t < T; ++t) {
     EXPECT_LE(mat_diff(root(m, t), R.transpose() * before.rots[size_t(t * kNumJoints)]), 1e-12) << t;
     // The body's local rotations are not turned.
-    for (int j = 1; j < kNumJoints; ++j) EXPECT_EQ(m.rots[size_t(t * kNumJoints + j)], before.rots[size_t(t * kNumJoints + j)]);
+    for (int j = 1; j < kNumJoints; ++j)
+      EXPECT_EQ(m.rots[size_t(t * kNumJoints + j)], before.rots[size_t(t * kNumJoints + j)]);
   }
   // Its velocities were turned, not scaled: same speeds.
   const auto vel_speeds = speeds(m, 30 + W, 30 - W);
@@ -190,10 +194,11 @@ TEST(AlignSlerp, ThreeActionsAndWindowWithoutAlignment) {
     }
     const int64_t end = t < 30 ? 14 : 29, k = t - end - 1;
     const double a = w[size_t(k)];
-    const Mat3 expect = geometry::quaternion_to_matrix(geometry::slerp(geometry::matrix_to_quaternion(root(m, end)),
-                                                                       geometry::matrix_to_quaternion(root(m, end + 1 + W)), a));
+    const Mat3 expect = geometry::quaternion_to_matrix(geometry::slerp(
+        geometry::matrix_to_quaternion(root(m, end)), geometry::matrix_to_quaternion(root(m, end + 1 + W)), a));
     EXPECT_LE(mat_diff(root(m, t), expect), 1e-12) << t;
-    EXPECT_LE(vec_diff(m.trans[size_t(t)], (1 - a) * m.trans[size_t(end)] + a * m.trans[size_t(end + 1 + W)]), 1e-12) << t;
+    EXPECT_LE(vec_diff(m.trans[size_t(t)], (1 - a) * m.trans[size_t(end)] + a * m.trans[size_t(end + 1 + W)]), 1e-12)
+        << t;
   }
 }
 
@@ -269,8 +274,10 @@ TEST(Generator, TeachConditionsOnThePast) {
     ASSERT_EQ(b.size(), 2u);
     EXPECT_GT(max_diff(a[0], b[0]), 1e-6);  // the first actions differ in both
     const double d = max_diff(a[1], b[1]);
-    if (method == Method::teach) EXPECT_GT(d, 1e-6);
-    else EXPECT_EQ(d, 0.0);
+    if (method == Method::teach)
+      EXPECT_GT(d, 1e-6);
+    else
+      EXPECT_EQ(d, 0.0);
   }
 }
 
@@ -424,13 +431,13 @@ TEST(Prompts, ArgumentsAndFiles) {
   auto t = generate::actions_from_file(dir / "a.txt");
   ASSERT_EQ(t.size(), 2u);
   EXPECT_EQ(t[1].text, "turn around");
-  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
-           {"b.json", R"({"text": ["a"], "lengths": [1, 2]})"},
-           {"c.json", R"({"text": ["a"], "lengths": [1.5]})"},
-           {"d.json", "{not json"},
-           {"e.csv", "walk forward\n"},
-           {"f.txt", "walk forward\n"},
-           {"g.txt", "# only a comment\n"}}) {
+  for (const auto& [name, text] :
+       std::vector<std::pair<std::string, std::string>>{{"b.json", R"({"text": ["a"], "lengths": [1, 2]})"},
+                                                        {"c.json", R"({"text": ["a"], "lengths": [1.5]})"},
+                                                        {"d.json", "{not json"},
+                                                        {"e.csv", "walk forward\n"},
+                                                        {"f.txt", "walk forward\n"},
+                                                        {"g.txt", "# only a comment\n"}}) {
     test::write_text(dir / name, text);
     EXPECT_THROW(generate::actions_from_file(dir / name), Error) << name;
   }

@@ -144,7 +144,7 @@ TEST(Slerp, GapFramesOverJoints) {
         EXPECT_NEAR(from0, w[size_t(i)] * total, 1e-12) << j << " " << i;
         EXPECT_NEAR(to1, (1 - w[size_t(i)]) * total, 1e-12) << j << " " << i;
       }
-      EXPECT_GT(from0, prev) << j << " " << i;  // monotonic in the weight
+      EXPECT_GT(from0, prev) << j << " " << i;                  // monotonic in the weight
       EXPECT_NEAR(from0 + to1, total, 1e-12) << j << " " << i;  // on the arc
       prev = from0;
     }

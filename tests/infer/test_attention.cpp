@@ -35,7 +35,8 @@ std::vector<double> reference(const std::vector<float>& qkv, int64_t B, int64_t 
         for (int64_t t = 0; t < len[b]; ++t) {
           double d = 0;
           for (int64_t c = 0; c < hd; ++c)
-            d += double(float(qkv[(b * S + s) * ld + h * hd + c] * float(scale))) * qkv[(b * S + t) * ld + D + h * hd + c];
+            d += double(float(qkv[(b * S + s) * ld + h * hd + c] * float(scale))) *
+                 qkv[(b * S + t) * ld + D + h * hd + c];
           w[t] = d, m = std::max(m, d);
         }
         for (auto& x : w) z += x = std::exp(x - m);
@@ -55,8 +56,12 @@ TEST(SelfAttention, MatchesDoubleReference) {
     int64_t B, S, D, H;
     std::vector<int64_t> len;
   };
-  const std::vector<Case> cases = {{1, 1, 8, 2, {1}},     {1, 7, 24, 2, {7}},          {1, 70, 128, 4, {70}},
-                                   {2, 33, 64, 2, {33, 5}}, {3, 130, 256, 4, {130, 64, 1}}, {1, 200, 48, 1, {200}}};
+  const std::vector<Case> cases = {{1, 1, 8, 2, {1}},
+                                   {1, 7, 24, 2, {7}},
+                                   {1, 70, 128, 4, {70}},
+                                   {2, 33, 64, 2, {33, 5}},
+                                   {3, 130, 256, 4, {130, 64, 1}},
+                                   {1, 200, 48, 1, {200}}};
   for (const auto* table : available_kernels()) {
     use_kernels(table->name);
     for (const auto& c : cases)

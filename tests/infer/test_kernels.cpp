@@ -66,7 +66,8 @@ TEST_P(KernelsTest, GemmMatchesDoubleReferenceOnEveryTail) {
     for (int64_t N : {1, 7, 31, 32, 33, 64, 135})
       for (int64_t K : {1, 3, 16, 129}) {
         const uint64_t seed = uint64_t(M * 1000003 + N * 1009 + K);
-        const auto x = randn(size_t(M * K), seed), W = randn(size_t(N * K), seed + 1, 0.3f), b = randn(size_t(N), seed + 2);
+        const auto x = randn(size_t(M * K), seed), W = randn(size_t(N * K), seed + 1, 0.3f),
+                   b = randn(size_t(N), seed + 2);
         const auto r = randn(size_t(M * N), seed + 3);
         std::vector<float> packed(packed_floats(N, K));
         const Linear lp = pack_linear(W.data(), b.data(), N, K, packed.data());
@@ -83,7 +84,8 @@ TEST_P(KernelsTest, GemmMatchesDoubleReferenceOnEveryTail) {
               std::vector<float> y(size_t(M * N), -7.0f);
               (*l)(x.data(), M, K, y.data(), N, 1, act, res ? r.data() : nullptr, N);
               double err = 0;
-              for (size_t i = 0; i < y.size(); ++i) err = std::max(err, std::abs(y[i] - want[i]) / (1.0 + std::abs(want[i])));
+              for (size_t i = 0; i < y.size(); ++i)
+                err = std::max(err, std::abs(y[i] - want[i]) / (1.0 + std::abs(want[i])));
               ASSERT_LE(err, tol) << GetParam() << " M=" << M << " N=" << N << " K=" << K << " act=" << int(act)
                                   << " residual=" << res << (l == &lp ? " packed" : " in place");
               ++checked;

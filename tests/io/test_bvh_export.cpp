@@ -86,8 +86,8 @@ TEST(SmplBvhExport, HierarchyIsTheSmplSkeleton) {
       EXPECT_EQ(bj.parent, -1);
       EXPECT_EQ(bj.offset, Vec3{});
       using C = data::BvhChannel;
-      EXPECT_EQ(bj.channels, (std::vector<C>{C::Xposition, C::Yposition, C::Zposition, C::Zrotation,
-                                              C::Xrotation, C::Yrotation}));
+      EXPECT_EQ(bj.channels,
+                (std::vector<C>{C::Xposition, C::Yposition, C::Zposition, C::Zrotation, C::Xrotation, C::Yrotation}));
     } else {
       ASSERT_GE(bj.parent, 0);
       EXPECT_EQ(bvh.joints[size_t(bj.parent)].name, body::kJointNames[size_t(par)]) << bj.name;
@@ -176,19 +176,20 @@ TEST(SmplBvhExport, AnglesAreContinuousAcrossTheHalfTurn) {
       for (int k = 0; k < 3; ++k) c(r, k) = body::kYupToZup[size_t(r)][size_t(k)];
     return c;
   }();
-  for (int64_t t = 0; t < m.frames; ++t)
-    test::set_motion_rot(m, t, 0, Cinv * axis_rotation(1, 2.5 + 0.05 * double(t)));
+  for (int64_t t = 0; t < m.frames; ++t) test::set_motion_rot(m, t, 0, Cinv * axis_rotation(1, 2.5 + 0.05 * double(t)));
   test::recompute_joints(m);
   const data::Bvh bvh = smpl_bvh(m);
   const int nc = bvh.num_channels();
   for (int64_t t = 1; t < bvh.frames; ++t)
     for (int c = 0; c < nc; ++c)
-      ASSERT_LT(std::abs(bvh.frame(t)[size_t(c)] - bvh.frame(t - 1)[size_t(c)]), 45.0) << "frame " << t << " channel " << c;
+      ASSERT_LT(std::abs(bvh.frame(t)[size_t(c)] - bvh.frame(t - 1)[size_t(c)]), 45.0)
+          << "frame " << t << " channel " << c;
   EXPECT_LT(max_fk_error(bvh, m, 1.0), 1e-9);
 }
 
 void expect_write_error(const fs::path& path, const MotionResult& m, const std::string& needle, double scale = 1.0) {
-  teach::test::expect_write_error(path, [&] { write_smpl_bvh(path, m, scale); }, needle);
+  teach::test::expect_write_error(
+      path, [&] { write_smpl_bvh(path, m, scale); }, needle);
 }
 
 using teach::test::entries;
@@ -216,8 +217,7 @@ TEST(SmplBvhExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
   m = good;
   m.lengths = {3, 3};
   expect_write_error(out, m, "sum to 6");
-  for (double s : {0.0, -1.0, std::numeric_limits<double>::infinity()})
-    expect_write_error(out, good, "unit scale", s);
+  for (double s : {0.0, -1.0, std::numeric_limits<double>::infinity()}) expect_write_error(out, good, "unit scale", s);
   EXPECT_EQ(entries(dir.path()), 0u);
 }
 

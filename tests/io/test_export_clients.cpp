@@ -46,8 +46,8 @@ TEST(ExportClients, KhronosValidatorReportsNoErrorsOrWarnings) {
   EXPECT_EQ(report.at("numErrors").get<int>(), 0) << report.dump(1);
   EXPECT_EQ(report.at("numWarnings").get<int>(), 0) << report.dump(1);
   std::printf("validator: %d errors, %d warnings, %d infos, %d hints (%.2f s)\n", report.at("numErrors").get<int>(),
-              report.at("numWarnings").get<int>(), report.at("numInfos").get<int>(),
-              report.at("numHints").get<int>(), secs);
+              report.at("numWarnings").get<int>(), report.at("numInfos").get<int>(), report.at("numHints").get<int>(),
+              secs);
 }
 
 TEST(ExportClients, KhronosValidatorCatchesACorruptedGlb) {
@@ -137,7 +137,8 @@ TEST(ExportClients, BlenderImportsBvhAndGlb) {
   EXPECT_EQ(bvh_bones.size(), 22u);
   EXPECT_EQ(std::set<std::string>(bvh_bones.begin(), bvh_bones.end()), smpl_names());
   double bvh_err = 0;
-  for (int row : {0, 45, 89}) bvh_err = std::max(bvh_err, max_position_error(bvh.at("positions"), row + 1, m, row, 1.0));
+  for (int row : {0, 45, 89})
+    bvh_err = std::max(bvh_err, max_position_error(bvh.at("positions"), row + 1, m, row, 1.0));
   EXPECT_LT(bvh_err, kBlenderTol);
 
   const json& glb = r["glb"];

@@ -67,10 +67,22 @@ M4 mul(const M4& a, const M4& b) {
 }
 M4 trs(const std::vector<double>& t, const std::vector<double>& q) {
   const double x = q.empty() ? 0 : q[0], y = q.empty() ? 0 : q[1], z = q.empty() ? 0 : q[2], w = q.empty() ? 1 : q[3];
-  M4 m{1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),     0,
-       2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),     0,
-       2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y), 0,
-       0,                       0,                       0,                       1};
+  M4 m{1 - 2 * (y * y + z * z),
+       2 * (x * y + z * w),
+       2 * (x * z - y * w),
+       0,
+       2 * (x * y - z * w),
+       1 - 2 * (x * x + z * z),
+       2 * (y * z + x * w),
+       0,
+       2 * (x * z + y * w),
+       2 * (y * z - x * w),
+       1 - 2 * (x * x + y * y),
+       0,
+       0,
+       0,
+       0,
+       1};
   if (!t.empty()) {
     m[12] = t[0];
     m[13] = t[1];
@@ -184,7 +196,8 @@ TEST(GltfExport, SkinMovesEachBoneBoxWithItsJoints) {
         EXPECT_EQ(j, par) << "bone " << bone;
         M4 inv;
         std::copy(ibm.begin() + long(j * 16), ibm.begin() + long(j * 16 + 16), inv.begin());
-        centroid = centroid + (1.0 / 24) * apply(mul(world[size_t(j)], inv), {pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2]});
+        centroid =
+            centroid + (1.0 / 24) * apply(mul(world[size_t(j)], inv), {pos[v * 3], pos[v * 3 + 1], pos[v * 3 + 2]});
       }
       const Vec3 mid = 0.5 * (test::yup_joint(m, int64_t(t), par) + test::yup_joint(m, int64_t(t), bone));
       worst = std::max(worst, norm(centroid - mid));
@@ -217,7 +230,8 @@ TEST(GltfExport, AnimationKeysAndExtras) {
     if (ch.target_path == "rotation") {
       const auto q = read_floats(model, s.output, 4);
       for (size_t t = 0; t < 45; ++t) {
-        const double n2 = q[t * 4] * q[t * 4] + q[t * 4 + 1] * q[t * 4 + 1] + q[t * 4 + 2] * q[t * 4 + 2] + q[t * 4 + 3] * q[t * 4 + 3];
+        const double n2 = q[t * 4] * q[t * 4] + q[t * 4 + 1] * q[t * 4 + 1] + q[t * 4 + 2] * q[t * 4 + 2] +
+                          q[t * 4 + 3] * q[t * 4 + 3];
         EXPECT_NEAR(n2, 1.0, 1e-6);
         if (t > 0) {  // consecutive keys in one hemisphere
           double d = 0;
@@ -286,7 +300,8 @@ TEST(GltfExport, TextsAreStoredVerbatim) {
 }
 
 void expect_write_error(const fs::path& path, const MotionResult& m, const std::string& needle) {
-  teach::test::expect_write_error(path, [&] { write_glb(path, m); }, needle);
+  teach::test::expect_write_error(
+      path, [&] { write_glb(path, m); }, needle);
 }
 
 using teach::test::entries;

@@ -45,8 +45,10 @@ struct EnvVar {
     ::setenv(name.c_str(), value.c_str(), 1);
   }
   ~EnvVar() {
-    if (had) ::setenv(name.c_str(), old.c_str(), 1);
-    else ::unsetenv(name.c_str());
+    if (had)
+      ::setenv(name.c_str(), old.c_str(), 1);
+    else
+      ::unsetenv(name.c_str());
   }
 };
 
@@ -61,8 +63,8 @@ TEST(HtmlViewer, SelfContainedWithMotionJsonAndPrompts) {
   // only absolute URL is the XHTML namespace name that three.js passes to createElementNS.
   EXPECT_EQ(html.find("src=\"http"), std::string::npos);
   for (const std::regex& re : {std::regex("<script[^>]*\\ssrc\\s*="), std::regex("<link[\\s>]"),
-                              std::regex("<(img|iframe|object|embed)[\\s>]"), std::regex("url\\("),
-                              std::regex("@import"), std::regex("\\bimport\\s*\\(")})
+                               std::regex("<(img|iframe|object|embed)[\\s>]"), std::regex("url\\("),
+                               std::regex("@import"), std::regex("\\bimport\\s*\\(")})
     EXPECT_FALSE(std::regex_search(html, re));
   std::regex url("(https?:|wss?:|ftp:)//[^\"' )]*");
   for (auto it = std::sregex_iterator(html.begin(), html.end(), url); it != std::sregex_iterator(); ++it)
@@ -245,8 +247,9 @@ std::string dump_dom(const fs::path& html, const std::string& suffix, const std:
   const std::string out = teach::test::run_command(
       "timeout 120 chromium --headless=new --no-sandbox --disable-gpu --disable-quic --no-first-run"
       " --disable-background-networking --disable-component-update --disable-sync --disable-dev-shm-usage"
-      " --enable-unsafe-swiftshader --window-size=800,600 --user-data-dir='" + profile.string() + "' " + extra +
-          " --dump-dom 'file://" + fs::absolute(html).string() + suffix + "' 2>/dev/null",
+      " --enable-unsafe-swiftshader --window-size=800,600 --user-data-dir='" +
+          profile.string() + "' " + extra + " --dump-dom 'file://" + fs::absolute(html).string() + suffix +
+          "' 2>/dev/null",
       &st);
   EXPECT_EQ(st, 0);
   return out;
@@ -269,7 +272,8 @@ TEST(HtmlViewerChromium, CaptionTimelineAndClockFollowTheFrame) {
   EXPECT_EQ(between(dom, "<span class=\"step\">", "</span>"), "2 / 2");
   EXPECT_EQ(between(dom, "<span class=\"text\">", "</span>"), "turn and squat");
   EXPECT_EQ(between(dom, "<span id=\"time\">", "</span>"), "2.00 / 3.00 s");
-  EXPECT_NE(dom.find("<div class=\"seg\" title=\"walk forward (1.50 s)\" style=\"flex-grow: 45;\">"), std::string::npos);
+  EXPECT_NE(dom.find("<div class=\"seg\" title=\"walk forward (1.50 s)\" style=\"flex-grow: 45;\">"),
+            std::string::npos);
   EXPECT_NE(dom.find("<div class=\"seg active\" title=\"turn and squat (1.50 s)\" style=\"flex-grow: 45;\">"),
             std::string::npos);
   EXPECT_EQ(between(dom, "<button id=\"play\" type=\"button\" title=\"", "\""), "Play (space)");

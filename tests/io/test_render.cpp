@@ -24,7 +24,8 @@ nlohmann::json ffprobe(const fs::path& f) {
   int st = 0;
   const std::string out = run_command(
       "ffprobe -v error -count_frames -select_streams v:0 -show_entries "
-      "stream=codec_name,width,height,pix_fmt,nb_read_frames,avg_frame_rate -of json '" + f.string() + "'",
+      "stream=codec_name,width,height,pix_fmt,nb_read_frames,avg_frame_rate -of json '" +
+          f.string() + "'",
       &st);
   if (st != 0) throw std::runtime_error("ffprobe failed on " + f.string());
   return nlohmann::json::parse(out)["streams"][0];

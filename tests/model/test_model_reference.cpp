@@ -250,10 +250,11 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
       e.worst_grad = kv.key();
     }
   }
-  std::printf("[reference] %s w=(%g,%g,%g): max rel err  distributions %.2e  decoder %.2e  terms %.2e  total %.2e"
-              "  gradients %.2e (%s), %zu parameters\n",
-              kind.c_str(), w.recons, w.kl, w.latent, e.dist, e.decoder, e.loss, e.total, e.grad,
-              e.worst_grad.c_str(), cpp_names.size());
+  std::printf(
+      "[reference] %s w=(%g,%g,%g): max rel err  distributions %.2e  decoder %.2e  terms %.2e  total %.2e"
+      "  gradients %.2e (%s), %zu parameters\n",
+      kind.c_str(), w.recons, w.kl, w.latent, e.dist, e.decoder, e.loss, e.total, e.grad, e.worst_grad.c_str(),
+      cpp_names.size());
   return e;
 }
 

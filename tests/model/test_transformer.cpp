@@ -12,14 +12,16 @@ namespace {
 using teach::test::max_abs_diff;
 
 torch::nn::TransformerEncoder encoder(double dropout) {
-  auto layer = torch::nn::TransformerEncoderLayerOptions(16, 4).dim_feedforward(32).dropout(dropout).activation(torch::kGELU);
+  auto layer =
+      torch::nn::TransformerEncoderLayerOptions(16, 4).dim_feedforward(32).dropout(dropout).activation(torch::kGELU);
   torch::nn::TransformerEncoder e(torch::nn::TransformerEncoderOptions(layer, 2));
   e->to(torch::kFloat64);
   return e;
 }
 
 torch::nn::TransformerDecoder decoder(double dropout) {
-  auto layer = torch::nn::TransformerDecoderLayerOptions(16, 4).dim_feedforward(32).dropout(dropout).activation(torch::kGELU);
+  auto layer =
+      torch::nn::TransformerDecoderLayerOptions(16, 4).dim_feedforward(32).dropout(dropout).activation(torch::kGELU);
   torch::nn::TransformerDecoder d(torch::nn::TransformerDecoderOptions(layer, 2));
   d->to(torch::kFloat64);
   return d;
@@ -55,7 +57,8 @@ TEST(Transformer, DecoderMatchesLibTorchAcrossQueryBlocks) {
   auto pad = padding({T, 333}, T);
   for (int64_t M : {1, 3}) {
     auto mem = torch::randn({M, 2, 16}, torch::kFloat64);
-    EXPECT_LT(max_abs_diff(teach::model::decoder_forward(*d, tgt, mem, pad), d->forward(tgt, mem, {}, {}, pad)), 1e-12) << M;
+    EXPECT_LT(max_abs_diff(teach::model::decoder_forward(*d, tgt, mem, pad), d->forward(tgt, mem, {}, {}, pad)), 1e-12)
+        << M;
     EXPECT_LT(max_abs_diff(teach::model::decoder_forward(*d, tgt, mem), d->forward(tgt, mem)), 1e-12) << M;
   }
 }

@@ -65,8 +65,8 @@ inline Vec3 vec3_at(const Array& a, size_t i) { return {a.v[i * 3], a.v[i * 3 + 
 
 }  // namespace teach::test
 
-#define EXPECT_ALL_NEAR(a, b, tol)                                                              \
-  do {                                                                                          \
-    ASSERT_EQ((a).size(), (b).size()) << #a " vs " #b;                                          \
-    EXPECT_LE(::teach::test::max_abs_diff((a), (b)), (tol)) << #a " vs " #b;                    \
+#define EXPECT_ALL_NEAR(a, b, tol)                                           \
+  do {                                                                       \
+    ASSERT_EQ((a).size(), (b).size()) << #a " vs " #b;                       \
+    EXPECT_LE(::teach::test::max_abs_diff((a), (b)), (tol)) << #a " vs " #b; \
   } while (0)

@@ -39,15 +39,18 @@ std::vector<std::pair<std::string, std::vector<int64_t>>> parameter_shapes(const
     out.push_back({"textencoder.skel_embedding.weight", {D, c.nfeats}});
     out.push_back({"textencoder.skel_embedding.bias", {D}});
   }
-  for (int64_t l = 0; l < c.num_layers; ++l) layer("textencoder.seqTransEncoder.layers." + std::to_string(l) + ".", false);
+  for (int64_t l = 0; l < c.num_layers; ++l)
+    layer("textencoder.seqTransEncoder.layers." + std::to_string(l) + ".", false);
   if (c.motion_branch) {
     out.push_back({"motionencoder.skel_embedding.weight", {D, c.nfeats}});
     out.push_back({"motionencoder.skel_embedding.bias", {D}});
     out.push_back({"motionencoder.mu_token", {D}});
     out.push_back({"motionencoder.logvar_token", {D}});
-    for (int64_t l = 0; l < c.num_layers; ++l) layer("motionencoder.seqTransEncoder.layers." + std::to_string(l) + ".", false);
+    for (int64_t l = 0; l < c.num_layers; ++l)
+      layer("motionencoder.seqTransEncoder.layers." + std::to_string(l) + ".", false);
   }
-  for (int64_t l = 0; l < c.num_layers; ++l) layer("motiondecoder.seqTransDecoder.layers." + std::to_string(l) + ".", true);
+  for (int64_t l = 0; l < c.num_layers; ++l)
+    layer("motiondecoder.seqTransDecoder.layers." + std::to_string(l) + ".", true);
   out.push_back({"motiondecoder.final_layer.weight", {c.nfeats, D}});
   out.push_back({"motiondecoder.final_layer.bias", {c.nfeats}});
   return out;

@@ -8,8 +8,7 @@
 
 namespace teach::test {
 
-inline void flatten_json(const nlohmann::json& j, std::vector<double>& out, std::vector<int64_t>& shape,
-                         size_t depth) {
+inline void flatten_json(const nlohmann::json& j, std::vector<double>& out, std::vector<int64_t>& shape, size_t depth) {
   if (j.is_array()) {
     if (shape.size() <= depth) shape.push_back(static_cast<int64_t>(j.size()));
     for (const auto& e : j) flatten_json(e, out, shape, depth + 1);
@@ -31,8 +30,8 @@ inline double max_abs_diff(const at::Tensor& a, const at::Tensor& b) {
 
 }  // namespace teach::test
 
-#define EXPECT_TENSOR_NEAR(a, b, tol)                                                   \
-  do {                                                                                  \
-    ASSERT_EQ((a).sizes(), (b).sizes());                                                \
-    EXPECT_LE(::teach::test::max_abs_diff((a), (b)), (tol)) << #a " vs " #b;           \
+#define EXPECT_TENSOR_NEAR(a, b, tol)                                        \
+  do {                                                                       \
+    ASSERT_EQ((a).sizes(), (b).sizes());                                     \
+    EXPECT_LE(::teach::test::max_abs_diff((a), (b)), (tol)) << #a " vs " #b; \
   } while (0)

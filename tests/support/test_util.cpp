@@ -1,22 +1,18 @@
 #include "test_util.h"
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
-#include <sys/wait.h>
 
 namespace teach::test {
 
-std::filesystem::path shared_path(const std::string& rel) {
-  return std::filesystem::path(TEACH_SHARED_DIR) / rel;
-}
+std::filesystem::path shared_path(const std::string& rel) { return std::filesystem::path(TEACH_SHARED_DIR) / rel; }
 
-std::filesystem::path source_path(const std::string& rel) {
-  return std::filesystem::path(TEACH_SOURCE_DIR) / rel;
-}
+std::filesystem::path source_path(const std::string& rel) { return std::filesystem::path(TEACH_SOURCE_DIR) / rel; }
 
 TempDir::TempDir() {
   std::random_device rd;

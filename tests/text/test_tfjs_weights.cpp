@@ -8,8 +8,8 @@
 #include <optional>
 #include <vector>
 
-#include "teach/core/error.h"
 #include "errors.h"
+#include "teach/core/error.h"
 #include "test_util.h"
 
 namespace teach::text {
@@ -95,12 +95,15 @@ TEST(TextTfjsWeights, WrongShapeOrDtype) {
   test::TempDir d;
   write_model(d);
   auto w = TfjsWeights::load(d / "model.json");
-  EXPECT_NE(error_of([&] { w.f32("w", {3, 2}); }).find("tensor w has shape [2, 3], expected [3, 2]"),
+  EXPECT_NE(error_of([&] {
+              w.f32("w", {3, 2});
+            }).find("tensor w has shape [2, 3], expected [3, 2]"),
             std::string::npos);
   EXPECT_NE(error_of([&] { w.f32("w", {6}); }).find("tensor w has shape [2, 3], expected [6]"), std::string::npos);
-  EXPECT_NE(error_of([&] { w.f32("n", {2}); }).find("tensor n has dtype int32, expected float32"),
-            std::string::npos);
-  EXPECT_NE(error_of([&] { w.i32("w", {2, 3}); }).find("tensor w has dtype float32, expected int32"),
+  EXPECT_NE(error_of([&] { w.f32("n", {2}); }).find("tensor n has dtype int32, expected float32"), std::string::npos);
+  EXPECT_NE(error_of([&] {
+              w.i32("w", {2, 3});
+            }).find("tensor w has dtype float32, expected int32"),
             std::string::npos);
 }
 
@@ -141,9 +144,9 @@ TEST(TextTfjsWeights, BadJson) {
 
 TEST(TextTfjsWeights, UnsupportedDtypeAndQuantization) {
   test::TempDir d;
-  write_model(d, R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [1], "dtype": "string"}]}]})");
-  EXPECT_NE(error_of([&] { TfjsWeights::load(d / "model.json"); }).find("unsupported dtype string"),
-            std::string::npos);
+  write_model(d,
+              R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [1], "dtype": "string"}]}]})");
+  EXPECT_NE(error_of([&] { TfjsWeights::load(d / "model.json"); }).find("unsupported dtype string"), std::string::npos);
   write_model(d, R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [1], "dtype": "float32",
       "quantization": {"dtype": "uint8", "min": 0, "scale": 1}}]}]})");
   EXPECT_NE(error_of([&] { TfjsWeights::load(d / "model.json"); }).find("quantized"), std::string::npos);
@@ -155,19 +158,26 @@ TEST(TextTfjsWeights, MalformedGroupsAndTensors) {
     write_model(d, manifest);
     return error_of([&] { TfjsWeights::load(d / "model.json"); });
   };
-  EXPECT_NE(load_error(R"({"weightsManifest": [{"weights": []}]})").find("weightsManifest[0] needs \"paths\" and \"weights\""),
+  EXPECT_NE(load_error(R"({"weightsManifest": [{"weights": []}]})")
+                .find("weightsManifest[0] needs \"paths\" and \"weights\""),
             std::string::npos);
   EXPECT_NE(load_error(R"({"weightsManifest": [{"paths": [3], "weights": []}]})").find("a path is not a string"),
             std::string::npos);
-  EXPECT_NE(load_error(R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [-1], "dtype": "float32"}]}]})")
-                .find("tensor x has an invalid shape"),
-            std::string::npos);
-  EXPECT_NE(load_error(R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [1.5], "dtype": "float32"}]}]})")
-                .find("tensor x has an invalid shape"),
-            std::string::npos);
-  EXPECT_NE(load_error(R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [100000, 100000, 100000], "dtype": "float32"}]}]})")
-                .find("too large"),
-            std::string::npos);
+  EXPECT_NE(
+      load_error(
+          R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [-1], "dtype": "float32"}]}]})")
+          .find("tensor x has an invalid shape"),
+      std::string::npos);
+  EXPECT_NE(
+      load_error(
+          R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [1.5], "dtype": "float32"}]}]})")
+          .find("tensor x has an invalid shape"),
+      std::string::npos);
+  EXPECT_NE(
+      load_error(
+          R"({"weightsManifest": [{"paths": [], "weights": [{"name": "x", "shape": [100000, 100000, 100000], "dtype": "float32"}]}]})")
+          .find("too large"),
+      std::string::npos);
   // The same name twice (in two groups that each hold their bytes).
   EXPECT_NE(load_error(R"({"weightsManifest": [
       {"paths": ["group1-shard1of2", "group1-shard2of2"], "weights": [{"name": "x", "shape": [9], "dtype": "float32"}]},

@@ -19,20 +19,24 @@ using Ids = std::vector<int32_t>;
 
 // Ids 0-5 are reserved (never matched); 6.. are the pieces.
 UseTokenizer tiny() {
-  return UseTokenizer({{"\xEF\xBF\xBD", 0},   // 0 unknown (U+FFFD, one UTF-16 unit)
-                       {"<s>", 0},            // 1
-                       {"</s>", 0},           // 2
-                       {"x1", 0},             // 3
-                       {"x2", 0},             // 4
-                       {"x3", 0},             // 5
-                       {"\xE2\x96\x81" "a", -1},   // 6 "▁a"
-                       {"b", -2},                  // 7
-                       {"\xE2\x96\x81" "ab", -3},  // 8 "▁ab"
-                       {"c", -1},                  // 9
-                       {"\xE2\x96\x81", -3},       // 10 "▁"
-                       {"\xF0\x9F\x98\x80", -1},   // 11 U+1F600, two UTF-16 units
-                       {"bc", 0},                  // 12 (a null score in vocab.json reads as 0)
-                       {"cd", -0.5}});             // 13
+  return UseTokenizer({{"\xEF\xBF\xBD", 0},  // 0 unknown (U+FFFD, one UTF-16 unit)
+                       {"<s>", 0},           // 1
+                       {"</s>", 0},          // 2
+                       {"x1", 0},            // 3
+                       {"x2", 0},            // 4
+                       {"x3", 0},            // 5
+                       {"\xE2\x96\x81"
+                        "a",
+                        -1},       // 6 "▁a"
+                       {"b", -2},  // 7
+                       {"\xE2\x96\x81"
+                        "ab",
+                        -3},                      // 8 "▁ab"
+                       {"c", -1},                 // 9
+                       {"\xE2\x96\x81", -3},      // 10 "▁"
+                       {"\xF0\x9F\x98\x80", -1},  // 11 U+1F600, two UTF-16 units
+                       {"bc", 0},                 // 12 (a null score in vocab.json reads as 0)
+                       {"cd", -0.5}});            // 13
 }
 
 TEST(Tokenizer, PreprocessAddsWordBoundaries) {
@@ -48,7 +52,9 @@ TEST(Tokenizer, PreprocessIsNfkc) {
   EXPECT_EQ(UseTokenizer::preprocess("\xEF\xAC\x81x"), u"\u2581fix");                         // ligature fi
   EXPECT_EQ(UseTokenizer::preprocess("e\xCC\x81"), u"\u2581\u00e9");                          // composed
   EXPECT_EQ(UseTokenizer::preprocess("\xC2\xBD"), u"\u25811\u20442");                         // ½ -> 1⁄2
-  EXPECT_EQ(UseTokenizer::preprocess("a\xC2\xA0" "b"), u"\u2581a\u2581b");                    // NBSP -> space
+  EXPECT_EQ(UseTokenizer::preprocess("a\xC2\xA0"
+                                     "b"),
+            u"\u2581a\u2581b");  // NBSP -> space
   // Outside the BMP: two UTF-16 units, as JavaScript strings hold it.
   EXPECT_EQ(UseTokenizer::preprocess("\xF0\x9F\x98\x80"), u"\u2581\xD83D\xDE00");
 }

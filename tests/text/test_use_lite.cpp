@@ -18,8 +18,8 @@
 #include <thread>
 
 #include "arrays.h"
-#include "teach/core/error.h"
 #include "errors.h"
+#include "teach/core/error.h"
 #include "test_util.h"
 
 namespace teach::text {
@@ -351,7 +351,8 @@ TEST_F(UseLiteTest, CachePerUniqueText) {
   cached->clear();
   std::vector<std::thread> pool;
   std::vector<std::shared_ptr<const TextFeatures>> got(8);
-  for (size_t w = 0; w < got.size(); ++w) pool.emplace_back([&, w] { got[w] = cached->encode(w % 2 ? "run" : "walk"); });
+  for (size_t w = 0; w < got.size(); ++w)
+    pool.emplace_back([&, w] { got[w] = cached->encode(w % 2 ? "run" : "walk"); });
   for (auto& t : pool) t.join();
   EXPECT_EQ(cached->cached(), 2u);
   for (size_t w = 0; w < got.size(); ++w) EXPECT_EQ(got[w]->sentence, first[w % 2 ? 1 : 0]->sentence);
@@ -399,8 +400,10 @@ TEST(UseLiteSetup, ModelDirFromEnvironment) {
   const std::string saved = old ? old : "";
   setenv("TEACH_USE_DIR", "/some/where", 1);
   EXPECT_EQ(UseLiteEncoder::default_model_dir(), std::filesystem::path("/some/where"));
-  if (old) setenv("TEACH_USE_DIR", saved.c_str(), 1);
-  else unsetenv("TEACH_USE_DIR");
+  if (old)
+    setenv("TEACH_USE_DIR", saved.c_str(), 1);
+  else
+    unsetenv("TEACH_USE_DIR");
 }
 
 }  // namespace

@@ -21,23 +21,26 @@ namespace {
 data::Dataset synthetic_dataset() {
   data::Dataset ds;
   auto gen = at::make_generator<at::CPUGeneratorImpl>(5);
-  const std::vector<std::pair<std::string, bool>> clips = {{"walk forward", false}, {"sit down", false}, {"wave", true}};
+  const std::vector<std::pair<std::string, bool>> clips = {
+      {"walk forward", false}, {"sit down", false}, {"wave", true}};
   for (size_t c = 0; c < clips.size(); ++c) {
     const int64_t T = 120;
     auto aa = (torch::randn({T / 10 + 1, 22, 3}, gen, torch::kFloat64) * 0.3);
     aa = torch::nn::functional::interpolate(aa.permute({1, 2, 0}), torch::nn::functional::InterpolateFuncOptions()
-                                                                        .size(std::vector<int64_t>{T})
-                                                                        .mode(torch::kLinear)
-                                                                        .align_corners(true))
+                                                                       .size(std::vector<int64_t>{T})
+                                                                       .mode(torch::kLinear)
+                                                                       .align_corners(true))
              .permute({2, 0, 1});
     aa = aa.contiguous();
     const double* a = aa.data_ptr<double>();
     const int32_t ci = int32_t(ds.clips.size());
-    ds.clips.push_back({"clip" + std::to_string(c), clips[c].first, "synthetic", ds.total_frames(), T, clips[c].second});
+    ds.clips.push_back(
+        {"clip" + std::to_string(c), clips[c].first, "synthetic", ds.total_frames(), T, clips[c].second});
     for (int64_t t = 0; t < T; ++t) {
       for (int j = 0; j < 22; ++j) {
         const double* v = a + (t * 22 + j) * 3;
-        for (double x : geometry::matrix_to_rot6d(geometry::axis_angle_to_matrix({v[0], v[1], v[2]}))) ds.rot6d.push_back(float(x));
+        for (double x : geometry::matrix_to_rot6d(geometry::axis_angle_to_matrix({v[0], v[1], v[2]})))
+          ds.rot6d.push_back(float(x));
       }
       ds.trans.insert(ds.trans.end(), {float(t * 0.01), 0.0f, 0.9f});
     }
@@ -51,10 +54,22 @@ data::Dataset synthetic_dataset() {
 
 train::TrainConfig tiny(const std::string& method) {
   nlohmann::json j = {{"method", method},
-                      {"model", {{"latent_dim", 16}, {"ff_size", 32}, {"num_layers", 1}, {"num_heads", 2}, {"dropout", 0.1},
-                                 {"hist_frames", 5}, {"text_dim", 8}}},
-                      {"batch_size", 3}, {"lr", 1e-3}, {"steps", 12}, {"log_every", 1}, {"val_every", 4},
-                      {"checkpoint_every", 6}, {"val_batches", 1}, {"seed", 7}};
+                      {"model",
+                       {{"latent_dim", 16},
+                        {"ff_size", 32},
+                        {"num_layers", 1},
+                        {"num_heads", 2},
+                        {"dropout", 0.1},
+                        {"hist_frames", 5},
+                        {"text_dim", 8}}},
+                      {"batch_size", 3},
+                      {"lr", 1e-3},
+                      {"steps", 12},
+                      {"log_every", 1},
+                      {"val_every", 4},
+                      {"checkpoint_every", 6},
+                      {"val_batches", 1},
+                      {"seed", 7}};
   return train::TrainConfig::from_json(j);
 }
 
@@ -77,7 +92,8 @@ TEST(TrainConfig, ParsesAndRejects) {
   EXPECT_THROW(train::TrainConfig::from_json({{"batch_size", "eight"}}), Error);
   EXPECT_THROW(train::TrainConfig::apply_set(j, "no_equals_sign"), Error);
   // The shipped configs parse.
-  for (const char* f : {"teach_small", "teach_paper", "independent_small", "joint_small", "independent_paper", "joint_paper"})
+  for (const char* f :
+       {"teach_small", "teach_paper", "independent_small", "joint_small", "independent_paper", "joint_paper"})
     EXPECT_NO_THROW(train::load_train_config(test::source_path(std::string("configs/") + f + ".json"))) << f;
 }
 
@@ -171,5 +187,5 @@ TEST(Trainer, RefusesBadCheckpoints) {
     EXPECT_NE(std::string(e.what()).find("config differs"), std::string::npos) << e.what();
   }
   EXPECT_THROW(model::load_model_file(dir / "ok.pt"), Error);  // a checkpoint is not a model file
-  EXPECT_THROW(t.run(true, false), Error);                 // --resume without a checkpoint in the folder
+  EXPECT_THROW(t.run(true, false), Error);                     // --resume without a checkpoint in the folder
 }

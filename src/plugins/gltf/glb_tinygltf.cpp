@@ -23,7 +23,7 @@ namespace teach::io {
 namespace {
 
 constexpr int kJ = body::kNumJoints;
-constexpr int kArrayBuffer = 34962;         // bufferView targets
+constexpr int kArrayBuffer = 34962;  // bufferView targets
 constexpr int kElementArrayBuffer = 34963;
 
 // Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method: the largest of
@@ -56,8 +56,8 @@ class Packer {
   explicit Packer(tinygltf::Model& model) : model_(model) { model_.buffers.resize(1); }
 
   template <typename T>
-  int add(const std::vector<T>& data, int component_type, int type, size_t count, int target,
-          bool with_bounds, const std::string& name) {
+  int add(const std::vector<T>& data, int component_type, int type, size_t count, int target, bool with_bounds,
+          const std::string& name) {
     auto& bytes = model_.buffers[0].data;
     while (bytes.size() % 4) bytes.push_back(0);
     tinygltf::BufferView view;
@@ -104,13 +104,27 @@ class Packer {
 // Half the thickness of the box a joint moves (metres).
 double box_half_width(int j) {
   switch (j) {
-    case body::kPelvis: return 0.06;
-    case body::kSpine1: case body::kSpine2: case body::kSpine3: return 0.07;
-    case body::kLeftHip: case body::kRightHip: return 0.06;
-    case body::kLeftKnee: case body::kRightKnee: return 0.045;
-    case body::kHead: return 0.08;
-    case body::kLeftAnkle: case body::kRightAnkle: case body::kLeftFoot: case body::kRightFoot: return 0.04;
-    default: return 0.035;
+    case body::kPelvis:
+      return 0.06;
+    case body::kSpine1:
+    case body::kSpine2:
+    case body::kSpine3:
+      return 0.07;
+    case body::kLeftHip:
+    case body::kRightHip:
+      return 0.06;
+    case body::kLeftKnee:
+    case body::kRightKnee:
+      return 0.045;
+    case body::kHead:
+      return 0.08;
+    case body::kLeftAnkle:
+    case body::kRightAnkle:
+    case body::kLeftFoot:
+    case body::kRightFoot:
+      return 0.04;
+    default:
+      return 0.035;
   }
 }
 
@@ -134,11 +148,13 @@ void add_box(MeshData& mesh, const Vec3& a, const Vec3& b, double half_width, in
   const double hu = half_width, hv = half_width, hw = 0.5 * len;
   // Per face: the normal n and tangents s, t with s x t = n, so that the corners
   // (-,-) (+,-) (+,+) (-,+) run counter-clockwise seen from outside.
-  struct Face { Vec3 n, s, t; double hn, hs, ht; };
+  struct Face {
+    Vec3 n, s, t;
+    double hn, hs, ht;
+  };
   const Face faces[6] = {
-      {u, v, w, hu, hv, hw},          {-1.0 * u, w, v, hu, hw, hv},
-      {v, w, u, hv, hw, hu},          {-1.0 * v, u, w, hv, hu, hw},
-      {w, u, v, hw, hu, hv},          {-1.0 * w, v, u, hw, hv, hu},
+      {u, v, w, hu, hv, hw},        {-1.0 * u, w, v, hu, hw, hv}, {v, w, u, hv, hw, hu},
+      {-1.0 * v, u, w, hv, hu, hw}, {w, u, v, hw, hu, hv},        {-1.0 * w, v, u, hw, hv, hu},
   };
   for (const Face& f : faces) {
     const auto base = uint16_t(mesh.positions.size() / 3);
@@ -211,14 +227,14 @@ tinygltf::Model build_model(const MotionResult& m) {
   const size_t nv = mesh.positions.size() / 3;
   tinygltf::Primitive prim;
   prim.mode = TINYGLTF_MODE_TRIANGLES;
-  prim.attributes["POSITION"] = pack.add(mesh.positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv,
-                                         kArrayBuffer, true, "positions");
-  prim.attributes["NORMAL"] = pack.add(mesh.normals, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv,
-                                       kArrayBuffer, false, "normals");
-  prim.attributes["JOINTS_0"] = pack.add(mesh.joints, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4,
-                                         nv, kArrayBuffer, false, "joints");
-  prim.attributes["WEIGHTS_0"] = pack.add(mesh.weights, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, nv,
-                                          kArrayBuffer, false, "weights");
+  prim.attributes["POSITION"] =
+      pack.add(mesh.positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv, kArrayBuffer, true, "positions");
+  prim.attributes["NORMAL"] =
+      pack.add(mesh.normals, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, nv, kArrayBuffer, false, "normals");
+  prim.attributes["JOINTS_0"] = pack.add(mesh.joints, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, nv,
+                                         kArrayBuffer, false, "joints");
+  prim.attributes["WEIGHTS_0"] =
+      pack.add(mesh.weights, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, nv, kArrayBuffer, false, "weights");
   prim.indices = pack.add(mesh.indices, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR,
                           mesh.indices.size(), kElementArrayBuffer, false, "indices");
   prim.material = 0;
@@ -333,7 +349,8 @@ std::string glb_bytes_tinygltf(const MotionResult& m) {  // exported below
   const tinygltf::Model model = build_model(m);
   std::ostringstream out;
   tinygltf::TinyGLTF gltf;
-  if (!gltf.WriteGltfSceneToStream(&model, out, false, true) || !out) throw Error("glb: tinygltf could not serialize the model");
+  if (!gltf.WriteGltfSceneToStream(&model, out, false, true) || !out)
+    throw Error("glb: tinygltf could not serialize the model");
   return out.str();
 }
 

@@ -80,7 +80,7 @@ constexpr double kNear = 0.15;
 struct Scene {
   const io::MotionResult& m;
   int W, H;
-  double s;  // UI scale: 1 at 480 rows
+  double s;                // UI scale: 1 at 480 rows
   std::vector<V3> follow;  // smoothed camera target per frame
   double target_z = 0.8;
   double azimuth = 0;  // horizontal direction from the target to the camera
@@ -364,8 +364,10 @@ void draw_overlay(cairo_t* cr, const Scene& sc, int64_t t) {
     if (x1 - x0 < 1) continue;
     const bool cur = int(i) == act;
     rounded_rect(cr, x0, by, x1 - x0, bar_h, 6 * s);
-    if (cur) cairo_set_source_rgb(cr, 0.984, 0.839, 0.78);
-    else cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
+    if (cur)
+      cairo_set_source_rgb(cr, 0.984, 0.839, 0.78);
+    else
+      cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
     cairo_fill_preserve(cr);
     cairo_save(cr);
     cairo_clip(cr);
@@ -567,7 +569,7 @@ std::vector<uint8_t> render_frame_cairo(const io::MotionResult& m, int64_t frame
 }
 
 void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
-                     const RenderOptions& opts) {
+                           const RenderOptions& opts) {
   io::validate(m);
   check_options(opts);
   if (frame < 0 || frame >= m.frames)
@@ -587,15 +589,19 @@ void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionRes
 
 void render_video_cairo(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts) {
   const std::string ext = lower_ext(out);
-  if (ext != ".mp4" && ext != ".gif")
-    throw Error("render: " + out.string() + ": the output must end in .mp4 or .gif");
+  if (ext != ".mp4" && ext != ".gif") throw Error("render: " + out.string() + ": the output must end in .mp4 or .gif");
   io::validate(m);
   check_options(opts);
   const Scene sc(m, opts.width, opts.height);
-  const std::vector<std::string> input = {"-hide_banner", "-loglevel", "error", "-y",
-                                          "-f", "rawvideo", "-pix_fmt", "bgra",
-                                          "-s", std::to_string(opts.width) + "x" + std::to_string(opts.height),
-                                          "-framerate", fmt_double(m.fps), "-i", "pipe:0", "-an"};
+  const std::vector<std::string> input = {
+      "-hide_banner", "-loglevel",
+      "error",        "-y",
+      "-f",           "rawvideo",
+      "-pix_fmt",     "bgra",
+      "-s",           std::to_string(opts.width) + "x" + std::to_string(opts.height),
+      "-framerate",   fmt_double(m.fps),
+      "-i",           "pipe:0",
+      "-an"};
   auto frame = [&](int64_t t, std::vector<uint8_t>& buf) {
     cairo_surface_t* surf = draw_frame(sc, t);
     surface_bgra(surf, buf);
@@ -605,8 +611,8 @@ void render_video_cairo(const std::filesystem::path& out, const io::MotionResult
   write_file_atomic_via(out, [&](const std::filesystem::path& tmp) {
     std::vector<std::string> args = input;
     if (ext == ".mp4") {
-      for (const char* a : {"-c:v", "libx264", "-preset", "medium", "-crf", "18", "-pix_fmt", "yuv420p",
-                            "-movflags", "+faststart", "-f", "mp4"})
+      for (const char* a : {"-c:v", "libx264", "-preset", "medium", "-crf", "18", "-pix_fmt", "yuv420p", "-movflags",
+                            "+faststart", "-f", "mp4"})
         args.push_back(a);
       args.push_back(tmp.string());
       run_ffmpeg(opts, args, m.frames, frame, what);
@@ -617,20 +623,20 @@ void render_video_cairo(const std::filesystem::path& out, const io::MotionResult
     FileGuard palette{temp_path_for(out.parent_path() / (out.filename().string() + ".palette.png"))};
     const int64_t samples = std::min<int64_t>(24, m.frames);
     std::vector<std::string> a1 = input;
-    for (const char* a : {"-vf", "palettegen=max_colors=256:stats_mode=full", "-frames:v", "1", "-update", "1",
-                          "-f", "image2"})
+    for (const char* a :
+         {"-vf", "palettegen=max_colors=256:stats_mode=full", "-frames:v", "1", "-update", "1", "-f", "image2"})
       a1.push_back(a);
     a1.push_back(palette.p.string());
-    run_ffmpeg(opts, a1, samples,
-               [&](int64_t i, std::vector<uint8_t>& buf) {
-                 frame(samples > 1 ? i * (m.frames - 1) / (samples - 1) : 0, buf);
-               },
-               what + " (palette)");
+    run_ffmpeg(
+        opts, a1, samples,
+        [&](int64_t i, std::vector<uint8_t>& buf) { frame(samples > 1 ? i * (m.frames - 1) / (samples - 1) : 0, buf); },
+        what + " (palette)");
     std::vector<std::string> a2 = input;
     a2.pop_back();  // "-an" goes after the second input
     a2.push_back("-i");
     a2.push_back(palette.p.string());
-    for (const char* a : {"-an", "-lavfi", "[0:v][1:v]paletteuse=dither=bayer:bayer_scale=4:diff_mode=rectangle", "-loop", "0", "-f", "gif"})
+    for (const char* a : {"-an", "-lavfi", "[0:v][1:v]paletteuse=dither=bayer:bayer_scale=4:diff_mode=rectangle",
+                          "-loop", "0", "-f", "gif"})
       a2.push_back(a);
     a2.push_back(tmp.string());
     run_ffmpeg(opts, a2, m.frames, frame, what);

@@ -55,7 +55,8 @@ std::vector<uint8_t> read_member(zip_t* za, zip_uint64_t index, const zip_stat_t
   const int rc = zip_fclose(zf);
   if (rc != 0) throw Error(label + ": corrupt zip member: " + error_text(rc));
   if (buf.size() != st.size)
-    throw Error(label + ": truncated zip member (" + std::to_string(buf.size()) + " of " + std::to_string(st.size) + " bytes)");
+    throw Error(label + ": truncated zip member (" + std::to_string(buf.size()) + " of " + std::to_string(st.size) +
+                " bytes)");
   return buf;
 }
 

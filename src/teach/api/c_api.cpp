@@ -82,7 +82,8 @@ teach_status teach_generate(const teach_model* model, const teach_action* action
   if (!model) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: model is NULL");
   if (!actions && n_actions) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: actions is NULL");
   if (opt && opt->struct_size < sizeof(teach_generate_options))
-    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: options not initialized (call teach_generate_options_init)");
+    return fail(TEACH_ERROR_INVALID_ARGUMENT,
+                "teach_generate: options not initialized (call teach_generate_options_init)");
   if (opt && (int(opt->align) < 0 || int(opt->align) > 2))
     return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: unknown alignment " + std::to_string(int(opt->align)));
   return guarded([&] {
@@ -90,7 +91,8 @@ teach_status teach_generate(const teach_model* model, const teach_action* action
     for (size_t i = 0; i < n_actions; ++i) {
       const std::string where = "action " + std::to_string(i + 1);
       if (!actions[i].text) throw teach::Error(where + ": text is NULL");
-      acts.push_back({actions[i].text, teach::generate::seconds_to_frames(actions[i].seconds, where, model->model.fps())});
+      acts.push_back(
+          {actions[i].text, teach::generate::seconds_to_frames(actions[i].seconds, where, model->model.fps())});
     }
     teach::GenerateOptions g;
     if (opt) {
@@ -104,8 +106,10 @@ teach_status teach_generate(const teach_model* model, const teach_action* action
   });
 }
 
-teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out, size_t out_len) {
-  if (!model || (!texts && n) || (!out && n)) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_encode_text: a NULL argument");
+teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out,
+                               size_t out_len) {
+  if (!model || (!texts && n) || (!out && n))
+    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_encode_text: a NULL argument");
   const size_t dim = size_t(model->model.sentence_dim());
   if (out_len < n * dim)
     return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_encode_text: out holds " + std::to_string(out_len) + " floats, " +
@@ -137,10 +141,13 @@ int64_t teach_motion_action_frames(const teach_motion* m, size_t i) {
 
 teach_status teach_motion_save(const teach_motion* motion, const char* path, teach_format format) {
   if (!motion || !path) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_motion_save: a NULL argument");
-  if (int(format) < -1 || int(format) > 6) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_motion_save: unknown format " + std::to_string(int(format)));
+  if (int(format) < -1 || int(format) > 6)
+    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_motion_save: unknown format " + std::to_string(int(format)));
   return guarded([&] {
-    if (format == TEACH_FORMAT_FROM_EXTENSION) teach::save(motion->motion, path);
-    else teach::save(motion->motion, path, teach::Format(int(format)));
+    if (format == TEACH_FORMAT_FROM_EXTENSION)
+      teach::save(motion->motion, path);
+    else
+      teach::save(motion->motion, path, teach::Format(int(format)));
   });
 }
 

@@ -19,7 +19,9 @@ std::filesystem::path export_path(const std::filesystem::path& base, Format f) {
 
 Format format_of_path(const std::filesystem::path& path) {
   const std::string name = path.filename().string();
-  auto ends = [&](const std::string& s) { return name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0; };
+  auto ends = [&](const std::string& s) {
+    return name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
+  };
   if (ends("_amass.npz")) return Format::amass;
   std::string ext = path.extension().string();
   for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -28,7 +30,8 @@ Format format_of_path(const std::filesystem::path& path) {
     for (const auto& n : names_of<Format>())
       if (n == e && e != "amass") return parse_format(e);
   }
-  throw Error("cannot tell the format of '" + printable(path.string()) + "' from its extension (.npz, _amass.npz, .bvh, .glb, .html, .mp4, .gif)");
+  throw Error("cannot tell the format of '" + printable(path.string()) +
+              "' from its extension (.npz, _amass.npz, .bvh, .glb, .html, .mp4, .gif)");
 }
 
 std::set<Format> parse_formats(const std::vector<std::string>& lists) {
@@ -45,13 +48,17 @@ std::set<Format> parse_formats(const std::vector<std::string>& lists) {
 void save_motion(const std::filesystem::path& path, const MotionResult& m, Format f, const ExportOptions& opt) {
   validate(m);  // every format, so that a motion edited by a caller (bindings) fails in one line
   switch (f) {
-    case Format::npz: return save_result_npz(path, m);
-    case Format::amass: return save_amass_npz(path, m);
+    case Format::npz:
+      return save_result_npz(path, m);
+    case Format::amass:
+      return save_amass_npz(path, m);
     case Format::bvh:
       if (!(opt.bvh_scale > 0 && opt.bvh_scale <= 1000)) throw Error("the BVH scale must be in (0, 1000]");
       return write_smpl_bvh(path, m, opt.bvh_scale);
-    case Format::glb: return write_glb(path, m);
-    case Format::html: return write_html_viewer(path, m);
+    case Format::glb:
+      return write_glb(path, m);
+    case Format::html:
+      return write_html_viewer(path, m);
     case Format::mp4:
     case Format::gif: {
       render::RenderOptions r;

@@ -12,7 +12,7 @@
 namespace teach::io {
 
 struct ExportOptions {
-  double bvh_scale = 1.0;         // BVH units per metre (1: metres, 100: centimetres)
+  double bvh_scale = 1.0;  // BVH units per metre (1: metres, 100: centimetres)
   int video_width = 640, video_height = 480;
 };
 

@@ -66,7 +66,9 @@ Model Model::load(const std::filesystem::path& path, const LoadOptions& opt) {
 
 Method Model::method() const { return impl_->gen->method(); }
 double Model::fps() const { return impl_->gen->meta().fps; }
-int64_t Model::past_frames() const { return impl_->gen->model_config().is_teach() ? impl_->gen->model_config().hist_frames : 0; }
+int64_t Model::past_frames() const {
+  return impl_->gen->model_config().is_teach() ? impl_->gen->model_config().hist_frames : 0;
+}
 int64_t Model::default_slerp_window() const { return impl_->gen->meta().slerp_window; }
 int64_t Model::max_action_frames() const { return generate::kMaxActionFrames; }
 int64_t Model::max_total_frames() const {

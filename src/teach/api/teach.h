@@ -56,12 +56,12 @@ typedef struct teach_action {
 } teach_action;
 
 typedef struct teach_generate_options {
-  uint32_t struct_size;  /* sizeof(teach_generate_options), set by teach_generate_options_init */
-  int32_t slerp_window;  /* frames; 0 disables Slerp; -1: the model's default */
+  uint32_t struct_size; /* sizeof(teach_generate_options), set by teach_generate_options_init */
+  int32_t slerp_window; /* frames; 0 disables Slerp; -1: the model's default */
   teach_align align;
-  int32_t mean;          /* non-zero: decode the mean latent */
+  int32_t mean; /* non-zero: decode the mean latent */
   uint64_t seed;
-  int32_t threads;       /* 0: TEACH_THREADS, else every hardware thread */
+  int32_t threads; /* 0: TEACH_THREADS, else every hardware thread */
 } teach_generate_options;
 
 int teach_api_version(void);
@@ -79,7 +79,8 @@ int64_t teach_model_sentence_dim(const teach_model* model);
 teach_status teach_generate(const teach_model* model, const teach_action* actions, size_t n_actions,
                             const teach_generate_options* opt, teach_motion** out);
 /* Sentence embeddings of n texts into out (n * teach_model_sentence_dim floats, out_len). */
-teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out, size_t out_len);
+teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out,
+                               size_t out_len);
 
 void teach_motion_free(teach_motion* motion);
 int64_t teach_motion_frames(const teach_motion* motion);

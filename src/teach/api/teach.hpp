@@ -35,9 +35,9 @@ const char* version();  // "0.2.0"
 struct GenerateOptions {
   int64_t slerp_window = -1;  // W in frames (0 disables Slerp); -1: the model's default
   Align align = Align::full;
-  bool mean = false;          // decode the mean latent instead of a sample
-  uint64_t seed = 0;          // the noise stream of the sample (docs/GENERATION.md)
-  int threads = 0;            // 0: TEACH_THREADS, else every hardware thread
+  bool mean = false;  // decode the mean latent instead of a sample
+  uint64_t seed = 0;  // the noise stream of the sample (docs/GENERATION.md)
+  int threads = 0;    // 0: TEACH_THREADS, else every hardware thread
 };
 
 struct LoadOptions {
@@ -64,7 +64,7 @@ class Model {
   int64_t past_frames() const;           // P (0 for TEMOS models)
   int64_t default_slerp_window() const;  // W
   int64_t max_action_frames() const;
-  int64_t max_total_frames() const;      // of one sequence (Joint: its positional table)
+  int64_t max_total_frames() const;  // of one sequence (Joint: its positional table)
   const std::filesystem::path& path() const;
   std::vector<std::string> vocabulary() const;  // model_vocabulary(path())
 

@@ -27,8 +27,8 @@ void forward_kinematics(const Mat3* rots, const Vec3& trans, Vec3* p, Mat3* glob
 
 std::vector<Vec3> forward_kinematics(std::span<const Mat3> rots, std::span<const Vec3> trans, const Offsets& off) {
   if (rots.size() != trans.size() * kNumJoints)
-    throw Error("forward_kinematics: " + std::to_string(rots.size()) + " rotations for " + std::to_string(trans.size()) +
-                " frames (expected 22 per frame)");
+    throw Error("forward_kinematics: " + std::to_string(rots.size()) + " rotations for " +
+                std::to_string(trans.size()) + " frames (expected 22 per frame)");
   std::vector<Vec3> joints(rots.size());
   for (size_t t = 0; t < trans.size(); ++t)
     forward_kinematics(&rots[t * kNumJoints], trans[t], &joints[t * kNumJoints], nullptr, off);

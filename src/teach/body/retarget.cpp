@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <span>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <sstream>
 
 #include "teach/body/fk.h"
@@ -19,10 +19,9 @@ namespace {
 constexpr double kSmplLegLength = 0.77;  // about |hip->knee| + |knee->ankle| of the SMPL rest body
 
 // Joints a map must give: without them the body's pose is undetermined.
-constexpr std::array<int, 18> kRequired = {kPelvis,    kLeftHip,       kRightHip,      kLeftKnee,  kRightKnee,
-                                           kLeftAnkle, kRightAnkle,    kSpine3,        kLeftFoot,  kRightFoot,
-                                           kNeck,      kHead,          kLeftShoulder,  kRightShoulder,
-                                           kLeftElbow, kRightElbow,    kLeftWrist,     kRightWrist};
+constexpr std::array<int, 18> kRequired = {
+    kPelvis,    kLeftHip, kRightHip, kLeftKnee,     kRightKnee,     kLeftAnkle, kRightAnkle, kSpine3,    kLeftFoot,
+    kRightFoot, kNeck,    kHead,     kLeftShoulder, kRightShoulder, kLeftElbow, kRightElbow, kLeftWrist, kRightWrist};
 
 std::vector<int> children_of(int j) {
   std::vector<int> c;
@@ -138,7 +137,9 @@ Points source_points(const data::Bvh& bvh, const RigMap& map, char up, double un
   for (int j = 0; j < kNumJoints; ++j)
     for (const auto& p : map.points[j]) {
       const int b = bvh.find_joint(p.joint);
-      if (b < 0) throw Error("rig map '" + map.rig + "': joint '" + p.joint + "' (for " + std::string(kJointNames[j]) + ") is not in the BVH");
+      if (b < 0)
+        throw Error("rig map '" + map.rig + "': joint '" + p.joint + "' (for " + std::string(kJointNames[j]) +
+                    ") is not in the BVH");
       if (p.end_site && !bvh.joints[b].end_site)
         throw Error("rig map '" + map.rig + "': joint '" + p.joint + "' has no End Site");
       idx[j].push_back({b, p.end_site});
@@ -283,11 +284,15 @@ RigMap parse_rig_map(const std::string& json_text, const std::string& name) {
   if (j.contains("up_axis")) m.up_axis = parse_axis(j["up_axis"], name);
   if (j.contains("unit_scale")) {
     const auto& u = j["unit_scale"];
-    if (u.is_string() && u.get<std::string>() == "detect") m.unit_scale = 0;
-    else if (u.is_number() && std::isfinite(u.get<double>()) && u.get<double>() > 0) m.unit_scale = u.get<double>();
-    else throw Error("rig map " + name + ": unit_scale must be a positive number or \"detect\"");
+    if (u.is_string() && u.get<std::string>() == "detect")
+      m.unit_scale = 0;
+    else if (u.is_number() && std::isfinite(u.get<double>()) && u.get<double>() > 0)
+      m.unit_scale = u.get<double>();
+    else
+      throw Error("rig map " + name + ": unit_scale must be a positive number or \"detect\"");
   }
-  if (!j.contains("joints") || !j["joints"].is_object()) throw Error("rig map " + name + ": missing the \"joints\" object");
+  if (!j.contains("joints") || !j["joints"].is_object())
+    throw Error("rig map " + name + ": missing the \"joints\" object");
   for (const auto& [key, v] : j["joints"].items()) {
     const int idx = joint_index(key);
     if (idx < 0) throw Error("rig map " + name + ": '" + key + "' is not an SMPL body joint");
@@ -300,8 +305,7 @@ RigMap parse_rig_map(const std::string& json_text, const std::string& name) {
     }
   }
   for (int r : kRequired)
-    if (m.points[r].empty())
-      throw Error("rig map " + name + ": " + std::string(kJointNames[r]) + " must be mapped");
+    if (m.points[r].empty()) throw Error("rig map " + name + ": " + std::string(kJointNames[r]) + " must be mapped");
   return m;
 }
 
@@ -334,7 +338,8 @@ double detect_unit_scale(const data::Bvh& bvh, const RigMap& map) {
     if (d < best_d) best = u, best_d = d;
   }
   if (best_d > std::log(2.0))
-    throw Error("rig '" + map.rig + "': the leg is " + std::to_string(leg) + " file units long: no known unit fits; declare unit_scale");
+    throw Error("rig '" + map.rig + "': the leg is " + std::to_string(leg) +
+                " file units long: no known unit fits; declare unit_scale");
   return best;
 }
 
@@ -356,8 +361,9 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   q.glitch_frames_repaired = repair_glitches(P, fps, opt);
   // Legs as long as the SMPL rest skeleton's, measured on the source frames: frames that
   // upsampling interpolates have shorter chords, which would bias the scale upwards.
-  q.scale = (0.5 * (rest_length(kLeftKnee) + rest_length(kLeftAnkle) + rest_length(kRightKnee) +
-                    rest_length(kRightAnkle))) / leg_length(P);
+  q.scale =
+      (0.5 * (rest_length(kLeftKnee) + rest_length(kLeftAnkle) + rest_length(kRightKnee) + rest_length(kRightAnkle))) /
+      leg_length(P);
   P = resample(P, fps, opt.target_fps);
   raw = resample(raw, fps, opt.target_fps);
   for (auto& p : P) p = q.scale * p;

@@ -32,8 +32,8 @@ struct RigPoint {
 struct RigMap {
   std::string rig;
   std::string description;
-  char up_axis = 'Y';      // 'Y' or 'Z'; 0 = detect from the motion
-  double unit_scale = 0;   // file units -> metres; 0 = detect from the body size
+  char up_axis = 'Y';     // 'Y' or 'Z'; 0 = detect from the motion
+  double unit_scale = 0;  // file units -> metres; 0 = detect from the body size
   // Per SMPL joint: the rig point(s) it sits at (averaged), empty when the rig has none.
   std::array<std::vector<RigPoint>, kNumJoints> points;
 };
@@ -46,28 +46,28 @@ RigMap parse_rig_map(const std::string& json_text, const std::string& name);
 
 struct RetargetOptions {
   double target_fps = 30;
-  double glitch_speed = 15;  // m/s: a main joint faster than this between frames is a glitch
-  int max_glitch_frames = 6; // longest spike that is repaired by interpolation
+  double glitch_speed = 15;   // m/s: a main joint faster than this between frames is a glitch
+  int max_glitch_frames = 6;  // longest spike that is repaired by interpolation
 };
 
 struct BoneError {
-  std::string bone;       // "left_hip->left_knee"
-  bool articulated;       // directed by its joint's rotation (else rigid torso structure)
+  std::string bone;  // "left_hip->left_knee"
+  bool articulated;  // directed by its joint's rotation (else rigid torso structure)
   double mean_deg = 0, max_deg = 0;
 };
 
 struct RetargetQuality {
-  std::vector<BoneError> bones;   // every bone whose two ends the rig maps
-  double bone_mean_deg = 0;       // over articulated bones and frames
+  std::vector<BoneError> bones;  // every bone whose two ends the rig maps
+  double bone_mean_deg = 0;      // over articulated bones and frames
   double bone_max_deg = 0;
-  double torso_mean_deg = 0;      // rigid torso bones (pelvis->hips/spine1, spine3->neck/collars)
-  double root_error_m = 0;        // mean |hip centre (ours) - hip centre (scaled source)|
-  double floor_shift_m = 0;       // vertical shift that puts our lowest foot at the source's
-  double foot_height_error_m = 0; // mean over frames |lowest foot (ours) - lowest foot (source)|
-  double joint_error_m = 0;       // mean over mapped joints and frames (proportions differ)
+  double torso_mean_deg = 0;       // rigid torso bones (pelvis->hips/spine1, spine3->neck/collars)
+  double root_error_m = 0;         // mean |hip centre (ours) - hip centre (scaled source)|
+  double floor_shift_m = 0;        // vertical shift that puts our lowest foot at the source's
+  double foot_height_error_m = 0;  // mean over frames |lowest foot (ours) - lowest foot (source)|
+  double joint_error_m = 0;        // mean over mapped joints and frames (proportions differ)
   int glitch_frames_repaired = 0;
-  double scale = 0;               // metres-to-SMPL leg-length factor applied
-  double unit_scale = 0;          // file units -> metres used
+  double scale = 0;       // metres-to-SMPL leg-length factor applied
+  double unit_scale = 0;  // file units -> metres used
   char up_axis = 'Y';
 };
 

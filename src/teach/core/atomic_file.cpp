@@ -16,8 +16,7 @@ namespace teach {
 
 std::filesystem::path temp_path_for(const std::filesystem::path& path) {
   static std::atomic<unsigned> counter{0};
-  auto name = "." + path.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
-              std::to_string(counter++);
+  auto name = "." + path.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
   return path.parent_path() / name;
 }
 

@@ -34,10 +34,17 @@ struct Names {
     throw Error("unknown " + std::string(what) + " '" + printable(s) + "' (known: " + known + ")");
   }
 };
-inline constexpr Names<Method, 3> kMethods{{{{Method::teach, "teach"}, {Method::independent, "independent"}, {Method::joint, "joint"}}}, "method"};
-inline constexpr Names<Align, 3> kAligns{{{{Align::full, "full"}, {Align::translation, "translation"}, {Align::none, "none"}}}, "alignment"};
-inline constexpr Names<Format, 7> kFormats{{{{Format::npz, "npz"}, {Format::amass, "amass"}, {Format::bvh, "bvh"}, {Format::glb, "glb"},
-                                             {Format::html, "html"}, {Format::mp4, "mp4"}, {Format::gif, "gif"}}},
+inline constexpr Names<Method, 3> kMethods{
+    {{{Method::teach, "teach"}, {Method::independent, "independent"}, {Method::joint, "joint"}}}, "method"};
+inline constexpr Names<Align, 3> kAligns{
+    {{{Align::full, "full"}, {Align::translation, "translation"}, {Align::none, "none"}}}, "alignment"};
+inline constexpr Names<Format, 7> kFormats{{{{Format::npz, "npz"},
+                                             {Format::amass, "amass"},
+                                             {Format::bvh, "bvh"},
+                                             {Format::glb, "glb"},
+                                             {Format::html, "html"},
+                                             {Format::mp4, "mp4"},
+                                             {Format::gif, "gif"}}},
                                            "output format"};
 }  // namespace detail
 
@@ -54,9 +61,12 @@ std::vector<std::string> names_of() {
   auto add = [&](const auto& table) {
     for (const auto& [v, n] : table.table) out.emplace_back(n);
   };
-  if constexpr (std::is_same_v<E, Method>) add(detail::kMethods);
-  else if constexpr (std::is_same_v<E, Align>) add(detail::kAligns);
-  else add(detail::kFormats);
+  if constexpr (std::is_same_v<E, Method>)
+    add(detail::kMethods);
+  else if constexpr (std::is_same_v<E, Align>)
+    add(detail::kAligns);
+  else
+    add(detail::kFormats);
   return out;
 }
 

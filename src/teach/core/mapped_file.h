@@ -33,7 +33,7 @@ class MappedFile {
   MappedFile() = default;
   const char* data_ = nullptr;
   size_t size_ = 0;
-  size_t mapped_ = 0;        // bytes of the mapping (0: data_ is owned_)
+  size_t mapped_ = 0;  // bytes of the mapping (0: data_ is owned_)
   std::string owned_;
 };
 

@@ -46,13 +46,11 @@ struct Mat3 {
   friend Mat3 operator*(const Mat3& a, const Mat3& b) {
     Mat3 p;
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c)
-        p(r, c) = a(r, 0) * b(0, c) + a(r, 1) * b(1, c) + a(r, 2) * b(2, c);
+      for (int c = 0; c < 3; ++c) p(r, c) = a(r, 0) * b(0, c) + a(r, 1) * b(1, c) + a(r, 2) * b(2, c);
     return p;
   }
   friend Vec3 operator*(const Mat3& a, const Vec3& v) {
-    return {a(0, 0) * v.x + a(0, 1) * v.y + a(0, 2) * v.z,
-            a(1, 0) * v.x + a(1, 1) * v.y + a(1, 2) * v.z,
+    return {a(0, 0) * v.x + a(0, 1) * v.y + a(0, 2) * v.z, a(1, 0) * v.x + a(1, 1) * v.y + a(1, 2) * v.z,
             a(2, 0) * v.x + a(2, 1) * v.y + a(2, 2) * v.z};
   }
   friend bool operator==(const Mat3&, const Mat3&) = default;

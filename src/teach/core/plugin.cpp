@@ -49,7 +49,8 @@ void* plugin_symbol(const std::string& plugin, const char* name, const std::stri
       h = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
       if (!h) {
         const char* why = dlerror();
-        throw Error("cannot load " + path.string() + " (" + purpose + "): " + printable(why ? why : "unknown error", 300));
+        throw Error("cannot load " + path.string() + " (" + purpose +
+                    "): " + printable(why ? why : "unknown error", 300));
       }
       break;
     }

@@ -7,8 +7,11 @@
 namespace teach {
 
 Progress::Progress(std::string label, int64_t total)
-    : label_(std::move(label)), total_(total), tty_(::isatty(2) != 0),
-      start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
+    : label_(std::move(label)),
+      total_(total),
+      tty_(::isatty(2) != 0),
+      start_(std::chrono::steady_clock::now()),
+      last_draw_(start_) {}
 
 Progress::~Progress() {
   if (!finished_ && tty_) std::fputc('\n', stderr);
@@ -38,10 +41,9 @@ void Progress::draw(const std::string& note, bool force) {
   const int filled = total_ > 0 ? int(kWidth * done_ / total_) : kWidth;
   std::string bar(filled, '#');
   bar.resize(kWidth, '.');
-  std::fprintf(stderr, "%s%s [%s] %lld/%lld %.1f/s ETA %lld:%02lld %s%s", tty_ ? "\r" : "", label_.c_str(),
-               bar.c_str(), static_cast<long long>(done_), static_cast<long long>(total_), rate,
-               static_cast<long long>(eta / 60), static_cast<long long>(eta % 60), note.c_str(),
-               tty_ ? "\033[K" : "\n");
+  std::fprintf(stderr, "%s%s [%s] %lld/%lld %.1f/s ETA %lld:%02lld %s%s", tty_ ? "\r" : "", label_.c_str(), bar.c_str(),
+               static_cast<long long>(done_), static_cast<long long>(total_), rate, static_cast<long long>(eta / 60),
+               static_cast<long long>(eta % 60), note.c_str(), tty_ ? "\033[K" : "\n");
   std::fflush(stderr);
 }
 

@@ -63,8 +63,7 @@ AmassClip load_amass(const std::filesystem::path& path) {
   if (!(c.fps > 0)) throw Error(rate.name + ": frame rate must be positive, got " + std::to_string(c.fps));
   // Frame rates the released preprocessing corrects for mislabelled AMASS subsets.
   if (file.find("BMLhandball") != std::string::npos) c.fps = 240;
-  if (file.find("20160930_50032") != std::string::npos || file.find("20161014_50033") != std::string::npos)
-    c.fps = 59;
+  if (file.find("20160930_50032") != std::string::npos || file.find("20161014_50033") != std::string::npos) c.fps = 59;
 
   const NpyArray& betas = require(m, "betas", file);
   if (betas.shape.size() != 1) throw Error(betas.name + ": expected a 1-D array, got " + shape_text(betas.shape));
@@ -76,15 +75,15 @@ AmassClip load_amass(const std::filesystem::path& path) {
 
 std::vector<int64_t> resample_indices(int64_t n_frames, double fps, double target_fps) {
   if (!std::isfinite(fps) || fps <= 0 || !std::isfinite(target_fps) || target_fps <= 0)
-    throw Error("resample_indices: frame rates must be finite and positive (fps " + std::to_string(fps) +
-                ", target " + std::to_string(target_fps) + ")");
+    throw Error("resample_indices: frame rates must be finite and positive (fps " + std::to_string(fps) + ", target " +
+                std::to_string(target_fps) + ")");
   if (n_frames < 0) throw Error("resample_indices: negative frame count " + std::to_string(n_frames));
   if (double(n_frames) < kMinClipSeconds * fps)
-    throw Error("resample_indices: clip too short: " + std::to_string(n_frames) + " frames at " +
-                std::to_string(fps) + " fps is under 0.5 s");
+    throw Error("resample_indices: clip too short: " + std::to_string(n_frames) + " frames at " + std::to_string(fps) +
+                " fps is under 0.5 s");
   if (target_fps > fps)
-    throw Error("resample_indices: cannot upsample from " + std::to_string(fps) + " to " +
-                std::to_string(target_fps) + " fps");
+    throw Error("resample_indices: cannot upsample from " + std::to_string(fps) + " to " + std::to_string(target_fps) +
+                " fps");
   // Same floating-point steps as numpy.linspace(0, n-1, num, dtype=int): i * step, then
   // truncation; the last index is exactly n-1.
   const int64_t num = int64_t(target_fps / fps * double(n_frames));

@@ -79,8 +79,7 @@ double seconds(const Json& v, const std::string& field, const Where& w) {
   return t;
 }
 
-std::optional<double> optional_seconds(const Json& obj, const char* key, const std::string& field,
-                                       const Where& w) {
+std::optional<double> optional_seconds(const Json& obj, const char* key, const std::string& field, const Where& w) {
   const Json* v = member(obj, key);
   if (!v || v->is_null()) return std::nullopt;
   return seconds(*v, field, w);
@@ -217,8 +216,8 @@ std::vector<BabelSegment> frame_segments(const BabelSequence& seq, int64_t seqle
   for (const BabelLabel& label : *seq.frame_ann) {
     if (!label.start_t || !label.end_t)
       throw Error("babel: sequence " + printable(seq.sid) + ": a frame label has no start_t or end_t");
-    segs.push_back({frames_at_30fps(*label.start_t), std::min(frames_at_30fps(*label.end_t), seqlen),
-                    label.proc_label});
+    segs.push_back(
+        {frames_at_30fps(*label.start_t), std::min(frames_at_30fps(*label.end_t), seqlen), label.proc_label});
   }
   // Stable: equal ranges stay in file order, as Python's sort of (range, index) keeps them.
   std::stable_sort(segs.begin(), segs.end(), [](const BabelSegment& x, const BabelSegment& y) {
@@ -252,8 +251,8 @@ std::vector<BabelPair> sequence_pairs(const BabelSequence& seq, int64_t seqlen) 
   auto add = [&](size_t ia, size_t it, size_t ib) {
     if (!seen.insert({ia, it, ib}).second) return;
     if (pairs.size() >= kMaxPairsPerSequence)
-      throw Error("babel: sequence " + printable(seq.sid) + ": more than " +
-                  std::to_string(kMaxPairsPerSequence) + " pairs");
+      throw Error("babel: sequence " + printable(seq.sid) + ": more than " + std::to_string(kMaxPairsPerSequence) +
+                  " pairs");
     const Node& a = nodes[ia];
     const Node& b = nodes[ib];
     BabelPair p;
@@ -314,9 +313,9 @@ BabelPairSet babel_pairs(const BabelFile& file, const SequenceLengthFn& seqlen) 
       ++st.sequences_length_from_dur;
     }
     if (*n < 0)
-      throw Error("babel: sequence " + printable(seq.sid) + ": length " + std::to_string(*n) +
-                  " frames is negative");
-    for (const BabelSegment& s : frame_segments(seq, *n)) ++(is_pose_label(s.text) ? st.segments_dropped_pose : st.segments);
+      throw Error("babel: sequence " + printable(seq.sid) + ": length " + std::to_string(*n) + " frames is negative");
+    for (const BabelSegment& s : frame_segments(seq, *n))
+      ++(is_pose_label(s.text) ? st.segments_dropped_pose : st.segments);
     for (BabelPair& p : sequence_pairs(seq, *n)) {
       ++st.pairs_found;
       st.pairs_from_transition += p.from_transition;
@@ -348,8 +347,8 @@ Json fixture_label(const std::string& raw, const std::string& proc, const std::s
   return Json{{"raw_label", raw}, {"proc_label", proc}, {"seg_id", seg_id}, {"act_cat", std::move(act_cat)}};
 }
 
-Json frame_label(const std::string& raw, const std::string& proc, const std::string& seg_id, Json act_cat,
-                 Json start_t, Json end_t) {
+Json frame_label(const std::string& raw, const std::string& proc, const std::string& seg_id, Json act_cat, Json start_t,
+                 Json end_t) {
   Json l = fixture_label(raw, proc, seg_id, std::move(act_cat));
   l["start_t"] = std::move(start_t);
   l["end_t"] = std::move(end_t);
@@ -387,17 +386,16 @@ std::string babel_fixture_json() {
         frame_label("sitting down", "sit down", "f1001d", {"sit"}, 7.0, 10.5)});
   // 1002, 600 frames: overlapping jump, wave, run, kick. Pairs (jump, wave) (found twice),
   // (wave, run), (run, kick); the last has an 11-frame second action.
-  root["1002"] = fixture_sequence(
-      1002, 20.0, L{fixture_label("jumping and waving", "jump and wave", "s1002a", {"jump", "wave"})},
-      L{frame_label("jump", "jump", "f1002a", {"jump"}, 0, 3.0),
-        frame_label("wave", "wave", "f1002b", {"wave"}, 2.0, 5.0),
-        frame_label("running", "run", "f1002c", {"run"}, 4.5, 12.0),
-        frame_label("kick", "kick", "f1002d", {"kick"}, 12.0, 12.4)});
+  root["1002"] =
+      fixture_sequence(1002, 20.0, L{fixture_label("jumping and waving", "jump and wave", "s1002a", {"jump", "wave"})},
+                       L{frame_label("jump", "jump", "f1002a", {"jump"}, 0, 3.0),
+                         frame_label("wave", "wave", "f1002b", {"wave"}, 2.0, 5.0),
+                         frame_label("running", "run", "f1002c", {"run"}, 4.5, 12.0),
+                         frame_label("kick", "kick", "f1002d", {"kick"}, 12.0, 12.4)});
   // 1003, 1200 frames: one pair whose second action (1102 frames) exceeds the training limit.
-  root["1003"] = fixture_sequence(
-      1003, 40.0, L{fixture_label("walk", "walk", "s1003a", {"walk"})},
-      L{frame_label("stand", "stand", "f1003a", {"stand"}, 0, 3.0),
-        frame_label("walk away", "walk away", "f1003b", {"walk"}, 2.5, 40.0)});
+  root["1003"] = fixture_sequence(1003, 40.0, L{fixture_label("walk", "walk", "s1003a", {"walk"})},
+                                  L{frame_label("stand", "stand", "f1003a", {"stand"}, 0, 3.0),
+                                    frame_label("walk away", "walk away", "f1003b", {"walk"}, 2.5, 40.0)});
   // 1004: sequence labels only (frame_ann null, act_cat null, timed seq label as in the real file).
   Json timed = fixture_label("stretching", "stretch", "s1004a", nullptr);
   timed["start_t"] = 0;
@@ -406,18 +404,16 @@ std::string babel_fixture_json() {
   // 1005, 300 frames: a transition at frame 0, throw, an overlapping triplet (throw,
   // transition, catch) and the plain pair (throw, catch); a-pose dropped. 4.1 s * 30 truncates
   // to frame 122.
-  root["1005"] = fixture_sequence(
-      1005, 10.0, L{fixture_label("throw and catch", "throw and catch", "s1005a", {"throw", "catch"})},
-      L{frame_label("transition", "transition", "f1005a", {"transition"}, 0, 1.0),
-        frame_label("throw ball", "throw", "f1005b", {"throw"}, 1.0, 4.5),
-        frame_label("transition", "transition", "f1005c", {"transition"}, 4.1, 5.0),
-        frame_label("catch ball", "catch", "f1005d", {"catch"}, 4.2, 8.0),
-        frame_label("A-pose", "a-pose", "f1005e", {"a pose"}, 8.0, 10.0)});
+  root["1005"] =
+      fixture_sequence(1005, 10.0, L{fixture_label("throw and catch", "throw and catch", "s1005a", {"throw", "catch"})},
+                       L{frame_label("transition", "transition", "f1005a", {"transition"}, 0, 1.0),
+                         frame_label("throw ball", "throw", "f1005b", {"throw"}, 1.0, 4.5),
+                         frame_label("transition", "transition", "f1005c", {"transition"}, 4.1, 5.0),
+                         frame_label("catch ball", "catch", "f1005d", {"catch"}, 4.2, 8.0),
+                         frame_label("A-pose", "a-pose", "f1005e", {"a pose"}, 8.0, 10.0)});
   return root.dump();
 }
 
-void write_babel_fixture(const std::filesystem::path& path) {
-  write_file_atomic(path, babel_fixture_json());
-}
+void write_babel_fixture(const std::filesystem::path& path) { write_file_atomic(path, babel_fixture_json()); }
 
 }  // namespace teach::data

@@ -38,7 +38,7 @@ struct BabelSequence {
 };
 
 struct BabelFile {
-  std::vector<BabelSequence> sequences;  // in file order
+  std::vector<BabelSequence> sequences;           // in file order
   std::unordered_map<std::string, size_t> index;  // sid -> position in `sequences`
 
   const BabelSequence* find(const std::string& sid) const;

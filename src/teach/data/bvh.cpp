@@ -14,16 +14,14 @@ namespace teach::data {
 namespace {
 
 constexpr int kMaxDepth = 1000;  // deeper nesting is garbage, and would exhaust the stack
-constexpr const char* kChannelNames[] = {"Xposition", "Yposition", "Zposition",
-                                         "Xrotation", "Yrotation", "Zrotation"};
+constexpr const char* kChannelNames[] = {"Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"};
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
-      return false;
+    if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i]))) return false;
   return true;
 }
 
@@ -135,8 +133,7 @@ class Parser {
 
   Vec3 parse_offset(const Token& kw) {
     const auto args = args_of(kw);
-    if (args.size() != 3)
-      fail(kw.line, "OFFSET needs 3 numbers, got " + std::to_string(args.size()));
+    if (args.size() != 3) fail(kw.line, "OFFSET needs 3 numbers, got " + std::to_string(args.size()));
     Vec3 v;
     for (int k = 0; k < 3; ++k) {
       const NumStatus s = parse_number(args[k].text, v[k]);
@@ -155,8 +152,8 @@ class Parser {
     if (ec != std::errc() || end != c.data() + c.size() || count < 0 || count > 6)
       fail(kw.line, "bad CHANNELS count " + shown(c) + " (expected 0 to 6)");
     if (int(args.size()) - 1 != count)
-      fail(kw.line, "CHANNELS declares " + std::to_string(count) + " channels but lists " +
-                        std::to_string(args.size() - 1));
+      fail(kw.line,
+           "CHANNELS declares " + std::to_string(count) + " channels but lists " + std::to_string(args.size() - 1));
     std::vector<BvhChannel> out;
     for (int k = 1; k <= count; ++k) {
       int found = -1;
@@ -191,8 +188,7 @@ class Parser {
     bool has_offset = false, has_channels = false, has_children = false;
     while (true) {
       if (at_ >= toks_.size())
-        fail(motion_line_ ? motion_line_ : last_line_, "unbalanced braces: joint '" + name +
-                                                           "' is not closed before " +
+        fail(motion_line_ ? motion_line_ : last_line_, "unbalanced braces: joint '" + name + "' is not closed before " +
                                                            (motion_line_ ? "MOTION" : "the end of the file"));
       const Token t = toks_[at_++];
       BvhJoint& j = bvh_.joints[index];  // re-taken each pass: child joints grow the vector
@@ -436,8 +432,8 @@ int Bvh::find_joint(std::string_view name) const {
 std::span<const double> Bvh::frame(int64_t f) const {
   const std::size_t c = std::size_t(num_channels());
   if (f < 0 || f >= frames || motion.size() < std::size_t(frames) * c)
-    throw Error(label(*this) + ": frame " + std::to_string(f) + " out of range (" +
-                std::to_string(frames) + " frames)");
+    throw Error(label(*this) + ": frame " + std::to_string(f) + " out of range (" + std::to_string(frames) +
+                " frames)");
   return std::span<const double>(motion).subspan(std::size_t(f) * c, c);
 }
 

@@ -37,10 +37,10 @@ struct Bvh {
   // File order (depth-first, a parent before its children); frame rows hold each joint's
   // channels in this order.
   std::vector<BvhJoint> joints;
-  double frame_time = 0;             // seconds per frame
+  double frame_time = 0;  // seconds per frame
   int64_t frames = 0;
-  std::vector<double> motion;        // frames x num_channels(), row-major; degrees and file units
-  std::string source;                // where it was read from; labels error messages
+  std::vector<double> motion;  // frames x num_channels(), row-major; degrees and file units
+  std::string source;          // where it was read from; labels error messages
 
   int num_channels() const;
   int find_joint(std::string_view name) const;  // -1 if absent

@@ -29,7 +29,8 @@ void expect_shape(const NpyArray& a, const std::vector<int64_t>& shape, const st
     std::string want, got;
     for (auto s : shape) want += std::to_string(s) + ",";
     for (auto s : a.shape) got += std::to_string(s) + ",";
-    throw Error("dataset " + file + ": member '" + a.name + "' has shape (" + got + ") where (" + want + ") is expected");
+    throw Error("dataset " + file + ": member '" + a.name + "' has shape (" + got + ") where (" + want +
+                ") is expected");
   }
 }
 
@@ -79,7 +80,8 @@ void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
   const int64_t S = int64_t(ds.segments.size());
   std::vector<int64_t> sc, sb, se;
   std::vector<std::string> st;
-  for (const auto& s : ds.segments) sc.push_back(s.clip), sb.push_back(s.begin), se.push_back(s.end), st.push_back(s.text);
+  for (const auto& s : ds.segments)
+    sc.push_back(s.clip), sb.push_back(s.begin), se.push_back(s.end), st.push_back(s.text);
   m["seg_clip"] = NpyArray::from_i8({S}, sc);
   m["seg_begin"] = NpyArray::from_i8({S}, sb);
   m["seg_end"] = NpyArray::from_i8({S}, se);
@@ -125,7 +127,8 @@ Dataset parse_dataset(const NpyMap& m, const std::string& file) {
   const std::string format = text_key("format");
   if (!meta.is_object() || format != kDatasetFormat)
     throw Error("dataset " + file + ": not a teach dataset (format '" + printable(format) + "')");
-  const int64_t version = meta.contains("version") && meta["version"].is_number_integer() ? meta["version"].get<int64_t>() : -1;
+  const int64_t version =
+      meta.contains("version") && meta["version"].is_number_integer() ? meta["version"].get<int64_t>() : -1;
   if (version != kDatasetVersion)
     throw Error("dataset " + file + ": version " + std::to_string(version) + " is not supported (this teach reads " +
                 std::to_string(kDatasetVersion) + "); prepare it again");
@@ -159,7 +162,9 @@ Dataset parse_dataset(const NpyMap& m, const std::string& file) {
     expect_start += frames[i];
     ds.clips.push_back({names[i], texts[i], sources[i], starts[i], frames[i], val[i] != 0});
   }
-  if (expect_start != F) throw Error("dataset " + file + ": the clips cover " + std::to_string(expect_start) + " of " + std::to_string(F) + " frames");
+  if (expect_start != F)
+    throw Error("dataset " + file + ": the clips cover " + std::to_string(expect_start) + " of " + std::to_string(F) +
+                " frames");
 
   auto clip_ok = [&](int64_t c, int64_t end, const std::string& what) {
     if (c < 0 || c >= C || end > frames[c]) throw Error("dataset " + file + ": " + what + " lies outside its clip");
@@ -170,13 +175,15 @@ Dataset parse_dataset(const NpyMap& m, const std::string& file) {
   const int64_t S = int64_t(sc.size());
   for (const char* k : {"seg_begin", "seg_end", "seg_text"}) expect_shape(member(m, k, file), {S}, file);
   for (int64_t i = 0; i < S; ++i) {
-    if (sb[i] < 0 || se[i] < sb[i]) throw Error("dataset " + file + ": segment " + std::to_string(i) + " has a bad range");
+    if (sb[i] < 0 || se[i] < sb[i])
+      throw Error("dataset " + file + ": segment " + std::to_string(i) + " has a bad range");
     clip_ok(sc[i], se[i], "segment " + std::to_string(i));
     ds.segments.push_back({int32_t(sc[i]), sb[i], se[i], st[i]});
   }
   const auto pc = member(m, "pair_clip", file).to_int64s();
   const int64_t P = int64_t(pc.size());
-  for (const char* k : {"pair_a_begin", "pair_t_begin", "pair_b_begin", "pair_b_end", "pair_transition", "pair_text_a", "pair_text_b"})
+  for (const char* k :
+       {"pair_a_begin", "pair_t_begin", "pair_b_begin", "pair_b_end", "pair_transition", "pair_text_a", "pair_text_b"})
     expect_shape(member(m, k, file), {P}, file);
   const auto pa = member(m, "pair_a_begin", file).to_int64s(), pt = member(m, "pair_t_begin", file).to_int64s(),
              pb = member(m, "pair_b_begin", file).to_int64s(), pe = member(m, "pair_b_end", file).to_int64s(),

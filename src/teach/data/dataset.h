@@ -29,7 +29,7 @@ struct DatasetClip {
   std::string source;  // rig or dataset name
   int64_t start = 0;   // first frame in Dataset::rot6d / trans
   int64_t frames = 0;
-  bool val = false;    // in the validation split
+  bool val = false;  // in the validation split
 };
 
 struct DatasetSegment {

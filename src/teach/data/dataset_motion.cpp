@@ -16,7 +16,8 @@ body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t
   m.trans.resize(static_cast<size_t>(T));
   for (int64_t t = 0; t < T; ++t) {
     for (int j = 0; j < body::kNumJoints; ++j)
-      m.rots[size_t(t * body::kNumJoints + j)] = geometry::rot6d_to_matrix(&ds.rot6d[size_t(((f0 + t) * body::kNumJoints + j) * 6)]);
+      m.rots[size_t(t * body::kNumJoints + j)] =
+          geometry::rot6d_to_matrix(&ds.rot6d[size_t(((f0 + t) * body::kNumJoints + j) * 6)]);
     const float* tr = &ds.trans[size_t((f0 + t) * 3)];
     m.trans[size_t(t)] = {tr[0], tr[1], tr[2]};
   }

@@ -1,7 +1,6 @@
 #include "teach/data/npy.h"
 #include "teach/data/zip_archive.h"
 
-
 #include <algorithm>
 #include <cstring>
 #include <fstream>
@@ -17,8 +16,8 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr std::string_view kMagic = "\x93NUMPY";
-constexpr std::size_t kMaxHeaderBytes = 1 << 20;     // numpy itself caps headers far lower
-constexpr uint64_t kMaxBytes = uint64_t{1} << 32;     // one file or zip member
+constexpr std::size_t kMaxHeaderBytes = 1 << 20;   // numpy itself caps headers far lower
+constexpr uint64_t kMaxBytes = uint64_t{1} << 32;  // one file or zip member
 constexpr std::size_t kMaxDims = 64;
 constexpr std::size_t kMaxStringWidth = 1 << 20;
 
@@ -67,8 +66,7 @@ std::vector<uint32_t> decode_utf8(const std::string& s, const std::string& name)
   for (std::size_t i = 0; i < s.size();) {
     const auto b = static_cast<unsigned char>(s[i]);
     int extra = b < 0x80 ? 0 : (b >> 5) == 0x6 ? 1 : (b >> 4) == 0xE ? 2 : (b >> 3) == 0x1E ? 3 : -1;
-    if (extra < 0 || i + extra >= s.size())
-      throw Error(name + ": string is not valid UTF-8");
+    if (extra < 0 || i + extra >= s.size()) throw Error(name + ": string is not valid UTF-8");
     uint32_t cp = extra == 0 ? b : (b & (0x3F >> extra));
     for (int k = 1; k <= extra; ++k) {
       const auto c = static_cast<unsigned char>(s[i + k]);
@@ -125,19 +123,15 @@ class HeaderParser {
     ++pos_;
     skip_ws();
     if (pos_ != s_.size()) fail("junk after the header dict");
-    if (!seen_descr || !seen_order || !seen_shape)
-      fail("header lacks one of 'descr', 'fortran_order', 'shape'");
+    if (!seen_descr || !seen_order || !seen_shape) fail("header lacks one of 'descr', 'fortran_order', 'shape'");
     return h;
   }
 
  private:
-  [[noreturn]] void fail(const std::string& what) const {
-    throw Error(name_ + ": bad .npy header: " + what);
-  }
+  [[noreturn]] void fail(const std::string& what) const { throw Error(name_ + ": bad .npy header: " + what); }
   char peek() const { return pos_ < s_.size() ? s_[pos_] : '\0'; }
   void skip_ws() {
-    while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\n' || s_[pos_] == '\t' || s_[pos_] == '\r'))
-      ++pos_;
+    while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\n' || s_[pos_] == '\t' || s_[pos_] == '\r')) ++pos_;
   }
   void expect(char c) {
     skip_ws();
@@ -223,9 +217,13 @@ void apply_descr(NpyArray& a, const std::string& descr) {
     a.item_size = kind == 'U' ? 4 * width : width;
     return;
   }
-  static const struct { char kind; const char* size; DType t; std::size_t bytes; } kTypes[] = {
-      {'f', "4", DType::f4, 4}, {'f', "8", DType::f8, 8}, {'i', "4", DType::i4, 4},
-      {'i', "8", DType::i8, 8}, {'u', "1", DType::u1, 1}, {'b', "1", DType::b1, 1}};
+  static const struct {
+    char kind;
+    const char* size;
+    DType t;
+    std::size_t bytes;
+  } kTypes[] = {{'f', "4", DType::f4, 4}, {'f', "8", DType::f8, 8}, {'i', "4", DType::i4, 4},
+                {'i', "8", DType::i8, 8}, {'u', "1", DType::u1, 1}, {'b', "1", DType::b1, 1}};
   for (const auto& t : kTypes) {
     if (t.kind == kind && rest == t.size) {
       a.dtype = t.t;
@@ -245,10 +243,17 @@ T load_le(const uint8_t* p) {
 
 std::size_t numeric_item_size(DType t) {
   switch (t) {
-    case DType::f4: case DType::i4: return 4;
-    case DType::f8: case DType::i8: return 8;
-    case DType::u1: case DType::b1: return 1;
-    default: return 0;
+    case DType::f4:
+    case DType::i4:
+      return 4;
+    case DType::f8:
+    case DType::i8:
+      return 8;
+    case DType::u1:
+    case DType::b1:
+      return 1;
+    default:
+      return 0;
   }
 }
 
@@ -261,8 +266,8 @@ void check_layout(const NpyArray& a, const std::string& label) {
   if (a.shape.size() > kMaxDims) throw Error(label + ": too many dimensions");
   const int64_t count = a.size();
   if (count < 0 || a.data.size() != uint64_t(count) * a.item_size)
-    throw Error(label + ": data size " + std::to_string(a.data.size()) + " does not match shape " +
-                shape_str(a.shape) + " of '" + a.descr() + "'");
+    throw Error(label + ": data size " + std::to_string(a.data.size()) + " does not match shape " + shape_str(a.shape) +
+                " of '" + a.descr() + "'");
 }
 
 template <typename Out>
@@ -275,13 +280,26 @@ std::vector<Out> convert(const NpyArray& a, bool allow_float, const char* wanted
   const uint8_t* p = a.data.data();
   for (int64_t i = 0; i < n; ++i, p += a.item_size) {
     switch (a.dtype) {
-      case DType::f4: out[i] = static_cast<Out>(load_le<float>(p)); break;
-      case DType::f8: out[i] = static_cast<Out>(load_le<double>(p)); break;
-      case DType::i4: out[i] = static_cast<Out>(load_le<int32_t>(p)); break;
-      case DType::i8: out[i] = static_cast<Out>(load_le<int64_t>(p)); break;
-      case DType::u1: out[i] = static_cast<Out>(*p); break;
-      case DType::b1: out[i] = static_cast<Out>(*p != 0); break;
-      default: break;  // strings were refused above
+      case DType::f4:
+        out[i] = static_cast<Out>(load_le<float>(p));
+        break;
+      case DType::f8:
+        out[i] = static_cast<Out>(load_le<double>(p));
+        break;
+      case DType::i4:
+        out[i] = static_cast<Out>(load_le<int32_t>(p));
+        break;
+      case DType::i8:
+        out[i] = static_cast<Out>(load_le<int64_t>(p));
+        break;
+      case DType::u1:
+        out[i] = static_cast<Out>(*p);
+        break;
+      case DType::b1:
+        out[i] = static_cast<Out>(*p != 0);
+        break;
+      default:
+        break;  // strings were refused above
     }
   }
   return out;
@@ -301,8 +319,7 @@ NpyArray from_pod(DType dtype, std::vector<int64_t> shape, std::span<const T> va
   return a;
 }
 
-NpyArray from_strings(DType dtype, std::vector<int64_t> shape, std::span<const std::string> values,
-                      std::size_t width) {
+NpyArray from_strings(DType dtype, std::vector<int64_t> shape, std::span<const std::string> values, std::size_t width) {
   const int64_t n = checked_count(shape);
   if (n < 0 || uint64_t(n) != values.size())
     throw Error("NpyArray: " + std::to_string(values.size()) + " strings do not fill shape " + shape_str(shape));
@@ -335,8 +352,7 @@ NpyArray from_strings(DType dtype, std::vector<int64_t> shape, std::span<const s
 // The .npy image of `a`; `label` names it in errors.
 std::vector<uint8_t> npy_image(const NpyArray& a, const std::string& label) {
   check_layout(a, label);
-  std::string header =
-      "{'descr': '" + a.descr() + "', 'fortran_order': False, 'shape': " + shape_str(a.shape) + ", }";
+  std::string header = "{'descr': '" + a.descr() + "', 'fortran_order': False, 'shape': " + shape_str(a.shape) + ", }";
   // numpy pads with spaces and a final newline so the data starts on a 64-byte boundary. Our
   // headers (at most 64 dimensions) always fit version 1.0's 16-bit length.
   header.append((64 - (10 + header.size() + 1) % 64) % 64, ' ');
@@ -359,14 +375,22 @@ int64_t NpyArray::size() const { return checked_count(shape); }
 
 std::string NpyArray::descr() const {
   switch (dtype) {
-    case DType::f4: return "<f4";
-    case DType::f8: return "<f8";
-    case DType::i4: return "<i4";
-    case DType::i8: return "<i8";
-    case DType::u1: return "|u1";
-    case DType::b1: return "|b1";
-    case DType::unicode: return "<U" + std::to_string(item_size / 4);
-    case DType::bytes: return "|S" + std::to_string(item_size);
+    case DType::f4:
+      return "<f4";
+    case DType::f8:
+      return "<f8";
+    case DType::i4:
+      return "<i4";
+    case DType::i8:
+      return "<i8";
+    case DType::u1:
+      return "|u1";
+    case DType::b1:
+      return "|b1";
+    case DType::unicode:
+      return "<U" + std::to_string(item_size / 4);
+    case DType::bytes:
+      return "|S" + std::to_string(item_size);
   }
   return "?";
 }
@@ -453,8 +477,7 @@ NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
   } else {
     throw Error(name + ": unsupported .npy format version " + std::to_string(major) + "." + std::to_string(minor));
   }
-  if (header_len > kMaxHeaderBytes)
-    throw Error(name + ": absurd .npy header length " + std::to_string(header_len));
+  if (header_len > kMaxHeaderBytes) throw Error(name + ": absurd .npy header length " + std::to_string(header_len));
   if (start + header_len > bytes.size())
     throw Error(name + ": truncated .npy header (" + std::to_string(header_len) + " bytes declared, " +
                 std::to_string(bytes.size() - start) + " present)");
@@ -501,7 +524,9 @@ NpyArray load_npy(const fs::path& path) { return read_npy(read_file_bytes(path),
 NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
   const std::string file = path.string();
   constexpr std::string_view kExt = ".npy";
-  auto is_npy = [&](const std::string& m) { return m.size() > kExt.size() && m.compare(m.size() - kExt.size(), kExt.size(), kExt) == 0; };
+  auto is_npy = [&](const std::string& m) {
+    return m.size() > kExt.size() && m.compare(m.size() - kExt.size(), kExt.size(), kExt) == 0;
+  };
   auto key_of = [&](const std::string& m) { return is_npy(m) ? m.substr(0, m.size() - kExt.size()) : m; };
   auto wanted = [&](const std::string& m) {
     return is_npy(m) && (only.empty() || std::find(only.begin(), only.end(), key_of(m)) != only.end());

@@ -20,14 +20,14 @@ enum class DType { f4, f8, i4, i8, u1, b1, unicode, bytes };
 
 // One array: C-order elements as raw little-endian bytes.
 struct NpyArray {
-  std::string name;            // used in error messages, e.g. "clip.npz:poses"
+  std::string name;  // used in error messages, e.g. "clip.npz:poses"
   DType dtype = DType::f8;
   std::size_t item_size = 8;   // bytes per element: 4 * width for unicode, width for bytes
   std::vector<int64_t> shape;  // empty: a 0-d scalar
   std::vector<uint8_t> data;
 
-  int64_t size() const;        // number of elements (1 for a 0-d array)
-  std::string descr() const;   // numpy's dtype string, e.g. "<f8", "<U7", "|S6"
+  int64_t size() const;       // number of elements (1 for a 0-d array)
+  std::string descr() const;  // numpy's dtype string, e.g. "<f8", "<U7", "|S6"
   bool is_string() const { return dtype == DType::unicode || dtype == DType::bytes; }
 
   // Typed copies of all elements. Numbers convert between numeric types (bool counts as
@@ -47,10 +47,8 @@ struct NpyArray {
   static NpyArray from_u1(std::vector<int64_t> shape, std::span<const uint8_t> values);
   static NpyArray from_b1(std::vector<int64_t> shape, const std::vector<bool>& values);
   // width 0: the longest value (in code points for unicode, bytes for bytes; at least 1).
-  static NpyArray from_unicode(std::vector<int64_t> shape, std::span<const std::string> values,
-                               std::size_t width = 0);
-  static NpyArray from_bytes(std::vector<int64_t> shape, std::span<const std::string> values,
-                             std::size_t width = 0);
+  static NpyArray from_unicode(std::vector<int64_t> shape, std::span<const std::string> values, std::size_t width = 0);
+  static NpyArray from_bytes(std::vector<int64_t> shape, std::span<const std::string> values, std::size_t width = 0);
 };
 
 using NpyMap = std::map<std::string, NpyArray>;

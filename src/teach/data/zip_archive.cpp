@@ -22,8 +22,9 @@ std::vector<ZipMember> read_zip(const std::filesystem::path& path, const std::fu
   return backend().read(path, want, label);
 }
 
-void write_zip(const std::filesystem::path& path, const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members,
-               bool compress, const std::string& label) {
+void write_zip(const std::filesystem::path& path,
+               const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members, bool compress,
+               const std::string& label) {
   backend().write(path, members, compress, label);
 }
 

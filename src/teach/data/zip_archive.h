@@ -24,8 +24,9 @@ std::vector<ZipMember> read_zip(const std::filesystem::path& path, const std::fu
                                 const std::function<std::string(const std::string&)>& label);
 // Writes `members` (stored, or deflated with `compress`) to `path` with a fixed member time, so
 // that equal content gives equal bytes; an empty list gives numpy's bare end-of-directory.
-void write_zip(const std::filesystem::path& path, const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members,
-               bool compress, const std::string& label);
+void write_zip(const std::filesystem::path& path,
+               const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members, bool compress,
+               const std::string& label);
 
 // What the plugin exports (teach_zip_backend_v1).
 struct ZipBackend {

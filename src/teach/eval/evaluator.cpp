@@ -15,9 +15,9 @@
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
 #include "teach/core/progress.h"
+#include "teach/data/dataset_motion.h"
 #include "teach/eval/faithfulness.h"
 #include "teach/runtime/runtime.h"
-#include "teach/data/dataset_motion.h"
 
 namespace teach::eval {
 namespace {
@@ -45,14 +45,16 @@ std::string fmt(double v, int digits = 3) {
 
 std::string ape_ave_cells(const ApeAve& m) {
   std::string s;
-  for (double v : {m.ape_root, m.ape_traj, m.ape_local, m.ape_global, m.ave_root, m.ave_traj, m.ave_local, m.ave_global})
+  for (double v :
+       {m.ape_root, m.ape_traj, m.ape_local, m.ape_global, m.ave_root, m.ave_traj, m.ave_local, m.ave_global})
     s += " " + fmt(v) + " |";
   return s;
 }
 
 std::string run_name(const RunResult& r) {
   std::string s = r.label;
-  if (r.method != r.label) s += " (" + r.method + (r.method == "teach" ? ", P = " + std::to_string(r.hist_frames) : "") + ")";
+  if (r.method != r.label)
+    s += " (" + r.method + (r.method == "teach" ? ", P = " + std::to_string(r.hist_frames) : "") + ")";
   return s;
 }
 
@@ -99,7 +101,8 @@ std::vector<std::string> most_frequent_texts(const data::Dataset& ds, int64_t n)
 }  // namespace
 
 std::vector<data::DatasetPair> eval_pairs(const data::Dataset& ds, const std::string& split, int64_t min_frames) {
-  if (split != "val" && split != "train" && split != "all") throw Error("--split must be val, train or all, not '" + split + "'");
+  if (split != "val" && split != "train" && split != "all")
+    throw Error("--split must be val, train or all, not '" + split + "'");
   std::vector<data::DatasetPair> out;
   for (const auto& p : ds.pairs) {
     const bool val = ds.clips.at(p.clip).val;
@@ -137,8 +140,9 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
   }
   auto pairs = eval_pairs(ds, opt.split, min_frames);
   if (opt.max_pairs > 0 && static_cast<int64_t>(pairs.size()) > opt.max_pairs) pairs.resize(opt.max_pairs);
-  if (pairs.empty()) throw Error("dataset " + dataset_name + " has no " + opt.split + " pairs with both actions longer than " +
-                                 std::to_string(min_frames - 1) + " frames");
+  if (pairs.empty())
+    throw Error("dataset " + dataset_name + " has no " + opt.split + " pairs with both actions longer than " +
+                std::to_string(min_frames - 1) + " frames");
   const int64_t P = static_cast<int64_t>(pairs.size()), S = opt.samples;
 
   // Every text once, up front: the workers then only read the cache.
@@ -147,7 +151,8 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
     texts.insert(p.text_a), texts.insert(p.text_b);
     texts.insert(p.text_a + ", " + p.text_b);  // the Joint model's input
   }
-  const auto faith_texts = opt.faith_labels > 0 ? most_frequent_texts(ds, opt.faith_labels) : std::vector<std::string>{};
+  const auto faith_texts =
+      opt.faith_labels > 0 ? most_frequent_texts(ds, opt.faith_labels) : std::vector<std::string>{};
   texts.insert(faith_texts.begin(), faith_texts.end());
   for (const auto& t : texts) text->encode(t, default_threads());
   const int64_t FS = opt.faith_samples, FT = static_cast<int64_t>(faith_texts.size());
@@ -184,7 +189,8 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
           g.align = job.setting.align;
           g.seed = static_cast<uint64_t>(i);  // pair k, sample s: k * S + s
           g.threads = workers > 1 ? 1 : default_threads();
-          const std::vector<generate::Action> actions = {{p.text_a, p.t_begin - p.a_begin}, {p.text_b, p.b_end - p.t_begin}};
+          const std::vector<generate::Action> actions = {{p.text_a, p.t_begin - p.a_begin},
+                                                         {p.text_b, p.b_end - p.t_begin}};
           out[i] = result_joints(gens[job.model]->generate(actions, g));
         },
         [&] { progress.update(++done, models[job.model].label); });
@@ -323,21 +329,24 @@ nlohmann::json EvalReport::to_json() const {
   nlohmann::json runs_j = nlohmann::json::array();
   for (const auto& r : runs) {
     const auto& m = r.ape_ave;
-    runs_j.push_back({{"label", r.label},
-                      {"method", r.method},
-                      {"hist_frames", r.hist_frames},
-                      {"slerp_window", r.slerp_window},
-                      {"align", r.align},
-                      {"main", r.main},
-                      {"sequences", r.sequences},
-                      {"frames", r.frames},
-                      {"APE", {{"root", m.ape_root}, {"traj", m.ape_traj}, {"mean_local", m.ape_local}, {"mean_global", m.ape_global}}},
-                      {"AVE", {{"root", m.ave_root}, {"traj", m.ave_traj}, {"mean_local", m.ave_local}, {"mean_global", m.ave_global}}},
-                      {"transition_distance", r.transition},
-                      {"peak_jerk", r.peak_jerk},
-                      {"auj", r.auj},
-                      {"jerk_windows", r.jerk_windows},
-                      {"plausibility", plausibility_json(r.plausibility)}});
+    runs_j.push_back(
+        {{"label", r.label},
+         {"method", r.method},
+         {"hist_frames", r.hist_frames},
+         {"slerp_window", r.slerp_window},
+         {"align", r.align},
+         {"main", r.main},
+         {"sequences", r.sequences},
+         {"frames", r.frames},
+         {"APE",
+          {{"root", m.ape_root}, {"traj", m.ape_traj}, {"mean_local", m.ape_local}, {"mean_global", m.ape_global}}},
+         {"AVE",
+          {{"root", m.ave_root}, {"traj", m.ave_traj}, {"mean_local", m.ave_local}, {"mean_global", m.ave_global}}},
+         {"transition_distance", r.transition},
+         {"peak_jerk", r.peak_jerk},
+         {"auj", r.auj},
+         {"jerk_windows", r.jerk_windows},
+         {"plausibility", plausibility_json(r.plausibility)}});
   }
   nlohmann::json faith = nlohmann::json::array();
   for (const auto& f : faithfulness) {
@@ -351,30 +360,34 @@ nlohmann::json EvalReport::to_json() const {
                      {"top1_heldout", f.heldout_samples ? double(f.correct_heldout) / double(f.heldout_samples) : 0.0},
                      {"correct_per_text", per}});
   }
-  return {{"dataset", dataset},
-          {"split", split},
-          {"pairs", pairs},
-          {"samples", samples},
-          {"units", {{"APE", "m"}, {"AVE", "m^2"}, {"transition_distance", "m"}, {"jerk", "m / frame^3 (30 fps)"}}},
-          {"ground_truth", {{"transition_distance", gt_transition}, {"peak_jerk", gt_peak_jerk}}},
-          {"runs", runs_j},
-          {"ground_truth_plausibility", plausibility_json(gt_plausibility)},
-          {"faithfulness",
-           {{"texts", faith_texts},
-            {"heldout_texts", faith_heldout_texts},
-            {"samples_per_text", faith_samples},
-            {"frames", faith_frames},
-            {"real_heldout_windows", real_heldout_windows},
-            {"real_heldout_top1", real_heldout_windows ? double(real_heldout_correct) / double(real_heldout_windows) : 0.0},
-            {"models", faith}}},
-          {"seconds", seconds}};
+  return {
+      {"dataset", dataset},
+      {"split", split},
+      {"pairs", pairs},
+      {"samples", samples},
+      {"units", {{"APE", "m"}, {"AVE", "m^2"}, {"transition_distance", "m"}, {"jerk", "m / frame^3 (30 fps)"}}},
+      {"ground_truth", {{"transition_distance", gt_transition}, {"peak_jerk", gt_peak_jerk}}},
+      {"runs", runs_j},
+      {"ground_truth_plausibility", plausibility_json(gt_plausibility)},
+      {"faithfulness",
+       {{"texts", faith_texts},
+        {"heldout_texts", faith_heldout_texts},
+        {"samples_per_text", faith_samples},
+        {"frames", faith_frames},
+        {"real_heldout_windows", real_heldout_windows},
+        {"real_heldout_top1", real_heldout_windows ? double(real_heldout_correct) / double(real_heldout_windows) : 0.0},
+        {"models", faith}}},
+      {"seconds", seconds}};
 }
 
 std::string EvalReport::markdown() const {
   std::ostringstream o;
-  const char* cols = " APE root | APE global traj | APE mean local | APE mean global | AVE root | AVE global traj | AVE mean local | AVE mean global |";
+  const char* cols =
+      " APE root | APE global traj | APE mean local | APE mean global | AVE root | AVE global traj | AVE mean local | "
+      "AVE mean global |";
   const char* rule = "---|---|---|---|---|---|---|---|";
-  o << "Evaluation on " << dataset << ", split " << split << ": " << pairs << " pairs x " << samples << " sample(s)\n\n";
+  o << "Evaluation on " << dataset << ", split " << split << ": " << pairs << " pairs x " << samples
+    << " sample(s)\n\n";
 
   o << "Table 1 (methods; main setting)\n\n| Method |" << cols << "\n|---|" << rule << "\n";
   for (const auto& r : runs)
@@ -384,7 +397,8 @@ std::string EvalReport::markdown() const {
     }
 
   // Table 2: per TEACH/Independent model, the no-Slerp runs with and without alignment.
-  o << "\nTable 2 (Slerp and alignment; transition distance in m)\n\n| Method | Transition w/ align. | Transition w/out align. |"
+  o << "\nTable 2 (Slerp and alignment; transition distance in m)\n\n| Method | Transition w/ align. | Transition "
+       "w/out align. |"
     << cols << "\n|---|---|---|" << rule << "\n";
   std::map<std::string, std::vector<const RunResult*>> by_label;
   std::vector<std::string> order;
@@ -412,7 +426,8 @@ std::string EvalReport::markdown() const {
         o << "| " << run_name(*r) << " | n/a | n/a |" << ape_ave_cells(r->ape_ave) << "\n";
   for (const auto& r : runs)
     if (r.method == "joint")
-      o << "| " << run_name(r) << " (one pass, not in the paper) | n/a | " << fmt(r.transition) << " |" << ape_ave_cells(r.ape_ave) << "\n";
+      o << "| " << run_name(r) << " (one pass, not in the paper) | n/a | " << fmt(r.transition) << " |"
+        << ape_ave_cells(r.ape_ave) << "\n";
   o << "| ground truth (real pairs) | n/a | " << fmt(gt_transition) << " |";
   for (int i = 0; i < 8; ++i) o << " |";
   o << "\n";
@@ -425,22 +440,24 @@ std::string EvalReport::markdown() const {
   if (ps.size() > 1) {
     std::sort(teach_main.begin(), teach_main.end(), [](auto* a, auto* b) { return a->hist_frames < b->hist_frames; });
     o << "\nTable 3 (number of past frames P; TEACH, main setting)\n\n| P |" << cols << "\n|---|" << rule << "\n";
-    for (auto* r : teach_main) o << "| " << r->hist_frames << " (" << r->label << ") |" << ape_ave_cells(r->ape_ave) << "\n";
+    for (auto* r : teach_main)
+      o << "| " << r->hist_frames << " (" << r->label << ") |" << ape_ave_cells(r->ape_ave) << "\n";
   }
 
-  o << "\nJerk around the transition (30-frame window; m / frame^3 at 30 fps; ground-truth Peak Jerk " << fmt(gt_peak_jerk, 4)
-    << ")\n\n| Run | Slerp W | Alignment | Peak Jerk | AUJ |\n|---|---|---|---|---|\n";
+  o << "\nJerk around the transition (30-frame window; m / frame^3 at 30 fps; ground-truth Peak Jerk "
+    << fmt(gt_peak_jerk, 4) << ")\n\n| Run | Slerp W | Alignment | Peak Jerk | AUJ |\n|---|---|---|---|---|\n";
   for (const auto& r : runs)
     o << "| " << run_name(r) << " | " << r.slerp_window << " | " << r.align << " | " << fmt(r.peak_jerk, 4) << " | "
       << fmt(r.auj, 4) << " |\n";
 
   o << "\nPhysical plausibility (feet within 5 cm of the floor count as in contact; floor at height 0)\n\n"
-       "| Motion | Foot skating (m/s) | Foot contact | Penetration mean (cm) | Penetration max (cm) | Mean jerk (m / frame^3) | Root speed (m/s) |\n"
+       "| Motion | Foot skating (m/s) | Foot contact | Penetration mean (cm) | Penetration max (cm) | Mean jerk (m / "
+       "frame^3) | Root speed (m/s) |\n"
        "|---|---|---|---|---|---|---|\n";
   auto plaus_row = [&](const std::string& name, const Plausibility& p) {
     o << "| " << name << " | " << fmt(p.skating) << " | " << fmt(100 * p.contact_fraction, 1) << " % | "
-      << fmt(100 * p.penetration, 2) << " | " << fmt(100 * p.penetration_max, 2) << " | " << fmt(p.mean_jerk, 4) << " | "
-      << fmt(p.root_speed) << " |\n";
+      << fmt(100 * p.penetration, 2) << " | " << fmt(100 * p.penetration_max, 2) << " | " << fmt(p.mean_jerk, 4)
+      << " | " << fmt(p.root_speed) << " |\n";
   };
   plaus_row("ground truth (real pairs)", gt_plausibility);
   for (const auto& r : runs)
@@ -448,16 +465,19 @@ std::string EvalReport::markdown() const {
 
   if (!faithfulness.empty()) {
     const size_t K = faith_heldout_texts.size();
-    o << "\nText faithfulness (top-1 nearest real window in pose-feature space; " << faith_texts.size() << " most frequent training texts x "
-      << faith_samples << " samples of " << faith_frames << " frames)\n\n"
-      << "| Model | vs windows of every clip (" << faith_texts.size() << " texts, chance " << fmt(100.0 / double(faith_texts.size()), 1)
-      << " %) | vs held-out windows only (" << K << " texts with held-out clips, chance " << (K ? fmt(100.0 / double(K), 1) + " %" : "n/a")
+    o << "\nText faithfulness (top-1 nearest real window in pose-feature space; " << faith_texts.size()
+      << " most frequent training texts x " << faith_samples << " samples of " << faith_frames << " frames)\n\n"
+      << "| Model | vs windows of every clip (" << faith_texts.size() << " texts, chance "
+      << fmt(100.0 / double(faith_texts.size()), 1) << " %) | vs held-out windows only (" << K
+      << " texts with held-out clips, chance " << (K ? fmt(100.0 / double(K), 1) + " %" : "n/a")
       << ") |\n|---|---|---|\n";
     for (const auto& f : faithfulness)
-      o << "| " << f.label << " | " << pct(f.correct_all, f.samples) << " (" << f.correct_all << "/" << f.samples << ") | "
-        << pct(f.correct_heldout, f.heldout_samples) << " (" << f.correct_heldout << "/" << f.heldout_samples << ") |\n";
-    o << "| real held-out windows vs training clips' windows (classifier ceiling) | | " << pct(real_heldout_correct, real_heldout_windows)
-      << " (" << real_heldout_correct << "/" << real_heldout_windows << ") |\n";
+      o << "| " << f.label << " | " << pct(f.correct_all, f.samples) << " (" << f.correct_all << "/" << f.samples
+        << ") | " << pct(f.correct_heldout, f.heldout_samples) << " (" << f.correct_heldout << "/" << f.heldout_samples
+        << ") |\n";
+    o << "| real held-out windows vs training clips' windows (classifier ceiling) | | "
+      << pct(real_heldout_correct, real_heldout_windows) << " (" << real_heldout_correct << "/" << real_heldout_windows
+      << ") |\n";
   }
   return o.str();
 }

@@ -31,12 +31,12 @@ struct EvalModel {
 };
 
 struct EvalOptions {
-  std::string split = "val";     // val | train | all
-  int64_t samples = 1;           // samples per pair
-  int64_t slerp_window = 8;      // W of the main setting (0: no Slerp)
+  std::string split = "val";  // val | train | all
+  int64_t samples = 1;        // samples per pair
+  int64_t slerp_window = 8;   // W of the main setting (0: no Slerp)
   Align align = Align::full;
-  int64_t max_pairs = 0;         // 0: every pair of the split
-  int jobs = 0;                  // pairs generated at once; 0: one per hardware thread
+  int64_t max_pairs = 0;  // 0: every pair of the split
+  int jobs = 0;           // pairs generated at once; 0: one per hardware thread
   // Text faithfulness (faithfulness.h): the most frequent training texts, samples of each,
   // frames per sample (also the length of the real reference windows). 0 labels: skipped.
   int64_t faith_labels = 20, faith_samples = 5, faith_frames = 60;
@@ -45,22 +45,22 @@ struct EvalOptions {
 // One (model, setting) evaluated over all pairs.
 struct RunResult {
   std::string label, method;
-  int64_t hist_frames = 0;       // P (TEACH only)
-  int64_t slerp_window = 0;      // W used
-  std::string align;             // full | translation | none | n/a (joint)
-  bool main = false;             // the setting of Table 1
+  int64_t hist_frames = 0;   // P (TEACH only)
+  int64_t slerp_window = 0;  // W used
+  std::string align;         // full | translation | none | n/a (joint)
+  bool main = false;         // the setting of Table 1
   int64_t sequences = 0, frames = 0;
   ApeAve ape_ave;
-  double transition = 0;         // mean transition distance (m)
-  double peak_jerk = 0, auj = 0; // metres / frame^3
+  double transition = 0;          // mean transition distance (m)
+  double peak_jerk = 0, auj = 0;  // metres / frame^3
   int64_t jerk_windows = 0;
-  Plausibility plausibility;     // over the generated pairs
+  Plausibility plausibility;  // over the generated pairs
 };
 
 // Text faithfulness of one model: top-1 nearest neighbour among real windows.
 struct FaithfulnessResult {
   std::string label, method;
-  int64_t samples = 0, correct_all = 0;           // reference: windows of every clip with those texts
+  int64_t samples = 0, correct_all = 0;              // reference: windows of every clip with those texts
   int64_t heldout_samples = 0, correct_heldout = 0;  // texts with held-out windows; reference: held-out windows only
   std::vector<std::pair<std::string, int64_t>> correct_per_text;  // against every clip
 };
@@ -70,8 +70,8 @@ struct EvalReport {
   int64_t pairs = 0, samples = 1;
   double gt_transition = 0, gt_peak_jerk = 0;  // of the real pairs
   std::vector<RunResult> runs;
-  Plausibility gt_plausibility;                // of the real pairs
-  std::vector<std::string> faith_texts;        // the texts of the faithfulness test, most frequent first
+  Plausibility gt_plausibility;                  // of the real pairs
+  std::vector<std::string> faith_texts;          // the texts of the faithfulness test, most frequent first
   std::vector<std::string> faith_heldout_texts;  // those with held-out windows
   int64_t faith_samples = 0, faith_frames = 0, real_heldout_windows = 0, real_heldout_correct = 0;
   std::vector<FaithfulnessResult> faithfulness;

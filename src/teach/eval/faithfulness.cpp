@@ -31,7 +31,8 @@ std::vector<double> pose_features(const JointSeq& j, double fps) {
   return f;
 }
 
-std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride, int64_t min_len) {
+std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride,
+                                                    int64_t min_len) {
   std::vector<std::pair<int64_t, int64_t>> out;
   if (end - begin < len) {
     if (end - begin >= min_len) out.emplace_back(begin, end);
@@ -43,7 +44,8 @@ std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, 
 
 void NearestNeighbour::add(std::vector<double> features, std::string label) {
   if (features.size() != static_cast<size_t>(kPoseFeatureDim))
-    throw Error("nearest neighbour: expected " + std::to_string(kPoseFeatureDim) + " features, got " + std::to_string(features.size()));
+    throw Error("nearest neighbour: expected " + std::to_string(kPoseFeatureDim) + " features, got " +
+                std::to_string(features.size()));
   feats_.push_back(std::move(features));
   labels_.push_back(std::move(label));
 }

@@ -24,7 +24,8 @@ std::vector<double> pose_features(const JointSeq& j, double fps = 30);
 
 // Start frames of windows of `len` frames every `stride` frames inside [begin, end); one
 // window of the whole range when it is shorter than `len` but at least `min_len`.
-std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride, int64_t min_len);
+std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride,
+                                                    int64_t min_len);
 
 class NearestNeighbour {
  public:

@@ -87,7 +87,8 @@ Canonical canonicalize(const JointSeq& j) {
   // 1. Floor: soft minimum over time of the lowest ankle/foot joint.
   std::vector<double> lowest(T);
   for (int64_t t = 0; t < T; ++t)
-    lowest[t] = std::min({j.at(t, kLeftAnkle, 1), j.at(t, kRightAnkle, 1), j.at(t, kLeftFoot, 1), j.at(t, kRightFoot, 1)});
+    lowest[t] =
+        std::min({j.at(t, kLeftAnkle, 1), j.at(t, kRightAnkle, 1), j.at(t, kLeftFoot, 1), j.at(t, kRightFoot, 1)});
   const double floor = soft_min(lowest, kFloorSoftness);
 
   Canonical c;
@@ -189,7 +190,8 @@ ApeAve ApeAveAccumulator::result() const {
 
 double transition_distance(const JointSeq& j, int64_t len0) {
   if (len0 < 1 || len0 >= j.frames)
-    throw Error("transition at frame " + std::to_string(len0) + " outside a " + std::to_string(j.frames) + "-frame motion");
+    throw Error("transition at frame " + std::to_string(len0) + " outside a " + std::to_string(j.frames) +
+                "-frame motion");
   double s = 0;
   for (int k = 0; k < kJoints; ++k) {
     double d[3];
@@ -214,7 +216,8 @@ std::vector<double> jerk_curve(const JointSeq& j) {
   return out;
 }
 
-void JerkAccumulator::add(const JointSeq& generated, const JointSeq& ground_truth, const std::vector<int64_t>& boundaries) {
+void JerkAccumulator::add(const JointSeq& generated, const JointSeq& ground_truth,
+                          const std::vector<int64_t>& boundaries) {
   const auto g = jerk_curve(generated), r = jerk_curve(ground_truth);
   const int64_t n = static_cast<int64_t>(std::min(g.size(), r.size()));
   for (int64_t b : boundaries) {

@@ -35,9 +35,9 @@ double soft_min(const std::vector<double>& x, double softness);
 // DEFINITIONS §7 canonicalization of one sequence (the released Rifke transform and its inverse).
 struct Canonical {
   int64_t frames = 0;
-  std::vector<double> root;    // (T, 3): trajectory x, floored root height, trajectory z
-  std::vector<double> traj;    // (T, 2): ground-plane root position, frame 0 at the origin, frame 0's heading
-  std::vector<double> local;   // (T, 21, 3): non-root joints around the root's ground position, facing forward per frame
+  std::vector<double> root;   // (T, 3): trajectory x, floored root height, trajectory z
+  std::vector<double> traj;   // (T, 2): ground-plane root position, frame 0 at the origin, frame 0's heading
+  std::vector<double> local;  // (T, 21, 3): non-root joints around the root's ground position, facing forward per frame
   std::vector<double> global;  // (T, 22, 3): all joints in frame 0's heading and position
 };
 Canonical canonicalize(const JointSeq& j);

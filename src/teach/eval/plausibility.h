@@ -10,18 +10,19 @@
 namespace teach::eval {
 
 struct Plausibility {
-  double skating = 0;            // mean horizontal speed (m/s) of a foot joint while it is within 5 cm of the floor
-  double contact_fraction = 0;   // share of foot-frames within 5 cm of the floor
-  double penetration = 0;        // mean over frames of the depth (m) of the lowest joint below the floor (0 when above)
-  double penetration_max = 0;    // deepest (m)
-  double mean_jerk = 0;          // mean of jerk_curve over every frame (m / frame^3)
-  double root_speed = 0;         // mean horizontal pelvis speed (m/s): how much the motion travels
+  double skating = 0;           // mean horizontal speed (m/s) of a foot joint while it is within 5 cm of the floor
+  double contact_fraction = 0;  // share of foot-frames within 5 cm of the floor
+  double penetration = 0;       // mean over frames of the depth (m) of the lowest joint below the floor (0 when above)
+  double penetration_max = 0;   // deepest (m)
+  double mean_jerk = 0;         // mean of jerk_curve over every frame (m / frame^3)
+  double root_speed = 0;        // mean horizontal pelvis speed (m/s): how much the motion travels
 };
 
 // Sums over motions; result() averages over all foot-frames / frames of every motion added.
 class PlausibilityAccumulator {
  public:
-  explicit PlausibilityAccumulator(double fps = 30, double contact_height = 0.05) : fps_(fps), contact_(contact_height) {}
+  explicit PlausibilityAccumulator(double fps = 30, double contact_height = 0.05)
+      : fps_(fps), contact_(contact_height) {}
   void add(const JointSeq& j);
   Plausibility result() const;
   int64_t motions() const { return motions_; }

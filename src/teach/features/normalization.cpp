@@ -24,7 +24,8 @@ double parse_double(const std::string& s, const std::string& where) {
 
 }  // namespace
 
-Normalizer::Normalizer(std::vector<double> mean, std::vector<double> std) : mean_(std::move(mean)), std_(std::move(std)) {
+Normalizer::Normalizer(std::vector<double> mean, std::vector<double> std)
+    : mean_(std::move(mean)), std_(std::move(std)) {
   if (mean_.size() != size_t(kFeatureDim) || std_.size() != size_t(kFeatureDim))
     throw Error("normalizer: mean and std must have 135 numbers each, got " + std::to_string(mean_.size()) + " and " +
                 std::to_string(std_.size()));
@@ -58,8 +59,10 @@ Normalizer Normalizer::load_tsv(const std::filesystem::path& path) {
     if (cols.size() != 4) throw Error(where + ": expected 4 tab-separated columns, got " + std::to_string(cols.size()));
     const size_t i = mean.size();
     if (i >= names.size()) throw Error(where + ": more than 135 rows");
-    if (cols[0] != std::to_string(i)) throw Error(where + ": expected idx " + std::to_string(i) + ", got '" + cols[0] + "'");
-    if (cols[1] != names[i]) throw Error(where + ": dimension " + std::to_string(i) + " should be '" + names[i] + "', got '" + cols[1] + "'");
+    if (cols[0] != std::to_string(i))
+      throw Error(where + ": expected idx " + std::to_string(i) + ", got '" + cols[0] + "'");
+    if (cols[1] != names[i])
+      throw Error(where + ": dimension " + std::to_string(i) + " should be '" + names[i] + "', got '" + cols[1] + "'");
     mean.push_back(parse_double(cols[2], where));
     std.push_back(parse_double(cols[3], where));
     if (std.back() < 0) throw Error(where + ": negative std");
@@ -86,7 +89,8 @@ Normalizer Normalizer::compute(const std::vector<std::vector<double>>& clips) {
   int64_t n = 0;
   std::vector<double> sum(kFeatureDim, 0.0);
   for (const auto& c : clips) {
-    if (c.size() % kFeatureDim) throw Error("stats: each clip must be frames x 135 numbers, got " + std::to_string(c.size()));
+    if (c.size() % kFeatureDim)
+      throw Error("stats: each clip must be frames x 135 numbers, got " + std::to_string(c.size()));
     for (size_t i = 0; i < c.size(); ++i) sum[i % kFeatureDim] += c[i];
     n += int64_t(c.size() / kFeatureDim);
   }

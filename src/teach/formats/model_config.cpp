@@ -5,21 +5,31 @@
 namespace teach::model {
 
 void check_config(const ModelConfig& c) {
-  if (c.kind != "teach" && c.kind != "temos") throw Error("model config: kind must be \"teach\" or \"temos\", got \"" + printable(c.kind) + "\"");
+  if (c.kind != "teach" && c.kind != "temos")
+    throw Error("model config: kind must be \"teach\" or \"temos\", got \"" + printable(c.kind) + "\"");
   auto positive = [](int64_t v, const char* name) {
-    if (v < 1 || v > 100000) throw Error(std::string("model config: ") + name + " must be a positive size, got " + std::to_string(v));
+    if (v < 1 || v > 100000)
+      throw Error(std::string("model config: ") + name + " must be a positive size, got " + std::to_string(v));
   };
   positive(c.nfeats, "nfeats"), positive(c.text_dim, "text_dim"), positive(c.latent_dim, "latent_dim");
   positive(c.ff_size, "ff_size"), positive(c.num_layers, "num_layers"), positive(c.num_heads, "num_heads");
   if (c.latent_dim % c.num_heads != 0) throw Error("model config: latent_dim must be divisible by num_heads");
   if (!(c.dropout >= 0 && c.dropout < 1)) throw Error("model config: dropout must be in [0, 1)");
-  if (c.is_teach() && (c.hist_frames < 1 || c.hist_frames > 1000)) throw Error("model config: hist_frames must be 1..1000");
+  if (c.is_teach() && (c.hist_frames < 1 || c.hist_frames > 1000))
+    throw Error("model config: hist_frames must be 1..1000");
 }
 
 nlohmann::json ModelConfig::to_json() const {
-  return {{"kind", kind},         {"nfeats", nfeats},       {"text_dim", text_dim},   {"latent_dim", latent_dim},
-          {"ff_size", ff_size},   {"num_layers", num_layers}, {"num_heads", num_heads}, {"dropout", dropout},
-          {"hist_frames", hist_frames}, {"motion_branch", motion_branch}};
+  return {{"kind", kind},
+          {"nfeats", nfeats},
+          {"text_dim", text_dim},
+          {"latent_dim", latent_dim},
+          {"ff_size", ff_size},
+          {"num_layers", num_layers},
+          {"num_heads", num_heads},
+          {"dropout", dropout},
+          {"hist_frames", hist_frames},
+          {"motion_branch", motion_branch}};
 }
 
 ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
@@ -27,17 +37,28 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j) {
   ModelConfig c;
   for (const auto& [k, v] : j.items()) {
     try {
-      if (k == "kind") c.kind = v.get<std::string>();
-      else if (k == "nfeats") c.nfeats = v.get<int64_t>();
-      else if (k == "text_dim") c.text_dim = v.get<int64_t>();
-      else if (k == "latent_dim") c.latent_dim = v.get<int64_t>();
-      else if (k == "ff_size") c.ff_size = v.get<int64_t>();
-      else if (k == "num_layers") c.num_layers = v.get<int64_t>();
-      else if (k == "num_heads") c.num_heads = v.get<int64_t>();
-      else if (k == "dropout") c.dropout = v.get<double>();
-      else if (k == "hist_frames") c.hist_frames = v.get<int64_t>();
-      else if (k == "motion_branch") c.motion_branch = v.get<bool>();
-      else throw Error("model config: unknown key '" + printable(k) + "'");
+      if (k == "kind")
+        c.kind = v.get<std::string>();
+      else if (k == "nfeats")
+        c.nfeats = v.get<int64_t>();
+      else if (k == "text_dim")
+        c.text_dim = v.get<int64_t>();
+      else if (k == "latent_dim")
+        c.latent_dim = v.get<int64_t>();
+      else if (k == "ff_size")
+        c.ff_size = v.get<int64_t>();
+      else if (k == "num_layers")
+        c.num_layers = v.get<int64_t>();
+      else if (k == "num_heads")
+        c.num_heads = v.get<int64_t>();
+      else if (k == "dropout")
+        c.dropout = v.get<double>();
+      else if (k == "hist_frames")
+        c.hist_frames = v.get<int64_t>();
+      else if (k == "motion_branch")
+        c.motion_branch = v.get<bool>();
+      else
+        throw Error("model config: unknown key '" + printable(k) + "'");
     } catch (const nlohmann::json::exception&) {
       throw Error("model config: '" + printable(k) + "' has the wrong type");
     }

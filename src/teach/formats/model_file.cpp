@@ -57,7 +57,8 @@ bool starts_like_zip(const std::filesystem::path& path) {
 nlohmann::json TextEncoderId::to_json() const { return {{"name", name}, {"package", package}, {"dim", dim}}; }
 
 TextEncoderId TextEncoderId::from_json(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object() || !j.contains("name") || !j["name"].is_string() || !j.contains("dim") || !j["dim"].is_number_integer())
+  if (!j.is_object() || !j.contains("name") || !j["name"].is_string() || !j.contains("dim") ||
+      !j["dim"].is_number_integer())
     throw Error(where + " must be {\"name\": ..., \"package\": ..., \"dim\": ...}");
   TextEncoderId id;
   id.name = j["name"].get<std::string>();
@@ -71,13 +72,16 @@ std::string TextEncoderId::describe() const {
 }
 
 ModelMeta parse_model_meta(const std::map<std::string, std::string>& m, const std::string& where) {
-  if (need(m, "format", where) != kModelFormat) throw Error(where + ": not a teach model file (format '" + printable(m.at("format")) + "')");
+  if (need(m, "format", where) != kModelFormat)
+    throw Error(where + ": not a teach model file (format '" + printable(m.at("format")) + "')");
   if (need(m, "version", where) != std::to_string(kModelVersion))
-    throw Error(where + ": model file version " + printable(m.at("version")) + ", this teach reads version " + std::to_string(kModelVersion));
+    throw Error(where + ": model file version " + printable(m.at("version")) + ", this teach reads version " +
+                std::to_string(kModelVersion));
   ModelMeta meta;
   meta.method = parse_method(need(m, "method", where));
   meta.config = model::ModelConfig::from_json(parse_json(need(m, "model_config", where), where + ": model_config"));
-  if (meta.method == Method::teach && !meta.config.is_teach()) throw Error(where + ": method teach needs a model of kind teach");
+  if (meta.method == Method::teach && !meta.config.is_teach())
+    throw Error(where + ": method teach needs a model of kind teach");
   if (meta.method != Method::teach && meta.config.is_teach())
     throw Error(where + ": method " + std::string(to_string(meta.method)) + " needs a model of kind temos");
   meta.feat_mean = parse_stats(need(m, "feat_mean", where), where + ": feat_mean");
@@ -92,10 +96,11 @@ ModelMeta parse_model_meta(const std::map<std::string, std::string>& m, const st
   }
   if (meta.slerp_window < 0 || meta.slerp_window > 120) throw Error(where + ": slerp_window must be 0..120");
   if (!(meta.fps > 0 && meta.fps <= 1000)) throw Error(where + ": fps must be in (0, 1000]");
-  meta.text_encoder = TextEncoderId::from_json(parse_json(need(m, "text_encoder", where), where + ": text_encoder"), where + ": text_encoder");
+  meta.text_encoder = TextEncoderId::from_json(parse_json(need(m, "text_encoder", where), where + ": text_encoder"),
+                                               where + ": text_encoder");
   if (meta.text_encoder.dim != meta.config.text_dim)
-    throw Error(where + ": its text encoder gives " + std::to_string(meta.text_encoder.dim) + "-d features but model_config.text_dim is " +
-                std::to_string(meta.config.text_dim));
+    throw Error(where + ": its text encoder gives " + std::to_string(meta.text_encoder.dim) +
+                "-d features but model_config.text_dim is " + std::to_string(meta.config.text_dim));
   if (auto it = m.find("train"); it != m.end()) meta.train = parse_json(it->second, where + ": train");
   return meta;
 }
@@ -117,23 +122,25 @@ ModelFile read_model_file(const std::filesystem::path& path) {
   const std::string where = "model " + path.string();
   if (!std::filesystem::exists(path)) throw Error(where + ": not found");
   if (starts_like_zip(path))
-    throw Error(where + ": a LibTorch model file of teach 0.1; convert it once with: teach-train convert " + path.string() +
-                " -o " + std::filesystem::path(path).replace_extension(".safetensors").string());
+    throw Error(where + ": a LibTorch model file of teach 0.1; convert it once with: teach-train convert " +
+                path.string() + " -o " + std::filesystem::path(path).replace_extension(".safetensors").string());
   SafeTensors st = SafeTensors::open(path);
   ModelMeta meta = parse_model_meta(st.metadata(), where);
   return {std::move(meta), std::move(st)};
 }
 
-void write_model_file(const std::filesystem::path& path, const ModelMeta& meta, const std::vector<TensorData>& tensors) {
+void write_model_file(const std::filesystem::path& path, const ModelMeta& meta,
+                      const std::vector<TensorData>& tensors) {
   parse_model_meta(model_meta_strings(meta), "model " + path.string());  // what we write, we can read
   write_safetensors(path, tensors, model_meta_strings(meta));
 }
 
 void check_text_encoder(const ModelMeta& meta, const TextEncoderId& have, const std::string& model_path) {
   const auto& want = meta.text_encoder;
-  if (want.name != have.name || want.dim != have.dim || (!want.package.empty() && !have.package.empty() && want.package != have.package))
-    throw Error("model " + model_path + " was trained with the text encoder " + want.describe() + ", but the one given is " +
-                have.describe());
+  if (want.name != have.name || want.dim != have.dim ||
+      (!want.package.empty() && !have.package.empty() && want.package != have.package))
+    throw Error("model " + model_path + " was trained with the text encoder " + want.describe() +
+                ", but the one given is " + have.describe());
 }
 
 }  // namespace teach::formats

@@ -26,9 +26,12 @@ std::vector<std::string> csv_fields(const std::string& line, const std::string& 
   for (size_t i = 0; i < line.size(); ++i) {
     const char c = line[i];
     if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
-      else if (c == '"') quoted = false;
-      else out.back() += c;
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"')
+        out.back() += '"', ++i;
+      else if (c == '"')
+        quoted = false;
+      else
+        out.back() += c;
     } else if (c == '"') {
       quoted = true;
     } else if (c == ',') {
@@ -62,12 +65,15 @@ int64_t seconds_to_frames(double s, const std::string& where, double fps) {
 }
 
 std::vector<Action> actions_from_args(const std::vector<std::string>& args, double fps) {
-  if (args.empty()) throw Error("generate: give actions as TEXT SECONDS pairs, e.g. \"walk forward\" 2.5 \"sit down\" 2");
+  if (args.empty())
+    throw Error("generate: give actions as TEXT SECONDS pairs, e.g. \"walk forward\" 2.5 \"sit down\" 2");
   if (args.size() % 2 != 0)
     throw Error("generate: actions come in TEXT SECONDS pairs; '" + printable(args.back()) + "' has no duration");
   std::vector<Action> out;
   for (size_t i = 0; i < args.size(); i += 2)
-    out.push_back({trim(args[i]), seconds_to_frames(args[i + 1], "action " + std::to_string(i / 2 + 1) + " (\"" + printable(args[i]) + "\")", fps)});
+    out.push_back({trim(args[i]),
+                   seconds_to_frames(
+                       args[i + 1], "action " + std::to_string(i / 2 + 1) + " (\"" + printable(args[i]) + "\")", fps)});
   return out;
 }
 
@@ -86,16 +92,19 @@ std::vector<Action> actions_from_file(const std::filesystem::path& path, double 
     } catch (const nlohmann::json::exception&) {
       throw Error("generate: " + file + ": invalid JSON");
     }
-    if (!j.is_object() || !j.contains("text") || !j.contains("lengths") || !j["text"].is_array() || !j["lengths"].is_array())
+    if (!j.is_object() || !j.contains("text") || !j.contains("lengths") || !j["text"].is_array() ||
+        !j["lengths"].is_array())
       throw Error("generate: " + file + ": expected {\"text\": [...], \"lengths\": [...]} (lengths in frames)");
     if (j["text"].size() != j["lengths"].size())
-      throw Error("generate: " + file + ": " + std::to_string(j["text"].size()) + " texts but " + std::to_string(j["lengths"].size()) + " lengths");
+      throw Error("generate: " + file + ": " + std::to_string(j["text"].size()) + " texts but " +
+                  std::to_string(j["lengths"].size()) + " lengths");
     for (size_t i = 0; i < j["text"].size(); ++i) {
       const auto& t = j["text"][i];
       const auto& l = j["lengths"][i];
       if (!t.is_string()) throw Error("generate: " + file + ": text " + std::to_string(i) + " is not a string");
       if (!l.is_number_integer() || l.get<int64_t>() < 1 || l.get<int64_t>() > 108000)
-        throw Error("generate: " + file + ": length " + std::to_string(i) + " must be a positive whole number of frames");
+        throw Error("generate: " + file + ": length " + std::to_string(i) +
+                    " must be a positive whole number of frames");
       out.push_back({trim(t.get<std::string>()), l.get<int64_t>()});
     }
   } else {

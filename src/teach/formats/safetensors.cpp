@@ -19,9 +19,9 @@ struct DTypeInfo {
   std::string_view name;
   size_t size;
 };
-constexpr DTypeInfo kDTypes[] = {{DType::f64, "F64", 8}, {DType::f32, "F32", 4},    {DType::f16, "F16", 2},
-                                 {DType::bf16, "BF16", 2}, {DType::i64, "I64", 8},  {DType::i32, "I32", 4},
-                                 {DType::i16, "I16", 2},   {DType::i8, "I8", 1},    {DType::u8, "U8", 1},
+constexpr DTypeInfo kDTypes[] = {{DType::f64, "F64", 8},     {DType::f32, "F32", 4}, {DType::f16, "F16", 2},
+                                 {DType::bf16, "BF16", 2},   {DType::i64, "I64", 8}, {DType::i32, "I32", 4},
+                                 {DType::i16, "I16", 2},     {DType::i8, "I8", 1},   {DType::u8, "U8", 1},
                                  {DType::boolean, "BOOL", 1}};
 
 std::string shape_str(const std::vector<int64_t>& s) {
@@ -61,13 +61,16 @@ SafeTensors SafeTensors::parse(std::string_view bytes, const std::string& name, 
   if (bytes.size() < 8) throw Error(where + ": truncated (" + std::to_string(bytes.size()) + " bytes, no header)");
   uint64_t n = 0;
   for (int i = 7; i >= 0; --i) n = (n << 8) | uint8_t(bytes[size_t(i)]);
-  if (n > kMaxHeader) throw Error(where + ": header length " + std::to_string(n) + " exceeds 100 MiB (not a safetensors file?)");
+  if (n > kMaxHeader)
+    throw Error(where + ": header length " + std::to_string(n) + " exceeds 100 MiB (not a safetensors file?)");
   if (n > bytes.size() - 8)
-    throw Error(where + ": truncated (header of " + std::to_string(n) + " bytes, file of " + std::to_string(bytes.size()) + ")");
+    throw Error(where + ": truncated (header of " + std::to_string(n) + " bytes, file of " +
+                std::to_string(bytes.size()) + ")");
   // The header is a JSON object, padded with spaces at most (the format's rule); a NUL byte would
   // let the JSON parser stop early and accept trailing garbage.
   const std::string_view text = bytes.substr(8, size_t(n));
-  if (text.find('\0') != std::string_view::npos) throw Error(where + ": the header is not valid JSON (it holds a NUL byte)");
+  if (text.find('\0') != std::string_view::npos)
+    throw Error(where + ": the header is not valid JSON (it holds a NUL byte)");
   nlohmann::json header;
   try {
     header = nlohmann::json::parse(text);
@@ -137,7 +140,9 @@ SafeTensors SafeTensors::parse(std::string_view bytes, const std::string& name, 
   std::sort(ranges.begin(), ranges.end());
   uint64_t at = 0;
   for (const auto& [b, e] : ranges) {
-    if (b != at) throw Error(where + ": tensor data " + (b < at ? "overlaps" : "has a hole") + " at byte " + std::to_string(std::min(b, at)));
+    if (b != at)
+      throw Error(where + ": tensor data " + (b < at ? "overlaps" : "has a hole") + " at byte " +
+                  std::to_string(std::min(b, at)));
     at = e;
   }
   if (at != data_size)
@@ -150,27 +155,32 @@ const float* SafeTensors::f32(const std::string& tensor, const std::vector<int64
   if (it == tensors_.end()) throw Error("safetensors file " + name_ + ": missing tensor " + tensor);
   const TensorView& t = it->second;
   if (t.dtype != DType::f32)
-    throw Error("safetensors file " + name_ + ": tensor " + tensor + " is " + std::string(dtype_name(t.dtype)) + ", expected F32");
+    throw Error("safetensors file " + name_ + ": tensor " + tensor + " is " + std::string(dtype_name(t.dtype)) +
+                ", expected F32");
   if (t.shape != shape)
-    throw Error("safetensors file " + name_ + ": tensor " + tensor + " has shape " + shape_str(t.shape) + ", expected " +
-                shape_str(shape));
+    throw Error("safetensors file " + name_ + ": tensor " + tensor + " has shape " + shape_str(t.shape) +
+                ", expected " + shape_str(shape));
   return static_cast<const float*>(t.data);
 }
 
-std::string serialize_safetensors(const std::vector<TensorData>& tensors, const std::map<std::string, std::string>& metadata) {
+std::string serialize_safetensors(const std::vector<TensorData>& tensors,
+                                  const std::map<std::string, std::string>& metadata) {
   nlohmann::ordered_json header = nlohmann::ordered_json::object();
   if (!metadata.empty()) header["__metadata__"] = metadata;
   uint64_t off = 0;
   for (const auto& t : tensors) {
-    if (t.name == "__metadata__" || header.contains(t.name)) throw Error("safetensors: tensor name '" + t.name + "' used twice");
+    if (t.name == "__metadata__" || header.contains(t.name))
+      throw Error("safetensors: tensor name '" + t.name + "' used twice");
     uint64_t count = 1;
     for (auto d : t.shape) {
       if (d < 0) throw Error("safetensors: tensor " + t.name + " has a negative dimension");
       count *= uint64_t(d);
     }
     if (count * dtype_size(t.dtype) != t.bytes.size())
-      throw Error("safetensors: tensor " + t.name + " has " + std::to_string(t.bytes.size()) + " bytes for shape " + shape_str(t.shape));
-    header[t.name] = {{"dtype", dtype_name(t.dtype)}, {"shape", t.shape}, {"data_offsets", {off, off + t.bytes.size()}}};
+      throw Error("safetensors: tensor " + t.name + " has " + std::to_string(t.bytes.size()) + " bytes for shape " +
+                  shape_str(t.shape));
+    header[t.name] = {
+        {"dtype", dtype_name(t.dtype)}, {"shape", t.shape}, {"data_offsets", {off, off + t.bytes.size()}}};
     off += t.bytes.size();
   }
   std::string json = header.dump();

@@ -50,7 +50,7 @@ class SafeTensors {
   std::string name_;
   std::map<std::string, std::string> metadata_;
   std::map<std::string, TensorView> tensors_;
-  std::shared_ptr<const void> owner_;        // the mapping or buffer the views point into
+  std::shared_ptr<const void> owner_;            // the mapping or buffer the views point into
   std::vector<std::unique_ptr<char[]>> copies_;  // misaligned tensors, copied
 };
 
@@ -63,7 +63,8 @@ struct TensorData {
 
 // The file image: tensors in the order given (names must be unique), the header padded with
 // spaces so that the data starts on an 8-byte boundary.
-std::string serialize_safetensors(const std::vector<TensorData>& tensors, const std::map<std::string, std::string>& metadata);
+std::string serialize_safetensors(const std::vector<TensorData>& tensors,
+                                  const std::map<std::string, std::string>& metadata);
 // serialize_safetensors written atomically.
 void write_safetensors(const std::filesystem::path& path, const std::vector<TensorData>& tensors,
                        const std::map<std::string, std::string>& metadata);

@@ -30,8 +30,8 @@ nlohmann::json parse_tfjs_model_json(const std::string& text, const std::string&
 }
 
 void check_tfjs_group(const nlohmann::json& group, const std::string& gwhere) {
-  if (!group.is_object() || !group.contains("paths") || !group["paths"].is_array() ||
-      !group.contains("weights") || !group["weights"].is_array())
+  if (!group.is_object() || !group.contains("paths") || !group["paths"].is_array() || !group.contains("weights") ||
+      !group["weights"].is_array())
     throw Error(gwhere + " needs \"paths\" and \"weights\" arrays");
 }
 
@@ -50,12 +50,14 @@ std::vector<TfjsTensorSpec> tfjs_group_tensors(const nlohmann::json& group, cons
       throw Error(gwhere + ": a weight entry needs \"name\", \"shape\" and \"dtype\"");
     TfjsTensorSpec s;
     s.name = e["name"].get<std::string>();
-    if (e.contains("quantization"))
-      throw Error(where + ": tensor " + s.name + " is quantized, which is not supported");
+    if (e.contains("quantization")) throw Error(where + ": tensor " + s.name + " is quantized, which is not supported");
     const std::string dt = e["dtype"].get<std::string>();
-    if (dt == "float32") s.dtype = TfjsDType::float32;
-    else if (dt == "int32") s.dtype = TfjsDType::int32;
-    else throw Error(where + ": tensor " + s.name + " has unsupported dtype " + dt);
+    if (dt == "float32")
+      s.dtype = TfjsDType::float32;
+    else if (dt == "int32")
+      s.dtype = TfjsDType::int32;
+    else
+      throw Error(where + ": tensor " + s.name + " has unsupported dtype " + dt);
     int64_t n = 1;
     for (const auto& d : e["shape"]) {
       if (!d.is_number_integer() || d.get<int64_t>() < 0)
@@ -75,11 +77,11 @@ std::vector<TfjsTensorSpec> tfjs_group_tensors(const nlohmann::json& group, cons
 
 void check_tfjs_shard_bytes(std::size_t have, std::size_t need, const std::string& gwhere) {
   if (have < need)
-    throw Error(gwhere + ": shards are truncated: they hold " + std::to_string(have) +
-                " bytes, the manifest needs " + std::to_string(need));
+    throw Error(gwhere + ": shards are truncated: they hold " + std::to_string(have) + " bytes, the manifest needs " +
+                std::to_string(need));
   if (have > need)
-    throw Error(gwhere + ": shards hold " + std::to_string(have) + " bytes, more than the " +
-                std::to_string(need) + " the manifest describes");
+    throw Error(gwhere + ": shards hold " + std::to_string(have) + " bytes, more than the " + std::to_string(need) +
+                " the manifest describes");
 }
 
 }  // namespace teach::text

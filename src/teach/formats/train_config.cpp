@@ -22,20 +22,28 @@ void read_key(const nlohmann::json& j, const char* key, T& out) {
 }  // namespace
 
 nlohmann::json TrainConfig::to_json() const {
-  return {{"method", std::string(to_string(method))},         {"model", model.to_json()},
-          {"batch_size", batch_size}, {"lr", lr},
-          {"weight_decay", weight_decay}, {"steps", steps},
-          {"log_every", log_every},   {"val_every", val_every},
-          {"checkpoint_every", checkpoint_every}, {"val_batches", val_batches},
-          {"max_frames", max_frames}, {"seed", seed}};
+  return {{"method", std::string(to_string(method))},
+          {"model", model.to_json()},
+          {"batch_size", batch_size},
+          {"lr", lr},
+          {"weight_decay", weight_decay},
+          {"steps", steps},
+          {"log_every", log_every},
+          {"val_every", val_every},
+          {"checkpoint_every", checkpoint_every},
+          {"val_batches", val_batches},
+          {"max_frames", max_frames},
+          {"seed", seed}};
 }
 
 TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw Error("train config: expected a JSON object");
-  static const std::vector<std::string> known = {"method", "model", "batch_size", "lr", "weight_decay", "steps", "log_every",
-                                                 "val_every", "checkpoint_every", "val_batches", "max_frames", "seed", "comment"};
+  static const std::vector<std::string> known = {
+      "method",           "model",       "batch_size", "lr",   "weight_decay", "steps", "log_every", "val_every",
+      "checkpoint_every", "val_batches", "max_frames", "seed", "comment"};
   for (const auto& [k, v] : j.items())
-    if (std::find(known.begin(), known.end(), k) == known.end()) throw Error("train config: unknown key '" + printable(k) + "'");
+    if (std::find(known.begin(), known.end(), k) == known.end())
+      throw Error("train config: unknown key '" + printable(k) + "'");
   TrainConfig c;
   std::string method(to_string(c.method));
   read_key(j, "method", method);

@@ -19,14 +19,14 @@ struct TrainConfig {
   Method method = Method::teach;
   model::ModelConfig model;
   int64_t batch_size = 8;
-  double lr = 7e-5;              // released config (the paper says 1e-4)
+  double lr = 7e-5;  // released config (the paper says 1e-4)
   double weight_decay = 0.01;
   int64_t steps = 1000;
   int64_t log_every = 10;
   int64_t val_every = 200;
   int64_t checkpoint_every = 200;
   int64_t val_batches = 8;
-  int64_t max_frames = 150;      // independent: crop longer segments to 5 s
+  int64_t max_frames = 150;  // independent: crop longer segments to 5 s
   uint64_t seed = 0;
 
   nlohmann::json to_json() const;

@@ -22,8 +22,9 @@ using body::kNumJoints;
 // trajectory from the previous last frame. frames [begin, stop) of m; `last` = previous frame.
 void align(body::Motion& m, int64_t last, int64_t begin, int64_t stop, bool turn) {
   Mat3 R;
-  if (turn) R = geometry::rotation_z(geometry::axis_angle_heading(m.rots[begin * kNumJoints]) -
-                                     geometry::axis_angle_heading(m.rots[last * kNumJoints]));
+  if (turn)
+    R = geometry::rotation_z(geometry::axis_angle_heading(m.rots[begin * kNumJoints]) -
+                             geometry::axis_angle_heading(m.rots[last * kNumJoints]));
   const Mat3 Rt = R.transpose();
   // Velocities of the segment (vel[0] = 0), turned by R2^T, then integrated from the last frame.
   double x = m.trans[last].x, y = m.trans[last].y, px = m.trans[begin].x, py = m.trans[begin].y;
@@ -46,21 +47,24 @@ void validate_actions(const std::vector<Action>& actions, const GenerateOptions&
   int64_t total = 0;
   for (size_t i = 0; i < actions.size(); ++i) {
     const auto& a = actions[i];
-    const std::string which = "action " + std::to_string(i + 1) + " (\"" + printable(a.text) + "\")";  // texts may hold newlines
-    if (a.text.find_first_not_of(" \t\r\n") == std::string::npos) throw Error("generate: action " + std::to_string(i + 1) + " has an empty text");
+    const std::string which =
+        "action " + std::to_string(i + 1) + " (\"" + printable(a.text) + "\")";  // texts may hold newlines
+    if (a.text.find_first_not_of(" \t\r\n") == std::string::npos)
+      throw Error("generate: action " + std::to_string(i + 1) + " has an empty text");
     const int64_t need = std::max(opt.slerp_window, P) + 1;
     if (a.frames < need)
       throw Error("generate: " + which + " lasts " + std::to_string(a.frames) + " frames; it must exceed W = " +
                   std::to_string(opt.slerp_window) + " and P = " + std::to_string(P) + " frames (at least " +
                   std::to_string(need) + " frames, " + std::to_string(double(need) / 30.0).substr(0, 4) + " s)");
     if (a.frames > max_frames)
-      throw Error("generate: " + which + " lasts " + std::to_string(a.frames) + " frames; at most " + std::to_string(max_frames) +
-                  " frames (" + std::to_string(max_frames / 30) + " s) per action");
+      throw Error("generate: " + which + " lasts " + std::to_string(a.frames) + " frames; at most " +
+                  std::to_string(max_frames) + " frames (" + std::to_string(max_frames / 30) + " s) per action");
     total += a.frames;
   }
   if (total > max_total)
-    throw Error("generate: the sequence is too long: these actions last " + std::to_string(total) + " frames, at most " +
-                std::to_string(max_total) + " frames (" + std::to_string(max_total / 30) + " s) in one sequence");
+    throw Error("generate: the sequence is too long: these actions last " + std::to_string(total) +
+                " frames, at most " + std::to_string(max_total) + " frames (" + std::to_string(max_total / 30) +
+                " s) in one sequence");
 }
 
 void align_and_slerp(body::Motion& m, const std::vector<int64_t>& lengths, const GenerateOptions& opt) {
@@ -87,7 +91,8 @@ void align_and_slerp(body::Motion& m, const std::vector<int64_t>& lengths, const
 }
 
 Generator::Generator(const std::filesystem::path& model_path, std::shared_ptr<text::TextEncoder> text)
-    : Generator(std::make_shared<infer::TeachNet>(formats::read_model_file(model_path), model_path.string()), std::move(text)) {}
+    : Generator(std::make_shared<infer::TeachNet>(formats::read_model_file(model_path), model_path.string()),
+                std::move(text)) {}
 
 Generator::Generator(std::shared_ptr<const infer::TeachNet> net, std::shared_ptr<text::TextEncoder> text)
     : net_(std::move(net)), norm_(net_->meta().feat_mean, net_->meta().feat_std), text_(std::move(text)) {
@@ -103,21 +108,24 @@ void Generator::validate(const std::vector<Action>& actions, const GenerateOptio
     validate_actions(actions, opt, P);
 }
 
-std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt,
-                                                          const NoiseFn& noise) const {
+std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Action>& actions,
+                                                          const GenerateOptions& opt, const NoiseFn& noise) const {
   validate(actions, opt);
   const auto& cfg = model_config();
   const int64_t D = cfg.latent_dim, F = cfg.nfeats, P = cfg.hist_frames, W = opt.slerp_window;
   const int threads = opt.threads > 0 ? opt.threads : default_threads();
   thread_local infer::Workspace ws;
   NormalStream stream(opt.seed);
-  std::vector<float> mu(static_cast<size_t>(D)), logvar(static_cast<size_t>(D)), z(static_cast<size_t>(D)), eps(static_cast<size_t>(D));
+  std::vector<float> mu(static_cast<size_t>(D)), logvar(static_cast<size_t>(D)), z(static_cast<size_t>(D)),
+      eps(static_cast<size_t>(D));
   size_t draws = 0;
   // z = mu + exp(logvar / 2) * eps, or mu.
   auto latent = [&] {
     if (opt.mean) return mu;
-    if (noise) noise(draws, eps.data(), D);
-    else stream.fill(eps.data(), D);
+    if (noise)
+      noise(draws, eps.data(), D);
+    else
+      stream.fill(eps.data(), D);
     ++draws;
     for (int64_t i = 0; i < D; ++i) z[i] = mu[i] + std::exp(logvar[i] * 0.5f) * eps[i];
     return z;
@@ -139,7 +147,8 @@ std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Acti
   std::vector<float> past;
   for (size_t i = 0; i < actions.size(); ++i) {
     const auto tf = text_->encode(actions[i].text, threads);
-    enc.forward(tf->tokens.data(), tf->length, past.empty() ? nullptr : past.data(), mu.data(), logvar.data(), ws, threads);
+    enc.forward(tf->tokens.data(), tf->length, past.empty() ? nullptr : past.data(), mu.data(), logvar.data(), ws,
+                threads);
     const auto zz = latent();
     // The W frames before an action are placeholders that Slerp fills after inversion.
     const int64_t gap = W > 0 && i > 0 ? W : 0, len = actions[i].frames - gap;
@@ -165,7 +174,8 @@ body::Motion Generator::postprocess(const std::vector<std::vector<float>>& parts
   return m;
 }
 
-io::MotionResult Generator::generate(const std::vector<Action>& actions, const GenerateOptions& opt, const NoiseFn& noise) const {
+io::MotionResult Generator::generate(const std::vector<Action>& actions, const GenerateOptions& opt,
+                                     const NoiseFn& noise) const {
   return to_motion_result(postprocess(decode_actions(actions, opt, noise), actions, opt), actions, meta().fps);
 }
 

@@ -66,10 +66,9 @@ Quat matrix_to_quaternion(const Mat3& R) {
   const double m00 = R(0, 0), m11 = R(1, 1), m22 = R(2, 2);
   // 4 * (w^2, x^2, y^2, z^2); each candidate row is 4 * q_k * q, so dividing by 2 * sqrt(4 q_k^2)
   // gives q. The largest q_k is the best-conditioned divisor.
-  const std::array<double, 4> q_abs = {std::sqrt(std::max(0.0, 1 + m00 + m11 + m22)),
-                                       std::sqrt(std::max(0.0, 1 + m00 - m11 - m22)),
-                                       std::sqrt(std::max(0.0, 1 - m00 + m11 - m22)),
-                                       std::sqrt(std::max(0.0, 1 - m00 - m11 + m22))};
+  const std::array<double, 4> q_abs = {
+      std::sqrt(std::max(0.0, 1 + m00 + m11 + m22)), std::sqrt(std::max(0.0, 1 + m00 - m11 - m22)),
+      std::sqrt(std::max(0.0, 1 - m00 + m11 - m22)), std::sqrt(std::max(0.0, 1 - m00 - m11 + m22))};
   const double a = R(2, 1) - R(1, 2), b = R(0, 2) - R(2, 0), c = R(1, 0) - R(0, 1);
   const double d = R(1, 0) + R(0, 1), e = R(0, 2) + R(2, 0), f = R(2, 1) + R(1, 2);
   const int k = int(std::max_element(q_abs.begin(), q_abs.end()) - q_abs.begin());  // first of ties

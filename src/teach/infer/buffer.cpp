@@ -17,8 +17,10 @@ constexpr size_t kMapFrom = size_t(1) << 20;
 
 void FloatBuffer::Free::operator()(float* p) const {
   if (!p) return;
-  if (bytes >= kMapFrom) munmap(p, bytes);
-  else std::free(p);
+  if (bytes >= kMapFrom)
+    munmap(p, bytes);
+  else
+    std::free(p);
 }
 
 FloatBuffer::FloatBuffer(size_t n) { reserve(n); }

@@ -47,8 +47,13 @@ struct V {
   friend V abs(V a) { return {_mm512_abs_ps(a.v)}; }
   friend V round_nearest(V a) { return {_mm512_roundscale_ps(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)}; }
   // 2^n for integral n in float range.
-  friend V pow2i(V n) { return {_mm512_castsi512_ps(_mm512_slli_epi32(_mm512_add_epi32(_mm512_cvtps_epi32(n.v), _mm512_set1_epi32(127)), 23))}; }
-  friend V select_lt(V a, V b, V x, V y) { return {_mm512_mask_blend_ps(_mm512_cmp_ps_mask(a.v, b.v, _CMP_LT_OQ), y.v, x.v)}; }
+  friend V pow2i(V n) {
+    return {
+        _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_add_epi32(_mm512_cvtps_epi32(n.v), _mm512_set1_epi32(127)), 23))};
+  }
+  friend V select_lt(V a, V b, V x, V y) {
+    return {_mm512_mask_blend_ps(_mm512_cmp_ps_mask(a.v, b.v, _CMP_LT_OQ), y.v, x.v)};
+  }
   friend V copysign(V mag, V sgn) {
     const __m512i m = _mm512_set1_epi32(0x80000000);
     return {_mm512_castsi512_ps(_mm512_or_si512(_mm512_andnot_si512(m, _mm512_castps_si512(mag.v)),
@@ -74,7 +79,10 @@ struct V {
   friend V min(V a, V b) { return {_mm256_min_ps(a.v, b.v)}; }
   friend V abs(V a) { return {_mm256_andnot_ps(_mm256_set1_ps(-0.0f), a.v)}; }
   friend V round_nearest(V a) { return {_mm256_round_ps(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)}; }
-  friend V pow2i(V n) { return {_mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n.v), _mm256_set1_epi32(127)), 23))}; }
+  friend V pow2i(V n) {
+    return {
+        _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(_mm256_cvtps_epi32(n.v), _mm256_set1_epi32(127)), 23))};
+  }
   friend V select_lt(V a, V b, V x, V y) { return {_mm256_blendv_ps(y.v, x.v, _mm256_cmp_ps(a.v, b.v, _CMP_LT_OQ))}; }
   friend V copysign(V mag, V sgn) {
     const __m256 m = _mm256_set1_ps(-0.0f);
@@ -110,7 +118,9 @@ struct V {
   friend V min(V a, V b) { return {wasm_f32x4_min(a.v, b.v)}; }
   friend V abs(V a) { return {wasm_f32x4_abs(a.v)}; }
   friend V round_nearest(V a) { return {wasm_f32x4_nearest(a.v)}; }
-  friend V pow2i(V n) { return {wasm_i32x4_shl(wasm_i32x4_add(wasm_i32x4_trunc_sat_f32x4(n.v), wasm_i32x4_splat(127)), 23)}; }
+  friend V pow2i(V n) {
+    return {wasm_i32x4_shl(wasm_i32x4_add(wasm_i32x4_trunc_sat_f32x4(n.v), wasm_i32x4_splat(127)), 23)};
+  }
   friend V select_lt(V a, V b, V x, V y) { return {wasm_v128_bitselect(x.v, y.v, wasm_f32x4_lt(a.v, b.v))}; }
   friend V copysign(V mag, V sgn) {
     const v128_t m = wasm_i32x4_splat(int32_t(0x80000000));

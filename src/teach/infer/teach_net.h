@@ -26,7 +26,7 @@ class TeachNet {
   formats::ModelFile file_;  // the mapped tensors the layers point into
   std::string name_;
   PositionalTable pe_;
-  FloatBuffer arena_;        // packed weights
+  FloatBuffer arena_;  // packed weights
   std::unique_ptr<TextHistEncoder> text_;
   std::unique_ptr<MotionDecoder> decoder_;
 };

@@ -16,7 +16,8 @@ LayerNorm WeightPacker::norm(const std::string& prefix, int64_t dim) {
 }
 
 void WeightPacker::encoder_layer(const std::string& p, int64_t d, int64_t ff, int64_t heads, EncoderLayer* dst) {
-  linear_rows(p + "self_attn.in_proj_weight", p + "self_attn.in_proj_bias", 3 * d, 0, 3 * d, d, &dst->self_attn.in_proj);
+  linear_rows(p + "self_attn.in_proj_weight", p + "self_attn.in_proj_bias", 3 * d, 0, 3 * d, d,
+              &dst->self_attn.in_proj);
   linear(p + "self_attn.out_proj", d, d, &dst->self_attn.out_proj);
   dst->self_attn.norm = norm(p + "norm1", d);
   dst->self_attn.heads = heads;
@@ -26,13 +27,15 @@ void WeightPacker::encoder_layer(const std::string& p, int64_t d, int64_t ff, in
 }
 
 void WeightPacker::decoder_layer(const std::string& p, int64_t d, int64_t ff, int64_t heads, DecoderLayer* dst) {
-  linear_rows(p + "self_attn.in_proj_weight", p + "self_attn.in_proj_bias", 3 * d, 0, 3 * d, d, &dst->self_attn.in_proj);
+  linear_rows(p + "self_attn.in_proj_weight", p + "self_attn.in_proj_bias", 3 * d, 0, 3 * d, d,
+              &dst->self_attn.in_proj);
   linear(p + "self_attn.out_proj", d, d, &dst->self_attn.out_proj);
   dst->self_attn.norm = norm(p + "norm1", d);
   dst->self_attn.heads = heads;
   // With one memory element only the value projection of the cross-attention matters.
   st_.f32(p + "multihead_attn.in_proj_weight", {3 * d, d});  // checked whole, used in part
-  linear_rows(p + "multihead_attn.in_proj_weight", p + "multihead_attn.in_proj_bias", 3 * d, 2 * d, d, d, &dst->cross_v);
+  linear_rows(p + "multihead_attn.in_proj_weight", p + "multihead_attn.in_proj_bias", 3 * d, 2 * d, d, d,
+              &dst->cross_v);
   linear(p + "multihead_attn.out_proj", d, d, &dst->cross_out);
   dst->cross_norm = norm(p + "norm2", d);
   linear(p + "linear1", ff, d, &dst->ff.linear1);

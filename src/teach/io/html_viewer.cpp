@@ -104,11 +104,20 @@ std::string html_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -450,9 +459,12 @@ try {
 std::filesystem::path default_npm_dir() {
   if (const char* d = std::getenv("TEACH_NPM_DIR"); d && *d) return d;
   std::filesystem::path cache;
-  if (const char* c = std::getenv("TEACH_CACHE"); c && *c) cache = c;
-  else if (const char* h = std::getenv("HOME"); h && *h) cache = std::filesystem::path(h) / ".cache" / "teach";
-  else cache = std::filesystem::path(".cache") / "teach";
+  if (const char* c = std::getenv("TEACH_CACHE"); c && *c)
+    cache = c;
+  else if (const char* h = std::getenv("HOME"); h && *h)
+    cache = std::filesystem::path(h) / ".cache" / "teach";
+  else
+    cache = std::filesystem::path(".cache") / "teach";
   return cache / "npm";
 }
 
@@ -480,7 +492,8 @@ std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_
   h += "<meta name=\"generator\" content=\"teach " TEACH_VERSION "\">\n";
   h += "<title>teach: " + html_escape(title) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
   // First, so that it also reports errors of the scripts below (a console line of its own).
-  h += "<script>window.addEventListener(\"error\", function (e) { console.error(\"teach-viewer: error \" + e.message); });</script>\n";
+  h += "<script>window.addEventListener(\"error\", function (e) { console.error(\"teach-viewer: error \" + e.message); "
+       "});</script>\n";
   h += "<div id=\"view\"></div>\n";
   h += "<div id=\"brand\"><b>teach</b> &middot; " + std::to_string(m.frames) + " frames &middot; ";
   {
@@ -500,8 +513,8 @@ std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_
   h += "<script type=\"application/json\" id=\"teach-motion\">" + motion_json(m) + "</script>\n";
   std::string version = "?";
   try {
-    version = nlohmann::json::parse(read_all(three_path.parent_path().parent_path() / "package.json"))
-                  .value("version", "?");
+    version =
+        nlohmann::json::parse(read_all(three_path.parent_path().parent_path() / "package.json")).value("version", "?");
   } catch (const std::exception&) {  // the version only names the build in a comment
   }
   h += "<script>\n/* three.js " + version + " (npm three, build/" + three_path.filename().string() +

@@ -54,12 +54,17 @@ inline Vec3 yup_root_position(const MotionResult& m, int64_t t) {
 // joint, in the rest frame; nullopt for joints with children.
 inline std::optional<Vec3> end_site(int j) {
   switch (j) {
-    case body::kHead: return Vec3{0.0, 0.12, 0.0};
+    case body::kHead:
+      return Vec3{0.0, 0.12, 0.0};
     case body::kLeftFoot:
-    case body::kRightFoot: return Vec3{0.0, -0.02, 0.06};
-    case body::kLeftWrist: return Vec3{0.09, 0.0, 0.0};
-    case body::kRightWrist: return Vec3{-0.09, 0.0, 0.0};
-    default: return std::nullopt;
+    case body::kRightFoot:
+      return Vec3{0.0, -0.02, 0.06};
+    case body::kLeftWrist:
+      return Vec3{0.09, 0.0, 0.0};
+    case body::kRightWrist:
+      return Vec3{-0.09, 0.0, 0.0};
+    default:
+      return std::nullopt;
   }
 }
 

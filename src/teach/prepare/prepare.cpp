@@ -44,7 +44,8 @@ std::vector<Row> read_tsv(const std::filesystem::path& path) {
       throw Error("labels: " + path.string() + ":" + std::to_string(lineno) + ": more columns than the header");
     Row r;
     for (size_t i = 0; i < cols.size(); ++i) r[header[i]] = cols[i];
-    if (r["file"].empty()) throw Error("labels: " + path.string() + ":" + std::to_string(lineno) + ": empty file column");
+    if (r["file"].empty())
+      throw Error("labels: " + path.string() + ":" + std::to_string(lineno) + ": empty file column");
     rows.push_back(std::move(r));
   }
   if (header.empty()) throw Error("labels: " + path.string() + ": empty file");
@@ -81,7 +82,8 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
     bar.update(done++, rep.name);
     if (!maps.count(rep.rig)) {
       const auto p = opt.rigs_dir / (rep.rig + ".json");
-      if (!std::filesystem::exists(p)) throw Error("prepare: no rig map for rig '" + rep.rig + "' (expected " + p.string() + ")");
+      if (!std::filesystem::exists(p))
+        throw Error("prepare: no rig map for rig '" + rep.rig + "' (expected " + p.string() + ")");
       maps[rep.rig] = body::load_rig_map(p);
     }
     try {
@@ -89,8 +91,10 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
       auto r = body::retarget_bvh(bvh, maps[rep.rig], opt.retarget);
       rep.frames = r.motion.frames();
       rep.quality = r.quality;
-      if (r.quality.bone_mean_deg >= opt.max_bone_deg) rep.reason = "bone-direction error over the limit";
-      else if (r.quality.root_error_m >= opt.max_root_m) rep.reason = "root error over the limit";
+      if (r.quality.bone_mean_deg >= opt.max_bone_deg)
+        rep.reason = "bone-direction error over the limit";
+      else if (r.quality.root_error_m >= opt.max_root_m)
+        rep.reason = "root error over the limit";
       if (!rep.reason.empty()) {
         report.push_back(rep);
         continue;
@@ -162,14 +166,16 @@ data::Dataset prepare_babel_amass(const BabelAmassOptions& opt, BabelReport& rep
         if (!data::is_pose_label(s.text)) ds.segments.push_back({c, s.start, s.end, s.text});
       for (const auto& p : data::sequence_pairs(seq, T)) {
         if (!data::accepted(p, val ? data::kEvalLimits : data::kTrainLimits)) continue;
-        ds.pairs.push_back({c, p.a.begin, p.transition.begin, p.b.begin, p.b.end, p.text_a, p.text_b, p.from_transition});
+        ds.pairs.push_back(
+            {c, p.a.begin, p.transition.begin, p.b.begin, p.b.end, p.text_a, p.text_b, p.from_transition});
         ++report.pairs;
       }
       ++report.clips;
     }
     bar.finish();
   }
-  if (ds.clips.empty()) throw Error("prepare: no BABEL sequence with frame labels has its AMASS file under " + opt.amass_dir.string());
+  if (ds.clips.empty())
+    throw Error("prepare: no BABEL sequence with frame labels has its AMASS file under " + opt.amass_dir.string());
   compute_statistics(ds);
   return ds;
 }

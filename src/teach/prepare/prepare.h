@@ -14,8 +14,8 @@
 namespace teach::prepare {
 
 struct BvhCorpusOptions {
-  std::filesystem::path labels;     // labels.tsv: file, rig, fps, ..., text (paths relative to its folder)
-  std::filesystem::path rigs_dir;   // <rig>.json maps
+  std::filesystem::path labels;    // labels.tsv: file, rig, fps, ..., text (paths relative to its folder)
+  std::filesystem::path rigs_dir;  // <rig>.json maps
   int val_percent = 15;
   // A BVH clip has one text: its pairs are consecutive windows of the clip, with window
   // lengths drawn (seeded by the clip name) between these bounds, in frames.

@@ -23,7 +23,8 @@ std::vector<uint8_t> render_frame(const io::MotionResult& m, int64_t frame, cons
   return media_backend().render_frame(m, frame, opts);
 }
 
-void write_frame_png(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame, const RenderOptions& opts) {
+void write_frame_png(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
+                     const RenderOptions& opts) {
   media_backend().write_frame_png(out, m, frame, opts);
 }
 

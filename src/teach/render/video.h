@@ -16,8 +16,8 @@
 namespace teach::render {
 
 struct RenderOptions {
-  int width = 640;   // pixels, even, 64..7680
-  int height = 480;  // pixels, even, 64..4320
+  int width = 640;                // pixels, even, 64..7680
+  int height = 480;               // pixels, even, 64..4320
   std::string ffmpeg = "ffmpeg";  // program name (looked up on PATH) or path
 };
 

@@ -73,9 +73,11 @@ const TfjsWeights::Entry& TfjsWeights::get(const std::string& name, const std::v
   if (it == tensors_.end()) throw Error(path_.string() + ": missing tensor " + name);
   const auto& s = it->second.spec;
   if (s.shape != shape)
-    throw Error(path_.string() + ": tensor " + name + " has shape " + shape_str(s.shape) + ", expected " + shape_str(shape));
+    throw Error(path_.string() + ": tensor " + name + " has shape " + shape_str(s.shape) + ", expected " +
+                shape_str(shape));
   if (s.dtype != dtype)
-    throw Error(path_.string() + ": tensor " + name + " has dtype " + dtype_name(s.dtype) + ", expected " + dtype_name(dtype));
+    throw Error(path_.string() + ": tensor " + name + " has dtype " + dtype_name(s.dtype) + ", expected " +
+                dtype_name(dtype));
   return it->second;
 }
 

@@ -16,9 +16,7 @@ std::u32string utf8_to_u32(std::string_view s) {
   std::u32string out;
   out.reserve(s.size());
   size_t i = 0;
-  auto bad = [&](size_t at) {
-    return Error("invalid UTF-8 at byte " + std::to_string(at) + " of the text");
-  };
+  auto bad = [&](size_t at) { return Error("invalid UTF-8 at byte " + std::to_string(at) + " of the text"); };
   while (i < s.size()) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
     if (c < 0x80) {
@@ -28,10 +26,14 @@ std::u32string utf8_to_u32(std::string_view s) {
     }
     int n;
     char32_t cp, min;
-    if ((c & 0xE0) == 0xC0) n = 1, cp = c & 0x1F, min = 0x80;
-    else if ((c & 0xF0) == 0xE0) n = 2, cp = c & 0x0F, min = 0x800;
-    else if ((c & 0xF8) == 0xF0) n = 3, cp = c & 0x07, min = 0x10000;
-    else throw bad(i);
+    if ((c & 0xE0) == 0xC0)
+      n = 1, cp = c & 0x1F, min = 0x80;
+    else if ((c & 0xF0) == 0xE0)
+      n = 2, cp = c & 0x0F, min = 0x800;
+    else if ((c & 0xF8) == 0xF0)
+      n = 3, cp = c & 0x07, min = 0x10000;
+    else
+      throw bad(i);
     for (int k = 1; k <= n; ++k) {
       if (i + k >= s.size()) throw bad(i);
       const unsigned char cc = static_cast<unsigned char>(s[i + k]);

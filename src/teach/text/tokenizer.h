@@ -35,8 +35,7 @@ class UseTokenizer {
   // the original's JavaScript arithmetic); throws teach::Error.
   static UseTokenizer load(const std::filesystem::path& vocab_json);
   // Pieces in UTF-8 with their scores; throws teach::Error on invalid UTF-8 or too few entries.
-  explicit UseTokenizer(const std::vector<std::pair<std::string, double>>& vocab,
-                        int reserved = kReservedSymbols);
+  explicit UseTokenizer(const std::vector<std::pair<std::string, double>>& vocab, int reserved = kReservedSymbols);
 
   // Token ids of a UTF-8 text (throws teach::Error on invalid UTF-8). "" gives no ids.
   std::vector<int32_t> encode(std::string_view utf8) const;

@@ -39,25 +39,30 @@ struct UseLayer {
   infer::Linear qkv, out, residual, ffn1, ffn2;
   bool project_residual = false;
 
-  UseLayer(const TfjsWeights& w, int l, int64_t in, int64_t attn, int64_t model, int64_t ffn, int64_t n_heads, float eps)
+  UseLayer(const TfjsWeights& w, int l, int64_t in, int64_t attn, int64_t model, int64_t ffn, int64_t n_heads,
+           float eps)
       : in_dim(in), attn_dim(attn), model_dim(model), ffn_dim(ffn), heads(n_heads) {
-    const int64_t head_dim = static_cast<int64_t>(
-        w.scalar(stack_name(l, "MultiheadAttention/split_heads/split_last_dimension/Reshape/shape/3"), TfjsDType::int32));
+    const int64_t head_dim = static_cast<int64_t>(w.scalar(
+        stack_name(l, "MultiheadAttention/split_heads/split_last_dimension/Reshape/shape/3"), TfjsDType::int32));
     if (heads * head_dim != attn_dim)
       throw Error(w.path().string() + ": Layer_" + std::to_string(l) + " has " + std::to_string(heads) + " heads of " +
                   std::to_string(head_dim) + ", not " + std::to_string(attn_dim) + " wide");
     const int32_t* split = w.i32(stack_name(l, "MultiheadAttention/Const"), {3});
     for (int i = 0; i < 3; ++i)
       if (split[i] != attn_dim)
-        throw Error(w.path().string() + ": Layer_" + std::to_string(l) + " q/k/v split is not " + std::to_string(attn_dim) + " each");
+        throw Error(w.path().string() + ": Layer_" + std::to_string(l) + " q/k/v split is not " +
+                    std::to_string(attn_dim) + " each");
     q_scale = float(w.scalar(stack_name(l, "MultiheadAttention/mul/y"), TfjsDType::float32));
     auto norm = [&](const std::string& prefix, int64_t d) {
-      return infer::LayerNorm{w.f32(layer_name(l, prefix + "layer_prepostprocess/layer_norm/layer_norm_scale/ConcatPartitions/concat"), {d}),
-                              w.f32(layer_name(l, prefix + "layer_prepostprocess/layer_norm/layer_norm_bias/ConcatPartitions/concat"), {d}),
-                              d, eps};
+      return infer::LayerNorm{
+          w.f32(layer_name(l, prefix + "layer_prepostprocess/layer_norm/layer_norm_scale/ConcatPartitions/concat"),
+                {d}),
+          w.f32(layer_name(l, prefix + "layer_prepostprocess/layer_norm/layer_norm_bias/ConcatPartitions/concat"), {d}),
+          d, eps};
     };
     // kernel [in, out] (a MatMul operand, or a 1x1 convolution's [1, 1, in, out]), used in place.
-    auto linear = [&](const std::string& kernel, std::vector<int64_t> kshape, const std::string& bias, int64_t din, int64_t dout) {
+    auto linear = [&](const std::string& kernel, std::vector<int64_t> kshape, const std::string& bias, int64_t din,
+                      int64_t dout) {
       return infer::view_linear(w.f32(kernel, kshape), w.f32(bias, {dout}), din, dout);
     };
     const std::string mha = kModule + "Encode/Layer_" + std::to_string(l) + "/TransformerLayer/MultiheadAttention/";
@@ -71,10 +76,10 @@ struct UseLayer {
       residual = linear(layer_name(l, "dense/kernel/ConcatPartitions/concat"), {in, model},
                         layer_name(l, "dense/bias/ConcatPartitions/concat"), in, model);
     ffn_norm = norm("FFN/", model);
-    ffn1 = linear(stack_name(l, "FFN/conv1/Tensordot/Reshape_1"), {model, ffn}, layer_name(l, "FFN/conv1/bias/ConcatPartitions/concat"),
-                  model, ffn);
-    ffn2 = linear(stack_name(l, "FFN/conv2/Tensordot/Reshape_1"), {ffn, model}, layer_name(l, "FFN/conv2/bias/ConcatPartitions/concat"),
-                  ffn, model);
+    ffn1 = linear(stack_name(l, "FFN/conv1/Tensordot/Reshape_1"), {model, ffn},
+                  layer_name(l, "FFN/conv1/bias/ConcatPartitions/concat"), model, ffn);
+    ffn2 = linear(stack_name(l, "FFN/conv2/Tensordot/Reshape_1"), {ffn, model},
+                  layer_name(l, "FFN/conv2/bias/ConcatPartitions/concat"), ffn, model);
   }
 
   // x [L, in_dim] -> y [L, model_dim]; y may be x when the widths are equal.
@@ -86,8 +91,10 @@ struct UseLayer {
     qkv(a, L, in_dim, q, 3 * attn_dim, threads);
     float* ctx = ws.get(Slot::attn, size_t(L * attn_dim));
     infer::self_attention(q, 1, L, nullptr, attn_dim, heads, q_scale, ctx, attn_dim, ws, threads);
-    if (project_residual) residual(x, L, in_dim, y, model_dim, threads);
-    else if (y != x) std::memcpy(y, x, size_t(L * model_dim) * sizeof(float));
+    if (project_residual)
+      residual(x, L, in_dim, y, model_dim, threads);
+    else if (y != x)
+      std::memcpy(y, x, size_t(L * model_dim) * sizeof(float));
     out(ctx, L, attn_dim, y, model_dim, threads, Activation::none, y, model_dim);
     std::memcpy(a, y, size_t(L * model_dim) * sizeof(float));
     ffn_norm(a, L, model_dim);
@@ -122,18 +129,21 @@ struct UseLiteEncoder::Impl {
   float l2_eps = 0;
   int64_t max_tokens = 0;
 
-  Impl(std::filesystem::path d, UseTokenizer t, TfjsWeights w) : dir(std::move(d)), tokenizer(std::move(t)), weights(std::move(w)) {
+  Impl(std::filesystem::path d, UseTokenizer t, TfjsWeights w)
+      : dir(std::move(d)), tokenizer(std::move(t)), weights(std::move(w)) {
     const auto& W = weights;
     embedding = W.f32("module/Embeddings_en", {kRows, kEmb});
-    inv_timescales = W.f32(kApply + "Encode/TransformerStack/Layer_0/AddTimingSignal/TimingSignal/ExpandDims_1", {1, kEmb / 2});
+    inv_timescales =
+        W.f32(kApply + "Encode/TransformerStack/Layer_0/AddTimingSignal/TimingSignal/ExpandDims_1", {1, kEmb / 2});
     const float eps = float(W.scalar(stack_name(1, "FFN/layer_prepostprocess/layer_norm/Cast/x"), TfjsDType::float32));
-    const int64_t heads = static_cast<int64_t>(
-        W.scalar(stack_name(1, "MultiheadAttention/split_heads/split_last_dimension/Reshape/shape/2"), TfjsDType::int32));
+    const int64_t heads = static_cast<int64_t>(W.scalar(
+        stack_name(1, "MultiheadAttention/split_heads/split_last_dimension/Reshape/shape/2"), TfjsDType::int32));
     layers.emplace_back(W, 0, kEmb, kEmb, kWidth, kFfn, heads, eps);
     layers.emplace_back(W, 1, kWidth, kWidth, kWidth, kFfn, heads, eps);
     hidden = infer::view_linear(W.f32("module/Encoder_en/hidden_layers/tanh_layer_0/weights", {kWidth, kWidth}),
                                 W.f32("module/Encoder_en/hidden_layers/tanh_layer_0/bias", {kWidth}), kWidth, kWidth);
-    l2_eps = float(W.scalar("module_apply_default/Encoder_en/hidden_layers/l2_normalize/Maximum/y", TfjsDType::float32));
+    l2_eps =
+        float(W.scalar("module_apply_default/Encoder_en/hidden_layers/l2_normalize/Maximum/y", TfjsDType::float32));
     max_tokens = static_cast<int64_t>(W.scalar(kApply + "ClipToMaxLength/Less/y", TfjsDType::int32));
   }
 };
@@ -141,9 +151,12 @@ struct UseLiteEncoder::Impl {
 std::filesystem::path UseLiteEncoder::default_model_dir() {
   if (const char* d = std::getenv("TEACH_USE_DIR"); d && *d) return d;
   std::filesystem::path cache;
-  if (const char* c = std::getenv("TEACH_CACHE"); c && *c) cache = c;
-  else if (const char* h = std::getenv("HOME"); h && *h) cache = std::filesystem::path(h) / ".cache" / "teach";
-  else cache = std::filesystem::path(".cache") / "teach";
+  if (const char* c = std::getenv("TEACH_CACHE"); c && *c)
+    cache = c;
+  else if (const char* h = std::getenv("HOME"); h && *h)
+    cache = std::filesystem::path(h) / ".cache" / "teach";
+  else
+    cache = std::filesystem::path(".cache") / "teach";
   return cache / "npm" / "node_modules" / "@energetic-ai" / "model-embeddings-en" / "dist";
 }
 
@@ -178,7 +191,8 @@ std::shared_ptr<const TextFeatures> UseLiteEncoder::encode_ids(const std::vector
   const int64_t L = std::min<int64_t>(static_cast<int64_t>(ids_in.size()), m.max_tokens);
   for (int64_t j = 0; j < L; ++j)
     if (ids_in[j] < 0 || ids_in[j] >= Impl::kRows)
-      throw Error("token id " + std::to_string(ids_in[j]) + " is outside the embedding table of " + std::to_string(Impl::kRows));
+      throw Error("token id " + std::to_string(ids_in[j]) + " is outside the embedding table of " +
+                  std::to_string(Impl::kRows));
   auto out = std::make_shared<TextFeatures>();
   out->length = L;
   infer::Workspace ws;

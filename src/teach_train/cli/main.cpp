@@ -1,8 +1,8 @@
 // teach-train: the LibTorch half of teach. `train` trains TEACH, Independent or Joint models and
 // writes the model files the torch-free `teach` reads; `convert` turns a teach 0.1 model.pt
 // into such a file. Every failure is one line on stderr and a non-zero exit.
-#include <CLI/CLI.hpp>
 #include <torch/torch.h>
+#include <CLI/CLI.hpp>
 
 #include <iostream>
 
@@ -48,7 +48,8 @@ std::function<int()> register_train(CLI::App& app) {
 }
 
 std::function<int()> register_convert(CLI::App& app) {
-  auto* sub = app.add_subcommand("convert", "Convert a teach 0.1 model.pt into a model file (.safetensors) that teach reads");
+  auto* sub =
+      app.add_subcommand("convert", "Convert a teach 0.1 model.pt into a model file (.safetensors) that teach reads");
   auto in = std::make_shared<std::string>(), out = std::make_shared<std::string>();
   sub->add_option("MODEL_PT", *in, "teach 0.1 model file (LibTorch archive)")->required();
   sub->add_option("--out,-o", *out, "Output .safetensors")->required();
@@ -72,7 +73,8 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
-    std::cerr << prog << ": error: " << e.what() << " (see " << prog << (prog == "teach" ? " train" : "") << " --help)\n";
+    std::cerr << prog << ": error: " << e.what() << " (see " << prog << (prog == "teach" ? " train" : "")
+              << " --help)\n";
     return 2;
   }
   try {

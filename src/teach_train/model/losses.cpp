@@ -9,7 +9,8 @@ namespace teach::model {
 at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths) {
   if (pred.sizes() != target.sizes()) throw Error("loss: prediction and target shapes differ");
   auto mask = lengths_to_mask(lengths, pred.size(1)).to(pred.dtype()).unsqueeze(-1);  // [B, T, 1]
-  auto per = torch::nn::functional::smooth_l1_loss(pred, target, torch::nn::functional::SmoothL1LossFuncOptions().reduction(torch::kNone));
+  auto per = torch::nn::functional::smooth_l1_loss(
+      pred, target, torch::nn::functional::SmoothL1LossFuncOptions().reduction(torch::kNone));
   auto len = torch::tensor(lengths, pred.options());
   auto per_seq = (per * mask).sum({1, 2}) / (len * double(pred.size(2)));
   return per_seq.mean();
@@ -40,7 +41,8 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
     const int64_t P = cfg.hist_frames;
     std::vector<at::Tensor> past;
     for (int64_t i = 0; i < B; ++i) {
-      if (b.len_0[i] < P) throw Error("training: action 0 of pair " + std::to_string(i) + " is shorter than P = " + std::to_string(P));
+      if (b.len_0[i] < P)
+        throw Error("training: action 0 of pair " + std::to_string(i) + " is shorter than P = " + std::to_string(P));
       past.push_back(x_text[0][i].narrow(0, b.len_0[i] - P, P));
     }
     q_text[1] = model->textencoder(b.text_1, b.mask_1, torch::stack(past));

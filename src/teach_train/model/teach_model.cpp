@@ -41,20 +41,24 @@ PositionalEncodingImpl::PositionalEncodingImpl(int64_t d, double p, int64_t max_
   auto position = torch::arange(max_len, torch::kFloat32).unsqueeze(1);
   auto div = torch::exp(torch::arange(0, d, 2, torch::kFloat32) * (-std::log(10000.0) / double(d)));
   auto table = torch::zeros({max_len, d});
-  table.index_put_({torch::indexing::Slice(), torch::indexing::Slice(0, torch::indexing::None, 2)}, torch::sin(position * div));
+  table.index_put_({torch::indexing::Slice(), torch::indexing::Slice(0, torch::indexing::None, 2)},
+                   torch::sin(position * div));
   table.index_put_({torch::indexing::Slice(), torch::indexing::Slice(1, torch::indexing::None, 2)},
                    torch::cos(position * div).narrow(1, 0, d / 2));
   pe = register_buffer("pe", table.unsqueeze(1));
 }
 
 at::Tensor PositionalEncodingImpl::forward(const at::Tensor& x) {
-  if (x.size(0) > pe.size(0)) throw Error("positional encoding: sequence of " + std::to_string(x.size(0)) + " exceeds " + std::to_string(pe.size(0)));
+  if (x.size(0) > pe.size(0))
+    throw Error("positional encoding: sequence of " + std::to_string(x.size(0)) + " exceeds " +
+                std::to_string(pe.size(0)));
   return dropout(x + pe.narrow(0, 0, x.size(0)).to(x.dtype()));
 }
 
 TextHistEncoderImpl::TextHistEncoderImpl(const ModelConfig& c) : cfg(c) {
   check_config(c);
-  projection = register_module("projection", torch::nn::Sequential(torch::nn::ReLU(), torch::nn::Linear(c.text_dim, c.latent_dim)));
+  projection = register_module("projection",
+                               torch::nn::Sequential(torch::nn::ReLU(), torch::nn::Linear(c.text_dim, c.latent_dim)));
   mu_token = register_parameter("mu_token", torch::randn({c.latent_dim}));
   logvar_token = register_parameter("logvar_token", torch::randn({c.latent_dim}));
   if (c.is_teach()) {
@@ -67,7 +71,8 @@ TextHistEncoderImpl::TextHistEncoderImpl(const ModelConfig& c) : cfg(c) {
 
 Distribution TextHistEncoderImpl::forward(const at::Tensor& text, const at::Tensor& mask, const at::Tensor& past) {
   if (text.dim() != 3 || text.size(2) != cfg.text_dim)
-    throw Error("text encoder: token features must be [B, L, " + std::to_string(cfg.text_dim) + "], got " + c10::str(text.sizes()));
+    throw Error("text encoder: token features must be [B, L, " + std::to_string(cfg.text_dim) + "], got " +
+                c10::str(text.sizes()));
   const int64_t B = text.size(0);
   auto x = projection->forward(text).permute({1, 0, 2});  // [L, B, D]
   std::vector<at::Tensor> seq = {token_rows(mu_token, B), token_rows(logvar_token, B)};
@@ -121,8 +126,8 @@ MotionDecoderImpl::MotionDecoderImpl(const ModelConfig& c) : cfg(c) {
                    .dim_feedforward(c.ff_size)
                    .dropout(c.dropout)
                    .activation(torch::kGELU);
-  seqTransDecoder = register_module("seqTransDecoder",
-                                    torch::nn::TransformerDecoder(torch::nn::TransformerDecoderOptions(layer, c.num_layers)));
+  seqTransDecoder = register_module(
+      "seqTransDecoder", torch::nn::TransformerDecoder(torch::nn::TransformerDecoderOptions(layer, c.num_layers)));
   final_layer = register_module("final_layer", torch::nn::Linear(c.latent_dim, c.nfeats));
 }
 

@@ -84,7 +84,8 @@ at::Tensor attention(MultiheadAttentionImpl& a, const at::Tensor& x, const at::T
 
 }  // namespace
 
-at::Tensor encoder_forward(torch::nn::TransformerEncoderImpl& stack, const at::Tensor& x, const at::Tensor& key_padding_mask) {
+at::Tensor encoder_forward(torch::nn::TransformerEncoderImpl& stack, const at::Tensor& x,
+                           const at::Tensor& key_padding_mask) {
   const auto bias = padding_bias(key_padding_mask, stack.options.encoder_layer()->options.nhead(), x.scalar_type());
   auto h = x;
   for (const auto& m : *stack.layers) {
@@ -97,7 +98,8 @@ at::Tensor encoder_forward(torch::nn::TransformerEncoderImpl& stack, const at::T
 
 at::Tensor decoder_forward(torch::nn::TransformerDecoderImpl& stack, const at::Tensor& tgt, const at::Tensor& memory,
                            const at::Tensor& tgt_key_padding_mask) {
-  const auto bias = padding_bias(tgt_key_padding_mask, stack.options.decoder_layer()->options.nhead(), tgt.scalar_type());
+  const auto bias =
+      padding_bias(tgt_key_padding_mask, stack.options.decoder_layer()->options.nhead(), tgt.scalar_type());
   auto h = tgt;
   for (const auto& m : *stack.layers) {
     auto& l = *m->as<torch::nn::TransformerDecoderLayerImpl>();

@@ -18,7 +18,7 @@ at::Tensor encoder_forward(torch::nn::TransformerEncoderImpl& stack, const at::T
                            const at::Tensor& key_padding_mask = {});
 
 // tgt [T, B, D], memory [M, B, D]; tgt_key_padding_mask [B, T], true = padding, or undefined.
-at::Tensor decoder_forward(torch::nn::TransformerDecoderImpl& stack, const at::Tensor& tgt,
-                           const at::Tensor& memory, const at::Tensor& tgt_key_padding_mask = {});
+at::Tensor decoder_forward(torch::nn::TransformerDecoderImpl& stack, const at::Tensor& tgt, const at::Tensor& memory,
+                           const at::Tensor& tgt_key_padding_mask = {});
 
 }  // namespace teach::model

@@ -15,7 +15,8 @@ nlohmann::json parse_record(const std::string& text, const std::string& where) {
 
 }  // namespace
 
-void check_archive_header(const ArchiveHeader& h, const char* format, const std::string& what, const std::string& path) {
+void check_archive_header(const ArchiveHeader& h, const char* format, const std::string& what,
+                          const std::string& path) {
   if (!h.format || *h.format != format) throw Error(what + " " + path + ": not a teach " + what + " file");
   if (!h.version || *h.version != kCheckpointVersion) throw Error(what + " " + path + ": unsupported version");
 }

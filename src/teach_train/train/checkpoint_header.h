@@ -18,7 +18,7 @@ namespace teach::train {
 
 inline constexpr const char* kCheckpointFormat = "teach-checkpoint";
 inline constexpr const char* kModelFormatV1 = "teach-model";  // model.pt of teach 0.1 (teach-train convert)
-inline constexpr int64_t kCheckpointVersion = 1;  // of both kinds
+inline constexpr int64_t kCheckpointVersion = 1;              // of both kinds
 
 // The records as found: nullopt where the record is absent or of another type.
 struct ArchiveHeader {

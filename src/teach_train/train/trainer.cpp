@@ -11,8 +11,8 @@
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
 #include "teach/core/progress.h"
-#include "teach/features/normalization.h"
 #include "teach/data/dataset_motion.h"
+#include "teach/features/normalization.h"
 #include "teach/features/rfeats.h"
 #include "teach_train/model/model_io.h"
 #include "teach_train/train/checkpoint_header.h"
@@ -27,7 +27,8 @@ uint64_t mix(uint64_t a, uint64_t b) {
 
 // Opens a checkpoint or model archive and checks its format tag and version; `what` names
 // the kind of file in the one-line errors.
-torch::serialize::InputArchive open_archive(const std::filesystem::path& path, const char* format, const std::string& what) {
+torch::serialize::InputArchive open_archive(const std::filesystem::path& path, const char* format,
+                                            const std::string& what) {
   torch::serialize::InputArchive ar;
   try {
     ar.load_from(path.string());
@@ -114,15 +115,16 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
   return out;
 }
 
-Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text, std::filesystem::path out_dir)
-    : cfg_(std::move(cfg)), text_(std::move(text)), out_(std::move(out_dir)),
-      norm_(ds.mean, ds.std), fps_(ds.fps) {
+Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
+                 std::filesystem::path out_dir)
+    : cfg_(std::move(cfg)), text_(std::move(text)), out_(std::move(out_dir)), norm_(ds.mean, ds.std), fps_(ds.fps) {
   if (text_->dim() != cfg_.model.text_dim)
-    throw Error("train: the text encoder gives " + std::to_string(text_->dim()) + "-d token features but model.text_dim is " +
-                std::to_string(cfg_.model.text_dim));
+    throw Error("train: the text encoder gives " + std::to_string(text_->dim()) +
+                "-d token features but model.text_dim is " + std::to_string(cfg_.model.text_dim));
   train_ = make_samples(ds, cfg_, false);
   val_ = make_samples(ds, cfg_, true);
-  if (train_.empty()) throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
+  if (train_.empty())
+    throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
   torch::manual_seed(cfg_.seed);
   model_ = model::TeachModel(cfg_.model);
   opt_ = std::make_unique<torch::optim::AdamW>(model_->parameters(),
@@ -142,7 +144,8 @@ std::vector<size_t> Trainer::batch_indices(int64_t step) const {
   return idx;
 }
 
-model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool, uint64_t crop_seed) {
+model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool,
+                                     uint64_t crop_seed) {
   std::vector<std::string> t0, t1;
   std::vector<at::Tensor> m0, m1;
   model::PairBatch b;
@@ -278,7 +281,8 @@ void Trainer::run(bool resume, bool progress) {
   auto t0 = std::chrono::steady_clock::now();
   while (step_ < cfg_.steps) {
     auto s = train_step(step_);
-    if (!std::isfinite(s.losses["total"])) throw Error("train: the loss became non-finite at step " + std::to_string(step_));
+    if (!std::isfinite(s.losses["total"]))
+      throw Error("train: the loss became non-finite at step " + std::to_string(step_));
     if (step_ % cfg_.log_every == 0) {
       nlohmann::json j = {{"step", step_}};
       for (const auto& [k, v] : s.losses) j[k] = v;

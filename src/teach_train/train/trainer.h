@@ -14,17 +14,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include <torch/optim/adamw.h>
 #include "teach/body/motion.h"
 #include "teach/data/dataset.h"
 #include "teach/features/normalization.h"
 #include "teach/formats/train_config.h"
-#include <torch/optim/adamw.h>
 
 #include <map>
 
+#include "teach/text/text_encoder.h"
 #include "teach_train/model/losses.h"
 #include "teach_train/model/teach_model.h"
-#include "teach/text/text_encoder.h"
 
 namespace teach::train {
 
@@ -46,7 +46,8 @@ struct StepLog {
 
 class Trainer {
  public:
-  Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text, std::filesystem::path out_dir);
+  Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
+          std::filesystem::path out_dir);
   // Trains to cfg.steps; with `resume`, from out_dir/checkpoint.pt. Writes out_dir/metrics.jsonl,
   // out_dir/checkpoint.pt (atomically) and out_dir/model.safetensors at the end.
   void run(bool resume, bool progress = true);
