@@ -10,6 +10,13 @@ endif()
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
 
 option(TEACH_BUILD_TESTS "Build the test suite" ON)
+# Every project target warns (-Wall -Wextra; third-party headers come in as system includes
+# through their imported targets); CI builds with TEACH_WERROR=ON, so a new warning fails it.
+option(TEACH_WERROR "Treat warnings as errors (CI)" OFF)
+add_compile_options(-Wall -Wextra)
+if(TEACH_WERROR)
+  add_compile_options(-Werror)
+endif()
 option(TEACH_TORCH "Build teach-train (LibTorch: training, checkpoints, converters); OFF builds the inference core only" ON)
 
 find_package(nlohmann_json REQUIRED)
@@ -36,7 +43,7 @@ foreach(isa ${TEACH_KERNEL_ISAS})
   add_library(teach_kernels_${isa} OBJECT src/teach/infer/kernels_isa.cpp)
   target_include_directories(teach_kernels_${isa} PRIVATE src)
   target_compile_definitions(teach_kernels_${isa} PRIVATE TEACH_ISA_NAME=${isa})
-  target_compile_options(teach_kernels_${isa} PRIVATE -O3 -Wall -Wextra ${TEACH_KERNEL_FLAGS_${isa}})
+  target_compile_options(teach_kernels_${isa} PRIVATE -O3 ${TEACH_KERNEL_FLAGS_${isa}})
   set_target_properties(teach_kernels_${isa} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   list(APPEND TEACH_KERNEL_OBJECTS $<TARGET_OBJECTS:teach_kernels_${isa}>)
 endforeach()
@@ -45,7 +52,20 @@ endforeach()
 # body, features, text encoders, inference, generation, evaluation, exports, render).
 file(GLOB_RECURSE TEACH_SOURCES CONFIGURE_DEPENDS src/teach/*.cpp)
 list(FILTER TEACH_SOURCES EXCLUDE REGEX "src/teach/infer/kernels_isa\\.cpp$")
-add_library(teach STATIC ${TEACH_SOURCES} ${TEACH_KERNEL_OBJECTS})
+# The HTML viewer's CSS and JavaScript, compiled in from their own files.
+set(TEACH_EMBEDDED "")
+foreach(asset css:kViewerCss js:kViewerJs)
+  string(REPLACE ":" ";" parts ${asset})
+  list(GET parts 0 ext)
+  list(GET parts 1 name)
+  set(in ${CMAKE_SOURCE_DIR}/src/teach/io/viewer/viewer.${ext})
+  set(out ${CMAKE_BINARY_DIR}/generated/viewer_${ext}.cpp)
+  add_custom_command(OUTPUT ${out}
+                     COMMAND ${CMAKE_COMMAND} -DINPUT=${in} -DOUTPUT=${out} -DNAME=${name} -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+                     DEPENDS ${in} ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake)
+  list(APPEND TEACH_EMBEDDED ${out})
+endforeach()
+add_library(teach STATIC ${TEACH_SOURCES} ${TEACH_EMBEDDED} ${TEACH_KERNEL_OBJECTS})
 target_include_directories(teach PUBLIC src)
 target_link_libraries(teach PUBLIC nlohmann_json::nlohmann_json PRIVATE ICU::uc OpenMP::OpenMP_CXX dl)
 
@@ -65,7 +85,6 @@ foreach(p zip media gltf)
     add_library(teach_${p} MODULE ${TEACH_PLUGIN_${p}})
     target_link_libraries(teach_${p} PRIVATE teach ${TEACH_PLUGIN_LIBS_${p}})
     target_link_options(teach_${p} PRIVATE -Wl,--as-needed)
-    target_compile_options(teach_${p} PRIVATE -Wall -Wextra)
     set_target_properties(teach_${p} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR} CXX_VISIBILITY_PRESET hidden)
     list(APPEND TEACH_PLUGIN_TARGETS teach_${p})
   else()
@@ -90,7 +109,6 @@ foreach(isa ${TEACH_KERNEL_ISAS})
   target_compile_definitions(teach PRIVATE TEACH_KERNELS_${ISA}=1)
 endforeach()
 target_compile_definitions(teach PRIVATE TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
-target_compile_options(teach PRIVATE -Wall -Wextra)
 set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB TEACH_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
@@ -99,14 +117,12 @@ set_target_properties(teach_cli PROPERTIES OUTPUT_NAME teach)
 target_link_libraries(teach_cli PRIVATE teach CLI11::CLI11)
 target_include_directories(teach_cli PRIVATE src)
 target_compile_definitions(teach_cli PRIVATE TEACH_DATA_DIR="${CMAKE_SOURCE_DIR}/data" TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
-target_compile_options(teach_cli PRIVATE -Wall -Wextra)
 teach_needs_plugins(teach_cli)
 
 # The header records of training checkpoints and teach 0.1 model files: torch-free, so the
 # fuzz target and the sanitizer build check them too.
 add_library(teach_checkpoint_header STATIC src/teach_train/train/checkpoint_header.cpp)
 target_link_libraries(teach_checkpoint_header PUBLIC teach)
-target_compile_options(teach_checkpoint_header PRIVATE -Wall -Wextra)
 set_target_properties(teach_checkpoint_header PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The C API's example program (examples/c), built and run by the test suite.
@@ -124,7 +140,6 @@ if(TEACH_TORCH)
   list(FILTER TEACH_TRAIN_SOURCES EXCLUDE REGEX "src/teach_train/cli/|checkpoint_header\\.cpp$")
   add_library(teach_train STATIC ${TEACH_TRAIN_SOURCES})
   target_link_libraries(teach_train PUBLIC teach teach_checkpoint_header ${TORCH_LIBRARIES})
-  target_compile_options(teach_train PRIVATE -Wall -Wextra)
   set_target_properties(teach_train PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # One precompiled torch header serves every torch translation unit (~20 s saved per file).
   target_precompile_headers(teach_train PRIVATE <torch/torch.h>)
@@ -148,6 +163,11 @@ if(TEACH_PYTHON)
   find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
   add_subdirectory(python)
+endif()
+
+# Fixture writers shared by the tests and the fuzz seeds.
+if(TEACH_BUILD_TESTS OR TEACH_FUZZ)
+  add_subdirectory(tests/fixtures)
 endif()
 
 if(TEACH_BUILD_TESTS)

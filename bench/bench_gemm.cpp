@@ -38,7 +38,8 @@ struct Cblas {
 };
 
 Cblas open_cblas(const char* name, const char* lib, const char* threads_fn, const char* threads_fn2 = nullptr) {
-  Cblas c{name};
+  Cblas c;
+  c.name = name;
   void* h = dlopen(lib, RTLD_NOW | RTLD_LOCAL);
   if (!h) return c;
   c.sgemm = reinterpret_cast<CblasSgemm>(dlsym(h, "cblas_sgemm"));

@@ -11,4 +11,4 @@ foreach(t ${TEACH_FUZZ_TARGETS})
 endforeach()
 # Writes the seeds that come from the repo's own writers (dataset, BABEL fixture, model file...).
 add_executable(fuzz_make_seeds make_seeds.cpp)
-target_link_libraries(fuzz_make_seeds PRIVATE teach)
+target_link_libraries(fuzz_make_seeds PRIVATE teach teach_fixtures)

@@ -8,8 +8,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "babel_fixture.h"
+#include "dataset_fixture.h"
 #include "teach/core/atomic_file.h"
-#include "teach/data/babel.h"
 #include "teach/data/bvh.h"
 #include "teach/data/dataset.h"
 #include "teach/data/npy.h"
@@ -46,19 +47,9 @@ int main(int argc, char** argv) {
             teach::formats::model_meta_strings(meta)));
   }
 
-  Dataset ds;
-  ds.clips = {{"a/clip1", "walk forward", "rig", 0, 6, false}, {"b/clip2", "sit down", "rig", 6, 4, true}};
-  ds.rot6d.resize(10 * 132);
-  for (size_t i = 0; i < ds.rot6d.size(); ++i) ds.rot6d[i] = float(i % 7) * 0.1f;
-  ds.trans.resize(10 * 3, 0.5f);
-  ds.segments = {{0, 0, 6, "walk forward"}, {1, 0, 4, "sit down"}};
-  ds.pairs = {{0, 0, 2, 3, 6, "walk", "turn", true}, {1, 0, 1, 1, 4, "sit down", "sit down", false}};
-  ds.mean.assign(135, 0.25);
-  ds.std.assign(135, 2.0);
-  ds.meta["note"] = "fuzz seed";
-  save_dataset(root / "dataset" / "teach_small.npz", ds);
+  save_dataset(root / "dataset" / "teach_small.npz", teach::fixtures::tiny_dataset(6, 4, "fuzz seed"));
 
-  teach::write_file_atomic(root / "babel" / "fixture.json", babel_fixture_json());
+  teach::write_file_atomic(root / "babel" / "fixture.json", teach::fixtures::babel_fixture_json());
 
   const double d[] = {1.5, -2.0, 0.0, 1e300, -0.0, 3.25};
   const float f[] = {1.5f, -2.0f, 0.5f, 7.0f};

@@ -4,7 +4,6 @@
 set(TEACH_PY_DIR ${CMAKE_BINARY_DIR}/python/teach)
 pybind11_add_module(teach_python MODULE ${CMAKE_SOURCE_DIR}/src/python/teach_module.cpp)
 target_link_libraries(teach_python PRIVATE teach)
-target_compile_options(teach_python PRIVATE -Wall -Wextra)
 set_target_properties(teach_python PROPERTIES OUTPUT_NAME _teach LIBRARY_OUTPUT_DIRECTORY ${TEACH_PY_DIR})
 teach_needs_plugins(teach_python)
 set(copied "")

@@ -62,10 +62,12 @@ fi
 # Configure when there is no build yet or when it was configured for the other mode.
 cache=build/CMakeCache.txt
 want_torch=$([ $core = 1 ] && echo OFF || echo ON)
+werror=${TEACH_WERROR:-OFF}  # .ci/run sets ON: a warning fails CI
 if [ ! -f $cache ] || { [ $core = 0 ] && ! grep -q "^TEACH_TORCH:BOOL=ON" $cache; } ||
-   { [ $core = 0 ] && ! grep -q "^TEACH_BUILD_TESTS:BOOL=ON" $cache; }; then
+   { [ $core = 0 ] && ! grep -q "^TEACH_BUILD_TESTS:BOOL=ON" $cache; } ||
+   ! grep -q "^TEACH_WERROR:BOOL=$werror" $cache; then
   echo "setup: configuring build/ (LibTorch $want_torch)"
-  cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo "${opts[@]}" >/dev/null
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEACH_WERROR=$werror "${opts[@]}" >/dev/null
 fi
 # One build at a time on this 2-core machine: every build goes through the same lock.
 flock /tmp/teach-build.lock cmake --build build -j2 "${targets[@]}"

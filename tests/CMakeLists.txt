@@ -12,7 +12,7 @@ set(TEST_DEFS
 
 # Helpers shared by every test program (paths, temp dirs, fixtures); no torch.
 add_library(teach_test_support STATIC support/test_util.cpp support/model_fixture.cpp)
-target_link_libraries(teach_test_support PUBLIC teach GTest::gtest)
+target_link_libraries(teach_test_support PUBLIC teach teach_fixtures GTest::gtest)
 target_compile_definitions(teach_test_support PUBLIC ${TEST_DEFS})
 target_include_directories(teach_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support ${CMAKE_CURRENT_SOURCE_DIR})
 teach_needs_plugins(teach_test_support)
@@ -24,7 +24,6 @@ foreach(dir ${TEACH_CORE_TEST_DIRS})
   if(srcs)
     add_executable(teach_tests_${dir} ${srcs})
     target_link_libraries(teach_tests_${dir} PRIVATE teach_test_support teach_checkpoint_header GTest::gtest_main)
-    target_compile_options(teach_tests_${dir} PRIVATE -Wall -Wextra)
     gtest_discover_tests(teach_tests_${dir} DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
@@ -46,6 +45,9 @@ if(TEACH_PYTHON)
   add_test(NAME blender.addon COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.sh ${CMAKE_BINARY_DIR}/teach_blender.zip)
   set_tests_properties(blender.addon PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 300)
 endif()
+
+# The HTML viewer's JavaScript, linted with the pinned ESLint.
+add_test(NAME viewer.lint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/io/lint_viewer.sh)
 
 # Every C/C++ source formatted as .clang-format says.
 add_test(NAME format.check COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_format.sh)

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 
+#include "babel_fixture.h"
 #include "teach/data/amass.h"
 #include "teach/data/babel.h"
 #include "teach/data/dataset_motion.h"
@@ -16,7 +17,7 @@ TEST(Prepare, BabelAmassFixturesEndToEnd) {
   // Format-faithful fixtures: a BABEL json in the real layout and AMASS npz files at its feat_p
   // paths (120 fps, so resampling runs), for every sequence but one.
   test::TempDir dir;
-  data::write_babel_fixture(dir / "val.json");
+  fixtures::write_babel_fixture(dir / "val.json");
   const auto babel = data::load_babel(dir / "val.json");
   int written = 0;
   for (const auto& seq : babel.sequences) {

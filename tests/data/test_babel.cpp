@@ -1,5 +1,6 @@
 // BABEL parsing and TEACH pair extraction (DEFINITIONS §3): hand-computed cases, the
 // fixture, malformed input, and the real val file against tests/ref/babel_pairs.py.
+#include "babel_fixture.h"
 #include "teach/data/babel.h"
 
 #include <gtest/gtest.h>
@@ -12,6 +13,9 @@
 
 namespace teach::data {
 namespace {
+
+using fixtures::babel_fixture_json;
+using fixtures::write_babel_fixture;
 
 // A time whose int(t * 30) is exactly `frame` (a quarter frame in, safe from rounding).
 double at(int64_t frame) { return (static_cast<double>(frame) + 0.25) / kBabelFps; }

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "babel_fixture.h"
 #include "teach/core/error.h"
 #include "teach/data/amass.h"
 #include "teach/data/babel.h"
@@ -11,6 +12,8 @@
 
 using namespace teach;
 using namespace teach::data;
+using teach::fixtures::babel_fixture_json;
+using teach::fixtures::write_babel_fixture;
 
 namespace {
 

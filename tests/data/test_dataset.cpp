@@ -2,6 +2,7 @@
 
 #include <fstream>
 
+#include "dataset_fixture.h"
 #include "teach/core/error.h"
 #include "teach/data/dataset.h"
 #include "teach/data/npy.h"
@@ -10,20 +11,6 @@
 using namespace teach::data;
 
 namespace {
-
-Dataset small_dataset() {
-  Dataset ds;
-  ds.clips = {{"a/clip1", "walk forward", "rig", 0, 50, false}, {"b/clip2", "sit down", "rig", 50, 40, true}};
-  ds.rot6d.resize(90 * 132);
-  for (size_t i = 0; i < ds.rot6d.size(); ++i) ds.rot6d[i] = float(i % 7) * 0.1f;
-  ds.trans.resize(90 * 3, 0.5f);
-  ds.segments = {{0, 0, 50, "walk forward"}, {1, 0, 40, "sit down"}};
-  ds.pairs = {{0, 0, 20, 25, 50, "walk", "turn", true}, {1, 0, 15, 15, 40, "sit down", "sit down", false}};
-  ds.mean.assign(135, 0.25);
-  ds.std.assign(135, 2.0);
-  ds.meta["note"] = "test";
-  return ds;
-}
 
 void expect_refused(const std::filesystem::path& p, const std::string& needle) {
   try {
@@ -40,7 +27,7 @@ void expect_refused(const std::filesystem::path& p, const std::string& needle) {
 
 TEST(Dataset, RoundTrip) {
   teach::test::TempDir dir;
-  const auto ds = small_dataset();
+  const auto ds = teach::fixtures::tiny_dataset();
   save_dataset(dir / "d.npz", ds);
   const auto back = load_dataset(dir / "d.npz");
   ASSERT_EQ(back.clips.size(), 2u);
@@ -62,14 +49,14 @@ TEST(Dataset, RoundTrip) {
 
 TEST(Dataset, SameInputSameBytes) {
   teach::test::TempDir dir;
-  save_dataset(dir / "a.npz", small_dataset());
-  save_dataset(dir / "b.npz", small_dataset());
+  save_dataset(dir / "a.npz", teach::fixtures::tiny_dataset());
+  save_dataset(dir / "b.npz", teach::fixtures::tiny_dataset());
   EXPECT_EQ(teach::test::read_text(dir / "a.npz"), teach::test::read_text(dir / "b.npz"));
 }
 
 TEST(Dataset, RefusesCorruptedFiles) {
   teach::test::TempDir dir;
-  save_dataset(dir / "d.npz", small_dataset());
+  save_dataset(dir / "d.npz", teach::fixtures::tiny_dataset());
   const std::string good = teach::test::read_text(dir / "d.npz");
   // Truncated.
   teach::test::write_text(dir / "t.npz", good.substr(0, good.size() / 2));
@@ -100,19 +87,19 @@ TEST(Dataset, RefusesCorruptedFiles) {
 
 TEST(Dataset, RefusesInconsistentContent) {
   teach::test::TempDir dir;
-  auto ds = small_dataset();
+  auto ds = teach::fixtures::tiny_dataset();
   ds.pairs[0].b_end = 60;  // beyond clip 0's 50 frames
   save_dataset(dir / "p.npz", ds);
   expect_refused(dir / "p.npz", "lies outside its clip");
-  ds = small_dataset();
+  ds = teach::fixtures::tiny_dataset();
   ds.clips[1].start = 49;
   save_dataset(dir / "s.npz", ds);
   expect_refused(dir / "s.npz", "does not follow");
-  ds = small_dataset();
+  ds = teach::fixtures::tiny_dataset();
   ds.trans[5] = std::nanf("");
   save_dataset(dir / "n.npz", ds);
   expect_refused(dir / "n.npz", "non-finite");
-  ds = small_dataset();
+  ds = teach::fixtures::tiny_dataset();
   ds.mean.pop_back();
   EXPECT_THROW(save_dataset(dir / "m.npz", ds), teach::Error);
 }

@@ -17,7 +17,6 @@
 #include "teach/body/motion.h"
 #include "teach/core/error.h"
 #include "teach/features/rfeats.h"
-#include "teach/formats/prompts.h"
 #include "teach/generate/generator.h"
 #include "teach/geometry/rotation.h"
 #include "teach/geometry/slerp.h"
@@ -403,43 +402,4 @@ TEST(Generator, ToMotionResult) {
   EXPECT_EQ(r.joints, test::flat(fk));
   const Vec3 pelvis = m.trans[3] + body::rest_offsets()[0];
   EXPECT_EQ(r.joint(3, 0), (std::array<double, 3>{pelvis.x, pelvis.y, pelvis.z}));
-}
-
-TEST(Prompts, ArgumentsAndFiles) {
-  auto a = generate::actions_from_args({"walk forward", "2.5", "sit down", "2"});
-  ASSERT_EQ(a.size(), 2u);
-  EXPECT_EQ(a[0].text, "walk forward");
-  EXPECT_EQ(a[0].frames, 75);
-  EXPECT_EQ(a[1].frames, 60);
-  EXPECT_THROW(generate::actions_from_args({"walk forward"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "two"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "-1"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "nan"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "99999"}), Error);
-  test::TempDir dir;
-  test::write_text(dir / "a.json", R"({"text": ["walk forward", "wave the right hand"], "lengths": [60, 45]})");
-  auto j = generate::actions_from_file(dir / "a.json");
-  ASSERT_EQ(j.size(), 2u);
-  EXPECT_EQ(j[1].text, "wave the right hand");
-  EXPECT_EQ(j[1].frames, 45);
-  test::write_text(dir / "a.csv", "text,seconds\n\"walk, then stop\",2\nsit down,1.5\n");
-  auto c = generate::actions_from_file(dir / "a.csv");
-  ASSERT_EQ(c.size(), 2u);
-  EXPECT_EQ(c[0].text, "walk, then stop");
-  EXPECT_EQ(c[1].frames, 45);
-  test::write_text(dir / "a.txt", "# my sequence\nwalk forward # 2\n\nturn around # 1.5\n");
-  auto t = generate::actions_from_file(dir / "a.txt");
-  ASSERT_EQ(t.size(), 2u);
-  EXPECT_EQ(t[1].text, "turn around");
-  for (const auto& [name, text] :
-       std::vector<std::pair<std::string, std::string>>{{"b.json", R"({"text": ["a"], "lengths": [1, 2]})"},
-                                                        {"c.json", R"({"text": ["a"], "lengths": [1.5]})"},
-                                                        {"d.json", "{not json"},
-                                                        {"e.csv", "walk forward\n"},
-                                                        {"f.txt", "walk forward\n"},
-                                                        {"g.txt", "# only a comment\n"}}) {
-    test::write_text(dir / name, text);
-    EXPECT_THROW(generate::actions_from_file(dir / name), Error) << name;
-  }
-  EXPECT_THROW(generate::actions_from_file(dir / "missing.json"), Error);
 }

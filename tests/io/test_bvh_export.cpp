@@ -9,11 +9,11 @@
 #include <set>
 
 #include "io/export_test_util.h"
+#include "motion_fixture.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
 #include "teach/data/bvh.h"
 #include "teach/io/bvh_export.h"
-#include "teach/io/fixture_motion.h"
 #include "test_util.h"
 
 namespace teach::io {
@@ -49,7 +49,7 @@ double max_fk_error(const data::Bvh& bvh, const MotionResult& m, double scale) {
 
 TEST(SmplBvhExport, RoundTripFkMatchesJointsInMetres) {
   TempDir dir;
-  const MotionResult m = fixture_motion(90, 30);
+  const MotionResult m = fixtures::fixture_motion(90, 30);
   write_smpl_bvh(dir / "m.bvh", m, 1.0);
   const data::Bvh bvh = data::load_bvh(dir / "m.bvh");
   ASSERT_EQ(bvh.frames, 90);
@@ -63,7 +63,7 @@ TEST(SmplBvhExport, RoundTripFkMatchesJointsInMetres) {
 
 TEST(SmplBvhExport, RoundTripFkMatchesJointsInCentimetres) {
   TempDir dir;
-  const MotionResult m = fixture_motion(60, 20);
+  const MotionResult m = fixtures::fixture_motion(60, 20);
   write_smpl_bvh(dir / "m.bvh", m, 100.0);
   const data::Bvh bvh = data::load_bvh(dir / "m.bvh");
   ASSERT_EQ(bvh.frames, 60);
@@ -75,7 +75,7 @@ TEST(SmplBvhExport, RoundTripFkMatchesJointsInCentimetres) {
 }
 
 TEST(SmplBvhExport, HierarchyIsTheSmplSkeleton) {
-  const data::Bvh bvh = smpl_bvh(fixture_motion(4, 30));
+  const data::Bvh bvh = smpl_bvh(fixtures::fixture_motion(4, 30));
   ASSERT_EQ(bvh.joints.size(), 22u);
   std::set<std::string> leaves;
   for (const auto& bj : bvh.joints) {
@@ -147,7 +147,7 @@ TEST(SmplBvhExport, EulerZxyHandlesGimbalLock) {
 
 TEST(SmplBvhExport, GimbalPosesRoundTripThroughTheFile) {
   // Elbows bent exactly to the ZXY lock (x = +-90 deg) and the root turned to it in Y-up.
-  MotionResult m = fixture_motion(12, 30);
+  MotionResult m = fixtures::fixture_motion(12, 30);
   const Mat3 Cinv = [] {
     Mat3 c;
     for (int r = 0; r < 3; ++r)
@@ -169,7 +169,7 @@ TEST(SmplBvhExport, GimbalPosesRoundTripThroughTheFile) {
 TEST(SmplBvhExport, AnglesAreContinuousAcrossTheHalfTurn) {
   // The root turns steadily through +-180 deg about Y: the written Zrotation/Yrotation angles
   // never jump by more than the motion (no 360 deg wraps between frames).
-  MotionResult m = fixture_motion(80, 30);
+  MotionResult m = fixtures::fixture_motion(80, 30);
   const Mat3 Cinv = [] {
     Mat3 c;
     for (int r = 0; r < 3; ++r)
@@ -197,7 +197,7 @@ using teach::test::entries;
 TEST(SmplBvhExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
   TempDir dir;
   const fs::path out = dir / "bad.bvh";
-  const MotionResult good = fixture_motion(10, 30);
+  const MotionResult good = fixtures::fixture_motion(10, 30);
   MotionResult m = good;
   m.frames = 0;
   m.rots.clear();
@@ -223,7 +223,7 @@ TEST(SmplBvhExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
 
 TEST(SmplBvhExport, FailedWritesLeaveNoPartialFile) {
   TempDir dir;
-  const MotionResult m = fixture_motion(10, 30);
+  const MotionResult m = fixtures::fixture_motion(10, 30);
   // A missing directory.
   EXPECT_THROW(write_smpl_bvh(dir / "no" / "such" / "m.bvh", m), teach::Error);
   EXPECT_FALSE(fs::exists(dir / "no"));

@@ -13,9 +13,9 @@
 #include <cstdio>
 #include <set>
 
+#include "motion_fixture.h"
 #include "teach/body/skeleton.h"
 #include "teach/io/bvh_export.h"
-#include "teach/io/fixture_motion.h"
 #include "teach/io/gltf_export.h"
 #include "test_util.h"
 
@@ -38,7 +38,7 @@ json run_validator(const fs::path& glb) {
 
 TEST(ExportClients, KhronosValidatorReportsNoErrorsOrWarnings) {
   TempDir dir;
-  write_glb(dir / "fixture.glb", fixture_motion(90, 30));
+  write_glb(dir / "fixture.glb", fixtures::fixture_motion(90, 30));
   const auto t0 = std::chrono::steady_clock::now();
   const json report = run_validator(dir / "fixture.glb");
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -54,7 +54,7 @@ TEST(ExportClients, KhronosValidatorCatchesACorruptedGlb) {
   // The same file with the second key time (1/30 s) overwritten by 5 s in the binary chunk:
   // the key times no longer increase, which the validator must count as an error.
   TempDir dir;
-  std::string bytes = glb_bytes(fixture_motion(20, 30));
+  std::string bytes = glb_bytes(fixtures::fixture_motion(20, 30));
   const float keys[3] = {0.0f, float(1.0 / 30), float(2.0 / 30)};
   const auto at = bytes.find(std::string(reinterpret_cast<const char*>(keys), sizeof keys));
   ASSERT_NE(at, std::string::npos);
@@ -118,7 +118,7 @@ constexpr double kBlenderTol = 1e-4;
 
 TEST(ExportClients, BlenderImportsBvhAndGlb) {
   TempDir dir;
-  const MotionResult m = fixture_motion(90, 30);
+  const MotionResult m = fixtures::fixture_motion(90, 30);
   write_smpl_bvh(dir / "m.bvh", m, 1.0);
   write_glb(dir / "m.glb", m);
   // Rows 0, 45 and 89. BVH: Blender frame f shows data row f - 1 (import frame_start 1); glTF:
@@ -163,7 +163,7 @@ TEST(ExportClients, BlenderImportsBvhAndGlb) {
 
 TEST(ExportClients, BlenderImportsCentimetreBvh) {
   TempDir dir;
-  const MotionResult m = fixture_motion(30, 30);
+  const MotionResult m = fixtures::fixture_motion(30, 30);
   write_smpl_bvh(dir / "cm.bvh", m, 100.0);
   // Imported with global_scale 0.01, the centimetre file lands in metres.
   const json r = run_blender("--bvh " + quote(dir / "cm.bvh") + " --bvh-frames 1,30 --bvh-scale 0.01");

@@ -10,9 +10,9 @@
 #include <limits>
 
 #include "io/export_test_util.h"
+#include "motion_fixture.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
-#include "teach/io/fixture_motion.h"
 #include "teach/io/gltf_export.h"
 #include "test_util.h"
 
@@ -130,7 +130,7 @@ std::vector<M4> world_at_key(const tinygltf::Model& model, size_t t) {
 
 TEST(GltfExport, NodeHierarchyFkMatchesJoints) {
   TempDir dir;
-  const MotionResult m = fixture_motion(90, 30);
+  const MotionResult m = fixtures::fixture_motion(90, 30);
   write_glb(dir / "m.glb", m);
   const auto model = load(dir / "m.glb");
   ASSERT_GE(model.nodes.size(), 22u);
@@ -155,7 +155,7 @@ TEST(GltfExport, NodeHierarchyFkMatchesJoints) {
 
 TEST(GltfExport, SkinMovesEachBoneBoxWithItsJoints) {
   TempDir dir;
-  const MotionResult m = fixture_motion(40, 30);
+  const MotionResult m = fixtures::fixture_motion(40, 30);
   write_glb(dir / "m.glb", m);
   const auto model = load(dir / "m.glb");
   ASSERT_EQ(model.skins.size(), 1u);
@@ -208,7 +208,7 @@ TEST(GltfExport, SkinMovesEachBoneBoxWithItsJoints) {
 
 TEST(GltfExport, AnimationKeysAndExtras) {
   TempDir dir;
-  const MotionResult m = fixture_motion(45, 25);
+  const MotionResult m = fixtures::fixture_motion(45, 25);
   write_glb(dir / "m.glb", m);
   const auto model = load(dir / "m.glb");
   EXPECT_EQ(model.asset.version, "2.0");
@@ -277,7 +277,7 @@ TEST(GltfExport, AnimationKeysAndExtras) {
 }
 
 TEST(GltfExport, OneFrameAndNoTexts) {
-  MotionResult m = fixture_motion(1, 30);
+  MotionResult m = fixtures::fixture_motion(1, 30);
   m.texts.clear();
   m.lengths.clear();
   TempDir dir;
@@ -289,7 +289,7 @@ TEST(GltfExport, OneFrameAndNoTexts) {
 }
 
 TEST(GltfExport, TextsAreStoredVerbatim) {
-  MotionResult m = fixture_motion(20, 30);
+  MotionResult m = fixtures::fixture_motion(20, 30);
   m.texts = {"say \"hi\", then wave \\ bow", "sit down — slowly\tüber"};
   TempDir dir;
   write_glb(dir / "t.glb", m);
@@ -309,7 +309,7 @@ using teach::test::entries;
 TEST(GltfExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
   TempDir dir;
   const fs::path out = dir / "bad.glb";
-  const MotionResult good = fixture_motion(10, 30);
+  const MotionResult good = fixtures::fixture_motion(10, 30);
   MotionResult m = good;
   m.frames = 0;
   m.rots.clear();
@@ -337,7 +337,7 @@ TEST(GltfExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
 
 TEST(GltfExport, FailedWritesLeaveNoPartialFile) {
   TempDir dir;
-  const MotionResult m = fixture_motion(10, 30);
+  const MotionResult m = fixtures::fixture_motion(10, 30);
   EXPECT_THROW(write_glb(dir / "missing" / "m.glb", m), teach::Error);
   EXPECT_FALSE(fs::exists(dir / "missing"));
   fs::create_directory(dir / "taken.glb");

@@ -12,8 +12,8 @@
 
 #include "io/export_test_util.h"
 #include "io/png_pixels.h"
+#include "motion_fixture.h"
 #include "teach/core/error.h"
-#include "teach/io/fixture_motion.h"
 #include "teach/io/html_viewer.h"
 #include "test_util.h"
 
@@ -53,7 +53,7 @@ struct EnvVar {
 };
 
 TEST(HtmlViewer, SelfContainedWithMotionJsonAndPrompts) {
-  const auto m = fixture_motion(90, 30);
+  const auto m = fixtures::fixture_motion(90, 30);
   TempDir dir;
   const auto path = dir / "viewer.html";
   write_html_viewer(path, m);
@@ -106,7 +106,7 @@ TEST(HtmlViewer, SelfContainedWithMotionJsonAndPrompts) {
 }
 
 TEST(HtmlViewer, PromptsThatLookLikeMarkupStayData) {
-  auto m = fixture_motion(40, 20);
+  auto m = fixtures::fixture_motion(40, 20);
   m.texts = {"</script><script>alert(1)</script> & <!-- \"jump\"", "wave <b>"};
   const std::string html = html_viewer(m);
   EXPECT_EQ(html.find("</script><script>alert(1)"), std::string::npos);
@@ -127,7 +127,7 @@ TEST(HtmlViewer, MissingThreeNamesTheSetupCommandAndWritesNothing) {
   EXPECT_EQ(default_npm_dir(), dir / "npm");
   const auto out = dir / "v.html";
   try {
-    write_html_viewer(out, fixture_motion(30, 30));
+    write_html_viewer(out, fixtures::fixture_motion(30, 30));
     FAIL() << "no error";
   } catch (const Error& e) {
     const std::string msg = e.what();
@@ -147,27 +147,27 @@ TEST(HtmlViewer, RejectsABuildThatIsNotOneSelfContainedModule) {
   // The split layout of three >= 0.171: three.module.js imports three.core.js.
   test::write_text(build / "three.module.js", "/* x */\nimport { A } from './three.core.js';\nexport { A };\n");
   try {
-    (void)html_viewer(fixture_motion(30, 30), dir.path());
+    (void)html_viewer(fixtures::fixture_motion(30, 30), dir.path());
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("not a self-contained three.js module build"), std::string::npos) << e.what();
   }
   test::write_text(build / "three.module.js", "const a = 1;\nexport { a as A };\nconsole.log(a);\n");
-  EXPECT_THROW((void)html_viewer(fixture_motion(30, 30), dir.path()), Error);
+  EXPECT_THROW((void)html_viewer(fixtures::fixture_motion(30, 30), dir.path()), Error);
 }
 
 TEST(HtmlViewer, BadMotionOrPathLeavesThePreviousFile) {
   TempDir dir;
   const auto out = dir / "v.html";
   test::write_text(out, "previous");
-  auto bad = fixture_motion(30, 30);
+  auto bad = fixtures::fixture_motion(30, 30);
   bad.lengths = {10, 10};
   EXPECT_THROW(write_html_viewer(out, bad), Error);
-  bad = fixture_motion(30, 30);
+  bad = fixtures::fixture_motion(30, 30);
   bad.joints[100] = std::nan("");
   EXPECT_THROW(write_html_viewer(out, bad), Error);
   EXPECT_EQ(read_text(out), "previous");
-  EXPECT_THROW(write_html_viewer(dir / "no-such-dir" / "v.html", fixture_motion(30, 30)), Error);
+  EXPECT_THROW(write_html_viewer(dir / "no-such-dir" / "v.html", fixtures::fixture_motion(30, 30)), Error);
   for (const auto& e : fs::directory_iterator(dir.path())) EXPECT_EQ(e.path().filename(), "v.html");
 }
 
@@ -212,7 +212,7 @@ TEST(HtmlViewerChromium, RendersTheFigureWithNoConsoleErrors) {
   TempDir dir;
   const auto html = dir / "viewer.html";
   const auto png = dir / "shot.png";
-  write_html_viewer(html, fixture_motion(90, 30));
+  write_html_viewer(html, fixtures::fixture_motion(90, 30));
   const auto r = run_chromium(html, png, 960, 720, dir);
   ASSERT_EQ(r.status, 0) << r.log;
   ASSERT_TRUE(fs::exists(png)) << r.log;
@@ -266,7 +266,7 @@ TEST(HtmlViewerChromium, CaptionTimelineAndClockFollowTheFrame) {
   ASSERT_TRUE(chromium_present()) << "Debian's chromium is not installed (scripts/setup.sh installs it)";
   TempDir dir;
   const auto html = dir / "viewer.html";
-  write_html_viewer(html, fixture_motion(90, 30));
+  write_html_viewer(html, fixtures::fixture_motion(90, 30));
   // Opened paused at frame 60 (in the second action) and at frame 10 (in the first).
   std::string dom = dump_dom(html, "#frame=60&paused", "", dir);
   EXPECT_EQ(between(dom, "<span class=\"step\">", "</span>"), "2 / 2");
@@ -294,7 +294,7 @@ TEST(HtmlViewerChromium, ABrokenPageIsCaught) {
   // no ready line), which is what makes the test above able to fail.
   ASSERT_TRUE(chromium_present()) << "Debian's chromium is not installed (scripts/setup.sh installs it)";
   TempDir dir;
-  std::string html = html_viewer(fixture_motion(30, 30));
+  std::string html = html_viewer(fixtures::fixture_motion(30, 30));
   const size_t a = html.find(kJsonOpen);
   ASSERT_NE(a, std::string::npos);
   html.insert(a + kJsonOpen.size(), "{oops");

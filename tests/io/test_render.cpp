@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "io/png_pixels.h"
+#include "motion_fixture.h"
 #include "teach/core/error.h"
-#include "teach/io/fixture_motion.h"
 #include "teach/render/video.h"
 #include "test_util.h"
 
@@ -54,7 +54,7 @@ teach::test::PngStats scene_stats(const fs::path& png, int h) {
 }
 
 TEST(RenderVideo, Mp4HasOneFramePerMotionFrameAndShowsTheFigure) {
-  const auto m = io::fixture_motion(90, 30);
+  const auto m = fixtures::fixture_motion(90, 30);
   TempDir dir;
   const auto out = dir / "motion.mp4";
   RenderOptions o;
@@ -77,7 +77,7 @@ TEST(RenderVideo, Mp4HasOneFramePerMotionFrameAndShowsTheFigure) {
 }
 
 TEST(RenderVideo, GifHasOneFramePerMotionFrame) {
-  const auto m = io::fixture_motion(40, 20);
+  const auto m = fixtures::fixture_motion(40, 20);
   TempDir dir;
   const auto out = dir / "motion.GIF";
   RenderOptions o;
@@ -99,7 +99,7 @@ TEST(RenderVideo, GifHasOneFramePerMotionFrame) {
 TEST(RenderVideo, FramesFollowTheMotion) {
   // The figure moves between frames, the caption changes with the action, and the same frame
   // renders to the same bytes.
-  const auto m = io::fixture_motion(90, 30);
+  const auto m = fixtures::fixture_motion(90, 30);
   RenderOptions o;
   o.width = 320;
   o.height = 240;
@@ -135,7 +135,7 @@ void expect_one_line_error(const std::function<void()>& f, const std::string& ne
 }
 
 TEST(RenderVideo, ErrorsAreOneLineAndLeaveNoFile) {
-  const auto m = io::fixture_motion(30, 30);
+  const auto m = fixtures::fixture_motion(30, 30);
   TempDir dir;
   RenderOptions o;
   o.width = 160;
@@ -169,7 +169,7 @@ TEST(RenderVideo, ErrorsAreOneLineAndLeaveNoFile) {
 }
 
 TEST(RenderVideo, AFailedRenderKeepsThePreviousVideo) {
-  const auto m = io::fixture_motion(30, 30);
+  const auto m = fixtures::fixture_motion(30, 30);
   TempDir dir;
   RenderOptions o;
   o.width = 160;

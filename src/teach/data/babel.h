@@ -138,11 +138,4 @@ BabelPairSet babel_pairs(const BabelFile& file, const SequenceLengthFn& seqlen =
 // tests/ref/babel_pairs.py prints and `teach babel-pairs` reports).
 nlohmann::json stats_to_json(const BabelPairStats& stats);
 
-// A small BABEL json in the real layout, for tests: five sequences (ids 1001..1005) with
-// a transition triplet, overlapping pairs, a duplicate pair, t-pose / a-pose segments, a
-// segment ending past `dur`, a pair over the training limit, a pair under 15 frames, a
-// sequence whose frame_ann is null, null act_cat entries and integer times.
-std::string babel_fixture_json();
-void write_babel_fixture(const std::filesystem::path& path);
-
 }  // namespace teach::data
