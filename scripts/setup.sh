@@ -41,10 +41,16 @@ for p in "${wanted[@]}"; do
   fi
 done
 if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${#missing[@]} Debian packages: ${missing[*]}"
+  echo "setup [${SECONDS}s]: installing ${#missing[@]} Debian packages and what they need: ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  # apt's machine-readable status (fd 3) becomes a line every 10 % of the download and install.
+  apt-get install -y -q --no-install-recommends -o APT::Status-Fd=3 "${missing[@]}" 3>&1 >/dev/null |
+    awk -F: '/^(dlstatus|pmstatus)/ { p = int($3 / 10) * 10; k = $1 p; if (!(k in seen)) { seen[k] = 1;
+      printf "setup:   %s %d %%\n", ($1 == "dlstatus" ? "download" : "install"), p; fflush() } }'
+  echo "setup [${SECONDS}s]: Debian packages installed"
+else
+  echo "setup [${SECONDS}s]: all ${#wanted[@]} Debian packages present"
 fi
 
 # npm packages (pinned by version and integrity) go to a cache outside the source tree.
@@ -66,11 +72,13 @@ werror=${TEACH_WERROR:-OFF}  # .ci/run sets ON: a warning fails CI
 if [ ! -f $cache ] || { [ $core = 0 ] && ! grep -q "^TEACH_TORCH:BOOL=ON" $cache; } ||
    { [ $core = 0 ] && ! grep -q "^TEACH_BUILD_TESTS:BOOL=ON" $cache; } ||
    ! grep -q "^TEACH_WERROR:BOOL=$werror" $cache; then
-  echo "setup: configuring build/ (LibTorch $want_torch)"
+  echo "setup [${SECONDS}s]: configuring build/ (LibTorch $want_torch)"
   cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEACH_WERROR=$werror "${opts[@]}" >/dev/null
 fi
 # One build at a time on this 2-core machine: every build goes through the same lock.
+echo "setup [${SECONDS}s]: building ${targets[*]:-everything} in build/ (2 jobs; the percentage is cmake's)"
 flock /tmp/teach-build.lock cmake --build build -j2 "${targets[@]}"
+echo "setup [${SECONDS}s]: build done"
 
 # `import teach` for Debian's python3 and Blender (same interpreter): a .pth file in the system
 # site folder names build/python (rewritten only when it names another checkout).

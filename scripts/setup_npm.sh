@@ -25,6 +25,7 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] &&
    [ -f "$dest/node_modules/gltf-validator/package.json" ] &&
    [ -f "$dest/node_modules/three/build/three.module.min.js" ] &&
    [ -f "$dest/node_modules/eslint/bin/eslint.js" ]; then
+  echo "setup_npm: the pinned npm packages are present ($dest)"
   exit 0
 fi
 
