@@ -10,9 +10,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+# GCC's manual: sanitizers raise the rate of false -Wmaybe-uninitialized warnings (here: inside
+# libstdc++'s <regex> at -O1), so that one warning is off in this build; -Werror stays on.
+WARN="-Wno-maybe-uninitialized"
 if [ ! -f build-asan/CMakeCache.txt ]; then
   flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DTEACH_PYTHON=OFF -DTEACH_WERROR=${TEACH_WERROR:-OFF} -DTEACH_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$SAN" -DCMAKE_C_FLAGS="$SAN" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$SAN $WARN" -DCMAKE_C_FLAGS="$SAN $WARN" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi
 flock /tmp/teach-build.lock cmake --build build-asan -j2
