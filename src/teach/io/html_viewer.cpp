@@ -11,6 +11,7 @@
 
 #include "teach/body/skeleton.h"
 #include "teach/core/atomic_file.h"
+#include "teach/core/cache_dir.h"
 #include "teach/core/error.h"
 #include "teach/io/viewer_assets.h"
 
@@ -164,14 +165,7 @@ std::string motion_json(const MotionResult& m) {
 
 std::filesystem::path default_npm_dir() {
   if (const char* d = std::getenv("TEACH_NPM_DIR"); d && *d) return d;
-  std::filesystem::path cache;
-  if (const char* c = std::getenv("TEACH_CACHE"); c && *c)
-    cache = c;
-  else if (const char* h = std::getenv("HOME"); h && *h)
-    cache = std::filesystem::path(h) / ".cache" / "teach";
-  else
-    cache = std::filesystem::path(".cache") / "teach";
-  return cache / "npm";
+  return npm_cache_dir();
 }
 
 std::filesystem::path three_module_path(const std::filesystem::path& npm_dir) {

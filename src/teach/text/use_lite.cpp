@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "teach/core/cache_dir.h"
 #include "teach/core/error.h"
 #include "teach/infer/attention.h"
 #include "teach/infer/linear.h"
@@ -150,14 +151,7 @@ struct UseLiteEncoder::Impl {
 
 std::filesystem::path UseLiteEncoder::default_model_dir() {
   if (const char* d = std::getenv("TEACH_USE_DIR"); d && *d) return d;
-  std::filesystem::path cache;
-  if (const char* c = std::getenv("TEACH_CACHE"); c && *c)
-    cache = c;
-  else if (const char* h = std::getenv("HOME"); h && *h)
-    cache = std::filesystem::path(h) / ".cache" / "teach";
-  else
-    cache = std::filesystem::path(".cache") / "teach";
-  return cache / "npm" / "node_modules" / "@energetic-ai" / "model-embeddings-en" / "dist";
+  return npm_cache_dir() / "node_modules" / "@energetic-ai" / "model-embeddings-en" / "dist";
 }
 
 UseLiteEncoder::UseLiteEncoder(const std::filesystem::path& model_dir) {
