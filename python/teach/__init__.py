@@ -122,9 +122,10 @@ def _actions(actions: Any, fps: float) -> tuple[list[str], list[int]]:
 def _seconds(value: Any, where: str, text: str, fps: float) -> int:
     if not _is_real(value):
         _fail(f"{where} (\"{text}\"): seconds must be a number, got {type(value).__name__}")
-    value = float(value)
-    if not math.isfinite(value):
-        _fail(f"{where} (\"{text}\"): the duration is not a finite number of seconds")
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond float's range: as infinite, which the library refuses
+        value = math.inf
     return _teach.seconds_to_frames(value, f"{where} (\"{text}\")", fps)
 
 

@@ -78,13 +78,9 @@ PYBIND11_MODULE(_teach, m) {
   // teach::Error (every one-line error of the library) -> teach.TeachError, a ValueError.
   py::register_exception<teach::Error>(m, "TeachError", PyExc_ValueError);
 
-  m.attr("API_VERSION") = teach::kApiVersion;
   m.def("version", [] { return std::string(teach::version()); });
-  m.def("runtime_report", &teach::runtime_report);
-  m.def("default_model_path", &teach::default_model_path);
   m.def("shipped_model_path",
         [](const std::string& method) { return teach::shipped_model_path(teach::parse_method(method)); });
-  m.def("model_vocabulary", &teach::model_vocabulary);
   m.def("names", [](const std::string& what) {
     if (what == "method") return teach::names_of<teach::Method>();
     if (what == "align") return teach::names_of<teach::Align>();
@@ -136,8 +132,7 @@ PYBIND11_MODULE(_teach, m) {
              teach::Motion out;
              {
                py::gil_scoped_release nogil;
-               self.validate(actions, opt);
-               out = self.generate(actions, opt);
+               out = self.generate(actions, opt);  // validates the actions first
              }
              return dict_of(out);
            })

@@ -182,6 +182,7 @@ BAD_GENERATE = [
     ([("walk", -1)], {}, "action 1"),
     ([("walk", 0)], {}, "action 1"),
     ([("walk", 1e300)], {}, "action 1"),
+    ([("walk", 10**400)], {}, "finite"),
     ([("walk", True)], {}, "must be a number"),
     ([("", 2)], {}, "action 1"),
     ([("walk", 2), ("   ", 2)], {}, "action 2"),
