@@ -3,9 +3,9 @@
 # the teach CLI, built with AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/ and run
 # with ctest: any sanitizer report fails the run (-fno-sanitize-recover=all, halt_on_error).
 # teach-train is left out: LibTorch is not instrumented; so is the Python module (python3 would
-# need the ASan runtime preloaded), whose C++ side is the same public API the CLI tests cover. The real-client tests (Blender,
-# Chromium, the Khronos validator) run outside programs the sanitizers do not see; the plain
-# build's test suite runs them.
+# need the ASan runtime preloaded), whose C++ side is the same public API the CLI tests cover.
+# The real-client tests (Blender, Chromium, the Khronos validator) run outside programs the
+# sanitizers do not see; the plain build's test suite runs them.
 # Usage: scripts/sanitize.sh      (used by .ci/run after scripts/test.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -42,12 +42,7 @@ for p in "${wanted[@]}"; do
 done
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup [${SECONDS}s]: installing ${#missing[@]} Debian packages and what they need: ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  # apt's machine-readable status (fd 3) becomes a line every 10 % of the download and install.
-  apt-get install -y -q --no-install-recommends -o APT::Status-Fd=3 "${missing[@]}" 3>&1 >/dev/null |
-    awk -F: '/^(dlstatus|pmstatus)/ { p = int($3 / 10) * 10; k = $1 p; if (!(k in seen)) { seen[k] = 1;
-      printf "setup:   %s %d %%\n", ($1 == "dlstatus" ? "download" : "install"), p; fflush() } }'
+  bash scripts/apt_install.sh setup "${missing[@]}"
   echo "setup [${SECONDS}s]: Debian packages installed"
 else
   echo "setup [${SECONDS}s]: all ${#wanted[@]} Debian packages present"

@@ -31,10 +31,7 @@ fi
 
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
   echo "setup_npm: installing nodejs npm"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -q --no-install-recommends -o APT::Status-Fd=3 nodejs npm 3>&1 >/dev/null |
-    awk -F: '/^pmstatus/ { p = int($3 / 25) * 25; if (!(p in seen)) { seen[p] = 1; printf "setup_npm:   install %d %%\n", p; fflush() } }'
+  bash scripts/apt_install.sh setup_npm nodejs npm
 fi
 
 echo "setup_npm: installing pinned npm packages into $dest"

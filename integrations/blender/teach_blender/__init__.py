@@ -176,7 +176,7 @@ def _interpolated(motion, u):
     i0 = min(int(u), motion.frames - 1)
     i1 = min(i0 + 1, motion.frames - 1)
     a = u - i0
-    rots, pelvis = [], None
+    rots = []
     for j in range(22):
         q0 = Matrix(motion.rotations[i0, j].tolist()).to_quaternion()
         if a < 1e-9:
@@ -185,16 +185,16 @@ def _interpolated(motion, u):
         q1 = Matrix(motion.rotations[i1, j].tolist()).to_quaternion()
         rots.append(q0.slerp(q1, a))
     p0, p1 = Vector(motion.joints[i0, 0].tolist()), Vector(motion.joints[i1, 0].tolist())
-    pelvis = p0.lerp(p1, a)
-    return rots, pelvis
+    return rots, p0.lerp(p1, a)
 
 
-def _fcurves(action, path, n, group):
-    curves = []
-    for i in range(n):
-        fc = action.fcurves.new(path, index=i, action_group=group)
-        curves.append(fc)
-    return curves
+def _key(action, path, group, keys):
+    """One F-curve per component of the property at `path`, keyed at every (frame, value)."""
+    for c in range(len(keys[0][1])):
+        fc = action.fcurves.new(path, index=c, action_group=group)
+        fc.keyframe_points.add(len(keys))
+        fc.keyframe_points.foreach_set("co", [v for f, value in keys for v in (f, value[c])])
+        fc.update()
 
 
 def _animate(obj, motion, scene, name):
@@ -207,7 +207,7 @@ def _animate(obj, motion, scene, name):
     action = bpy.data.actions.new(name)
     samples = _motion_samples(motion, fps)
     start = scene.frame_start
-    keys = {j: [] for j in range(22)}  # per bone: [frame, w, x, y, z]
+    keys = {j: [] for j in range(22)}  # per bone: (frame, quaternion)
     loc = []
     prev = [None] * 22
     for i, u in enumerate(samples):
@@ -229,16 +229,8 @@ def _animate(obj, motion, scene, name):
     for j, joint in enumerate(teach.JOINT_NAMES):
         pb = obj.pose.bones[joint]
         pb.rotation_mode = "QUATERNION"
-        curves = _fcurves(action, f'pose.bones["{joint}"].rotation_quaternion', 4, joint)
-        for c, fc in enumerate(curves):
-            fc.keyframe_points.add(len(keys[j]))
-            fc.keyframe_points.foreach_set("co", [v for f, q in keys[j] for v in (f, q[c])])
-            fc.update()
-    curves = _fcurves(action, f'pose.bones["{teach.JOINT_NAMES[0]}"].location', 3, teach.JOINT_NAMES[0])
-    for c, fc in enumerate(curves):
-        fc.keyframe_points.add(len(loc))
-        fc.keyframe_points.foreach_set("co", [v for f, p in loc for v in (f, p[c])])
-        fc.update()
+        _key(action, f'pose.bones["{joint}"].rotation_quaternion', joint, keys[j])
+    _key(action, f'pose.bones["{teach.JOINT_NAMES[0]}"].location', teach.JOINT_NAMES[0], loc)
     if obj.animation_data is None:
         obj.animation_data_create()
     old = obj.animation_data.action
