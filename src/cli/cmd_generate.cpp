@@ -1,5 +1,6 @@
 // teach generate: one continuous motion from a sequence of instructions with durations,
 // written as the files the user asks for (npz, AMASS npz, BVH, GLB, HTML viewer, MP4/GIF).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -11,14 +12,19 @@ namespace teach::cli {
 
 namespace {
 
-// The texts the shipped model was trained on (its card's vocabulary.tsv), for --help.
+// The texts the shipped model was trained on (the vocabulary its file carries), for --help.
 std::string vocabulary_help() {
-  const auto texts = model_vocabulary(default_model_path());
+  std::vector<VocabularyEntry> texts;
+  try {
+    texts = model_vocabulary(default_model_path());
+  } catch (const Error&) {
+    return "";  // no shipped model here (an install without models): the help must still print
+  }
   std::string out;
-  for (size_t i = 0; i < texts.size() && i < 25; ++i) out += (i ? "; " : "") + texts[i];
+  for (size_t i = 0; i < texts.size() && i < 25; ++i) out += (i ? "; " : "") + texts[i].text;
   return out.empty() ? ""
                      : "\nThe shipped model knows these texts (most data first): " + out +
-                           ". Full list: models/teach/vocabulary.tsv";
+                           ". Full list: teach explain --vocabulary; how close a prompt is: teach explain PROMPT";
 }
 
 std::string joined(const std::vector<std::string>& names) {
@@ -41,7 +47,7 @@ Command register_generate(CLI::App& app) {
     int64_t samples = 1;
     uint64_t seed = 0;
     int threads = 0;
-    bool mean = false;
+    bool mean = false, quiet = false;
     double bvh_scale = 1.0;
   };
   auto o = std::make_shared<Opts>();
@@ -68,6 +74,8 @@ Command register_generate(CLI::App& app) {
   sub->add_option("--bvh-scale", o->bvh_scale, "BVH units per metre (1 = metres, 100 = centimetres)")
       ->capture_default_str();
   sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
+  sub->add_flag("--quiet,-q", o->quiet,
+                "Nothing on stderr but errors: no note on prompts far from the model's training texts, no timing");
   return {sub, [o] {
             if (!o->input.empty() && !o->actions.empty())
               throw Error("generate: give actions as arguments or with --input, not both");
@@ -88,6 +96,13 @@ Command register_generate(CLI::App& app) {
             lo.text_encoder_dir = o->text_model;
             const auto model = Model::load(o->model, lo);
             model.validate(actions, opt);
+            if (!o->quiet && !model.vocabulary().empty()) {
+              std::vector<std::string> prompts;  // each distinct text once, in order
+              for (const auto& a : actions)
+                if (std::find(prompts.begin(), prompts.end(), a.text) == prompts.end()) prompts.push_back(a.text);
+              for (const auto& r : model.explain(prompts, o->threads))
+                if (r.verdict == Verdict::far) std::fprintf(stderr, "%s\n", far_note(r).c_str());
+            }
             std::filesystem::create_directories(o->out_dir);
             for (int64_t k = 0; k < o->samples; ++k) {
               opt.seed = o->seed + uint64_t(k);
@@ -97,8 +112,9 @@ Command register_generate(CLI::App& app) {
                 std::printf("wrote %s\n", path.c_str());
             }
             const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::fprintf(stderr, "generate: %zu actions, %lld sample(s) in %.2f s\n", actions.size(),
-                         (long long)o->samples, secs);
+            if (!o->quiet)
+              std::fprintf(stderr, "generate: %zu actions, %lld sample(s) in %.2f s\n", actions.size(),
+                           (long long)o->samples, secs);
             return 0;
           }};
 }

@@ -25,5 +25,6 @@ Command register_generate(CLI::App& app);
 Command register_render(CLI::App& app);
 Command register_text_similarity(CLI::App& app);
 Command register_eval(CLI::App& app);
+Command register_explain(CLI::App& app);
 
 }  // namespace teach::cli

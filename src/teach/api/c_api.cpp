@@ -1,5 +1,6 @@
 #include "teach/api/teach.h"
 
+#include <memory>
 #include <new>
 #include <string>
 
@@ -11,10 +12,16 @@ struct teach_model {
 struct teach_motion {
   teach::Motion motion;
 };
+struct teach_report {
+  std::vector<teach::PromptReport> prompts;
+  std::vector<std::string> notes;  // far_note of each far prompt, "" otherwise
+};
 
 static_assert(int(teach::Method::joint) == TEACH_METHOD_JOINT && int(teach::Align::none) == TEACH_ALIGN_NONE &&
                   int(teach::Format::gif) == TEACH_FORMAT_GIF && int(teach::Format::npz) == TEACH_FORMAT_NPZ,
               "the C enums mirror teach/core/enums.h");
+static_assert(int(teach::Verdict::known) == TEACH_VERDICT_KNOWN && int(teach::Verdict::far) == TEACH_VERDICT_FAR,
+              "the C verdicts mirror teach/core/enums.h");
 
 namespace {
 
@@ -39,6 +46,11 @@ teach_status guarded(Fn&& fn) {
   } catch (...) {
     return fail(TEACH_ERROR_FAILED, "unknown error");
   }
+}
+
+// The k-th nearest text of prompt i, or null when either is out of range.
+const teach::NearText* nearest(const teach_report* r, size_t i, size_t k) {
+  return r && i < r->prompts.size() && k < r->prompts[i].nearest.size() ? &r->prompts[i].nearest[k] : nullptr;
 }
 
 }  // namespace
@@ -123,6 +135,54 @@ teach_status teach_encode_text(const teach_model* model, const char* const* text
     const auto e = model->model.encode_text(t);
     std::copy(e.begin(), e.end(), out);
   });
+}
+
+teach_status teach_explain(const teach_model* model, const char* const* prompts, size_t n, teach_report** out) {
+  if (!out) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_explain: out is NULL");
+  *out = nullptr;
+  if (!model || (!prompts && n)) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_explain: a NULL argument");
+  return guarded([&] {
+    std::vector<std::string> p;
+    for (size_t i = 0; i < n; ++i) {
+      if (!prompts[i]) throw teach::Error("teach_explain: prompt " + std::to_string(i + 1) + " is NULL");
+      p.emplace_back(prompts[i]);
+    }
+    auto r = std::make_unique<teach_report>();
+    r->prompts = model->model.explain(p);
+    for (const auto& x : r->prompts) r->notes.push_back(x.verdict == teach::Verdict::far ? teach::far_note(x) : "");
+    *out = r.release();
+  });
+}
+
+void teach_report_free(teach_report* report) { delete report; }
+size_t teach_report_count(const teach_report* r) { return r ? r->prompts.size() : 0; }
+const char* teach_report_prompt(const teach_report* r, size_t i) {
+  return r && i < r->prompts.size() ? r->prompts[i].prompt.c_str() : nullptr;
+}
+teach_verdict teach_report_verdict(const teach_report* r, size_t i) {
+  return r && i < r->prompts.size() ? teach_verdict(int(r->prompts[i].verdict)) : TEACH_VERDICT_FAR;
+}
+const char* teach_report_note(const teach_report* r, size_t i) {
+  return r && i < r->notes.size() ? r->notes[i].c_str() : nullptr;
+}
+size_t teach_report_nearest_count(const teach_report* r, size_t i) {
+  return r && i < r->prompts.size() ? r->prompts[i].nearest.size() : 0;
+}
+const char* teach_report_nearest_text(const teach_report* r, size_t i, size_t k) {
+  const auto* t = nearest(r, i, k);
+  return t ? t->text.c_str() : nullptr;
+}
+double teach_report_nearest_similarity(const teach_report* r, size_t i, size_t k) {
+  const auto* t = nearest(r, i, k);
+  return t ? t->similarity : 0.0;
+}
+int64_t teach_report_nearest_pairs(const teach_report* r, size_t i, size_t k) {
+  const auto* t = nearest(r, i, k);
+  return t ? t->pairs : 0;
+}
+double teach_report_nearest_seconds(const teach_report* r, size_t i, size_t k) {
+  const auto* t = nearest(r, i, k);
+  return t ? t->seconds : 0.0;
 }
 
 void teach_motion_free(teach_motion* motion) { delete motion; }

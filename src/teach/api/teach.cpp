@@ -1,7 +1,6 @@
 #include "teach/api/teach.hpp"
 
-#include <fstream>
-
+#include "teach/formats/model_file.h"
 #include "teach/generate/generator.h"
 #include "teach/io/result_npz.h"
 #include "teach/runtime/runtime.h"
@@ -44,17 +43,8 @@ std::filesystem::path shipped_model_path(Method method) {
   return std::filesystem::path(TEACH_MODELS_DIR) / std::string(to_string(method)) / "model.safetensors";
 }
 
-std::vector<std::string> model_vocabulary(const std::filesystem::path& model_file) {
-  std::ifstream in(model_file.parent_path() / "vocabulary.tsv");
-  std::vector<std::string> texts;
-  std::string line;
-  if (!std::getline(in, line)) return texts;  // no card, or an empty one; the first line is the header
-  while (std::getline(in, line)) {
-    const auto tab = line.find('\t'), last = line.rfind('\t');
-    if (tab == std::string::npos || tab == 0 || line.substr(last + 1) == "0") continue;
-    texts.push_back(line.substr(0, tab));
-  }
-  return texts;
+std::vector<VocabularyEntry> model_vocabulary(const std::filesystem::path& model_file) {
+  return formats::read_model_file(model_file).meta.vocabulary.entries;
 }
 
 Model Model::load(const std::filesystem::path& path, const LoadOptions& opt) {
@@ -75,7 +65,12 @@ int64_t Model::max_total_frames() const {
   return method() == Method::joint ? impl_->gen->max_frames() : 100 * generate::kMaxActionFrames;
 }
 const std::filesystem::path& Model::path() const { return impl_->path; }
-std::vector<std::string> Model::vocabulary() const { return model_vocabulary(impl_->path); }
+const std::vector<VocabularyEntry>& Model::vocabulary() const { return impl_->gen->meta().vocabulary.entries; }
+
+std::vector<PromptReport> Model::explain(const std::vector<std::string>& prompts, int threads) const {
+  return text::explain_prompts(prompts, impl_->gen->meta().vocabulary, impl_->gen->text_encoder(), impl_->path.string(),
+                               threads > 0 ? threads : default_threads());
+}
 
 void Model::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
   impl_->gen->validate(actions, to_internal(opt, impl_->gen->meta()));

@@ -1,6 +1,8 @@
 /* The C API of libteach: TEACH text-to-motion generation without LibTorch.
  *
- * Versioned (teach_api_version), opaque handles, status codes; no C++ exception crosses this
+ * Versioned (teach_api_version: TEACH_API_VERSION grows by one whenever functions are added;
+ * nothing is removed or changed, so a program built against version N runs on N or later),
+ * opaque handles, status codes; no C++ exception crosses this
  * boundary: a failed call returns a status other than TEACH_OK and teach_last_error() gives its
  * one-line message (per thread, valid until the thread's next call). Handles are freed with
  * their *_free function; a teach_model may be used by several threads at once.
@@ -25,7 +27,7 @@
 extern "C" {
 #endif
 
-#define TEACH_API_VERSION 1
+#define TEACH_API_VERSION 2 /* 2: teach_explain and teach_report_* */
 
 typedef enum teach_status {
   TEACH_OK = 0,
@@ -47,8 +49,12 @@ typedef enum teach_format {
   TEACH_FORMAT_GIF = 6
 } teach_format;
 
+/* How close a prompt is to the model's training texts (docs/EXPLAIN.md). */
+typedef enum teach_verdict { TEACH_VERDICT_KNOWN = 0, TEACH_VERDICT_NEAR = 1, TEACH_VERDICT_FAR = 2 } teach_verdict;
+
 typedef struct teach_model teach_model;
 typedef struct teach_motion teach_motion;
+typedef struct teach_report teach_report;
 
 typedef struct teach_action {
   const char* text; /* UTF-8 */
@@ -81,6 +87,23 @@ teach_status teach_generate(const teach_model* model, const teach_action* action
 /* Sentence embeddings of n texts into out (n * teach_model_sentence_dim floats, out_len). */
 teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out,
                                size_t out_len);
+
+/* Since API version 2. For each of n prompts, the model's training texts nearest to it (at most
+ * 5, most similar first) and a verdict: what `teach explain` prints. Fails for an empty prompt
+ * or a model file without a training vocabulary. Free the report with teach_report_free. */
+teach_status teach_explain(const teach_model* model, const char* const* prompts, size_t n, teach_report** out);
+void teach_report_free(teach_report* report);
+size_t teach_report_count(const teach_report* report); /* prompts */
+const char* teach_report_prompt(const teach_report* report, size_t i);
+teach_verdict teach_report_verdict(const teach_report* report, size_t i);
+/* The line `teach generate` prints on stderr for a far prompt ("note: 'sit down' is far ..."),
+ * "" for the others. */
+const char* teach_report_note(const teach_report* report, size_t i);
+size_t teach_report_nearest_count(const teach_report* report, size_t i);
+const char* teach_report_nearest_text(const teach_report* report, size_t i, size_t k);
+double teach_report_nearest_similarity(const teach_report* report, size_t i, size_t k); /* cosine */
+int64_t teach_report_nearest_pairs(const teach_report* report, size_t i, size_t k);     /* training pairs */
+double teach_report_nearest_seconds(const teach_report* report, size_t i, size_t k);    /* of training motion */
 
 void teach_motion_free(teach_motion* motion);
 int64_t teach_motion_frames(const teach_motion* motion);

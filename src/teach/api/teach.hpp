@@ -20,16 +20,21 @@
 #include "teach/core/error.h"        // Error
 #include "teach/formats/prompts.h"   // Action, actions_from_args, actions_from_file
 #include "teach/io/motion_result.h"  // MotionResult
+#include "teach/text/vocabulary.h"   // PromptReport, NearText, the verdict thresholds
 
 namespace teach {
 
 using Action = generate::Action;
 using Motion = io::MotionResult;
+using formats::VocabularyEntry;
 using generate::actions_from_args;
 using generate::actions_from_file;
 using io::ExportOptions;
+using text::far_note;
+using text::NearText;
+using text::PromptReport;
 
-inline constexpr int kApiVersion = 1;
+inline constexpr int kApiVersion = 2;
 const char* version();  // "0.2.0"
 
 struct GenerateOptions {
@@ -50,10 +55,10 @@ struct LoadOptions {
 std::filesystem::path default_model_path();
 // The shipped model of a method.
 std::filesystem::path shipped_model_path(Method method);
-// The texts a model was trained on, most data first: the vocabulary.tsv of its model card
-// beside the model file (text, clips, seconds, pairs), texts without training pairs left out.
-// Empty where the model has no card.
-std::vector<std::string> model_vocabulary(const std::filesystem::path& model_file);
+// The texts a model was trained on with their training pairs and seconds, most data first: the
+// vocabulary the model file carries (docs/MODEL_FILE.md); empty where it carries none. Reads
+// the file's header only (no text encoder).
+std::vector<VocabularyEntry> model_vocabulary(const std::filesystem::path& model_file);
 
 class Model {
  public:
@@ -66,7 +71,10 @@ class Model {
   int64_t max_action_frames() const;
   int64_t max_total_frames() const;  // of one sequence (Joint: its positional table)
   const std::filesystem::path& path() const;
-  std::vector<std::string> vocabulary() const;  // model_vocabulary(path())
+  const std::vector<VocabularyEntry>& vocabulary() const;  // model_vocabulary(path())
+  // For each prompt its nearest training texts and a verdict (docs/EXPLAIN.md); a one-line
+  // error for an empty prompt or a model without a vocabulary.
+  std::vector<PromptReport> explain(const std::vector<std::string>& prompts, int threads = 0) const;
 
   // One-line errors for actions this model cannot generate (empty texts, too short or long).
   void validate(const std::vector<Action>& actions, const GenerateOptions& opt = {}) const;

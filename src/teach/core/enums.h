@@ -1,5 +1,6 @@
 // The typed choices that cross modules: generation method, alignment at boundaries, export
-// format. Each has its names in one table here; parse_* throws teach::Error listing the names.
+// format, how close a prompt is to the model's training texts (teach/text/vocabulary.h). Each
+// has its names in one table here; parse_* throws teach::Error listing the names.
 #pragma once
 
 #include <array>
@@ -15,6 +16,7 @@ namespace teach {
 enum class Method { teach, independent, joint };
 enum class Align { full, translation, none };
 enum class Format { npz, amass, bvh, glb, html, mp4, gif };
+enum class Verdict { known, near, far };
 
 namespace detail {
 template <class E, size_t N>
@@ -46,11 +48,14 @@ inline constexpr Names<Format, 7> kFormats{{{{Format::npz, "npz"},
                                              {Format::mp4, "mp4"},
                                              {Format::gif, "gif"}}},
                                            "output format"};
+inline constexpr Names<Verdict, 3> kVerdicts{
+    {{{Verdict::known, "known"}, {Verdict::near, "near"}, {Verdict::far, "far"}}}, "verdict"};
 }  // namespace detail
 
 constexpr std::string_view to_string(Method m) { return detail::kMethods.name(m); }
 constexpr std::string_view to_string(Align a) { return detail::kAligns.name(a); }
 constexpr std::string_view to_string(Format f) { return detail::kFormats.name(f); }
+constexpr std::string_view to_string(Verdict v) { return detail::kVerdicts.name(v); }
 inline Method parse_method(std::string_view s) { return detail::kMethods.parse(s); }
 inline Align parse_align(std::string_view s) { return detail::kAligns.parse(s); }
 inline Format parse_format(std::string_view s) { return detail::kFormats.parse(s); }
@@ -65,6 +70,8 @@ std::vector<std::string> names_of() {
     add(detail::kMethods);
   else if constexpr (std::is_same_v<E, Align>)
     add(detail::kAligns);
+  else if constexpr (std::is_same_v<E, Verdict>)
+    add(detail::kVerdicts);
   else
     add(detail::kFormats);
   return out;

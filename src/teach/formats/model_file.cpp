@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::formats {
 namespace {
@@ -102,37 +103,50 @@ ModelMeta parse_model_meta(const std::map<std::string, std::string>& m, const st
     throw Error(where + ": its text encoder gives " + std::to_string(meta.text_encoder.dim) +
                 "-d features but model_config.text_dim is " + std::to_string(meta.config.text_dim));
   if (auto it = m.find("train"); it != m.end()) meta.train = parse_json(it->second, where + ": train");
+  if (auto it = m.find("vocabulary"); it != m.end()) meta.vocabulary.entries = parse_vocabulary(it->second, where);
   return meta;
 }
 
 std::map<std::string, std::string> model_meta_strings(const ModelMeta& meta) {
-  return {{"format", kModelFormat},
-          {"version", std::to_string(kModelVersion)},
-          {"method", std::string(to_string(meta.method))},
-          {"model_config", meta.config.to_json().dump()},
-          {"feat_mean", stats_json(meta.feat_mean)},
-          {"feat_std", stats_json(meta.feat_std)},
-          {"slerp_window", std::to_string(meta.slerp_window)},
-          {"fps", exact(meta.fps)},
-          {"text_encoder", meta.text_encoder.to_json().dump()},
-          {"train", meta.train.dump()}};
+  std::map<std::string, std::string> m = {{"format", kModelFormat},
+                                          {"version", std::to_string(kModelVersion)},
+                                          {"method", std::string(to_string(meta.method))},
+                                          {"model_config", meta.config.to_json().dump()},
+                                          {"feat_mean", stats_json(meta.feat_mean)},
+                                          {"feat_std", stats_json(meta.feat_std)},
+                                          {"slerp_window", std::to_string(meta.slerp_window)},
+                                          {"fps", exact(meta.fps)},
+                                          {"text_encoder", meta.text_encoder.to_json().dump()},
+                                          {"train", meta.train.dump()}};
+  if (!meta.vocabulary.empty()) m["vocabulary"] = vocabulary_json(meta.vocabulary.entries);
+  return m;
 }
 
 ModelFile read_model_file(const std::filesystem::path& path) {
   const std::string where = "model " + path.string();
   if (!std::filesystem::exists(path)) throw Error(where + ": not found");
+  check_input_file(path, InputKind::model);  // before the sniff below reads from it
   if (starts_like_zip(path))
     throw Error(where + ": a LibTorch model file of teach 0.1; convert it once with: teach-train convert " +
                 path.string() + " -o " + std::filesystem::path(path).replace_extension(".safetensors").string());
   SafeTensors st = SafeTensors::open(path);
   ModelMeta meta = parse_model_meta(st.metadata(), where);
+  read_vocabulary_embeddings(st, meta.vocabulary, where);
   return {std::move(meta), std::move(st)};
 }
 
 void write_model_file(const std::filesystem::path& path, const ModelMeta& meta,
                       const std::vector<TensorData>& tensors) {
   parse_model_meta(model_meta_strings(meta), "model " + path.string());  // what we write, we can read
-  write_safetensors(path, tensors, model_meta_strings(meta));
+  const auto& v = meta.vocabulary;
+  check_vocabulary(v, "model " + path.string());
+  auto all = tensors;
+  if (!v.empty())
+    all.push_back({kVocabularyTensor,
+                   DType::f32,
+                   {int64_t(v.entries.size()), v.dim},
+                   std::string_view(reinterpret_cast<const char*>(v.embeddings.data()), v.embeddings.size() * 4)});
+  write_safetensors(path, all, model_meta_strings(meta));
 }
 
 void check_text_encoder(const ModelMeta& meta, const TextEncoderId& have, const std::string& model_path) {

@@ -4,7 +4,8 @@
 //   format "teach-model", version "2", method (teach | independent | joint), model_config
 //   (JSON, model_config.h), feat_mean / feat_std (JSON arrays of 135 numbers), slerp_window
 //   and fps (the generation defaults), text_encoder (JSON: name, package, dim; the encoder the
-//   model was trained with) and train (JSON provenance: config, step, source; optional).
+//   model was trained with), train (JSON provenance: config, step, source; optional) and
+//   vocabulary (the training texts, model_vocabulary.h; optional, with its embeddings tensor).
 // Both teach-train (writer) and the inference core (reader) go through this file.
 #pragma once
 
@@ -17,6 +18,7 @@
 
 #include "teach/core/enums.h"
 #include "teach/formats/model_config.h"
+#include "teach/formats/model_vocabulary.h"
 #include "teach/formats/safetensors.h"
 
 namespace teach::formats {
@@ -42,6 +44,7 @@ struct ModelMeta {
   double fps = 30;
   TextEncoderId text_encoder;
   nlohmann::json train = nlohmann::json::object();  // provenance
+  Vocabulary vocabulary;                            // optional: empty in files written without one
 };
 
 struct ModelFile {
@@ -56,7 +59,7 @@ ModelFile read_model_file(const std::filesystem::path& path);
 ModelMeta parse_model_meta(const std::map<std::string, std::string>& metadata, const std::string& where);
 std::map<std::string, std::string> model_meta_strings(const ModelMeta& meta);
 
-// Writes a model file atomically; tensors in the given order.
+// Writes a model file atomically; tensors in the given order, then the vocabulary's embeddings.
 void write_model_file(const std::filesystem::path& path, const ModelMeta& meta, const std::vector<TensorData>& tensors);
 
 // Refuses a model whose text encoder differs from `have` (name, dim, and package when both

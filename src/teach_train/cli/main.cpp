@@ -1,6 +1,7 @@
 // teach-train: the LibTorch half of teach. `train` trains TEACH, Independent or Joint models and
 // writes the model files the torch-free `teach` reads; `convert` turns a teach 0.1 model.pt
-// into such a file. Every failure is one line on stderr and a non-zero exit.
+// into such a file; `vocabulary` gives a model file the training vocabulary of its dataset.
+// Every failure is one line on stderr and a non-zero exit.
 #include <torch/torch.h>
 #include <CLI/CLI.hpp>
 
@@ -10,6 +11,7 @@
 #include "teach/data/dataset.h"
 #include "teach/runtime/runtime.h"
 #include "teach/text/text_encoder.h"
+#include "teach_train/import/add_vocabulary.h"
 #include "teach_train/import/convert_v1.h"
 #include "teach_train/train/trainer.h"
 
@@ -61,6 +63,28 @@ std::function<int()> register_convert(CLI::App& app) {
   };
 }
 
+std::function<int()> register_vocabulary(CLI::App& app) {
+  auto* sub = app.add_subcommand(
+      "vocabulary", "Give a model file the training vocabulary of the dataset it was trained on (no retraining)");
+  struct Opts {
+    std::string model, data, out, text_model;
+  };
+  auto o = std::make_shared<Opts>();
+  sub->add_option("MODEL", o->model, "Model file (.safetensors)")->required();
+  sub->add_option("--data", o->data, "The dataset file from teach prepare it was trained on")->required();
+  sub->add_option("--out,-o", o->out, "Output .safetensors (default: MODEL, replaced atomically)");
+  sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
+  return [sub, o] {
+    if (!sub->parsed()) return -1;
+    const auto ds = teach::data::load_dataset(o->data);
+    const auto text = teach::text::make_default_text_encoder(o->text_model);
+    const std::string out = o->out.empty() ? o->model : o->out;
+    teach::train::add_vocabulary(o->model, out, ds, *text);
+    std::cout << "wrote " << out << "\n";
+    return 0;
+  };
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -68,7 +92,7 @@ int main(int argc, char** argv) {
   const std::string prog = argc > 0 && std::string(argv[0]) == "teach" ? "teach" : "teach-train";
   CLI::App app{"teach-train: training and model conversion for teach (LibTorch)", "teach-train"};
   app.require_subcommand(1, 1);
-  std::vector<std::function<int()>> commands = {register_train(app), register_convert(app)};
+  std::vector<std::function<int()>> commands = {register_train(app), register_convert(app), register_vocabulary(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -32,8 +32,10 @@ TeachModel load_model_file(const std::filesystem::path& path, formats::ModelMeta
     p.value().copy_(torch::from_blob(const_cast<float*>(data), shape, torch::kFloat32));
     used.insert(p.key());
   }
+  // The vocabulary's embeddings are no parameter: they come back in meta.
   for (const auto& [name, t] : file.tensors.tensors())
-    if (!used.count(name)) throw Error(where + ": tensor " + name + " is not a parameter of its model config");
+    if (!used.count(name) && name != formats::kVocabularyTensor)
+      throw Error(where + ": tensor " + name + " is not a parameter of its model config");
   m->eval();
   if (meta) *meta = std::move(file.meta);
   return m;

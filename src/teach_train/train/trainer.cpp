@@ -10,10 +10,13 @@
 
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/core/progress.h"
 #include "teach/data/dataset_motion.h"
+#include "teach/data/vocabulary.h"
 #include "teach/features/normalization.h"
 #include "teach/features/rfeats.h"
+#include "teach/text/vocabulary.h"
 #include "teach_train/model/model_io.h"
 #include "teach_train/train/checkpoint_header.h"
 
@@ -29,6 +32,7 @@ uint64_t mix(uint64_t a, uint64_t b) {
 // the kind of file in the one-line errors.
 torch::serialize::InputArchive open_archive(const std::filesystem::path& path, const char* format,
                                             const std::string& what) {
+  check_input_file(path, InputKind::checkpoint);
   torch::serialize::InputArchive ar;
   try {
     ar.load_from(path.string());
@@ -123,6 +127,7 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
                 "-d token features but model.text_dim is " + std::to_string(cfg_.model.text_dim));
   train_ = make_samples(ds, cfg_, false);
   val_ = make_samples(ds, cfg_, true);
+  vocabulary_ = data::training_vocabulary(ds);
   if (train_.empty())
     throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
   torch::manual_seed(cfg_.seed);
@@ -264,7 +269,7 @@ void Trainer::run(bool resume, bool progress) {
     if (!std::filesystem::exists(ckpt)) throw Error("train: --resume but " + ckpt.string() + " does not exist");
     load_checkpoint(ckpt);
     // Drop log lines written after the checkpoint: the resumed run writes them again.
-    std::ifstream in(log_path);
+    std::istringstream in(std::filesystem::exists(log_path) ? read_input(log_path, InputKind::run_log) : "");
     std::string keep, line;
     while (std::getline(in, line)) {
       auto j = nlohmann::json::parse(line, nullptr, false);
@@ -316,6 +321,7 @@ void Trainer::run(bool resume, bool progress) {
   meta.fps = fps_;
   meta.text_encoder = text_->id();
   meta.train = {{"config", cfg_.to_json()}, {"step", step_}};
+  meta.vocabulary = text::embed_vocabulary(vocabulary_, *text_);
   model::save_model_file(out_ / "model.safetensors", model_, meta);
 }
 

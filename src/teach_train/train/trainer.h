@@ -18,6 +18,7 @@
 #include "teach/body/motion.h"
 #include "teach/data/dataset.h"
 #include "teach/features/normalization.h"
+#include "teach/formats/model_vocabulary.h"
 #include "teach/formats/train_config.h"
 
 #include <map>
@@ -49,7 +50,8 @@ class Trainer {
   Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
           std::filesystem::path out_dir);
   // Trains to cfg.steps; with `resume`, from out_dir/checkpoint.pt. Writes out_dir/metrics.jsonl,
-  // out_dir/checkpoint.pt (atomically) and out_dir/model.safetensors at the end.
+  // out_dir/checkpoint.pt (atomically) and out_dir/model.safetensors at the end (with the
+  // training vocabulary, embedded by the trainer's text encoder).
   void run(bool resume, bool progress = true);
 
   // One optimizer step on the batch of `step`; returns the loss terms.
@@ -69,6 +71,7 @@ class Trainer {
 
   TrainConfig cfg_;
   std::vector<Sample> train_, val_;
+  std::vector<formats::VocabularyEntry> vocabulary_;  // of the training split, for the model file
   std::shared_ptr<text::TextEncoder> text_;
   std::filesystem::path out_;
   features::Normalizer norm_;

@@ -1,0 +1,55 @@
+// What a model knows about a prompt: the training texts nearest to it under the model's text
+// encoder (cosine similarity of sentence embeddings) and a verdict, known / near / far, from
+// the thresholds below (measured in docs/EXPLAIN.md). teach explain, the note of teach generate,
+// the C API and the Python module all report through this file.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "teach/core/enums.h"
+#include "teach/formats/model_vocabulary.h"
+#include "teach/text/text_encoder.h"
+
+namespace teach::text {
+
+// known: the training text itself (surface variants such as "Walk" or "walk." already score
+// 0.57-0.95 with USE-Lite, so they are other texts to the model). near: as close as a typical
+// paraphrase of a training text (median 0.71) and above every out-of-vocabulary motion and
+// unrelated sentence measured (at most 0.69). far: below that.
+inline constexpr double kKnownSimilarity = 0.99;
+inline constexpr double kNearSimilarity = 0.70;
+inline constexpr size_t kNearestTexts = 5;
+
+struct NearText {
+  std::string text;
+  double similarity = 0;  // cosine similarity to the prompt
+  int64_t pairs = 0;      // training pairs of the text
+  double seconds = 0;     // seconds of its training motion
+};
+
+struct PromptReport {
+  std::string prompt;
+  Verdict verdict = Verdict::far;
+  std::vector<NearText> nearest;  // most similar first, at most kNearestTexts
+};
+
+Verdict verdict_of(double similarity);
+
+// The sentence embeddings of `texts` with `enc`, for a model file's vocabulary.
+formats::Vocabulary embed_vocabulary(std::vector<formats::VocabularyEntry> entries, TextEncoder& enc, int threads = 1);
+// One report per prompt against `vocab` (whose embeddings must come from `enc`'s family: same
+// width). Empty prompts and a model without a vocabulary are one-line errors naming `model`.
+std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompts, const formats::Vocabulary& vocab,
+                                          TextEncoder& enc, const std::string& model, int threads = 1);
+
+// "note: 'sit down' is far from what this model was trained on; nearest: 'walk' (0.41)"
+std::string far_note(const PromptReport& r);
+// {"prompt", "verdict", "nearest": [{"text", "similarity", "pairs", "seconds"}], "note": far_note
+// or null}: teach explain --json and the Python module's dicts.
+nlohmann::json to_json(const PromptReport& r);
+
+}  // namespace teach::text
