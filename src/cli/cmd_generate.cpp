@@ -88,6 +88,7 @@ Command register_generate(CLI::App& app) {
             opt.threads = o->threads;
             ExportOptions eo;
             eo.bvh_scale = o->bvh_scale;
+            eo.video_progress = true;  // MP4/GIF: a progress bar on a terminal only
             if (!(o->bvh_scale > 0 && o->bvh_scale <= 1000)) throw Error("generate: --bvh-scale must be in (0, 1000]");
             if (o->slerp && *o->slerp < 0)
               throw Error("generate: the Slerp window must be 0..120 frames, got " + std::to_string(*o->slerp));

@@ -32,6 +32,7 @@ Command register_render(CLI::App& app) {
             ExportOptions opt;
             opt.video_width = o->width;
             opt.video_height = o->height;
+            opt.video_progress = true;  // on a terminal only
             save(m, out, opt);
             const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             std::printf("wrote %s\n", out.c_str());

@@ -11,18 +11,25 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <sstream>
+#include <thread>
 
 #include "teach/body/skeleton.h"
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/progress.h"
+#include "teach/runtime/runtime.h"
 
 extern char** environ;
 
@@ -177,7 +184,22 @@ void draw_background(cairo_t* cr, const Scene& sc) {
   cairo_pattern_destroy(g);
 }
 
-void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
+// True when cairo's 8-bit pixels take nothing of a colour with this alpha: cairo turns it into
+// 16 bits (alpha * 65535 + 0.5, cut) and pixman's 8-bit compositing keeps the top byte, so
+// alpha < 255.5 / 65535 paints with a zero source, and OVER with a zero source changes no pixel.
+bool invisible_alpha(double alpha) { return alpha * 65535.0 + 0.5 < 255.0; }
+
+// True when a stroke of `width` from a to b (any cap) leaves every pixel of the frame as it
+// is: both ends lie beyond the same edge by more than the stroke's reach and antialiasing.
+bool off_frame(const Scene& sc, const std::array<double, 2>& a, const std::array<double, 2>& b, double width) {
+  const double r = width + 2;
+  return std::max(a[0], b[0]) < -r || std::min(a[0], b[0]) > sc.W + r || std::max(a[1], b[1]) < -r ||
+         std::min(a[1], b[1]) > sc.H + r;
+}
+
+// `cull`: skip strokes that cannot touch the frame (off_frame) or whose colour's alpha is below
+// what an 8-bit pixel can take (the same pixels, thousands of cairo calls fewer per frame).
+void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t, bool cull) {
   const V3& c = sc.follow[size_t(t)];
   const double step = 0.5, range = 9.0, piece = 0.25;
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
@@ -186,7 +208,8 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
     for (double k = -range; k <= range + 1e-9; k += step) {
       const double line = (axis == 0 ? gx : gy) + k;
       const bool major = std::abs(std::remainder(line, 1.0)) < 1e-6;
-      cairo_set_line_width(cr, (major ? 1.3 : 0.8) * sc.s);
+      const double width = (major ? 1.3 : 0.8) * sc.s;
+      cairo_set_line_width(cr, width);
       for (double u = -range; u < range - 1e-9; u += piece) {
         const double along = (axis == 0 ? gy : gx) + u;
         V3 a = axis == 0 ? V3{line, along, 0} : V3{along, line, 0};
@@ -195,9 +218,12 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
         const double d = std::hypot(mid[0] - c[0], mid[1] - c[1]);
         const double fade = std::clamp(1 - d / range, 0.0, 1.0);
         if (fade <= 0) continue;
+        const double alpha = (major ? 0.55 : 0.3) * fade * fade;
+        if (cull && invisible_alpha(alpha)) continue;
         std::array<double, 2> pa, pb;
         if (!clip_segment(cam, a, b, pa, pb)) continue;
-        set(cr, kGrid, (major ? 0.55 : 0.3) * fade * fade);
+        if (cull && off_frame(sc, pa, pb, width)) continue;
+        set(cr, kGrid, alpha);
         cairo_move_to(cr, pa[0], pa[1]);
         cairo_line_to(cr, pb[0], pb[1]);
         cairo_stroke(cr);
@@ -210,15 +236,17 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
   for (int pass = 0; pass < 2; ++pass) {
     const int64_t end = pass == 0 ? sc.m.frames : t + 1;
     cairo_new_path(cr);
+    const double width = (pass == 0 ? 1.5 : 2.2) * sc.s;
     for (int64_t u = 0; u + 1 < end; ++u) {
       const V3 p0 = sc.m.joint(u, 0), p1 = sc.m.joint(u + 1, 0);
       std::array<double, 2> pa, pb;
       if (!clip_segment(cam, {p0[0], p0[1], 0.003}, {p1[0], p1[1], 0.003}, pa, pb)) continue;
+      if (cull && off_frame(sc, pa, pb, width)) continue;
       cairo_move_to(cr, pa[0], pa[1]);
       cairo_line_to(cr, pb[0], pb[1]);
     }
     set(cr, pass == 0 ? kGrid : kMuted, pass == 0 ? 0.35 : 0.75);
-    cairo_set_line_width(cr, (pass == 0 ? 1.5 : 2.2) * sc.s);
+    cairo_set_line_width(cr, width);
     cairo_stroke(cr);
   }
   // A soft shadow under the pelvis, larger when it is low: a radial gradient on the ellipse
@@ -314,25 +342,79 @@ void draw_figure(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
   }
 }
 
-void draw_overlay(cairo_t* cr, const Scene& sc, int64_t t) {
-  const auto& m = sc.m;
-  const double s = sc.s, W = sc.W, H = sc.H;
+// The overlay's text, measured (fit_text, extents) on a context with the overlay's font. A frame
+// drawn from scratch measures it every time; the video pipeline measures it once per action and
+// per timeline segment (Texts) and looks it up, with the same results.
+constexpr double kCaptionFont = 20, kLabelFont = 11;
+
+void select_overlay_font(cairo_t* cr) {
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+}
+
+// The caption of action `act`: "2 / 3" and the prompt cut to what fits beside it.
+struct Caption {
+  std::string step, text;
+  double step_w = 0, text_w = 0;
+};
+
+Caption measure_caption(cairo_t* cr, const Scene& sc, int act) {
+  const double s = sc.s, fs = kCaptionFont * s, pad = 12 * s, gap = 10 * s;
+  const size_t n_act = std::max<size_t>(1, sc.m.texts.size());
+  Caption c;
+  cairo_text_extents_t e;
+  c.step = std::to_string(act + 1) + " / " + std::to_string(n_act);
+  cairo_set_font_size(cr, fs * 0.68);
+  cairo_text_extents(cr, c.step.c_str(), &e);
+  c.step_w = e.x_advance;
+  cairo_set_font_size(cr, fs);
+  c.text = fit_text(cr, sc.m.texts[size_t(act)], sc.W - 2 * 16 * s - 2 * pad - c.step_w - gap);
+  cairo_text_extents(cr, c.text.c_str(), &e);
+  c.text_w = e.x_advance;
+  return c;
+}
+
+// Timeline geometry: one segment per prompt, its width by duration.
+struct Timeline {
+  double bx, bw, by, bar_h;
+  std::vector<int64_t> lens;
+  Timeline(const Scene& sc) {
+    const double s = sc.s, margin = 16 * s;
+    bar_h = 24 * s;
+    bx = margin, bw = sc.W - 2 * margin, by = sc.H - margin - bar_h;
+    lens = sc.m.lengths;
+    if (lens.empty()) lens = {sc.m.frames};
+  }
+  std::array<double, 2> segment(const Scene& sc, size_t i) const {
+    const double gap = 3 * sc.s, T = double(sc.m.frames);
+    return {bx + bw * double(sc.starts[i]) / T + (i ? gap / 2 : 0),
+            bx + bw * double(sc.starts[i] + lens[i]) / T - (i + 1 < lens.size() ? gap / 2 : 0)};
+  }
+};
+
+std::string measure_label(cairo_t* cr, const Scene& sc, size_t i, double seg_w) {
+  cairo_set_font_size(cr, kLabelFont * sc.s);
+  return fit_text(cr, std::to_string(i + 1) + ". " + sc.m.texts[i], seg_w - 12 * sc.s);
+}
+
+// The overlay's measured text for every action and segment of one video.
+struct Texts {
+  std::vector<Caption> captions;    // by action
+  std::vector<std::string> labels;  // by timeline segment ("" where none is drawn)
+};
+
+// `texts`: the measured text (the video pipeline) or null (measure here, as a lone frame does).
+void draw_overlay(cairo_t* cr, const Scene& sc, int64_t t, const Texts* texts) {
+  const auto& m = sc.m;
+  const double s = sc.s, W = sc.W;
+  select_overlay_font(cr);
   const int act = m.action_at(t);
-  const size_t n_act = std::max<size_t>(1, m.texts.size());
   cairo_text_extents_t e;
 
   // Caption: "2 / 3  turn and squat" in a rounded box at the top.
   if (!m.texts.empty()) {
-    const std::string step = std::to_string(act + 1) + " / " + std::to_string(n_act);
-    const double fs = 20 * s, pad = 12 * s, gap = 10 * s, box_h = fs * 1.9;
-    cairo_set_font_size(cr, fs * 0.68);
-    cairo_text_extents(cr, step.c_str(), &e);
-    const double step_w = e.x_advance;
-    cairo_set_font_size(cr, fs);
-    const std::string text = fit_text(cr, m.texts[size_t(act)], W - 2 * 16 * s - 2 * pad - step_w - gap);
-    cairo_text_extents(cr, text.c_str(), &e);
-    const double box_w = 2 * pad + step_w + gap + e.x_advance;
+    const Caption c = texts ? texts->captions[size_t(act)] : measure_caption(cr, sc, act);
+    const double fs = kCaptionFont * s, pad = 12 * s, gap = 10 * s, box_h = fs * 1.9;
+    const double box_w = 2 * pad + c.step_w + gap + c.text_w;
     const double x = (W - box_w) / 2, y = 14 * s;
     rounded_rect(cr, x + 1.5 * s, y + 2 * s, box_w, box_h, 10 * s);
     cairo_set_source_rgba(cr, 0.06, 0.09, 0.16, 0.10);
@@ -344,23 +426,20 @@ void draw_overlay(cairo_t* cr, const Scene& sc, int64_t t) {
     cairo_set_font_size(cr, fs * 0.68);
     set(cr, kAccent);
     cairo_move_to(cr, x + pad, base);
-    cairo_show_text(cr, step.c_str());
+    cairo_show_text(cr, c.step.c_str());
     cairo_set_font_size(cr, fs);
     set(cr, kInk);
-    cairo_move_to(cr, x + pad + step_w + gap, base);
-    cairo_show_text(cr, text.c_str());
+    cairo_move_to(cr, x + pad + c.step_w + gap, base);
+    cairo_show_text(cr, c.text.c_str());
   }
 
   // Timeline: one segment per prompt (width by duration), the played part filled, a playhead.
-  const double margin = 16 * s, bar_h = 24 * s, gap = 3 * s;
-  const double bx = margin, bw = W - 2 * margin, by = H - margin - bar_h;
+  const Timeline tl(sc);
+  const double bx = tl.bx, bw = tl.bw, by = tl.by, bar_h = tl.bar_h;
   const double T = double(m.frames);
-  std::vector<int64_t> lens = m.lengths;
-  if (lens.empty()) lens = {m.frames};
-  cairo_set_font_size(cr, 11 * s);
+  const auto& lens = tl.lens;
   for (size_t i = 0; i < lens.size(); ++i) {
-    const double x0 = bx + bw * double(sc.starts[i]) / T + (i ? gap / 2 : 0);
-    const double x1 = bx + bw * double(sc.starts[i] + lens[i]) / T - (i + 1 < lens.size() ? gap / 2 : 0);
+    const auto [x0, x1] = tl.segment(sc, i);
     if (x1 - x0 < 1) continue;
     const bool cur = int(i) == act;
     rounded_rect(cr, x0, by, x1 - x0, bar_h, 6 * s);
@@ -376,7 +455,8 @@ void draw_overlay(cairo_t* cr, const Scene& sc, int64_t t) {
     cairo_set_source_rgba(cr, kAccent.r, kAccent.g, kAccent.b, cur ? 0.45 : 0.25);
     cairo_fill(cr);
     if (i < m.texts.size()) {
-      const std::string label = fit_text(cr, std::to_string(i + 1) + ". " + m.texts[i], x1 - x0 - 12 * s);
+      cairo_set_font_size(cr, kLabelFont * s);
+      const std::string label = texts ? texts->labels[i] : measure_label(cr, sc, i, x1 - x0);
       set(cr, cur ? hex(0x7c2d12) : kMuted);
       cairo_move_to(cr, x0 + 6 * s, by + bar_h / 2 + 4 * s);
       cairo_show_text(cr, label.c_str());
@@ -408,42 +488,209 @@ void check_options(const RenderOptions& o) {
                 " is not allowed (even width 64..7680 and height 64..4320)");
 }
 
-// Draws frame t into a fresh surface; the caller owns it.
-cairo_surface_t* draw_frame(const Scene& sc, int64_t t) {
-  cairo_surface_t* surf = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, sc.W, sc.H);
-  cairo_t* cr = cairo_create(surf);
-  cairo_set_antialias(cr, CAIRO_ANTIALIAS_BEST);
-  const Camera cam = sc.camera(t);
-  draw_background(cr, sc);
-  draw_ground(cr, sc, cam, t);
-  draw_figure(cr, sc, cam, t);
-  draw_overlay(cr, sc, t);
-  const cairo_status_t st = cairo_status(cr);
-  cairo_destroy(cr);
-  if (st != CAIRO_STATUS_SUCCESS) {
+// What the video pipeline draws or measures once per video instead of once per frame: the
+// background (it does not move with the camera) and the overlay's text. The floor grid, the
+// root's path and the shadow move with the camera, so they are drawn in every frame.
+struct Prepared {
+  std::vector<uint8_t> background;  // draw_background's pixels, ARGB32 rows of W * 4 bytes
+  Texts texts;
+};
+
+void check_cairo(cairo_t* cr) {
+  if (const cairo_status_t st = cairo_status(cr); st != CAIRO_STATUS_SUCCESS)
+    throw Error(std::string("render: cairo: ") + cairo_status_to_string(st));
+}
+
+// An image surface on `px` (W * H * 4 bytes): ARGB32 rows of W * 4 bytes, cairo's stride for it.
+cairo_surface_t* surface_on(uint8_t* px, const Scene& sc) {
+  if (cairo_format_stride_for_width(CAIRO_FORMAT_ARGB32, sc.W) != sc.W * 4)
+    throw Error("render: unexpected cairo stride for width " + std::to_string(sc.W));
+  cairo_surface_t* surf = cairo_image_surface_create_for_data(px, CAIRO_FORMAT_ARGB32, sc.W, sc.H, sc.W * 4);
+  if (const cairo_status_t st = cairo_surface_status(surf); st != CAIRO_STATUS_SUCCESS) {
     cairo_surface_destroy(surf);
     throw Error(std::string("render: cairo: ") + cairo_status_to_string(st));
   }
-  cairo_surface_flush(surf);
   return surf;
 }
 
-// BGRA bytes of an opaque ARGB32 surface, independent of the machine's byte order.
-void surface_bgra(cairo_surface_t* surf, std::vector<uint8_t>& out) {
-  const int w = cairo_image_surface_get_width(surf), h = cairo_image_surface_get_height(surf);
-  const int stride = cairo_image_surface_get_stride(surf);
-  const unsigned char* data = cairo_image_surface_get_data(surf);
-  out.resize(size_t(w) * size_t(h) * 4);
-  uint8_t* o = out.data();
-  for (int y = 0; y < h; ++y) {
-    const auto* row = reinterpret_cast<const uint32_t*>(data + size_t(y) * size_t(stride));
-    for (int x = 0; x < w; ++x, o += 4) {
-      const uint32_t p = row[x];
-      o[0] = uint8_t(p & 255);
-      o[1] = uint8_t((p >> 8) & 255);
-      o[2] = uint8_t((p >> 16) & 255);
-      o[3] = uint8_t(p >> 24);
+Prepared prepare(const Scene& sc) {
+  Prepared p;
+  p.background.assign(size_t(sc.W) * size_t(sc.H) * 4, 0);
+  cairo_surface_t* surf = surface_on(p.background.data(), sc);
+  cairo_t* cr = cairo_create(surf);
+  cairo_set_antialias(cr, CAIRO_ANTIALIAS_BEST);
+  draw_background(cr, sc);
+  select_overlay_font(cr);
+  for (size_t a = 0; a < sc.m.texts.size(); ++a) p.texts.captions.push_back(measure_caption(cr, sc, int(a)));
+  const Timeline tl(sc);
+  for (size_t i = 0; i < tl.lens.size(); ++i) {
+    const auto [x0, x1] = tl.segment(sc, i);
+    p.texts.labels.push_back(x1 - x0 >= 1 && i < sc.m.texts.size() ? measure_label(cr, sc, i, x1 - x0) : "");
+  }
+  try {
+    check_cairo(cr);
+  } catch (...) {
+    cairo_destroy(cr);
+    cairo_surface_destroy(surf);
+    throw;
+  }
+  cairo_destroy(cr);
+  cairo_surface_flush(surf);
+  cairo_surface_destroy(surf);
+  return p;
+}
+
+// Draws frame t on `surf` (zeroed, or anything when `pre` is given): from scratch when `pre` is
+// null (the reference: what render_frame and write_frame_png show), else from what `pre` holds.
+// Both give the same pixels (tests/io/test_render.cpp checks every frame of a video).
+void draw_frame_on(cairo_surface_t* surf, const Scene& sc, int64_t t, const Prepared* pre) {
+  if (pre) {
+    cairo_surface_flush(surf);
+    std::memcpy(cairo_image_surface_get_data(surf), pre->background.data(), pre->background.size());
+    cairo_surface_mark_dirty(surf);
+  }
+  cairo_t* cr = cairo_create(surf);
+  cairo_set_antialias(cr, CAIRO_ANTIALIAS_BEST);
+  const Camera cam = sc.camera(t);
+  if (!pre) draw_background(cr, sc);
+  draw_ground(cr, sc, cam, t, pre != nullptr);
+  draw_figure(cr, sc, cam, t);
+  draw_overlay(cr, sc, t, pre ? &pre->texts : nullptr);
+  try {
+    check_cairo(cr);
+  } catch (...) {
+    cairo_destroy(cr);
+    throw;
+  }
+  cairo_destroy(cr);
+  cairo_surface_flush(surf);
+}
+
+// Cairo's ARGB32 words in `px` as B, G, R, A bytes (already so on a little-endian machine).
+void to_bgra(uint8_t* px, size_t bytes) {
+  if constexpr (std::endian::native != std::endian::little) {
+    for (size_t i = 0; i + 4 <= bytes; i += 4) {
+      uint32_t p;
+      std::memcpy(&p, px + i, 4);
+      px[i] = uint8_t(p & 255), px[i + 1] = uint8_t((p >> 8) & 255), px[i + 2] = uint8_t((p >> 16) & 255),
+      px[i + 3] = uint8_t(p >> 24);
     }
+  }
+}
+
+// Frame t from scratch (the reference) as BGRA bytes.
+std::vector<uint8_t> reference_frame(const Scene& sc, int64_t t) {
+  std::vector<uint8_t> px(size_t(sc.W) * size_t(sc.H) * 4, 0);
+  cairo_surface_t* surf = surface_on(px.data(), sc);
+  try {
+    draw_frame_on(surf, sc, t, nullptr);
+  } catch (...) {
+    cairo_surface_destroy(surf);
+    throw;
+  }
+  cairo_surface_destroy(surf);
+  to_bgra(px.data(), px.size());
+  return px;
+}
+
+// Frame t from `pre` into `px` (W * H * 4 bytes) as BGRA bytes.
+void prepared_frame(uint8_t* px, const Scene& sc, const Prepared& pre, int64_t t) {
+  cairo_surface_t* surf = surface_on(px, sc);
+  try {
+    draw_frame_on(surf, sc, t, &pre);
+  } catch (...) {
+    cairo_surface_destroy(surf);
+    throw;
+  }
+  cairo_surface_destroy(surf);
+  to_bgra(px, size_t(sc.W) * size_t(sc.H) * 4);
+}
+
+// Draws frames index(0), ..., index(n - 1) on `threads` threads and hands them to `sink` in
+// that order while the next ones are drawn. Each worker takes the next frame nobody has taken
+// and draws it into one of 2 x threads slots (frame i in slot i mod slots); it waits while that
+// slot still holds a frame that `sink` has not had. `sink` returns false to stop early;
+// `on_handed(k)` runs after the k-th frame went to `sink`. A drawing error is rethrown here.
+void draw_in_order(const Scene& sc, const Prepared& pre, int64_t n, const std::function<int64_t(int64_t)>& index,
+                   int threads, const std::function<bool(const uint8_t*, size_t)>& sink,
+                   const std::function<void(int64_t)>& on_handed) {
+  const size_t bytes = size_t(sc.W) * size_t(sc.H) * 4;
+  const int workers = int(std::clamp<int64_t>(threads, 1, std::max<int64_t>(1, n)));
+  if (workers == 1) {
+    std::vector<uint8_t> px(bytes);
+    for (int64_t i = 0; i < n; ++i) {
+      prepared_frame(px.data(), sc, pre, index(i));
+      if (!sink(px.data(), bytes)) return;
+      if (on_handed) on_handed(i + 1);
+    }
+    return;
+  }
+  struct Slot {
+    std::vector<uint8_t> px;
+    int64_t frame = -1;  // the frame the slot holds once drawn
+    std::exception_ptr error;
+  };
+  const int64_t n_slots = 2 * int64_t(workers);
+  std::vector<Slot> slots(static_cast<size_t>(n_slots));
+  std::mutex mu;
+  std::condition_variable drawn, freed;
+  int64_t next = 0, handed = 0;
+  bool stop = false;
+  auto work = [&] {
+    for (;;) {
+      int64_t i = 0;
+      {
+        std::unique_lock lk(mu);
+        freed.wait(lk, [&] { return stop || next >= n || next < handed + n_slots; });
+        if (stop || next >= n) return;
+        i = next++;
+      }
+      Slot& s = slots[size_t(i % n_slots)];
+      std::exception_ptr error;
+      try {
+        s.px.resize(bytes);
+        prepared_frame(s.px.data(), sc, pre, index(i));
+      } catch (...) {
+        error = std::current_exception();
+      }
+      {
+        std::lock_guard lk(mu);
+        s.frame = i;
+        s.error = error;
+      }
+      drawn.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  struct Join {
+    std::vector<std::thread>& pool;
+    std::mutex& mu;
+    bool& stop;
+    std::condition_variable& freed;
+    ~Join() {
+      {
+        std::lock_guard lk(mu);
+        stop = true;
+      }
+      freed.notify_all();
+      for (auto& th : pool) th.join();
+    }
+  } join{pool, mu, stop, freed};
+  for (int w = 0; w < workers; ++w) pool.emplace_back(work);
+  for (int64_t i = 0; i < n; ++i) {
+    Slot& s = slots[size_t(i % n_slots)];
+    {
+      std::unique_lock lk(mu);
+      drawn.wait(lk, [&] { return s.frame == i; });
+    }
+    if (s.error) std::rethrow_exception(s.error);
+    if (!sink(s.px.data(), bytes)) return;
+    {
+      std::lock_guard lk(mu);
+      handed = i + 1;
+    }
+    freed.notify_all();
+    if (on_handed) on_handed(i + 1);
   }
 }
 
@@ -475,10 +722,12 @@ struct FileGuard {
   }
 };
 
-// Runs ffmpeg with raw BGRA frames on its standard input (frames produced by `frame(i)` for
-// i in [0, n)); stdout is discarded, stderr goes to a log whose first line names a failure.
-void run_ffmpeg(const RenderOptions& o, const std::vector<std::string>& args, int64_t n,
-                const std::function<void(int64_t, std::vector<uint8_t>&)>& frame, const std::string& what) {
+// Runs ffmpeg with raw BGRA frames on its standard input: `feed(write)` calls write(bytes, size)
+// for each frame in order (write returns false once ffmpeg stopped reading). stdout is
+// discarded, stderr goes to a log whose first line names a failure.
+using Sink = std::function<bool(const uint8_t*, size_t)>;
+void run_ffmpeg(const RenderOptions& o, const std::vector<std::string>& args,
+                const std::function<void(const Sink&)>& feed, const std::string& what) {
   char log_tmpl[] = "/tmp/teach-ffmpeg-XXXXXX";
   const int log_fd = ::mkstemp(log_tmpl);
   if (log_fd < 0) throw Error(std::string("render: cannot create a log file: ") + std::strerror(errno));
@@ -519,20 +768,19 @@ void run_ffmpeg(const RenderOptions& o, const std::vector<std::string>& args, in
   bool broken = false;
   std::string failure;
   try {
-    std::vector<uint8_t> buf;
-    for (int64_t i = 0; i < n && !broken; ++i) {
-      frame(i, buf);
+    feed([&](const uint8_t* data, size_t size) {
       size_t done = 0;
-      while (done < buf.size()) {
-        const ssize_t w = ::write(pipe_fd[1], buf.data() + done, buf.size() - done);
+      while (done < size) {
+        const ssize_t w = ::write(pipe_fd[1], data + done, size - done);
         if (w < 0) {
           if (errno == EINTR) continue;
           broken = true;
-          break;
+          return false;
         }
         done += size_t(w);
       }
-    }
+      return true;
+    });
   } catch (const std::exception& e) {
     failure = e.what();
   }
@@ -561,11 +809,7 @@ std::vector<uint8_t> render_frame_cairo(const io::MotionResult& m, int64_t frame
   if (frame < 0 || frame >= m.frames)
     throw Error("render: frame " + std::to_string(frame) + " is outside 0.." + std::to_string(m.frames - 1));
   const Scene sc(m, opts.width, opts.height);
-  cairo_surface_t* surf = draw_frame(sc, frame);
-  std::vector<uint8_t> out;
-  surface_bgra(surf, out);
-  cairo_surface_destroy(surf);
-  return out;
+  return reference_frame(sc, frame);
 }
 
 void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
@@ -575,7 +819,13 @@ void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionRes
   if (frame < 0 || frame >= m.frames)
     throw Error("render: frame " + std::to_string(frame) + " is outside 0.." + std::to_string(m.frames - 1));
   const Scene sc(m, opts.width, opts.height);
-  cairo_surface_t* surf = draw_frame(sc, frame);
+  cairo_surface_t* surf = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, sc.W, sc.H);
+  try {
+    draw_frame_on(surf, sc, frame, nullptr);
+  } catch (...) {
+    cairo_surface_destroy(surf);
+    throw;
+  }
   write_file_atomic_via(out, [&](const std::filesystem::path& tmp) {
     const cairo_status_t st = cairo_surface_write_to_png(surf, tmp.c_str());
     if (st != CAIRO_STATUS_SUCCESS) {
@@ -587,12 +837,17 @@ void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionRes
   if (surf) cairo_surface_destroy(surf);
 }
 
+// libx264's settings (to be chosen by measurement; for now those of before).
+constexpr std::array<const char*, 4> kX264 = {"-preset", "medium", "-crf", "18"};
+
 void render_video_cairo(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts) {
   const std::string ext = lower_ext(out);
   if (ext != ".mp4" && ext != ".gif") throw Error("render: " + out.string() + ": the output must end in .mp4 or .gif");
   io::validate(m);
   check_options(opts);
   const Scene sc(m, opts.width, opts.height);
+  const Prepared pre = prepare(sc);
+  const int threads = opts.threads > 0 ? opts.threads : default_threads();
   const std::vector<std::string> input = {
       "-hide_banner", "-loglevel",
       "error",        "-y",
@@ -602,35 +857,41 @@ void render_video_cairo(const std::filesystem::path& out, const io::MotionResult
       "-framerate",   fmt_double(m.fps),
       "-i",           "pipe:0",
       "-an"};
-  auto frame = [&](int64_t t, std::vector<uint8_t>& buf) {
-    cairo_surface_t* surf = draw_frame(sc, t);
-    surface_bgra(surf, buf);
-    cairo_surface_destroy(surf);
+  // GIF: a first pass over up to 24 sample frames for the palette.
+  const int64_t samples = ext == ".gif" ? std::min<int64_t>(24, m.frames) : 0;
+  std::optional<Progress> bar;
+  if (opts.progress) bar.emplace("render " + out.filename().string(), samples + m.frames, Progress::Output::tty_only);
+  int64_t done_before = 0;  // frames of earlier passes, for the bar
+  auto frames = [&](int64_t n, std::function<int64_t(int64_t)> index) {
+    return [&, n, index](const Sink& sink) {
+      draw_in_order(sc, pre, n, index, threads, sink, [&](int64_t k) {
+        if (bar) bar->update(done_before + k);
+      });
+      done_before += n;
+    };
   };
   const std::string what = "on " + out.string();
   write_file_atomic_via(out, [&](const std::filesystem::path& tmp) {
     std::vector<std::string> args = input;
     if (ext == ".mp4") {
-      for (const char* a : {"-c:v", "libx264", "-preset", "medium", "-crf", "18", "-pix_fmt", "yuv420p", "-movflags",
-                            "+faststart", "-f", "mp4"})
-        args.push_back(a);
+      for (const char* a : {"-c:v", "libx264"}) args.push_back(a);
+      args.insert(args.end(), kX264.begin(), kX264.end());
+      for (const char* a : {"-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4"}) args.push_back(a);
       args.push_back(tmp.string());
-      run_ffmpeg(opts, args, m.frames, frame, what);
+      run_ffmpeg(opts, args, frames(m.frames, [](int64_t t) { return t; }), what);
       return;
     }
     // GIF, pass 1: one palette from up to 24 frames spread over the motion (streamed, so that
     // no pass holds all frames in memory); pass 2: every frame with that palette.
     FileGuard palette{temp_path_for(out.parent_path() / (out.filename().string() + ".palette.png"))};
-    const int64_t samples = std::min<int64_t>(24, m.frames);
     std::vector<std::string> a1 = input;
     for (const char* a :
          {"-vf", "palettegen=max_colors=256:stats_mode=full", "-frames:v", "1", "-update", "1", "-f", "image2"})
       a1.push_back(a);
     a1.push_back(palette.p.string());
-    run_ffmpeg(
-        opts, a1, samples,
-        [&](int64_t i, std::vector<uint8_t>& buf) { frame(samples > 1 ? i * (m.frames - 1) / (samples - 1) : 0, buf); },
-        what + " (palette)");
+    run_ffmpeg(opts, a1,
+               frames(samples, [&](int64_t i) { return samples > 1 ? i * (m.frames - 1) / (samples - 1) : 0; }),
+               what + " (palette)");
     std::vector<std::string> a2 = input;
     a2.pop_back();  // "-an" goes after the second input
     a2.push_back("-i");
@@ -639,8 +900,9 @@ void render_video_cairo(const std::filesystem::path& out, const io::MotionResult
                           "-loop", "0", "-f", "gif"})
       a2.push_back(a);
     a2.push_back(tmp.string());
-    run_ffmpeg(opts, a2, m.frames, frame, what);
+    run_ffmpeg(opts, a2, frames(m.frames, [](int64_t t) { return t; }), what);
   });
+  if (bar) bar->finish();
 }
 
 constexpr MediaBackend kBackend = {&render_video_cairo, &render_frame_cairo, &write_frame_png_cairo};

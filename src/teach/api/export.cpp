@@ -63,6 +63,7 @@ void save_motion(const std::filesystem::path& path, const MotionResult& m, Forma
     case Format::gif: {
       render::RenderOptions r;
       r.width = opt.video_width, r.height = opt.video_height;
+      r.progress = opt.video_progress;
       return render::render_video(path, m, r);
     }
   }

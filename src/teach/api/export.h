@@ -14,6 +14,7 @@ namespace teach::io {
 struct ExportOptions {
   double bvh_scale = 1.0;  // BVH units per metre (1: metres, 100: centimetres)
   int video_width = 640, video_height = 480;
+  bool video_progress = false;  // MP4/GIF: a progress bar on stderr when it is a terminal
 };
 
 // The file a format writes for `base` (base.npz, base_amass.npz, base.bvh, ...).

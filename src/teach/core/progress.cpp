@@ -6,10 +6,11 @@
 
 namespace teach {
 
-Progress::Progress(std::string label, int64_t total)
+Progress::Progress(std::string label, int64_t total, Output output)
     : label_(std::move(label)),
       total_(total),
       tty_(::isatty(2) != 0),
+      silent_(!tty_ && output == Output::tty_only),
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_) {}
 
@@ -30,6 +31,7 @@ void Progress::finish(const std::string& note) {
 }
 
 void Progress::draw(const std::string& note, bool force) {
+  if (silent_) return;
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - last_draw_).count();
   if (!force && since < (tty_ ? 0.1 : 5.0)) return;

@@ -19,11 +19,14 @@ struct RenderOptions {
   int width = 640;                // pixels, even, 64..7680
   int height = 480;               // pixels, even, 64..4320
   std::string ffmpeg = "ffmpeg";  // program name (looked up on PATH) or path
+  int threads = 0;                // threads drawing frames; 0: TEACH_THREADS, else every hardware thread
+  bool progress = false;          // a progress bar on stderr when it is a terminal (nothing otherwise)
 };
 
 // Writes `out` (.mp4 or .gif, by its extension) with one video frame per motion frame at the
-// motion's fps. Throws teach::Error (one line) on a bad option or motion, when ffmpeg is
-// missing, or when it fails; `out` is then left as it was.
+// motion's fps. Frames are drawn on `opts.threads` threads while ffmpeg encodes the earlier
+// ones; each is the same image as render_frame's. Throws teach::Error (one line) on a bad option
+// or motion, when ffmpeg is missing, or when it fails; `out` is then left as it was.
 void render_video(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts = {});
 
 // One frame as the video shows it, as an opaque image: BGRA bytes (cairo's ARGB32 on a
