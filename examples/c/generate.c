@@ -1,5 +1,6 @@
 /* A C program on libteach's C API: load a model, generate three actions, read the joints,
- * save a BVH and an npz, compare two sentence embeddings, and show an error message.
+ * save a BVH and an npz, compare two sentence embeddings, ask the model which prompts it knows,
+ * and show an error message.
  * Usage: teach_c_example [MODEL.safetensors] [OUT_DIR] */
 #include <math.h>
 #include <stdio.h>
@@ -54,6 +55,20 @@ int main(int argc, char** argv) {
   double ab = 0, aa = 0, bb = 0;
   for (int64_t i = 0; i < d; ++i) ab += emb[i] * emb[d + i], aa += emb[i] * emb[i], bb += emb[d + i] * emb[d + i];
   printf("similarity(\"%s\", \"%s\") = %.4f\n", texts[0], texts[1], ab / sqrt(aa * bb));
+
+  /* What the model knows about prompts: the nearest training texts and a verdict. */
+  const char* prompts[] = {"walk", "sit down"};
+  teach_report* report = NULL;
+  if (!check(teach_explain(model, prompts, 2, &report), "teach_explain")) return 1;
+  for (size_t i = 0; i < teach_report_count(report); ++i) {
+    static const char* verdicts[] = {"known", "near", "far"};
+    printf("'%s': %s, nearest '%s' (%.2f, %lld training pairs)\n", teach_report_prompt(report, i),
+           verdicts[teach_report_verdict(report, i)], teach_report_nearest_text(report, i, 0),
+           teach_report_nearest_similarity(report, i, 0), (long long)teach_report_nearest_pairs(report, i, 0));
+    if (teach_report_verdict(report, i) == TEACH_VERDICT_FAR) printf("%s\n", teach_report_note(report, i));
+  }
+  if (teach_report_verdict(report, 0) != TEACH_VERDICT_KNOWN) return fprintf(stderr, "'walk' should be known\n"), 1;
+  teach_report_free(report);
 
   /* Errors come back as a status and a one-line message, never as a crash. */
   teach_action bad[] = {{"", 2.0}};

@@ -14,6 +14,7 @@ several Python threads at once.
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
 import os
@@ -216,7 +217,7 @@ class Model:
 
     @property
     def vocabulary(self) -> list[str]:
-        """The texts the model was trained on (its card's vocabulary.tsv), most data first."""
+        """The texts the model was trained on (the vocabulary its file carries), most data first."""
         return self._native.vocabulary
 
     @property
@@ -273,6 +274,17 @@ class Model:
         """Sentence embeddings of the model's text encoder: (N, D) float32."""
         return self._native.encode_text(_texts(texts), _threads(threads))
 
+    def explain(self, prompts: Sequence[str] | str, threads: int | None = None) -> list[dict]:
+        """What the model knows about each prompt, as ``teach explain --json`` reports it.
+
+        One dict per prompt: ``prompt``; ``verdict``, 'known', 'near' or 'far' (thresholds in
+        docs/EXPLAIN.md); ``nearest``, the 5 most similar training texts as dicts ``text``,
+        ``similarity`` (cosine of the sentence embeddings), ``pairs`` (training pairs) and
+        ``seconds`` (of training motion); ``note``, the line ``teach generate`` prints for a
+        far prompt, else None.
+        """
+        return json.loads(self._native.explain(_texts(prompts, "explain"), _threads(threads)))
+
     def __repr__(self) -> str:
         return f"<teach.Model {self.method} at {self.fps:g} fps from {self.path}>"
 
@@ -285,11 +297,11 @@ def _threads(threads: Any) -> int:
     return int(threads)
 
 
-def _texts(texts: Any) -> list[str]:
+def _texts(texts: Any, what: str = "encode_text") -> list[str]:
     if isinstance(texts, str):
         return [texts]
     if isinstance(texts, (bytes, Mapping)) or not isinstance(texts, Iterable):
-        _fail("encode_text: expected a list of str")
+        _fail(f"{what}: expected a list of str")
     out = list(texts)
     for i, t in enumerate(out, 1):
         _text(t, f"text {i}")

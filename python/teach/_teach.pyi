@@ -36,6 +36,7 @@ class Model:
     def generate(self, texts: list[str], frames: list[int], seed: int, slerp: int, align: str, mean: bool,
                  threads: int) -> MotionDict: ...
     def encode_text(self, texts: list[str], threads: int) -> np.ndarray: ...
+    def explain(self, prompts: list[str], threads: int) -> str: ...  # JSON, as teach explain --json
 
 class SentenceEncoder:
     @staticmethod

@@ -115,7 +115,12 @@ PYBIND11_MODULE(_teach, m) {
       .def_property_readonly("max_action_frames", &teach::Model::max_action_frames)
       .def_property_readonly("max_total_frames", &teach::Model::max_total_frames)
       .def_property_readonly("path", &teach::Model::path)
-      .def_property_readonly("vocabulary", &teach::Model::vocabulary)
+      .def_property_readonly("vocabulary",
+                             [](const teach::Model& self) {
+                               std::vector<std::string> texts;
+                               for (const auto& e : self.vocabulary()) texts.push_back(e.text);
+                               return texts;
+                             })
       .def_property_readonly("sentence_dim", &teach::Model::sentence_dim)
       .def("generate",
            [](const teach::Model& self, const std::vector<std::string>& texts, const std::vector<int64_t>& frames,
@@ -136,13 +141,23 @@ PYBIND11_MODULE(_teach, m) {
              }
              return dict_of(out);
            })
-      .def("encode_text", [](const teach::Model& self, const std::vector<std::string>& texts, int threads) {
-        std::vector<float> e;
+      .def("encode_text",
+           [](const teach::Model& self, const std::vector<std::string>& texts, int threads) {
+             std::vector<float> e;
+             {
+               py::gil_scoped_release nogil;
+               e = self.encode_text(texts, threads);
+             }
+             return embeddings(e, texts.size(), self.sentence_dim());
+           })
+      // The reports as the JSON text of teach explain --json (one serializer for both).
+      .def("explain", [](const teach::Model& self, const std::vector<std::string>& prompts, int threads) {
+        auto j = nlohmann::json::array();
         {
           py::gil_scoped_release nogil;
-          e = self.encode_text(texts, threads);
+          for (const auto& r : self.explain(prompts, threads)) j.push_back(teach::text::to_json(r));
         }
-        return embeddings(e, texts.size(), self.sentence_dim());
+        return j.dump();
       });
 
   py::class_<teach::SentenceEncoder>(m, "SentenceEncoder")

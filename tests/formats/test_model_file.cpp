@@ -1,6 +1,6 @@
 // The teach model file (teach/formats/model_file.h): metadata round trip, the checks made
 // before any weight is used, the refusal of teach 0.1 model.pt files and of another text
-// encoder, and the shipped models.
+// encoder, the training vocabulary, and the shipped models.
 #include "teach/formats/model_file.h"
 
 #include <gtest/gtest.h>
@@ -103,5 +103,83 @@ TEST(ModelFile, ShippedModelsAreCurrent) {
     EXPECT_EQ(std::string(to_string(f.meta.method)), m);
     EXPECT_EQ(f.meta.text_encoder.describe(), kUse.describe());
     EXPECT_EQ(f.meta.feat_mean.size(), 135u);
+    // The card's vocabulary (models/README.md): 45 texts with training pairs, 334 pairs in all.
+    const auto& v = f.meta.vocabulary;
+    ASSERT_EQ(v.entries.size(), 45u) << m;
+    EXPECT_EQ(v.dim, 512);
+    EXPECT_EQ(v.entries[0].text, "walk");
+    EXPECT_EQ(v.entries[0].pairs, 46);
+    EXPECT_NEAR(v.entries[0].seconds, 149.7, 0.05);
+    EXPECT_EQ(v.entries[1].text, "stealthy walk");
+    EXPECT_EQ(v.entries[1].pairs, 67);
   }
+}
+
+namespace {
+
+Vocabulary tiny_vocabulary() {
+  Vocabulary v;
+  v.entries = {{"walk", 3, 4.5}, {"dance", 1, 2.0}};
+  v.dim = 4;
+  v.embeddings = {1, 0, 0, 0, 0.5f, 0.5f, 0, 0};
+  return v;
+}
+
+// A random model with `v`, written through write_model_file.
+std::filesystem::path model_with(const test::TempDir& dir, const Vocabulary& v) {
+  const auto cfg = test::tiny_config(Method::teach, 512);
+  test::write_random_model(dir / "plain.safetensors", cfg, Method::teach, kUse, 1);
+  auto f = read_model_file(dir / "plain.safetensors");
+  std::vector<TensorData> tensors;
+  for (const auto& [name, t] : f.tensors.tensors())
+    tensors.push_back({name, t.dtype, t.shape, std::string_view(static_cast<const char*>(t.data), t.nbytes)});
+  f.meta.vocabulary = v;
+  write_model_file(dir / "m.safetensors", f.meta, tensors);
+  return dir / "m.safetensors";
+}
+
+}  // namespace
+
+TEST(ModelFile, VocabularyRoundTrip) {
+  test::TempDir dir;
+  EXPECT_TRUE(read_model_file(model_with(dir, {})).meta.vocabulary.empty());
+  const auto v = tiny_vocabulary();
+  const auto f = read_model_file(model_with(dir, v));
+  EXPECT_EQ(f.meta.vocabulary.entries, v.entries);
+  EXPECT_EQ(f.meta.vocabulary.dim, 4);
+  EXPECT_EQ(f.meta.vocabulary.embeddings, v.embeddings);
+  EXPECT_EQ(f.tensors.tensors().at(kVocabularyTensor).shape, (std::vector<int64_t>{2, 4}));
+}
+
+TEST(ModelFile, VocabularyChecks) {
+  test::TempDir dir;
+  auto v = tiny_vocabulary();
+  v.embeddings.pop_back();
+  expect_error([&] { model_with(dir, v); }, "the vocabulary has 2 texts but 7 embedding values of width 4");
+  v = tiny_vocabulary();
+  v.entries[1].text = "walk";
+  expect_error([&] { model_with(dir, v); }, "vocabulary texts must be non-empty and unique ('walk')");
+  v = tiny_vocabulary();
+  v.entries[0].pairs = -1;
+  expect_error([&] { model_with(dir, v); }, "vocabulary text 'walk' has negative or non-finite counts");
+  v = tiny_vocabulary();
+  v.embeddings[4] = v.embeddings[5] = 0;
+  expect_error([&] { model_with(dir, v); }, "the embedding of vocabulary text 'dance' is 0");
+
+  // Metadata and tensor must come together, with one row per text.
+  const auto path = model_with(dir, tiny_vocabulary());
+  auto st = SafeTensors::open(path);
+  auto strings = st.metadata();
+  expect_error([&] { parse_vocabulary("{}", "m"); },
+               "m: vocabulary must be an array of {\"text\", \"pairs\", \"seconds\"}");
+  expect_error([&] { parse_vocabulary("[{\"text\": \"walk\"}]", "m"); }, "m: vocabulary must be an array");
+  expect_error([&] { parse_vocabulary("[", "m"); }, "m: vocabulary is not valid JSON");
+  Vocabulary none;
+  expect_error([&] { read_vocabulary_embeddings(st, none, "m"); },
+               "m: tensor vocabulary.sentence_embeddings without a vocabulary in the metadata");
+  Vocabulary three{{{"a", 1, 1}, {"b", 1, 1}, {"c", 1, 1}}, {}, 0};
+  expect_error([&] { read_vocabulary_embeddings(st, three, "m"); }, "vocabulary.sentence_embeddings");
+  const auto plain = SafeTensors::open(dir / "plain.safetensors");
+  expect_error([&] { read_vocabulary_embeddings(plain, three, "m"); },
+               "m: a vocabulary in the metadata but no tensor vocabulary.sentence_embeddings");
 }

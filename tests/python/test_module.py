@@ -145,6 +145,44 @@ def test_text_encoder(model):
     assert teach.encode_text("walk forward").shape == (1, 512)
 
 
+EXPLAIN = ["walk", "walk forward", "turn around", "sit down", "wave the right hand", "a person dances",
+           "the stock market crashed"]
+
+
+def test_explain_hand_cases(model):
+    known, near, far = model.explain(["walk", "dancing", "the stock market crashed"])
+    assert known["verdict"] == "known" and known["nearest"][0]["text"] == "walk"
+    assert abs(known["nearest"][0]["similarity"] - 1) < 1e-6 and known["nearest"][0]["pairs"] == 46
+    assert known["note"] is None
+    assert near["verdict"] == "near" and near["nearest"][0]["text"] == "dance"
+    assert far["verdict"] == "far" and far["nearest"][0]["similarity"] < 0.5
+    assert far["note"].startswith("note: 'the stock market crashed' is far from what this model was trained on")
+    assert all(len(r["nearest"]) == 5 for r in (known, near, far))
+    assert model.explain("walk")[0]["verdict"] == "known"
+    with pytest.raises(teach.TeachError, match="explain: expected a list of str"):
+        model.explain(42)
+    with pytest.raises(teach.TeachError, match="prompt 1 is empty"):
+        model.explain([""])
+
+
+def test_explain_same_report_as_the_cli(model):
+    cli = subprocess.run([CLI, "explain", "--json", *EXPLAIN], check=True, capture_output=True, text=True)
+    assert json.loads(cli.stdout) == model.explain(EXPLAIN)
+
+
+def test_generate_notes_far_prompts(tmp_path, model):
+    args = [CLI, "generate", "walk forward", "2", "turn around", "2", "sit down", "2", "wave the right hand", "2",
+            "turn around", "1", "-f", "npz", "-o", str(tmp_path)]
+    out = subprocess.run(args, check=True, capture_output=True, text=True)
+    notes = [line for line in out.stderr.splitlines() if line.startswith("note: ")]
+    # One line per distinct far prompt, in order, as the report words it.
+    want = [r["note"] for r in model.explain(["walk forward", "turn around", "sit down", "wave the right hand"])
+            if r["verdict"] == "far"]
+    assert notes == want and len(want) == 3
+    quiet = subprocess.run(args + ["--quiet"], check=True, capture_output=True, text=True)
+    assert quiet.stderr == ""
+
+
 def test_threads_share_a_model(model):
     seqs = [[("walk", 1 + k % 3), ("wave hello", 1)] for k in range(10)]
     serial = [model.generate(s, seed=k).joints for k, s in enumerate(seqs)]
