@@ -1,10 +1,48 @@
 #!/usr/bin/python3
-"""bench/results.jsonl (bench/run.sh) -> the markdown of bench/RESULTS.md, on stdout.
-Usage: make_table.py RESULTS.jsonl TEACH_BIN"""
+"""bench/results.jsonl (bench/run.sh) -> the markdown of bench/RESULTS.md, on stdout; the "Video
+rendering" section comes from bench/render_results.jsonl (bench/render.sh) when it is there.
+Usage: make_table.py RESULTS.jsonl TEACH_BIN  |  make_table.py --render RENDER_RESULTS.jsonl"""
 import datetime
 import json
+import os
 import subprocess
 import sys
+
+
+def render_section(path):
+    """The markdown of the "Video rendering" section from bench/render.sh's rows."""
+    rr = [json.loads(l) for l in open(path) if l.strip()]
+    cpu_name = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    n_cores = sum(1 for l in open("/proc/cpuinfo") if l.startswith("processor"))
+    out = ["## Video rendering (`teach render` of the 64 s example: 16 actions of 4 s, 1,920 frames of 640x480)\n",
+           f"Measured {datetime.date.fromtimestamp(os.path.getmtime(path))} by `bench/render.sh` on {cpu_name}, "
+           f"{n_cores} cores (shared with other work: compare CPU seconds more than wall). Wall and CPU (user + sys, "
+           "ffmpeg included) are medians; drawing = `teach render` with ffmpeg replaced by a reader that discards "
+           "the frames; encoding = Debian's ffmpeg alone on the same frames from /dev/shm. "
+           "baseline = the renderer before issue 25 (one thread, every part of every frame drawn, BGRA piped, "
+           "`-preset medium`).\n",
+           "| binary | render wall (s) | render CPU (s) | frames/s | drawing wall (s) | drawing CPU (s) | "
+           "encoding CPU (s) | MP4 (KB) | piped (MB) |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    enc = {r["setting"]: r for r in rr if r["mode"] == "encoder"}
+    for r in sorted((r for r in rr if r["mode"] == "render"), key=lambda r: r["binary"] != "baseline"):
+        e = enc.get("-preset medium -crf 18 (before)" if r["binary"] == "baseline" else r.get("encoder", ""))
+        e_cpu = f"{e['time']['cpu']:.1f}" if e else "-"
+        out.append(f"| {r['binary']} | {r['render']['wall']:.2f} | {r['render']['cpu']:.1f} | "
+                   f"{r['frames'] / r['render']['wall']:.0f} | {r['draw']['wall']:.2f} | {r['draw']['cpu']:.1f} | "
+                   f"{e_cpu} | {r['mp4_bytes'] // 1024} | {r['pipe_bytes'] / 2**20:.0f} |")
+    if enc:
+        out += ["", "libx264 on the drawn frames (yuv420p from the pipe; SSIM against them):\n",
+                "| settings | wall (s) | CPU (s) | MP4 (KB) | SSIM |", "|---|---|---|---|---|"]
+        for name, e in enc.items():
+            out.append(f"| `{name}` | {e['time']['wall']:.2f} | {e['time']['cpu']:.1f} | {e['bytes'] // 1024} | "
+                       f"{e['ssim']:.4f} |")
+    return "\n".join(out) + "\n"
+
+
+if sys.argv[1] == "--render":
+    print(render_section(sys.argv[2]), end="")
+    sys.exit(0)
 
 rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
 version = subprocess.run([sys.argv[2], "--version"], capture_output=True, text=True).stdout.strip().splitlines()
@@ -115,3 +153,8 @@ for size in ("small", "paper"):
         if c and p:
             print(f"| {size} | {kind} | {c['parameters']:,} | {c['step']['median']:.3f} | {p['step']['median']:.3f} | "
                   f"{c['step']['median'] / p['step']['median']:.2f} |")
+
+render_rows = os.path.join(os.path.dirname(os.path.abspath(sys.argv[1])), "render_results.jsonl")
+if os.path.exists(render_rows):
+    print()
+    print(render_section(render_rows), end="")

@@ -85,6 +85,15 @@ set_tests_properties(cli.eval_e2e PROPERTIES PASS_REGULAR_EXPRESSION "eval end t
 add_test(NAME cli.bad_inputs COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bad_inputs/run.sh $<TARGET_FILE:teach_cli>
                                      ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.bad_inputs PROPERTIES PASS_REGULAR_EXPRESSION "bad inputs: [0-9]+ cases, all ok")
+# /dev/zero, a FIFO, a sparse 4 GiB file and 300 MB of random bytes for every command that reads
+# a file: one error line each, within 2 s and 200 MB (teach/core/input_file.h).
+add_test(NAME cli.bounded_reads COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bad_inputs/bounded_reads.sh
+                                        $<TARGET_FILE:teach_cli> ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.bounded_reads PROPERTIES PASS_REGULAR_EXPRESSION "bounded reads: [0-9]+ runs, all ok")
+if(CMAKE_CXX_FLAGS MATCHES "sanitize")
+  # ASan's shadow memory and slower code: the same runs, looser bounds.
+  set_tests_properties(cli.bounded_reads PROPERTIES ENVIRONMENT "BOUNDED_READS_LIMITS=8 1500")
+endif()
 # SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
 add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>
                                       $<TARGET_FILE:atomic_write_helper> ${TEACH_SYSTEM_PYTHON})

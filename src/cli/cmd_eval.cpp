@@ -6,6 +6,7 @@
 #include "cli/commands.h"
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/data/dataset.h"
 #include "teach/eval/evaluator.h"
 
@@ -64,8 +65,9 @@ Command register_eval(CLI::App& app) {
               if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
                 throw Error("eval: --model wants LABEL=MODEL_FILE, got '" + m + "'");
               models.push_back({m.substr(0, eq), m.substr(eq + 1)});
-              if (!std::filesystem::is_regular_file(models.back().path))
+              if (!std::filesystem::exists(models.back().path))
                 throw Error("eval: model file " + models.back().path.string() + " not found");
+              check_input_file(models.back().path, InputKind::model);  // before the long dataset load
             }
             const auto ds = data::load_dataset(o->data);
             eval::EvalOptions opt;

@@ -52,8 +52,9 @@ Command register_generate(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("ACTIONS", o->actions, "TEXT SECONDS pairs");
-  sub->add_option("--input,-i", o->input,
-                  "Actions from a file: FlowMDM .json, .csv (text,seconds) or lines 'text # seconds'");
+  sub->add_option(
+      "--input,-i", o->input,
+      "Actions from a file: FlowMDM .json, .csv (text,seconds) or lines 'text # seconds'; - reads standard input");
   sub->add_option("--model,-m", o->model, "Model file (.safetensors) from teach-train")->capture_default_str();
   sub->add_option("--out-dir,-o", o->out_dir, "Folder for the outputs")->capture_default_str();
   sub->add_option("--name", o->name, "Base name of the output files")->capture_default_str();

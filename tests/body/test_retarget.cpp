@@ -637,7 +637,8 @@ TEST(RetargetRigMap, ParseErrors) {
   EXPECT_TRUE(m.points[kNeck][1].end_site);
   EXPECT_EQ(m.up_axis, 'Z');
   EXPECT_EQ(m.unit_scale, 1.0);
-  expect_error([] { load_rig_map("/nonexistent/rig.json"); }, "rig map: cannot open /nonexistent/rig.json");
+  expect_error([] { load_rig_map("/nonexistent/rig.json"); },
+               "rig map /nonexistent/rig.json: cannot open (No such file or directory)");
 }
 
 TEST(RetargetRigMap, MapAgainstTheBvh) {

@@ -28,6 +28,12 @@ head -c 9 "$work/g.bvh" | grep -q HIERARCHY
 # -f takes one token: the actions after it stay actions, repeated -f adds formats.
 "$teach" generate -f npz -f bvh "walk" 2 -o "$work" --name f >/dev/null
 [ -s "$work/f.npz" ] && [ -s "$work/f.bvh" ] && [ ! -e "$work/f.glb" ]
+# --input - reads standard input in each of the three formats: the same motion as the arguments.
+"$teach" generate "walk" 2 "sit down" 1.5 -f npz -o "$work" --name s0 >/dev/null
+printf 'walk # 2\nsit down # 1.5\n' | "$teach" generate -i - -f npz -o "$work" --name s1 >/dev/null
+printf 'text,seconds\nwalk,2\n"sit down",1.5\n' | "$teach" generate -i - -f npz -o "$work" --name s2 >/dev/null
+printf '{"text": ["walk", "sit down"], "lengths": [60, 45]}' | "$teach" generate -i - -f npz -o "$work" --name s3 >/dev/null
+for k in 1 2 3; do cmp -s "$work/s0.npz" "$work/s$k.npz" || { echo "stdin format $k differs"; exit 1; }; done
 
 fail() {  # expects a one-line error, exit != 0, no file left
   local out rc

@@ -319,7 +319,9 @@ TEST(BabelMalformed, MissingFile) {
     FAIL() << "no error";
   } catch (const Error& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("absent.json: cannot read"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("BABEL json " + (dir / "absent.json").string() + ": cannot open (No such file"),
+              std::string::npos)
+        << msg;
     EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
   }
 }

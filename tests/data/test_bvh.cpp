@@ -513,7 +513,7 @@ TEST(BvhMalformed, MissingFileNamesThePath) {
     load_bvh(dir / "absent.bvh");
     ADD_FAILURE();
   } catch (const teach::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("absent.bvh: cannot read"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("absent.bvh: cannot open (No such file"), std::string::npos) << e.what();
   }
 }
 

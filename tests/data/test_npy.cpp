@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/data/npy.h"
 #include "test_util.h"
 
@@ -140,9 +141,7 @@ void python_zip(const fs::path& p, const std::string& name, const std::vector<ui
   ASSERT_EQ(status, 0) << cmd;
 }
 
-void write_bytes(const fs::path& p, const std::vector<uint8_t>& b) {
-  teach::test::write_text(p, std::string(b.begin(), b.end()));
-}
+void write_bytes(const fs::path& p, const std::string& b) { teach::test::write_text(p, b); }
 
 // ---- round trips ----
 
@@ -401,13 +400,13 @@ TEST(NpzMalformed, NotAZip) {
 
 TEST(NpzMalformed, MissingFile) {
   TempDir dir;
-  expect_npz_error(dir / "absent.npz", "not a readable .npz");
+  expect_npz_error(dir / "absent.npz", "NumPy file " + (dir / "absent.npz").string() + ": cannot open (No such file");
 }
 
 TEST(NpzMalformed, TruncatedArchive) {
   TempDir dir;
   write_npz(dir / "t.npz", sample_arrays(), false);
-  auto bytes = read_file_bytes(dir / "t.npz");
+  auto bytes = read_input(dir / "t.npz", InputKind::numpy);
   bytes.resize(bytes.size() / 2);
   write_bytes(dir / "t.npz", bytes);
   expect_npz_error(dir / "t.npz", "not a readable .npz");
@@ -419,7 +418,7 @@ TEST(NpzMalformed, CorruptStoredMemberFailsCrc) {
   NpyMap m;
   m["v"] = NpyArray::from_f8({1000}, v);
   write_npz(dir / "c.npz", m, false);
-  auto bytes = read_file_bytes(dir / "c.npz");
+  auto bytes = read_input(dir / "c.npz", InputKind::numpy);
   bytes[4000] ^= 0x55;  // inside the stored array data
   write_bytes(dir / "c.npz", bytes);
   expect_npz_error(dir / "c.npz", "corrupt zip member");
@@ -432,7 +431,7 @@ TEST(NpzMalformed, CorruptDeflateStream) {
   NpyMap m;
   m["v"] = NpyArray::from_f8({20000}, v);
   write_npz(dir / "d.npz", m, true);
-  auto bytes = read_file_bytes(dir / "d.npz");
+  auto bytes = read_input(dir / "d.npz", InputKind::numpy);
   for (std::size_t i = 2000; i < 2100; ++i) bytes[i] ^= 0xA5;
   write_bytes(dir / "d.npz", bytes);
   expect_npz_error(dir / "d.npz", "corrupt zip member");

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <span>
@@ -10,6 +9,7 @@
 
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/data/amass.h"
 #include "teach/geometry/rotation.h"
 
@@ -310,11 +310,7 @@ RigMap parse_rig_map(const std::string& json_text, const std::string& name) {
 }
 
 RigMap load_rig_map(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("rig map: cannot open " + path.string());
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_rig_map(ss.str(), path.string());
+  return parse_rig_map(read_input(path, InputKind::rig_map), path.string());
 }
 
 char detect_up_axis(const data::Bvh& bvh, const RigMap& map) {

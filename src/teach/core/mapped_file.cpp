@@ -1,54 +1,36 @@
 #include "teach/core/mapped_file.h"
 
-#include <fcntl.h>
 #include <sys/mman.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach {
-namespace {
 
-struct Fd {
-  int fd = -1;
-  ~Fd() {
-    if (fd >= 0) ::close(fd);
-  }
-};
-
-// Opens a regular file; returns its size.
-size_t open_regular(const std::filesystem::path& path, const std::string& what, Fd& f) {
-  f.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (f.fd < 0) throw Error(what + " " + path.string() + ": cannot open (" + std::strerror(errno) + ")");
-  struct stat st {};
-  if (::fstat(f.fd, &st) != 0 || !S_ISREG(st.st_mode)) throw Error(what + " " + path.string() + ": not a regular file");
-  return size_t(st.st_size);
-}
-
-}  // namespace
-
-std::shared_ptr<const MappedFile> MappedFile::open(const std::filesystem::path& path, const std::string& what) {
-  return open_concatenated({path}, what);
+std::shared_ptr<const MappedFile> MappedFile::open(const std::filesystem::path& path, InputKind kind) {
+  return open_concatenated({path}, kind);
 }
 
 std::shared_ptr<const MappedFile> MappedFile::open_concatenated(const std::vector<std::filesystem::path>& paths,
-                                                                const std::string& what) {
+                                                                InputKind kind,
+                                                                const std::function<void(size_t)>& check_total) {
+  const std::string what = input_limit(kind).what;
   std::shared_ptr<MappedFile> m(new MappedFile());
   const size_t page = size_t(::sysconf(_SC_PAGESIZE));
   std::vector<size_t> sizes;
-  std::vector<Fd> fds(paths.size());
+  std::vector<std::unique_ptr<InputFile>> fds;
   bool mappable = true;
   for (size_t i = 0; i < paths.size(); ++i) {
-    sizes.push_back(open_regular(paths[i], what, fds[i]));
+    fds.push_back(std::make_unique<InputFile>(paths[i], kind));
+    sizes.push_back(size_t(fds.back()->size()));
     m->size_ += sizes.back();
     if (i + 1 < paths.size() && sizes.back() % page) mappable = false;
   }
+  if (check_total) check_total(m->size_);
   if (m->size_ == 0) {
     m->data_ = m->owned_.data();
     return m;
@@ -61,7 +43,7 @@ std::shared_ptr<const MappedFile> MappedFile::open_concatenated(const std::vecto
     size_t off = 0;
     for (size_t i = 0; i < paths.size(); ++i) {
       if (sizes[i] == 0) continue;
-      void* at = ::mmap(static_cast<char*>(base) + off, sizes[i], PROT_READ, MAP_PRIVATE | MAP_FIXED, fds[i].fd, 0);
+      void* at = ::mmap(static_cast<char*>(base) + off, sizes[i], PROT_READ, MAP_PRIVATE | MAP_FIXED, fds[i]->fd(), 0);
       if (at == MAP_FAILED) {
         ::munmap(base, total);
         throw Error(what + " " + paths[i].string() + ": cannot map (" + std::strerror(errno) + ")");
@@ -77,7 +59,7 @@ std::shared_ptr<const MappedFile> MappedFile::open_concatenated(const std::vecto
   for (size_t i = 0; i < paths.size(); ++i) {
     size_t done = 0;
     while (done < sizes[i]) {
-      const ssize_t n = ::read(fds[i].fd, m->owned_.data() + off + done, sizes[i] - done);
+      const ssize_t n = ::read(fds[i]->fd(), m->owned_.data() + off + done, sizes[i] - done);
       if (n <= 0) throw Error(what + " " + paths[i].string() + ": read error");
       done += size_t(n);
     }

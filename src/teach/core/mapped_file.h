@@ -5,22 +5,27 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "teach/core/input_file.h"
+
 namespace teach {
 
 class MappedFile {
  public:
-  // `what` names the kind of file in the one-line errors ("model", "weight shard", ...).
-  static std::shared_ptr<const MappedFile> open(const std::filesystem::path& path, const std::string& what);
+  // A regular file within its kind's limit (teach/core/input_file.h), named by it in errors.
+  static std::shared_ptr<const MappedFile> open(const std::filesystem::path& path, InputKind kind);
   // Several files mapped back to back into one contiguous range (tfjs weight shards), so that
   // a tensor that straddles two files is contiguous too. Every file but the last must be a
-  // whole number of pages; otherwise the files are read into one buffer instead.
+  // whole number of pages; otherwise the files are read into one buffer instead. `check_total`
+  // sees the files' total size before anything is mapped or read (and may throw).
   static std::shared_ptr<const MappedFile> open_concatenated(const std::vector<std::filesystem::path>& paths,
-                                                             const std::string& what);
+                                                             InputKind kind,
+                                                             const std::function<void(size_t)>& check_total = {});
   ~MappedFile();
   MappedFile(const MappedFile&) = delete;
   MappedFile& operator=(const MappedFile&) = delete;

@@ -101,13 +101,14 @@ SequenceLengthFn amass_sequence_length(const std::filesystem::path& root) {
     if (rel.is_absolute())
       throw Error("BABEL sequence " + seq.sid + ": feat_p '" + seq.feat_p + "' must be relative to the AMASS root");
     std::filesystem::path file = root / rel;
-    if (!std::filesystem::is_regular_file(file)) {
+    // exists, not is_regular_file: a FIFO or a device there is an error (load_amass), not a gap.
+    if (!std::filesystem::exists(file)) {
       auto it = rel.begin();
       if (it == rel.end() || ++it == rel.end()) return std::nullopt;
       std::filesystem::path rest;
       for (; it != rel.end(); ++it) rest /= *it;
       file = root / rest;
-      if (!std::filesystem::is_regular_file(file)) return std::nullopt;
+      if (!std::filesystem::exists(file)) return std::nullopt;
     }
     const AmassClip clip = load_amass(file);
     try {

@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::data {
 
@@ -22,7 +22,6 @@ using Json = nlohmann::ordered_json;
 constexpr double kMaxSeconds = 24.0 * 3600.0;
 constexpr size_t kMaxLabels = 1000;
 constexpr size_t kMaxPairsPerSequence = 100000;
-constexpr std::uintmax_t kMaxFileBytes = std::uintmax_t{1} << 30;
 
 // Keeps messages on one line whatever the file contains.
 std::string printable(const std::string& s) {
@@ -197,17 +196,7 @@ BabelFile parse_babel(const std::string& json_text, const std::string& name_for_
 }
 
 BabelFile load_babel(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  const Where top{name, {}};
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec) top.fail("cannot read: " + ec.message());
-  if (size > kMaxFileBytes) top.fail("file of " + std::to_string(size) + " bytes, more than 1 GiB");
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in) top.fail("cannot read");
-  return parse_babel(text.str(), name);
+  return parse_babel(read_input(path, InputKind::babel_json), path.string());
 }
 
 std::vector<BabelSegment> frame_segments(const BabelSequence& seq, int64_t seqlen) {

@@ -8,7 +8,7 @@
 
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
-#include "teach/data/npy.h"
+#include "teach/core/input_file.h"
 
 namespace teach::data {
 namespace {
@@ -439,10 +439,7 @@ std::span<const double> Bvh::frame(int64_t f) const {
 
 Bvh parse_bvh(std::string_view text, const std::string& name) { return Parser(text, name).parse(); }
 
-Bvh load_bvh(const std::filesystem::path& path) {
-  const std::vector<uint8_t> bytes = read_file_bytes(path);
-  return parse_bvh(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string());
-}
+Bvh load_bvh(const std::filesystem::path& path) { return parse_bvh(read_input(path, InputKind::bvh), path.string()); }
 
 std::string format_bvh(const Bvh& bvh) {
   const std::string who = label(bvh);

@@ -3,12 +3,12 @@
 
 #include <algorithm>
 #include <cstring>
-#include <fstream>
 #include <memory>
 #include <string_view>
 
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::data {
 namespace {
@@ -16,8 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr std::string_view kMagic = "\x93NUMPY";
-constexpr std::size_t kMaxHeaderBytes = 1 << 20;   // numpy itself caps headers far lower
-constexpr uint64_t kMaxBytes = uint64_t{1} << 32;  // one file or zip member
+constexpr std::size_t kMaxHeaderBytes = 1 << 20;  // numpy itself caps headers far lower
 constexpr std::size_t kMaxDims = 64;
 constexpr std::size_t kMaxStringWidth = 1 << 20;
 
@@ -504,20 +503,10 @@ NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
 
 std::vector<uint8_t> serialize_npy(const NpyArray& a) { return npy_image(a, a.name); }
 
-std::vector<uint8_t> read_file_bytes(const fs::path& path) {
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) throw Error(path.string() + ": cannot read: " + ec.message());
-  if (size > kMaxBytes) throw Error(path.string() + ": file too large (" + std::to_string(size) + " bytes)");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path.string() + ": cannot open for reading");
-  std::vector<uint8_t> bytes(size);
-  f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(size));
-  if (std::size_t(f.gcount()) != size) throw Error(path.string() + ": read error (file changed while reading?)");
-  return bytes;
+NpyArray load_npy(const fs::path& path) {
+  const std::string bytes = read_input(path, InputKind::numpy);
+  return read_npy(std::span(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()), path.string());
 }
-
-NpyArray load_npy(const fs::path& path) { return read_npy(read_file_bytes(path), path.string()); }
 
 // ---- .npz ----
 
@@ -531,6 +520,7 @@ NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
   auto wanted = [&](const std::string& m) {
     return is_npy(m) && (only.empty() || std::find(only.begin(), only.end(), key_of(m)) != only.end());
   };
+  check_input_file(path, InputKind::numpy);  // libzip would wait on a FIFO
   const auto members = read_zip(path, wanted, [&](const std::string& m) { return file + ":" + printable(key_of(m)); });
   NpyMap out;
   for (const auto& z : members) {

@@ -68,7 +68,4 @@ NpyMap load_npz(const std::filesystem::path& path, std::span<const std::string> 
 // atomically (teach/core/atomic_file.h: temp file + rename; the old file survives any error).
 void write_npz(const std::filesystem::path& path, const NpyMap& arrays, bool compress);
 
-// Whole file into memory, refusing files over 4 GiB.
-std::vector<uint8_t> read_file_bytes(const std::filesystem::path& path);
-
 }  // namespace teach::data

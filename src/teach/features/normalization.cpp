@@ -2,11 +2,11 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/features/rfeats.h"
 
 namespace teach::features {
@@ -35,8 +35,7 @@ Normalizer::Normalizer(std::vector<double> mean, std::vector<double> std)
 }
 
 Normalizer Normalizer::load_tsv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("stats: cannot open " + path.string());
+  std::istringstream in(read_input(path, InputKind::statistics));
   const auto& names = feature_names();
   std::vector<double> mean, std;
   std::string line;

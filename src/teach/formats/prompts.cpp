@@ -3,12 +3,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::generate {
 namespace {
@@ -42,6 +42,21 @@ std::vector<std::string> csv_fields(const std::string& line, const std::string& 
   }
   if (quoted) throw Error(where + ": unterminated quote");
   return out;
+}
+
+// Standard input has no extension: JSON starts with '{'; otherwise the first line that is
+// neither empty nor a comment tells "text # seconds" lines (it has a '#') from CSV.
+std::string stdin_format(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '{') return ".json";
+  std::stringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const std::string l = trim(line);
+    if (l.empty() || l[0] == '#') continue;
+    return l.find('#') == std::string::npos ? ".csv" : ".txt";
+  }
+  return ".txt";
 }
 
 }  // namespace
@@ -78,12 +93,10 @@ std::vector<Action> actions_from_args(const std::vector<std::string>& args, doub
 }
 
 std::vector<Action> actions_from_file(const std::filesystem::path& path, double fps) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("generate: cannot open " + path.string());
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str(), file = path.string();
-  const std::string ext = path.extension().string();
+  const std::string text = read_input(path, InputKind::prompts);
+  const bool stdin_input = path == "-";
+  const std::string file = stdin_input ? "standard input" : path.string();
+  const std::string ext = stdin_input ? stdin_format(text) : path.extension().string();
   std::vector<Action> out;
   if (ext == ".json") {
     nlohmann::json j;

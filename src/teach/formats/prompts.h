@@ -3,6 +3,7 @@
 // - FlowMDM json: {"text": [...], "lengths": [...]} (lengths in frames);
 // - CSV: text,seconds per line (an optional header "text,seconds"; quotes allowed);
 // - text lines: "text # seconds" ('#' lines without a number are comments).
+// A file named "-" is standard input, its format told by its content.
 //
 // No torch: teach_core compiles this, and fuzz/fuzz_prompts.cpp runs it on arbitrary files.
 #pragma once

@@ -51,7 +51,7 @@ int64_t TensorView::numel() const {
 }
 
 SafeTensors SafeTensors::open(const std::filesystem::path& path) {
-  auto map = MappedFile::open(path, "safetensors file");
+  auto map = MappedFile::open(path, InputKind::model);
   const std::string_view bytes = map->bytes();
   return parse(bytes, path.string(), std::move(map));
 }

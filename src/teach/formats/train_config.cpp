@@ -1,10 +1,10 @@
 #include "teach/formats/train_config.h"
 
 #include <algorithm>
-#include <fstream>
 #include <sstream>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::train {
 namespace {
@@ -95,11 +95,10 @@ void TrainConfig::apply_set(nlohmann::json& j, const std::string& a) {
 }
 
 TrainConfig load_train_config(const std::filesystem::path& path, const std::vector<std::string>& sets) {
-  std::ifstream in(path);
-  if (!in) throw Error("train config: cannot open " + path.string());
+  const std::string text = read_input(path, InputKind::config);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw Error("train config: " + path.string() + ": invalid JSON");
   }

@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -13,19 +12,12 @@
 #include "teach/core/atomic_file.h"
 #include "teach/core/cache_dir.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/io/viewer_assets.h"
 
 namespace teach::io {
 
 namespace {
-
-std::string read_all(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) throw Error("html viewer: cannot read " + p.string());
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 void replace_all(std::string& s, std::string_view from, std::string_view to) {
   for (size_t pos = s.find(from); pos != std::string::npos; pos = s.find(from, pos + to.size()))
@@ -179,7 +171,7 @@ std::filesystem::path three_module_path(const std::filesystem::path& npm_dir) {
 std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_dir) {
   validate(m);
   const auto three_path = three_module_path(npm_dir);
-  const std::string three = three_as_classic_script(read_all(three_path), three_path);
+  const std::string three = three_as_classic_script(read_input(three_path, InputKind::viewer_asset), three_path);
 
   std::string title;
   for (const auto& t : m.texts) title += (title.empty() ? "" : ", then ") + t;
@@ -214,8 +206,9 @@ std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_
   h += "<script type=\"application/json\" id=\"teach-motion\">" + motion_json(m) + "</script>\n";
   std::string version = "?";
   try {
-    version =
-        nlohmann::json::parse(read_all(three_path.parent_path().parent_path() / "package.json")).value("version", "?");
+    version = nlohmann::json::parse(
+                  read_input(three_path.parent_path().parent_path() / "package.json", InputKind::viewer_asset))
+                  .value("version", "?");
   } catch (const std::exception&) {  // the version only names the build in a comment
   }
   h += "<script>\n/* three.js " + version + " (npm three, build/" + three_path.filename().string() +

@@ -1,11 +1,11 @@
 #include "teach/prepare/prepare.h"
 
-#include <fstream>
 #include <map>
 #include <random>
 #include <sstream>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/core/progress.h"
 #include "teach/data/amass.h"
 #include "teach/data/babel.h"
@@ -20,8 +20,7 @@ namespace {
 using Row = std::map<std::string, std::string>;
 
 std::vector<Row> read_tsv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw Error("labels: cannot open " + path.string());
+  std::istringstream in(read_input(path, InputKind::label_table));
   std::vector<std::string> header;
   std::vector<Row> rows;
   std::string line;
@@ -86,8 +85,13 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
         throw Error("prepare: no rig map for rig '" + rep.rig + "' (expected " + p.string() + ")");
       maps[rep.rig] = body::load_rig_map(p);
     }
+    // A file that cannot be read at all (missing, not a regular file, over the limit, not text)
+    // stops the run: the corpus is broken. One that reads but does not parse or retarget well
+    // is dropped with its reason.
+    const auto file = root / row.at("file");
+    const std::string text = read_input(file, InputKind::bvh);
     try {
-      const auto bvh = data::load_bvh(root / row.at("file"));
+      const auto bvh = data::parse_bvh(text, file.string());
       auto r = body::retarget_bvh(bvh, maps[rep.rig], opt.retarget);
       rep.frames = r.motion.frames();
       rep.quality = r.quality;

@@ -2,12 +2,12 @@
 
 #include <bit>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::text {
 namespace {
@@ -22,22 +22,13 @@ std::string shape_str(const std::vector<int64_t>& shape) {
 
 const char* dtype_name(TfjsDType t) { return t == TfjsDType::int32 ? "int32" : "float32"; }
 
-std::string read_all(const std::filesystem::path& p, const std::string& what) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) throw Error(what + " " + p.string() + ": cannot open");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) throw Error(what + " " + p.string() + ": read error");
-  return ss.str();
-}
-
 }  // namespace
 
 TfjsWeights TfjsWeights::load(const std::filesystem::path& model_json) {
   TfjsWeights w;
   w.path_ = model_json;
   const std::string where = model_json.string();
-  const nlohmann::json j = parse_tfjs_model_json(read_all(model_json, "tfjs model"), where);
+  const nlohmann::json j = parse_tfjs_model_json(read_input(model_json, InputKind::text_encoder), where);
   const auto dir = model_json.parent_path();
   size_t gi = 0;
   for (const auto& group : j["weightsManifest"]) {
@@ -48,8 +39,8 @@ TfjsWeights TfjsWeights::load(const std::filesystem::path& model_json) {
     // The manifest's byte count first, so a short shard is reported as such.
     size_t need = 0;
     const auto specs = tfjs_group_tensors(group, where, gwhere, need);
-    auto shards = MappedFile::open_concatenated(paths, "tfjs weight shard");
-    check_tfjs_shard_bytes(shards->size(), need, gwhere);
+    auto shards = MappedFile::open_concatenated(paths, InputKind::weight_shard,
+                                                [&](size_t total) { check_tfjs_shard_bytes(total, need, gwhere); });
     for (const auto& s : specs) {
       if (s.offset % 4) throw Error(gwhere + ": tensor " + s.name + " is not 4-byte aligned in its shards");
       if (!w.tensors_.emplace(s.name, Entry{s, shards->data() + s.offset}).second)

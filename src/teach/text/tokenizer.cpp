@@ -4,11 +4,11 @@
 #include <unicode/unistr.h>
 
 #include <algorithm>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::text {
 
@@ -148,13 +148,10 @@ UseTokenizer::UseTokenizer(const std::vector<std::pair<std::string, double>>& vo
 }
 
 UseTokenizer UseTokenizer::load(const std::filesystem::path& vocab_json) {
-  std::ifstream f(vocab_json, std::ios::binary);
-  if (!f) throw Error("tokenizer vocabulary " + vocab_json.string() + ": cannot open");
-  std::stringstream ss;
-  ss << f.rdbuf();
+  const std::string text = read_input(vocab_json, InputKind::text_encoder);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ss.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     std::string msg = e.what();
     std::replace(msg.begin(), msg.end(), '\n', ' ');

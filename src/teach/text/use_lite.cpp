@@ -4,12 +4,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "teach/core/cache_dir.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 #include "teach/infer/attention.h"
 #include "teach/infer/linear.h"
 #include "teach/infer/transformer.h"
@@ -106,9 +106,9 @@ struct UseLayer {
 };
 
 std::string package_of(const std::filesystem::path& dist) {
-  std::ifstream in(dist.parent_path() / "package.json");
-  if (!in) return "";
-  const auto j = nlohmann::json::parse(in, nullptr, false);
+  const auto file = dist.parent_path() / "package.json";
+  if (!std::filesystem::exists(file)) return "";
+  const auto j = nlohmann::json::parse(read_input(file, InputKind::text_encoder), nullptr, false);
   if (j.is_discarded() || !j.is_object() || !j.contains("name") || !j.contains("version") || !j["name"].is_string() ||
       !j["version"].is_string())
     return "";

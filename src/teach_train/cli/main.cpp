@@ -40,9 +40,6 @@ std::function<int()> register_train(CLI::App& app) {
     auto ds = teach::data::load_dataset(o->data);
     auto text = teach::text::make_default_text_encoder(o->text_model);
     teach::train::Trainer trainer(cfg, ds, text, o->out);
-    int64_t params = 0;
-    for (const auto& p : trainer.model()->parameters()) params += p.numel();
-    std::cerr << "train: " << to_string(cfg.method) << ", " << params << " parameters, " << cfg.steps << " steps\n";
     trainer.run(o->resume, !o->quiet);
     std::cout << "wrote " << o->out << "/model.safetensors\n";
     return 0;

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <iostream>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -279,6 +280,13 @@ void Trainer::run(bool resume, bool progress) {
   } else {
     write_file_atomic(log_path, "");
     torch::manual_seed(cfg_.seed);
+  }
+  // Announced once the inputs (the checkpoint included) have been read, so a bad one is the
+  // only line a failed start prints.
+  if (progress) {
+    int64_t params = 0;
+    for (const auto& p : model_->parameters()) params += p.numel();
+    std::cerr << "train: " << to_string(cfg_.method) << ", " << params << " parameters, " << cfg_.steps << " steps\n";
   }
   std::ofstream log(log_path, std::ios::app);
   std::unique_ptr<Progress> bar;

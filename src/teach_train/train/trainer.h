@@ -51,7 +51,8 @@ class Trainer {
           std::filesystem::path out_dir);
   // Trains to cfg.steps; with `resume`, from out_dir/checkpoint.pt. Writes out_dir/metrics.jsonl,
   // out_dir/checkpoint.pt (atomically) and out_dir/model.safetensors at the end (with the
-  // training vocabulary, embedded by the trainer's text encoder).
+  // training vocabulary, embedded by the trainer's text encoder). `progress`: the model's size
+  // and a progress bar on stderr.
   void run(bool resume, bool progress = true);
 
   // One optimizer step on the batch of `step`; returns the loss terms.
