@@ -36,8 +36,9 @@ constexpr InputLimit kLimits[] = {
     {"model file", 2 * GiB, false},         // model
     {"weight shard", 1 * GiB, false},       // weight_shard
     {"LibTorch archive", 2 * GiB, false},   // checkpoint
+    {"PyTorch archive", 4 * GiB, false},    // torch_archive
 };
-static_assert(std::size(kLimits) == size_t(InputKind::checkpoint) + 1);
+static_assert(std::size(kLimits) == size_t(InputKind::torch_archive) + 1);
 
 const char* file_type(mode_t m) {
   if (S_ISFIFO(m)) return "a FIFO";

@@ -21,15 +21,16 @@ enum class InputKind : uint8_t {
   config,        // train --config
   rig_map,       // data/rigs/*.json
   statistics,    // feature statistics TSV
-  text_encoder,  // the text encoder's JSON files (vocabulary, weight manifest, package.json)
+  text_encoder,  // the text encoder's text files (USE-Lite's JSON; DistilBERT's config.json, vocab.txt)
   viewer_asset,  // three.js for the HTML viewer
   run_log,       // metrics.jsonl of a training run
   bvh,
   babel_json,
   numpy,         // .npz and .npy: AMASS clips, datasets, results
   model,         // .safetensors model files
-  weight_shard,  // tfjs weight shards of the text encoder
+  weight_shard,  // the text encoder's weights (tfjs shards, DistilBERT's model.safetensors)
   checkpoint,    // LibTorch archives (checkpoint.pt, teach 0.1 model.pt)
+  torch_archive,  // Python torch.save files (released checkpoint, rfeats_*.pt, pytorch_model.bin)
 };
 
 struct InputLimit {

@@ -50,8 +50,8 @@ int64_t TensorView::numel() const {
   return n;
 }
 
-SafeTensors SafeTensors::open(const std::filesystem::path& path) {
-  auto map = MappedFile::open(path, InputKind::model);
+SafeTensors SafeTensors::open(const std::filesystem::path& path, InputKind kind) {
+  auto map = MappedFile::open(path, kind);
   const std::string_view bytes = map->bytes();
   return parse(bytes, path.string(), std::move(map));
 }

@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "teach/core/input_file.h"
 #include "teach/core/mapped_file.h"
 
 namespace teach::formats {
@@ -33,7 +34,7 @@ struct TensorView {
 
 class SafeTensors {
  public:
-  static SafeTensors open(const std::filesystem::path& path);
+  static SafeTensors open(const std::filesystem::path& path, InputKind kind = InputKind::model);
   // From bytes already in memory (kept alive by `owner` when given; the fuzz target passes none
   // and reads nothing after the call returns).
   static SafeTensors parse(std::string_view bytes, const std::string& name,

@@ -1,18 +1,28 @@
 #include "teach/infer/weights.h"
 
+#include <algorithm>
+
 namespace teach::infer {
 
 void WeightPacker::linear(const std::string& prefix, int64_t out, int64_t in, Linear* dst) {
-  requests_.push_back({st_.f32(prefix + ".weight", {out, in}), st_.f32(prefix + ".bias", {out}), out, in, dst});
+  requests_.push_back({{{st_.f32(prefix + ".weight", {out, in}), st_.f32(prefix + ".bias", {out})}}, out, in, dst});
+}
+
+void WeightPacker::linear_stacked(const std::vector<std::string>& prefixes, int64_t out_each, int64_t in,
+                                  Linear* dst) {
+  Request r{{}, out_each * int64_t(prefixes.size()), in, dst};
+  for (const auto& p : prefixes)
+    r.parts.emplace_back(st_.f32(p + ".weight", {out_each, in}), st_.f32(p + ".bias", {out_each}));
+  requests_.push_back(std::move(r));
 }
 
 void WeightPacker::linear_rows(const std::string& weight, const std::string& bias, int64_t rows, int64_t row0,
                                int64_t out, int64_t in, Linear* dst) {
-  requests_.push_back({st_.f32(weight, {rows, in}) + row0 * in, st_.f32(bias, {rows}) + row0, out, in, dst});
+  requests_.push_back({{{st_.f32(weight, {rows, in}) + row0 * in, st_.f32(bias, {rows}) + row0}}, out, in, dst});
 }
 
-LayerNorm WeightPacker::norm(const std::string& prefix, int64_t dim) {
-  return {st_.f32(prefix + ".weight", {dim}), st_.f32(prefix + ".bias", {dim}), dim, 1e-5f};
+LayerNorm WeightPacker::norm(const std::string& prefix, int64_t dim, float eps) {
+  return {st_.f32(prefix + ".weight", {dim}), st_.f32(prefix + ".bias", {dim}), dim, eps};
 }
 
 void WeightPacker::encoder_layer(const std::string& p, int64_t d, int64_t ff, int64_t heads, EncoderLayer* dst) {
@@ -43,14 +53,35 @@ void WeightPacker::decoder_layer(const std::string& p, int64_t d, int64_t ff, in
   dst->ff.norm = norm(p + "norm3", d);
 }
 
+namespace {
+
+// A stacked layer's rows are gathered first and its biases kept in the arena after its panels
+// (in whole 64-byte lines, so the next panels stay aligned).
+size_t stacked_bias_floats(size_t parts, int64_t out) { return parts > 1 ? size_t(out + 15) / 16 * 16 : 0; }
+}  // namespace
+
 FloatBuffer WeightPacker::pack() {
   size_t total = 0;
-  for (const auto& r : requests_) total += packed_floats(r.out, r.in);
+  for (const auto& r : requests_) total += packed_floats(r.out, r.in) + stacked_bias_floats(r.parts.size(), r.out);
   FloatBuffer arena(total);
   size_t at = 0;
+  std::vector<float> rows;
   for (const auto& r : requests_) {
-    *r.dst = pack_linear(r.w, r.b, r.out, r.in, arena.data() + at);
+    float* dst = arena.data() + at;
     at += packed_floats(r.out, r.in);
+    if (r.parts.size() == 1) {
+      *r.dst = pack_linear(r.parts[0].first, r.parts[0].second, r.out, r.in, dst);
+      continue;
+    }
+    const int64_t each = r.out / int64_t(r.parts.size());
+    rows.resize(size_t(r.out * r.in));
+    float* bias = arena.data() + at;
+    at += stacked_bias_floats(r.parts.size(), r.out);
+    for (size_t p = 0; p < r.parts.size(); ++p) {
+      std::copy(r.parts[p].first, r.parts[p].first + each * r.in, rows.begin() + std::ptrdiff_t(int64_t(p) * each * r.in));
+      std::copy(r.parts[p].second, r.parts[p].second + each, bias + int64_t(p) * each);
+    }
+    *r.dst = pack_linear(rows.data(), bias, r.out, r.in, dst);
   }
   requests_.clear();
   return arena;

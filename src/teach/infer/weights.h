@@ -20,7 +20,10 @@ class WeightPacker {
   // Rows [row0, row0 + out) of a [rows, in] weight and its bias (a slice of a packed in_proj).
   void linear_rows(const std::string& weight, const std::string& bias, int64_t rows, int64_t row0, int64_t out,
                    int64_t in, Linear* dst);
-  LayerNorm norm(const std::string& prefix, int64_t dim);
+  // Separate projections prefix_i.weight [out_each, in] stacked into one [n * out_each, in]
+  // layer (DistilBERT's q_lin, k_lin, v_lin as one packed q | k | v projection).
+  void linear_stacked(const std::vector<std::string>& prefixes, int64_t out_each, int64_t in, Linear* dst);
+  LayerNorm norm(const std::string& prefix, int64_t dim, float eps = 1e-5f);
   // torch.nn.TransformerEncoderLayer / DecoderLayer parameters under `prefix` (ending in '.').
   void encoder_layer(const std::string& prefix, int64_t d, int64_t ff, int64_t heads, EncoderLayer* dst);
   void decoder_layer(const std::string& prefix, int64_t d, int64_t ff, int64_t heads, DecoderLayer* dst);
@@ -31,8 +34,7 @@ class WeightPacker {
 
  private:
   struct Request {
-    const float* w;
-    const float* b;
+    std::vector<std::pair<const float*, const float*>> parts;  // weight and bias of each block of rows
     int64_t out, in;
     Linear* dst;
   };

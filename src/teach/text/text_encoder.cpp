@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "teach/text/distilbert.h"
 #include "teach/text/use_lite.h"
 
 namespace teach::text {
@@ -44,6 +45,8 @@ void CachedTextEncoder::clear() {
 }
 
 std::shared_ptr<TextEncoder> make_default_text_encoder(const std::filesystem::path& model_dir) {
+  if (DistilBertEncoder::is_distilbert_dir(model_dir))
+    return std::make_shared<CachedTextEncoder>(std::make_shared<DistilBertEncoder>(model_dir));
   return std::make_shared<CachedTextEncoder>(std::make_shared<UseLiteEncoder>(model_dir));
 }
 

@@ -1,6 +1,7 @@
 // The language model interface TEACH's text encoder consumes: a frozen pretrained encoder that
 // turns an instruction into per-token features plus one sentence embedding. The default is
-// Universal Sentence Encoder Lite (use_lite.h); other encoders implement the same interface.
+// Universal Sentence Encoder Lite (use_lite.h); DistilBERT (distilbert.h), the encoder of the
+// authors' released model, implements the same interface.
 #pragma once
 
 #include <cstdint>
@@ -27,7 +28,8 @@ class TextEncoder {
   virtual formats::TextEncoderId id() const = 0;
   virtual int64_t dim() const = 0;           // width of the per-token features
   virtual int64_t sentence_dim() const = 0;  // width of the sentence embeddings
-  // One text (UTF-8; "" gives no tokens). Thread-safe; `threads` bounds the threads it uses.
+  // One text (UTF-8; "" gives USE-Lite no tokens, DistilBERT [CLS] [SEP]). Thread-safe;
+  // `threads` bounds the threads it uses.
   virtual std::shared_ptr<const TextFeatures> encode(const std::string& text, int threads = 1) = 0;
 
   // Sentence embeddings [texts, sentence_dim], row-major.
@@ -56,8 +58,9 @@ class CachedTextEncoder final : public TextEncoder {
   uint64_t misses_ = 0;
 };
 
-// The default encoder, cached: Universal Sentence Encoder Lite from `model_dir`, or when that
-// is empty from $TEACH_USE_DIR or the npm cache that scripts/setup_npm.sh fills.
+// The text encoder in `model_dir`, cached: DistilBERT when the folder holds a config.json
+// (the model hub's layout), else Universal Sentence Encoder Lite, from $TEACH_USE_DIR or the
+// npm cache that scripts/setup_npm.sh fills when `model_dir` is empty.
 std::shared_ptr<TextEncoder> make_default_text_encoder(const std::filesystem::path& model_dir = {});
 
 // Cosine similarity of two embeddings of n floats.
