@@ -23,6 +23,7 @@ find_package(nlohmann_json REQUIRED)
 # Debian's libzip CMake config wants the zipcmp tools installed; pkg-config does not.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # teach serve
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # video frames (src/teach/render)
 find_package(CLI11 REQUIRED)
 find_package(TinyGLTF REQUIRED)  # Debian's libtinygltf (a shared library: TinyGLTF::TinyGLTF)
@@ -52,16 +53,26 @@ endforeach()
 # body, features, text encoders, inference, generation, evaluation, exports, render).
 file(GLOB_RECURSE TEACH_SOURCES CONFIGURE_DEPENDS src/teach/*.cpp)
 list(FILTER TEACH_SOURCES EXCLUDE REGEX "src/teach/infer/kernels_isa\\.cpp$")
-# The HTML viewer's CSS and JavaScript, compiled in from their own files.
+# Text assets compiled in from their own files (cmake/embed_text.cmake): the HTML viewer's CSS
+# and JavaScript, and teach serve's web app and OpenAPI document.
 set(TEACH_EMBEDDED "")
-foreach(asset css:kViewerCss js:kViewerJs)
+foreach(asset io/viewer/viewer.css:kViewerCss:io:teach/io/viewer_assets.h
+              io/viewer/viewer.js:kViewerJs:io:teach/io/viewer_assets.h
+              serve/app/app.html:kAppHtml:serve:teach/serve/web_app.h
+              serve/app/app.css:kAppCss:serve:teach/serve/web_app.h
+              serve/app/app.js:kAppJs:serve:teach/serve/web_app.h
+              serve/app/openapi.json:kOpenApiJson:serve:teach/serve/web_app.h)
   string(REPLACE ":" ";" parts ${asset})
-  list(GET parts 0 ext)
+  list(GET parts 0 file)
   list(GET parts 1 name)
-  set(in ${CMAKE_SOURCE_DIR}/src/teach/io/viewer/viewer.${ext})
-  set(out ${CMAKE_BINARY_DIR}/generated/viewer_${ext}.cpp)
+  list(GET parts 2 ns)
+  list(GET parts 3 header)
+  set(in ${CMAKE_SOURCE_DIR}/src/teach/${file})
+  string(MAKE_C_IDENTIFIER ${file} stem)
+  set(out ${CMAKE_BINARY_DIR}/generated/${stem}.cpp)
   add_custom_command(OUTPUT ${out}
-                     COMMAND ${CMAKE_COMMAND} -DINPUT=${in} -DOUTPUT=${out} -DNAME=${name} -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
+                     COMMAND ${CMAKE_COMMAND} -DINPUT=${in} -DOUTPUT=${out} -DNAME=${name} -DNAMESPACE=teach::${ns}
+                             -DHEADER=${header} -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
                      DEPENDS ${in} ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake)
   list(APPEND TEACH_EMBEDDED ${out})
 endforeach()
@@ -78,9 +89,11 @@ set(TEACH_PLUGIN_LIBS_zip PkgConfig::LIBZIP)
 set(TEACH_PLUGIN_media src/plugins/media/video_cairo.cpp)
 set(TEACH_PLUGIN_LIBS_media PkgConfig::CAIRO)
 set(TEACH_PLUGIN_gltf src/plugins/gltf/glb_tinygltf.cpp)
+set(TEACH_PLUGIN_serve src/plugins/serve/server_httplib.cpp)
+set(TEACH_PLUGIN_LIBS_serve PkgConfig::HTTPLIB)
 set(TEACH_PLUGIN_LIBS_gltf TinyGLTF::TinyGLTF)
 set(TEACH_PLUGIN_TARGETS "")
-foreach(p zip media gltf)
+foreach(p zip media gltf serve)
   if(TEACH_PLUGINS)
     add_library(teach_${p} MODULE ${TEACH_PLUGIN_${p}})
     target_link_libraries(teach_${p} PRIVATE teach ${TEACH_PLUGIN_LIBS_${p}})

@@ -1,7 +1,7 @@
 # libFuzzer targets, one per parser (scripts/fuzz.sh builds and runs them). Configure with
 # clang and -DTEACH_FUZZ=ON -DTEACH_TORCH=OFF -DTEACH_PLUGINS=OFF (one instrumented binary); the whole tree, the teach library included, is
 # then compiled with -fsanitize=fuzzer-no-link,address,undefined and each target links libFuzzer.
-set(TEACH_FUZZ_TARGETS bvh npy npz babel dataset tfjs_manifest checkpoint_header prompts safetensors)
+set(TEACH_FUZZ_TARGETS bvh npy npz babel dataset tfjs_manifest checkpoint_header prompts safetensors serve_request)
 foreach(t ${TEACH_FUZZ_TARGETS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${t}.cpp)
     add_executable(fuzz_${t} fuzz_${t}.cpp)

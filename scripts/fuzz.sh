@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET=${1:?usage: scripts/fuzz.sh SECONDS [TARGET...]}
 shift
-ALL=(bvh npy npz babel dataset tfjs_manifest checkpoint_header prompts safetensors)
+ALL=(bvh npy npz babel dataset tfjs_manifest checkpoint_header prompts safetensors serve_request)
 [ $# -gt 0 ] && TARGETS=("$@") || TARGETS=("${ALL[@]}")
 
 # clang's libFuzzer runtime ships in libclang-rt-14-dev on Debian 12.

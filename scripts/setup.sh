@@ -19,12 +19,14 @@ done
 CORE_PACKAGES=(
   g++ cmake make pkg-config git
   nlohmann-json3-dev libcli11-dev libzip-dev libtinygltf-dev libcairo2-dev
+  libcpp-httplib-dev                      # teach serve
   libicu-dev                              # NFKC normalization for the text tokenizer
   ffmpeg                                  # MP4/GIF export
   python3 python3-dev python3-numpy pybind11-dev  # the Python module (Debian's system python3, Blender's)
 )
 FULL_PACKAGES=(
   libtorch-dev libopenblas0-openmp        # teach-train: LibTorch; OpenBLAS (without it torch is ~20x slower)
+  libgloo-dev                             # teach-train: the headers c10d's ProcessGroupGloo includes (data-parallel ranks)
   libgtest-dev libgmock-dev clang-format
   python3-torch python3-pytest python3-wheel  # test references, the PyTorch comparison, the module's tests, its wheel
   chromium                                # headless real-client test of the HTML viewer

@@ -26,5 +26,6 @@ Command register_render(CLI::App& app);
 Command register_text_similarity(CLI::App& app);
 Command register_eval(CLI::App& app);
 Command register_explain(CLI::App& app);
+Command register_serve(CLI::App& app);
 
 }  // namespace teach::cli

@@ -1,0 +1,187 @@
+#include "teach/serve/request.h"
+
+#include <cmath>
+
+#include "teach/core/error.h"
+
+namespace teach::serve {
+namespace {
+
+constexpr std::pair<ResponseFormat, std::string_view> kFormats[] = {{ResponseFormat::json, "json"},
+                                                                    {ResponseFormat::npz, "npz"},
+                                                                    {ResponseFormat::bvh, "bvh"},
+                                                                    {ResponseFormat::glb, "glb"},
+                                                                    {ResponseFormat::html, "html"}};
+
+[[noreturn]] void bad(const std::string& message, std::optional<int> action = std::nullopt) {
+  throw ApiError{400, "invalid_request", message, action};
+}
+
+std::string known_formats() {
+  std::string s;
+  for (const auto& [f, n] : kFormats) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+// JSON numbers that are whole and fit: 3 and 3.0 are fine, 3.5, 1e300 and "3" are not.
+int64_t whole(const nlohmann::json& v, const std::string& field, int64_t lo, int64_t hi) {
+  double d = 0;
+  if (v.is_number_integer()) {
+    if (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(hi)) bad("'" + field + "' is too large");
+    d = double(v.get<int64_t>());
+  } else if (v.is_number_float()) {
+    d = v.get<double>();
+    if (!std::isfinite(d) || d != std::floor(d)) bad("'" + field + "' must be a whole number");
+  } else {
+    bad("'" + field + "' must be a number");
+  }
+  if (d < double(lo) || d > double(hi))
+    bad("'" + field + "' must be " + std::to_string(lo) + ".." + std::to_string(hi));
+  return int64_t(d);
+}
+
+}  // namespace
+
+std::string_view to_string(ResponseFormat f) {
+  for (const auto& [v, n] : kFormats)
+    if (v == f) return n;
+  return "?";
+}
+
+std::string_view content_type(ResponseFormat f) {
+  switch (f) {
+    case ResponseFormat::json:
+      return "application/json";
+    case ResponseFormat::npz:
+      return "application/x-npz";
+    case ResponseFormat::bvh:
+      return "application/x-bvh";
+    case ResponseFormat::glb:
+      return "model/gltf-binary";
+    case ResponseFormat::html:
+      return "text/html; charset=utf-8";
+  }
+  return "application/octet-stream";
+}
+
+nlohmann::json ApiError::to_json() const {
+  nlohmann::json e = {{"code", code}, {"message", message}};
+  if (action) e["action"] = *action;
+  return {{"error", e}};
+}
+
+nlohmann::json Limits::to_json() const {
+  return {{"body_bytes", body_bytes},
+          {"max_actions", max_actions},
+          {"max_text_bytes", max_text_bytes},
+          {"max_action_seconds", max_action_seconds},
+          {"max_total_seconds", max_total_seconds},
+          {"max_samples", max_samples},
+          {"deadline_seconds", deadline_seconds}};
+}
+
+GenerateRequest parse_generate_request(std::string_view body, const Limits& limits) {
+  if (body.size() > limits.body_bytes)
+    throw ApiError{413, "body_too_large",
+                   "the body has " + std::to_string(body.size()) + " bytes, over the limit of " +
+                       std::to_string(limits.body_bytes)};
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(body);
+  } catch (const nlohmann::json::exception& e) {
+    // nlohmann's message names the byte where parsing stopped (invalid UTF-8 included).
+    std::string what = e.what();
+    const auto colon = what.find(": ");
+    throw ApiError{400, "invalid_json",
+                   "the body is not JSON" + (colon == std::string::npos ? "" : what.substr(colon))};
+  }
+  if (!j.is_object()) bad("the body must be a JSON object");
+  GenerateRequest r;
+  for (const auto& [key, v] : j.items()) {
+    if (key == "model") {
+      if (!v.is_string()) bad("'model' must be a string");
+      r.model = v.get<std::string>();
+    } else if (key == "actions") {
+      if (!v.is_array()) bad("'actions' must be an array of {\"text\", \"seconds\"}");
+      if (v.empty()) bad("'actions' is empty: give at least one action");
+      if (v.size() > size_t(limits.max_actions))
+        bad(std::to_string(v.size()) + " actions, over the limit of " + std::to_string(limits.max_actions));
+      double total = 0;
+      for (size_t i = 0; i < v.size(); ++i) {
+        const auto& a = v[i];
+        const int at = int(i);
+        const std::string name = "actions[" + std::to_string(i) + "]";
+        if (!a.is_object()) bad(name + " must be an object {\"text\", \"seconds\"}", at);
+        for (const auto& [k, _] : a.items())
+          if (k != "text" && k != "seconds") bad(name + ": unknown field '" + printable(k, 40) + "'", at);
+        if (!a.contains("text") || !a["text"].is_string()) bad(name + ".text must be a string", at);
+        if (!a.contains("seconds") || !a["seconds"].is_number()) bad(name + ".seconds must be a number", at);
+        std::string text = a["text"].get<std::string>();
+        const double s = a["seconds"].get<double>();
+        if (text.find_first_not_of(" \t\r\n") == std::string::npos) bad(name + ".text is empty", at);
+        if (text.size() > limits.max_text_bytes)
+          bad(name + ".text has " + std::to_string(text.size()) + " bytes, over the limit of " +
+                  std::to_string(limits.max_text_bytes),
+              at);
+        if (!std::isfinite(s) || s <= 0) bad(name + ".seconds must be a positive number", at);
+        if (s > limits.max_action_seconds)
+          bad(name + ".seconds is over the limit of " + std::to_string(int(limits.max_action_seconds)) + " s", at);
+        total += s;
+        r.actions.emplace_back(std::move(text), s);
+      }
+      if (total > limits.max_total_seconds)
+        bad("the actions last " + std::to_string(int(std::ceil(total))) + " s, over the limit of " +
+            std::to_string(int(limits.max_total_seconds)) + " s");
+    } else if (key == "seed") {
+      r.seed = uint64_t(whole(v, "seed", 0, int64_t(1) << 53));  // JSON numbers are exact to 2^53
+    } else if (key == "samples") {
+      r.samples = int(whole(v, "samples", 1, limits.max_samples));
+    } else if (key == "slerp") {
+      if (!v.is_null()) r.slerp = whole(v, "slerp", 0, 120);
+    } else if (key == "align") {
+      if (!v.is_string()) bad("'align' must be a string");
+      try {
+        r.align = parse_align(v.get<std::string>());
+      } catch (const Error& e) {
+        bad(std::string("'align': ") + e.what());
+      }
+    } else if (key == "mean") {
+      if (!v.is_boolean()) bad("'mean' must be true or false");
+      r.mean = v.get<bool>();
+    } else if (key == "format") {
+      if (!v.is_string()) bad("'format' must be a string");
+      bool found = false;
+      for (const auto& [f, n] : kFormats)
+        if (v.get<std::string>() == n) r.format = f, found = true;
+      if (!found) bad("unknown format '" + printable(v.get<std::string>(), 40) + "' (known: " + known_formats() + ")");
+    } else {
+      bad("unknown field '" + printable(key, 40) + "'");
+    }
+  }
+  if (r.actions.empty()) bad("'actions' is missing");
+  return r;
+}
+
+ResponseFormat format_from_accept(std::string_view accept) {
+  if (accept.empty()) return ResponseFormat::json;
+  // The first media type of the list that we have (q-values are not weighed: clients of this
+  // API ask for one type).
+  size_t pos = 0;
+  while (pos <= accept.size()) {
+    size_t end = accept.find(',', pos);
+    if (end == std::string_view::npos) end = accept.size();
+    std::string_view t = accept.substr(pos, end - pos);
+    if (const auto semi = t.find(';'); semi != std::string_view::npos) t = t.substr(0, semi);
+    while (!t.empty() && t.front() == ' ') t.remove_prefix(1);
+    while (!t.empty() && t.back() == ' ') t.remove_suffix(1);
+    if (t == "*/*" || t == "application/*" || t == "application/json") return ResponseFormat::json;
+    for (const auto& [f, n] : kFormats)
+      if (t == content_type(f).substr(0, content_type(f).find(';'))) return f;
+    pos = end + 1;
+  }
+  throw ApiError{406, "not_acceptable",
+                 "Accept '" + printable(accept, 80) + "' names no format this API writes (" + known_formats() +
+                     "; or \"format\" in the body)"};
+}
+
+}  // namespace teach::serve

@@ -1,0 +1,67 @@
+// The HTTP API's generate request: parsed and checked against the server's limits before any
+// model work, so that nothing a client sends reaches the generator unchecked. Transport-free
+// (fuzz/fuzz_serve_request.cpp runs it on arbitrary bodies).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "teach/core/enums.h"
+#include "teach/formats/prompts.h"
+
+namespace teach::serve {
+
+// What a response can be; JSON carries every sample, the files one (html: the self-contained
+// viewer that teach generate writes, which the web app plays).
+enum class ResponseFormat { json, npz, bvh, glb, html };
+
+std::string_view to_string(ResponseFormat f);
+std::string_view content_type(ResponseFormat f);
+
+// An error the client caused (or the server's state, for 503/504), sent as
+// {"error": {"code": ..., "message": ...}} with `status`. `action`: the index of the action it
+// concerns, where there is one (the web app shows the message beside it).
+struct ApiError {
+  ApiError(int s, std::string c, std::string m, std::optional<int> a = std::nullopt)
+      : status(s), code(std::move(c)), message(std::move(m)), action(a) {}
+  int status;
+  std::string code, message;
+  std::optional<int> action;
+  nlohmann::json to_json() const;
+};
+
+// Every bound the server puts on a request; reported by GET /v1/models.
+struct Limits {
+  size_t body_bytes = 64 * 1024;
+  int max_actions = 32;
+  size_t max_text_bytes = 500;
+  double max_action_seconds = 20;
+  double max_total_seconds = 120;
+  int max_samples = 4;
+  double deadline_seconds = 30;  // waiting for a worker included
+  nlohmann::json to_json() const;
+};
+
+struct GenerateRequest {
+  std::string model;                                    // empty: the server's first model
+  std::vector<std::pair<std::string, double>> actions;  // text, seconds
+  uint64_t seed = 0;
+  int samples = 1;
+  std::optional<int64_t> slerp;  // frames; none: the model's default
+  Align align = Align::full;
+  bool mean = false;
+  std::optional<ResponseFormat> format;  // none: from the Accept header
+};
+
+// Throws ApiError (400: not JSON, wrong types, unknown fields, values out of the limits).
+GenerateRequest parse_generate_request(std::string_view body, const Limits& limits);
+
+// The format an Accept header asks for ("*/*" and an empty header: JSON); throws ApiError 406.
+ResponseFormat format_from_accept(std::string_view accept);
+
+}  // namespace teach::serve

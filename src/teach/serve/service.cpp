@@ -1,0 +1,374 @@
+#include "teach/serve/service.h"
+
+#include <unistd.h>
+
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "teach/core/error.h"
+#include "teach/core/input_file.h"
+#include "teach/data/bvh.h"
+#include "teach/io/bvh_export.h"
+#include "teach/io/gltf_export.h"
+#include "teach/io/html_viewer.h"
+#include "teach/io/result_npz.h"
+#include "teach/serve/web_app.h"
+
+namespace teach::serve {
+namespace {
+
+// Compares without an early exit, so that the time taken says nothing about where a guess
+// first differs (only about the length, which is not the secret).
+bool same_secret(const std::string& a, const std::string& b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (size_t i = 0; i < a.size(); ++i) diff |= uint8_t(a[i] ^ (b.empty() ? 0 : b[i % b.size()]));
+  return diff == 0;
+}
+
+std::string header(const HttpRequest& r, const std::string& name) {
+  const auto it = r.headers.find(name);
+  return it == r.headers.end() ? "" : it->second;
+}
+
+HttpResponse json_response(const nlohmann::json& j, int status = 200) {
+  HttpResponse r;
+  r.status = status;
+  r.body = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  return r;
+}
+
+// Nested arrays of floats written straight into the body: a JSON DOM of a long motion would
+// cost tens of bytes per number.
+void put_number(std::string& s, double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, float(v));
+  s.append(buf, r.ptr);
+}
+
+// v[t * per + ...] as [[...], ...] per frame, each frame split into groups of `inner`.
+void put_frames(std::string& s, const std::vector<double>& v, int64_t frames, size_t per, size_t inner) {
+  s += '[';
+  for (int64_t t = 0; t < frames; ++t) {
+    s += t ? ",[" : "[";
+    for (size_t g = 0; g < per / inner; ++g) {
+      s += g ? ",[" : "[";
+      for (size_t k = 0; k < inner; ++k) {
+        if (k) s += ',';
+        put_number(s, v[size_t(t) * per + g * inner + k]);
+      }
+      s += ']';
+    }
+    s += ']';
+  }
+  s += ']';
+}
+
+// A temp file of this process for the exporters that want a path (libzip).
+std::string via_temp_file(const std::function<void(const std::filesystem::path&)>& write) {
+  static std::atomic<uint64_t> counter{0};
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("teach-serve-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".npz");
+  struct Remove {
+    std::filesystem::path p;
+    ~Remove() {
+      std::error_code ec;
+      std::filesystem::remove(p, ec);
+    }
+  } remove{path};
+  write(path);
+  return read_input(path, InputKind::numpy);
+}
+
+}  // namespace
+
+bool is_loopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host == "[::1]" || host.rfind("127.", 0) == 0;
+}
+
+class Service::Slot {
+ public:
+  explicit Slot(Service& s) : s_(s) {}
+  ~Slot() {
+    {
+      std::lock_guard lock(s_.mu_);
+      --s_.busy_;
+    }
+    s_.freed_.notify_one();
+  }
+
+ private:
+  Service& s_;
+};
+
+Service::Service(ServeConfig cfg, std::vector<ServedModel> models) : cfg_(std::move(cfg)), models_(std::move(models)) {
+  if (models_.empty()) throw Error("serve: no model to serve");
+  if (cfg_.workers < 1 || cfg_.queue < 0) throw Error("serve: --workers must be >= 1 and --queue >= 0");
+  if (!is_loopback(cfg_.host) && cfg_.token.empty())
+    throw Error("serve: binding " + cfg_.host + " (not loopback) needs --token, so that only its holders can call it");
+  if (cfg_.threads_per_worker <= 0)
+    cfg_.threads_per_worker = std::max(1, int(std::thread::hardware_concurrency()) / cfg_.workers);
+  nlohmann::json init = {{"limits", cfg_.limits.to_json()}, {"models", nlohmann::json::array()}};
+  for (const auto& m : models_) {
+    nlohmann::json texts = nlohmann::json::array();
+    for (const auto& v : m.model.vocabulary()) texts.push_back(v.text);
+    init["models"].push_back({{"label", m.label}, {"vocabulary", texts}});
+  }
+  app_html_ = web_app_html(init);
+}
+
+const ServedModel& Service::model_named(const std::string& label) const {
+  if (label.empty()) return models_.front();
+  for (const auto& m : models_)
+    if (m.label == label) return m;
+  std::string known;
+  for (const auto& m : models_) known += (known.empty() ? "" : ", ") + m.label;
+  throw ApiError{404, "unknown_model", "no model '" + printable(label, 60) + "' (this server has: " + known + ")"};
+}
+
+std::unique_ptr<Service::Slot> Service::admit(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock lock(mu_);
+  if (busy_ + waiting_ >= cfg_.workers + cfg_.queue)
+    throw ApiError{503, "overloaded",
+                   "all " + std::to_string(cfg_.workers) + " workers are busy and the queue of " +
+                       std::to_string(cfg_.queue) + " is full; retry shortly"};
+  ++waiting_;
+  const bool got = freed_.wait_until(lock, deadline, [&] { return busy_ < cfg_.workers; });
+  --waiting_;
+  if (!got)
+    throw ApiError{
+        504, "deadline_exceeded",
+        "no worker was free within the deadline of " + std::to_string(int(cfg_.limits.deadline_seconds)) + " s"};
+  ++busy_;
+  return std::make_unique<Slot>(*this);
+}
+
+void Service::finish(HttpResponse& r) const {
+  if (!cfg_.cors_origin.empty()) {
+    r.headers.emplace_back("Access-Control-Allow-Origin", cfg_.cors_origin);
+    r.headers.emplace_back("Vary", "Origin");
+  }
+  if (r.status == 503) r.headers.emplace_back("Retry-After", "1");
+}
+
+HttpResponse Service::error_response(const ApiError& e) const {
+  HttpResponse r = json_response(e.to_json(), e.status);
+  finish(r);
+  return r;
+}
+
+HttpResponse Service::handle(const HttpRequest& req) {
+  try {
+    HttpResponse r = route(req);
+    finish(r);
+    return r;
+  } catch (const ApiError& e) {
+    return error_response(e);
+  } catch (const std::bad_alloc&) {
+    return error_response({503, "out_of_memory", "the server ran out of memory for this request"});
+  } catch (const std::exception& e) {
+    return error_response({500, "internal", std::string("internal error: ") + e.what()});
+  }
+}
+
+HttpResponse Service::route(const HttpRequest& req) {
+  const std::string& p = req.path;
+  if (req.method == "OPTIONS" && !cfg_.cors_origin.empty()) {
+    HttpResponse r;
+    r.status = 204;
+    r.content_type.clear();
+    r.headers = {{"Access-Control-Allow-Methods", "GET, POST, OPTIONS"},
+                 {"Access-Control-Allow-Headers", "Content-Type, Authorization, Accept"},
+                 {"Access-Control-Max-Age", "600"}};
+    return r;
+  }
+  // The page and the health check are public; the API needs the token when there is one.
+  const bool api = p.rfind("/v1/", 0) == 0 || p == "/metrics";
+  if (api && !cfg_.token.empty() && !same_secret(header(req, "authorization"), "Bearer " + cfg_.token))
+    throw ApiError{401, "unauthorized", "this server needs 'Authorization: Bearer <token>'"};
+  struct Route {
+    const char* path;
+    const char* method;
+  };
+  static constexpr Route kRoutes[] = {{"/", "GET"},           {"/healthz", "GET"},         {"/metrics", "GET"},
+                                      {"/v1/models", "GET"},  {"/v1/openapi.json", "GET"}, {"/v1/generate", "POST"},
+                                      {"/v1/explain", "POST"}};
+  const Route* found = nullptr;
+  for (const auto& r : kRoutes)
+    if (p == r.path) found = &r;
+  if (!found) throw ApiError{404, "not_found", "no endpoint " + printable(p, 80) + " (see /v1/openapi.json)"};
+  const bool head = req.method == "HEAD" && std::string(found->method) == "GET";
+  if (req.method != found->method && !head)
+    throw ApiError{405, "method_not_allowed", p + " takes " + found->method + ", not " + printable(req.method, 20)};
+  if (p == "/") {
+    HttpResponse r;
+    r.content_type = "text/html; charset=utf-8";
+    r.body = app_html_;
+    return r;
+  }
+  if (p == "/healthz") return json_response({{"status", "ok"}});
+  if (p == "/metrics") {
+    HttpResponse r;
+    r.content_type = "text/plain; version=0.0.4";
+    std::lock_guard lock(mu_);
+    r.body = metrics_.text(waiting_, busy_);
+    return r;
+  }
+  if (p == "/v1/models") return models();
+  if (p == "/v1/openapi.json") {
+    HttpResponse r;
+    r.body = kOpenApiJson;
+    return r;
+  }
+  if (p == "/v1/explain") return explain(req);
+  return generate(req);
+}
+
+HttpResponse Service::models() const {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& m : models_) {
+    nlohmann::json vocab = nlohmann::json::array();
+    for (const auto& v : m.model.vocabulary())
+      vocab.push_back({{"text", v.text}, {"pairs", v.pairs}, {"seconds", v.seconds}});
+    list.push_back({{"label", m.label},
+                    {"method", to_string(m.model.method())},
+                    {"fps", m.model.fps()},
+                    {"past_frames", m.model.past_frames()},
+                    {"default_slerp", m.model.default_slerp_window()},
+                    {"max_action_frames", m.model.max_action_frames()},
+                    {"max_total_frames", m.model.max_total_frames()},
+                    {"vocabulary", vocab}});
+  }
+  nlohmann::json formats = nlohmann::json::array();
+  for (auto f :
+       {ResponseFormat::json, ResponseFormat::npz, ResponseFormat::bvh, ResponseFormat::glb, ResponseFormat::html})
+    formats.push_back({{"format", to_string(f)}, {"content_type", content_type(f)}});
+  return json_response({{"models", list}, {"limits", cfg_.limits.to_json()}, {"formats", formats}});
+}
+
+static void require_json_body(const HttpRequest& req) {
+  const std::string ct = header(req, "content-type");
+  if (!ct.empty() && ct.rfind("application/json", 0) != 0)
+    throw ApiError{
+        415, "unsupported_media_type",
+        "the body must be application/json, not " + printable(ct, 60) + " (curl: -H 'Content-Type: application/json')"};
+}
+
+HttpResponse Service::explain(const HttpRequest& req) {
+  require_json_body(req);
+  if (req.body.size() > cfg_.limits.body_bytes)
+    throw ApiError{413, "body_too_large", "the body is over the limit of " + std::to_string(cfg_.limits.body_bytes)};
+  nlohmann::json j = nlohmann::json::parse(req.body, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("prompts") || !j["prompts"].is_array() || j.size() != 1)
+    throw ApiError{400, "invalid_request", "expected {\"prompts\": [\"text\", ...]}"};
+  if (j["prompts"].size() > size_t(cfg_.limits.max_actions))
+    throw ApiError{400, "invalid_request", "more prompts than the limit of " + std::to_string(cfg_.limits.max_actions)};
+  std::vector<std::string> prompts;
+  for (const auto& p : j["prompts"]) {
+    if (!p.is_string() || p.get<std::string>().size() > cfg_.limits.max_text_bytes)
+      throw ApiError{
+          400, "invalid_request",
+          "each prompt must be a string of at most " + std::to_string(cfg_.limits.max_text_bytes) + " bytes"};
+    prompts.push_back(p.get<std::string>());
+  }
+  const auto& m = model_named(header(req, "x-teach-model"));
+  nlohmann::json out = nlohmann::json::array();
+  try {
+    for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker)) out.push_back(text::to_json(r));
+  } catch (const Error& e) {
+    throw ApiError{422, "invalid_prompts", e.what()};
+  }
+  return json_response({{"model", m.label}, {"prompts", out}});
+}
+
+HttpResponse Service::generate(const HttpRequest& req) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(cfg_.limits.deadline_seconds * 1000));
+  require_json_body(req);
+  GenerateRequest g = parse_generate_request(req.body, cfg_.limits);
+  const ResponseFormat format = g.format ? *g.format : format_from_accept(header(req, "accept"));
+  if (g.samples > 1 && format != ResponseFormat::json)
+    throw ApiError{400, "invalid_request",
+                   "format " + std::string(to_string(format)) + " holds one sample; ask for JSON or samples 1"};
+  const auto& served = model_named(g.model);
+  const Model& model = served.model;
+  std::vector<Action> actions;
+  std::vector<std::string> prompts;
+  for (size_t i = 0; i < g.actions.size(); ++i) {
+    try {
+      actions.push_back({g.actions[i].first, generate::seconds_to_frames(g.actions[i].second, "", model.fps())});
+    } catch (const Error& e) {
+      throw ApiError{422, "invalid_action", "actions[" + std::to_string(i) + "]: " + e.what(), int(i)};
+    }
+    prompts.push_back(g.actions[i].first);
+  }
+  GenerateOptions opt;
+  opt.slerp_window = g.slerp ? *g.slerp : -1;
+  opt.align = g.align;
+  opt.mean = g.mean;
+  opt.threads = cfg_.threads_per_worker;
+  try {
+    model.validate(actions, opt);
+  } catch (const Error& e) {
+    throw ApiError{422, "invalid_actions", e.what()};
+  }
+  std::vector<Motion> samples;
+  {
+    const auto slot = admit(deadline);
+    for (int k = 0; k < g.samples; ++k) {
+      opt.seed = g.seed + uint64_t(k);
+      samples.push_back(model.generate(actions, opt));
+    }
+  }
+  HttpResponse r;
+  r.actions = int(actions.size());
+  r.content_type = std::string(content_type(format));
+  const Motion& m = samples.front();
+  switch (format) {
+    case ResponseFormat::npz:
+      r.body = via_temp_file([&](const std::filesystem::path& p) { io::save_result_npz(p, m); });
+      break;
+    case ResponseFormat::bvh:
+      r.body = data::format_bvh(io::smpl_bvh(m));
+      break;
+    case ResponseFormat::glb:
+      r.body = io::glb_bytes(m);
+      break;
+    case ResponseFormat::html:
+      r.body = io::html_viewer(m);
+      break;
+    case ResponseFormat::json: {
+      nlohmann::json reports = nlohmann::json::array();
+      if (!model.vocabulary().empty())
+        for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker)) reports.push_back(text::to_json(rep));
+      nlohmann::json head = {{"model", served.label}, {"method", to_string(model.method())},
+                             {"fps", m.fps},          {"frames", m.frames},
+                             {"texts", m.texts},      {"lengths", m.lengths},
+                             {"seed", g.seed},        {"prompts", reports}};
+      std::string& s = r.body;
+      s = head.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+      s.pop_back();  // the closing brace: the samples follow
+      s += ",\"samples\":[";
+      for (size_t k = 0; k < samples.size(); ++k) {
+        const Motion& x = samples[k];
+        if (k) s += ',';
+        s += "{\"seed\":" + std::to_string(g.seed + k) + ",\"joints\":";
+        put_frames(s, x.joints, x.frames, 22 * 3, 3);
+        s += ",\"rotations\":";
+        put_frames(s, x.rots, x.frames, 22 * 9, 9);
+        s += ",\"translation\":";
+        put_frames(s, x.transl, x.frames, 3, 3);
+        s += '}';
+      }
+      s += "]}\n";
+      break;
+    }
+  }
+  if (format != ResponseFormat::json)
+    r.headers.emplace_back("Content-Disposition",
+                           "attachment; filename=\"teach." + std::string(to_string(format)) + "\"");
+  return r;
+}
+
+}  // namespace teach::serve

@@ -1,0 +1,88 @@
+// teach serve's request handling, independent of the HTTP library: routing, the token check,
+// CORS, admission (a fixed number of generation workers behind a bounded queue), deadlines,
+// responses in each format, metrics. The transport (src/plugins/serve/server_httplib.cpp)
+// turns HTTP into HttpRequest and back; tests call handle() directly too.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "teach/api/teach.hpp"
+#include "teach/serve/metrics.h"
+#include "teach/serve/request.h"
+
+namespace teach::serve {
+
+struct HttpRequest {
+  std::string method, path, body;
+  std::map<std::string, std::string> headers;  // names lower-case
+};
+
+struct HttpResponse {
+  int status = 200;
+  std::string content_type = "application/json", body;
+  std::vector<std::pair<std::string, std::string>> headers;
+  int actions = 0;  // for the request log
+};
+
+struct ServeConfig {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  int workers = 2;                 // generations at once
+  int queue = 16;                  // requests waiting for a worker; more get 503
+  int threads_per_worker = 0;      // 0: hardware threads / workers
+  std::string token;               // required to bind anything but loopback
+  std::string cors_origin;         // empty: no CORS headers
+  double io_timeout_seconds = 10;  // reading a request, writing a response
+  Limits limits;
+};
+
+// True for 127.0.0.0/8, ::1 and "localhost".
+bool is_loopback(const std::string& host);
+
+struct ServedModel {
+  std::string label;
+  Model model;
+};
+
+class Service {
+ public:
+  Service(ServeConfig cfg, std::vector<ServedModel> models);
+  // Thread-safe; never throws (a bug becomes a 500 with a JSON error).
+  HttpResponse handle(const HttpRequest& req);
+  // A JSON error response, with the CORS header when configured.
+  HttpResponse error_response(const ApiError& e) const;
+  // Every response the transport sends, for /metrics.
+  void observe(int status, double seconds) { metrics_.observe(status, seconds); }
+  const ServeConfig& config() const { return cfg_; }
+  // The transport's connection threads: every worker and queue place, plus a few so that
+  // /healthz and /metrics answer while all of those are taken.
+  int connection_threads() const { return cfg_.workers + cfg_.queue + 4; }
+
+ private:
+  HttpResponse route(const HttpRequest& req);
+  HttpResponse generate(const HttpRequest& req);
+  HttpResponse explain(const HttpRequest& req);
+  HttpResponse models() const;
+  const ServedModel& model_named(const std::string& label) const;
+  void finish(HttpResponse& r) const;
+
+  // Admission: at most `workers` generations, at most `queue` waiting.
+  class Slot;
+  std::unique_ptr<Slot> admit(std::chrono::steady_clock::time_point deadline);
+
+  ServeConfig cfg_;
+  std::vector<ServedModel> models_;
+  Metrics metrics_;
+  std::mutex mu_;
+  std::condition_variable freed_;
+  int busy_ = 0, waiting_ = 0;
+  std::string app_html_;  // the web app, made once
+};
+
+}  // namespace teach::serve
