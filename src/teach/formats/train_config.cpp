@@ -21,6 +21,29 @@ void read_key(const nlohmann::json& j, const char* key, T& out) {
 
 }  // namespace
 
+std::string DeviceSpec::str() const {
+  if (kind == DeviceKind::cpu) return "cpu";
+  return index < 0 ? "cuda" : "cuda:" + std::to_string(index);
+}
+
+DeviceSpec parse_device(const std::string& s) {
+  if (s == "cpu") return {};
+  if (s == "cuda") return {DeviceKind::cuda, -1};
+  const std::string prefix = "cuda:";
+  const std::string n = s.rfind(prefix, 0) == 0 ? s.substr(prefix.size()) : "";
+  if (!n.empty() && n.size() <= 3 && std::all_of(n.begin(), n.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return {DeviceKind::cuda, std::stoi(n)};
+  throw Error("unknown device '" + printable(s) + "' (known: cpu, cuda, cuda:N)");
+}
+
+std::string_view to_string(Precision p) { return p == Precision::bf16 ? "bf16" : "fp32"; }
+
+Precision parse_precision(const std::string& s) {
+  if (s == "fp32") return Precision::fp32;
+  if (s == "bf16") return Precision::bf16;
+  throw Error("unknown precision '" + printable(s) + "' (known: fp32, bf16)");
+}
+
 nlohmann::json TrainConfig::to_json() const {
   return {{"method", std::string(to_string(method))},
           {"model", model.to_json()},
@@ -33,14 +56,16 @@ nlohmann::json TrainConfig::to_json() const {
           {"checkpoint_every", checkpoint_every},
           {"val_batches", val_batches},
           {"max_frames", max_frames},
-          {"seed", seed}};
+          {"seed", seed},
+          {"device", device.str()},
+          {"precision", std::string(to_string(precision))}};
 }
 
 TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw Error("train config: expected a JSON object");
   static const std::vector<std::string> known = {
-      "method",           "model",       "batch_size", "lr",   "weight_decay", "steps", "log_every", "val_every",
-      "checkpoint_every", "val_batches", "max_frames", "seed", "comment"};
+      "method",           "model",       "batch_size", "lr",   "weight_decay", "steps",     "log_every", "val_every",
+      "checkpoint_every", "val_batches", "max_frames", "seed", "device",       "precision", "comment"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -64,6 +89,11 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   read_key(j, "val_batches", c.val_batches);
   read_key(j, "max_frames", c.max_frames);
   read_key(j, "seed", c.seed);
+  std::string device = c.device.str(), precision(to_string(c.precision));
+  read_key(j, "device", device);
+  read_key(j, "precision", precision);
+  c.device = parse_device(device);
+  c.precision = parse_precision(precision);
   if (c.batch_size < 1 || c.batch_size > 4096) throw Error("train config: batch_size must be 1..4096");
   if (!(c.lr > 0 && c.lr < 1)) throw Error("train config: lr must be in (0, 1)");
   if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -14,6 +15,21 @@
 #include "teach/formats/model_config.h"
 
 namespace teach::train {
+
+// Where training runs ("cpu", "cuda", "cuda:N"); parsed here so configs are checked without torch.
+enum class DeviceKind { cpu, cuda };
+struct DeviceSpec {
+  DeviceKind kind = DeviceKind::cpu;
+  int index = -1;  // cuda: -1 = the current device
+  std::string str() const;
+  bool operator==(const DeviceSpec&) const = default;
+};
+DeviceSpec parse_device(const std::string& s);
+
+// bf16 is autocast on CUDA only (refused on CPU: not measured to help there).
+enum class Precision { fp32, bf16 };
+std::string_view to_string(Precision p);
+Precision parse_precision(const std::string& s);
 
 struct TrainConfig {
   Method method = Method::teach;
@@ -28,6 +44,8 @@ struct TrainConfig {
   int64_t val_batches = 8;
   int64_t max_frames = 150;  // independent: crop longer segments to 5 s
   uint64_t seed = 0;
+  DeviceSpec device;  // how a run trains, not what: a checkpoint resumes on any device/precision
+  Precision precision = Precision::fp32;
 
   nlohmann::json to_json() const;
   static TrainConfig from_json(const nlohmann::json& j);

@@ -13,18 +13,23 @@
 #include "teach/text/text_encoder.h"
 #include "teach_train/import/add_vocabulary.h"
 #include "teach_train/import/convert_v1.h"
+#include "teach_train/train/distributed.h"
+#include "teach_train/train/launcher.h"
 #include "teach_train/train/trainer.h"
 
 namespace {
 
 using teach::Error;
 
-std::function<int()> register_train(CLI::App& app) {
+// `args` (this process's argv) are what --nproc starts again in each rank.
+std::function<int()> register_train(CLI::App& app, const std::vector<std::string>& args) {
   auto* sub = app.add_subcommand("train", "Train a TEACH, Independent or Joint model on a prepared dataset");
   struct Opts {
-    std::string config, data, out, text_model;
+    std::string config, data, out, text_model, device, precision;
     std::vector<std::string> sets;
     bool resume = false, quiet = false;
+    int nproc = 1;
+    double timeout = 120;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--config", o->config, "Training config JSON (configs/*.json)")->required();
@@ -34,14 +39,39 @@ std::function<int()> register_train(CLI::App& app) {
   sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
   sub->add_flag("--resume", o->resume, "Continue from OUT/checkpoint.pt");
   sub->add_flag("--quiet", o->quiet, "No progress bar");
-  return [sub, o] {
+  sub->add_option("--device", o->device, "cpu, cuda or cuda:N (default: the config's, else cpu)");
+  sub->add_option("--precision", o->precision, "fp32 or bf16 (bf16: CUDA only)");
+  sub->add_option("--nproc", o->nproc, "Data-parallel ranks to start on this machine (torchrun's variables otherwise)")
+      ->check(CLI::Range(1, 256));
+  sub->add_option("--timeout", o->timeout, "Seconds a rank waits for the others before it stops (default 120)")
+      ->check(CLI::Range(0.1, 86400.0));
+  return [sub, o, args] {
     if (!sub->parsed()) return -1;
-    auto cfg = teach::train::load_train_config(o->config, o->sets);
+    auto sets = o->sets;
+    if (!o->device.empty()) sets.push_back("device=" + o->device);
+    if (!o->precision.empty()) sets.push_back("precision=" + o->precision);
+    auto cfg = teach::train::load_train_config(o->config, sets);
+    const auto timeout = std::chrono::milliseconds(int64_t(o->timeout * 1000));
+    if (o->nproc > 1) {
+      std::vector<std::string> rank_args;
+      for (size_t i = 0; i < args.size(); ++i) {
+        if (args[i] == "--nproc")
+          ++i;
+        else if (args[i].rfind("--nproc=", 0) != 0)
+          rank_args.push_back(args[i]);
+      }
+      return teach::train::launch_ranks(o->nproc, rank_args, timeout);
+    }
+    const auto world = teach::train::world_from_env();
     auto ds = teach::data::load_dataset(o->data);
     auto text = teach::text::make_default_text_encoder(o->text_model);
-    teach::train::Trainer trainer(cfg, ds, text, o->out);
+    std::unique_ptr<teach::train::ProcessGroup> group;
+    if (world.world_size > 1)
+      group = std::make_unique<teach::train::ProcessGroup>(world, cfg.device.kind == teach::train::DeviceKind::cuda,
+                                                           timeout);
+    teach::train::Trainer trainer(cfg, ds, text, o->out, group.get());
     trainer.run(o->resume, !o->quiet);
-    std::cout << "wrote " << o->out << "/model.safetensors\n";
+    if (world.rank == 0) std::cout << "wrote " << o->out << "/model.safetensors\n";
     return 0;
   };
 }
@@ -89,7 +119,9 @@ int main(int argc, char** argv) {
   const std::string prog = argc > 0 && std::string(argv[0]) == "teach" ? "teach" : "teach-train";
   CLI::App app{"teach-train: training and model conversion for teach (LibTorch)", "teach-train"};
   app.require_subcommand(1, 1);
-  std::vector<std::function<int()>> commands = {register_train(app), register_convert(app), register_vocabulary(app)};
+  const std::vector<std::string> args(argv, argv + argc);
+  std::vector<std::function<int()>> commands = {register_train(app, args), register_convert(app),
+                                                register_vocabulary(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -8,7 +8,7 @@ namespace teach::model {
 
 at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths) {
   if (pred.sizes() != target.sizes()) throw Error("loss: prediction and target shapes differ");
-  auto mask = lengths_to_mask(lengths, pred.size(1)).to(pred.dtype()).unsqueeze(-1);  // [B, T, 1]
+  auto mask = lengths_to_mask(lengths, pred.size(1), pred.device()).to(pred.dtype()).unsqueeze(-1);  // [B, T, 1]
   auto per = torch::nn::functional::smooth_l1_loss(
       pred, target, torch::nn::functional::SmoothL1LossFuncOptions().reduction(torch::kNone));
   auto len = torch::tensor(lengths, pred.options());

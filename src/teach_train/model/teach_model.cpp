@@ -29,11 +29,12 @@ NoiseFn default_noise(at::ScalarType dtype) {
   return [dtype](int64_t B, int64_t D) { return torch::randn({B, D}, torch::TensorOptions().dtype(dtype)); };
 }
 
-at::Tensor lengths_to_mask(const std::vector<int64_t>& lengths, int64_t max_len) {
+at::Tensor lengths_to_mask(const std::vector<int64_t>& lengths, int64_t max_len, c10::Device device) {
   int64_t T = max_len;
   for (auto l : lengths) T = std::max(T, l);
-  auto len = torch::tensor(lengths, torch::kInt64).unsqueeze(1);
-  return torch::arange(T, torch::kInt64).unsqueeze(0) < len;
+  const auto opts = torch::TensorOptions().dtype(torch::kInt64).device(device);
+  auto len = torch::tensor(lengths, opts).unsqueeze(1);
+  return torch::arange(T, opts).unsqueeze(0) < len;
 }
 
 PositionalEncodingImpl::PositionalEncodingImpl(int64_t d, double p, int64_t max_len) {
@@ -94,7 +95,7 @@ Distribution TextHistEncoderImpl::forward(const at::Tensor& text, const at::Tens
   auto xseq = torch::cat(seq, 0);
   if (!cfg.is_teach()) xseq = sequence_pos_encoding(xseq);
   const int64_t extra = xseq.size(0) - x.size(0);
-  auto aug = torch::cat({torch::ones({B, extra}, torch::kBool), mask.to(torch::kBool)}, 1);
+  auto aug = torch::cat({torch::ones({B, extra}, mask.options().dtype(torch::kBool)), mask.to(torch::kBool)}, 1);
   auto out = encoder_forward(*seqTransEncoder, xseq, aug.logical_not());
   return {out[0], out[1]};
 }
@@ -113,8 +114,8 @@ Distribution MotionEncoderImpl::forward(const at::Tensor& features, const std::v
   if (int64_t(lengths.size()) != B) throw Error("motion encoder: one length per sequence expected");
   auto x = skel_embedding(features).permute({1, 0, 2});
   auto xseq = sequence_pos_encoding(torch::cat({token_rows(mu_token, B), token_rows(logvar_token, B), x}, 0));
-  auto mask = lengths_to_mask(lengths, features.size(1));
-  auto aug = torch::cat({torch::ones({B, 2}, torch::kBool), mask}, 1);
+  auto mask = lengths_to_mask(lengths, features.size(1), features.device());
+  auto aug = torch::cat({torch::ones({B, 2}, mask.options()), mask}, 1);
   auto out = encoder_forward(*seqTransEncoder, xseq, aug.logical_not());
   return {out[0], out[1]};
 }
@@ -136,7 +137,7 @@ at::Tensor MotionDecoderImpl::forward(const at::Tensor& z, const std::vector<int
   if (int64_t(lengths.size()) != B) throw Error("motion decoder: one length per latent expected");
   for (auto l : lengths)
     if (l < 1) throw Error("motion decoder: lengths must be positive");
-  auto mask = lengths_to_mask(lengths);  // [B, T]
+  auto mask = lengths_to_mask(lengths, -1, z.device());  // [B, T]
   const int64_t T = mask.size(1);
   auto queries = sequence_pos_encoding(torch::zeros({T, B, cfg.latent_dim}, z.options()));
   auto out = decoder_forward(*seqTransDecoder, queries, z.unsqueeze(0), mask.logical_not());

@@ -104,6 +104,6 @@ class TeachModelImpl : public torch::nn::Module {
 TORCH_MODULE(TeachModel);
 
 // [B, T] bool, true inside each length.
-at::Tensor lengths_to_mask(const std::vector<int64_t>& lengths, int64_t max_len = -1);
+at::Tensor lengths_to_mask(const std::vector<int64_t>& lengths, int64_t max_len = -1, c10::Device device = c10::kCPU);
 
 }  // namespace teach::model

@@ -29,7 +29,7 @@ at::Tensor feed_forward(Layer& l, const at::Tensor& h) {
 at::Tensor padding_bias(const at::Tensor& key_padding_mask, int64_t heads, at::ScalarType dtype) {
   if (!key_padding_mask.defined() || !key_padding_mask.any().item<bool>()) return {};
   const int64_t B = key_padding_mask.size(0), S = key_padding_mask.size(1);
-  auto bias = at::zeros({B, S}, at::TensorOptions().dtype(dtype))
+  auto bias = at::zeros({B, S}, key_padding_mask.options().dtype(dtype))
                   .masked_fill(key_padding_mask.to(at::kBool), -std::numeric_limits<double>::infinity());
   return bias.view({B, 1, 1, S}).expand({B, heads, 1, S}).reshape({B * heads, 1, S});
 }

@@ -20,6 +20,7 @@
 #include "teach/text/vocabulary.h"
 #include "teach_train/model/model_io.h"
 #include "teach_train/train/checkpoint_header.h"
+#include "teach_train/train/device.h"
 
 namespace teach::train {
 namespace {
@@ -32,11 +33,11 @@ uint64_t mix(uint64_t a, uint64_t b) {
 // Opens a checkpoint or model archive and checks its format tag and version; `what` names
 // the kind of file in the one-line errors.
 torch::serialize::InputArchive open_archive(const std::filesystem::path& path, const char* format,
-                                            const std::string& what) {
+                                            const std::string& what, c10::Device device) {
   check_input_file(path, InputKind::checkpoint);
   torch::serialize::InputArchive ar;
   try {
-    ar.load_from(path.string());
+    ar.load_from(path.string(), device);  // tensors saved on another device come to this one
   } catch (const c10::Error&) {
     throw Error(what + " " + path.string() + ": not readable (corrupted, truncated or not a teach " + what + ")");
   }
@@ -84,6 +85,29 @@ at::Tensor pad_stack(const std::vector<at::Tensor>& xs) {
   return torch::stack(out);
 }
 
+// Standard-normal noise, each row from its own CPU generator seeded by (seed, step, the
+// sample's place in the whole batch, which draw of the step): the same however the batch is
+// split over ranks and whatever the device.
+model::NoiseFn sample_noise(uint64_t seed, int64_t step, int64_t first, c10::Device device) {
+  auto draw = std::make_shared<uint64_t>(0);
+  return [=](int64_t B, int64_t D) {
+    std::vector<at::Tensor> rows;
+    for (int64_t b = 0; b < B; ++b) {
+      auto gen = at::make_generator<at::CPUGeneratorImpl>(
+          mix(mix(seed ^ 0x5EEDull, uint64_t(step)), uint64_t(first + b) * 16 + *draw));
+      rows.push_back(torch::randn({D}, gen));
+    }
+    ++*draw;
+    return torch::stack(rows).to(device);
+  };
+}
+
+model::PairBatch to_device(model::PairBatch b, c10::Device device) {
+  for (at::Tensor* t : {&b.text_0, &b.mask_0, &b.text_1, &b.mask_1, &b.motion_0, &b.motion_1})
+    if (t->defined()) *t = t->to(device);
+  return b;
+}
+
 }  // namespace
 
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
@@ -121,8 +145,20 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
 }
 
 Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
-                 std::filesystem::path out_dir)
-    : cfg_(std::move(cfg)), text_(std::move(text)), out_(std::move(out_dir)), norm_(ds.mean, ds.std), fps_(ds.fps) {
+                 std::filesystem::path out_dir, ProcessGroup* group)
+    : cfg_(std::move(cfg)),
+      text_(std::move(text)),
+      out_(std::move(out_dir)),
+      norm_(ds.mean, ds.std),
+      fps_(ds.fps),
+      group_(group),
+      device_(resolve_device(cfg_.device, cfg_.precision, group ? group->local_rank() : 0)),
+      rank_(group ? group->rank() : 0),
+      world_(group ? group->size() : 1),
+      prefetch_([this](int64_t step) { return rank_batch(step); }) {
+  if (cfg_.batch_size % world_ != 0)
+    throw Error("train: batch_size " + std::to_string(cfg_.batch_size) + " does not split evenly over " +
+                std::to_string(world_) + " ranks");
   if (text_->dim() != cfg_.model.text_dim)
     throw Error("train: the text encoder gives " + std::to_string(text_->dim()) +
                 "-d token features but model.text_dim is " + std::to_string(cfg_.model.text_dim));
@@ -133,6 +169,13 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
     throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
   torch::manual_seed(cfg_.seed);
   model_ = model::TeachModel(cfg_.model);
+  model_->to(device_);
+  if (group_) {
+    auto state = model_->parameters();
+    for (const auto& b : model_->buffers()) state.push_back(b);
+    group_->broadcast(state);
+    buckets_ = std::make_unique<GradientBuckets>(*group_, model_->parameters());
+  }
   opt_ = std::make_unique<torch::optim::AdamW>(model_->parameters(),
                                                torch::optim::AdamWOptions(cfg_.lr).weight_decay(cfg_.weight_decay));
 }
@@ -150,14 +193,21 @@ std::vector<size_t> Trainer::batch_indices(int64_t step) const {
   return idx;
 }
 
+model::PairBatch Trainer::rank_batch(int64_t step) {
+  const auto idx = batch_indices(step);
+  const int64_t per = cfg_.batch_size / world_, first = rank_ * per;
+  const std::vector<size_t> mine(idx.begin() + first, idx.begin() + first + per);
+  return to_device(make_batch(mine, train_, mix(cfg_.seed ^ 0xC0FFEE, uint64_t(step)), first), device_);
+}
+
 model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool,
-                                     uint64_t crop_seed) {
+                                     uint64_t crop_seed, int64_t first) {
   std::vector<std::string> t0, t1;
   std::vector<at::Tensor> m0, m1;
   model::PairBatch b;
-  std::mt19937_64 rng(crop_seed);
-  for (size_t i : idx) {
-    const auto& s = pool[i];
+  for (size_t k = 0; k < idx.size(); ++k) {
+    const auto& s = pool[idx[k]];
+    std::mt19937_64 rng(mix(crop_seed, uint64_t(first) + k));
     t0.push_back(s.text_0);
     at::Tensor x = s.motion_0;
     if (cfg_.method == Method::independent) {
@@ -188,31 +238,49 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
 
 StepLog Trainer::train_step(int64_t step) {
   model_->train();
-  auto batch = make_batch(batch_indices(step), train_, mix(cfg_.seed ^ 0xC0FFEE, uint64_t(step)));
-  auto losses = model::training_losses(model_, batch, model::default_noise());
+  const auto batch = prefetch_.get(step, step + 1 < cfg_.steps);
+  std::map<std::string, at::Tensor> losses;
+  {
+    PrecisionScope precision(device_, cfg_.precision);
+    losses = model::training_losses(model_, batch,
+                                    sample_noise(cfg_.seed, step, rank_ * (cfg_.batch_size / world_), device_));
+  }
   opt_->zero_grad();
   losses["total"].backward();
+  if (buckets_) buckets_->finish();
   opt_->step();
+  std::vector<double> values;
+  for (const auto& [k, v] : losses) values.push_back(v.item<double>());
+  if (group_) {
+    // The whole batch's losses: the mean of the ranks' means over equal slices.
+    auto t = torch::tensor(values, torch::kFloat64).to(device_);
+    group_->allreduce_sum(t);
+    t = t.cpu() / double(world_);
+    values.assign(t.data_ptr<double>(), t.data_ptr<double>() + t.numel());
+  }
   StepLog log{step, {}};
-  for (const auto& [k, v] : losses) log.losses[k] = v.item<double>();
+  size_t i = 0;
+  for (const auto& [k, v] : losses) log.losses[k] = values[i++];
   return log;
 }
 
 std::map<std::string, double> Trainer::validate() {
   std::map<std::string, double> sum;
   if (val_.empty()) return sum;
+  prefetch_.idle();  // the text encoder is needed here
   torch::NoGradGuard guard;
+  PrecisionScope precision(device_, cfg_.precision);
   model_->eval();
   // A fixed noise stream so validation losses are comparable across steps.
   auto gen = at::make_generator<at::CPUGeneratorImpl>(cfg_.seed + 12345);
-  model::NoiseFn noise = [&](int64_t B, int64_t D) { return torch::randn({B, D}, gen); };
+  model::NoiseFn noise = [&](int64_t B, int64_t D) { return torch::randn({B, D}, gen).to(device_); };
   int64_t n = 0;
   for (int64_t k = 0; k < cfg_.val_batches; ++k) {
     std::vector<size_t> idx;
     for (int64_t i = 0; i < cfg_.batch_size && size_t(k * cfg_.batch_size + i) < val_.size(); ++i)
       idx.push_back(size_t(k * cfg_.batch_size + i));
     if (idx.empty()) break;
-    auto losses = model::training_losses(model_, make_batch(idx, val_, uint64_t(k)), noise);
+    auto losses = model::training_losses(model_, to_device(make_batch(idx, val_, uint64_t(k), 0), device_), noise);
     for (const auto& [name, v] : losses) sum["val_" + name] += v.item<double>();
     ++n;
   }
@@ -221,12 +289,22 @@ std::map<std::string, double> Trainer::validate() {
 }
 
 void Trainer::save_checkpoint(const std::filesystem::path& path) const {
+  // Every rank's generator states, [ranks, bytes] (collective: every rank calls this).
+  auto gather = [&](const at::Tensor& state) {
+    if (!group_) return state.unsqueeze(0);
+    return torch::stack(group_->allgather(state.to(device_))).cpu();
+  };
+  const auto rng = gather(at::detail::getDefaultCPUGenerator().get_state());
+  const auto rng_cuda =
+      device_.is_cuda() ? gather(at::globalContext().defaultGenerator(device_).get_state()) : at::Tensor();
+  if (!writer()) return;
   torch::serialize::OutputArchive ar;
   ar.write("format", c10::IValue(std::string(kCheckpointFormat)));
   ar.write("version", c10::IValue(kCheckpointVersion));
   ar.write("config", c10::IValue(cfg_.to_json().dump()));
   ar.write("step", c10::IValue(step_));
-  ar.write("rng", at::detail::getDefaultCPUGenerator().get_state());
+  ar.write("rng", rng);
+  if (rng_cuda.defined()) ar.write("rng_cuda", rng_cuda);
   torch::serialize::OutputArchive m, o;
   model_->save(m);
   opt_->save(o);
@@ -236,39 +314,59 @@ void Trainer::save_checkpoint(const std::filesystem::path& path) const {
 }
 
 void Trainer::load_checkpoint(const std::filesystem::path& path) {
-  auto ar = open_archive(path, kCheckpointFormat, "checkpoint");
+  auto ar = open_archive(path, kCheckpointFormat, "checkpoint", device_);
   c10::IValue v;
   std::optional<std::string> config;
   if (ar.try_read("config", v) && v.isString()) config = v.toStringRef();
   const auto saved = checkpoint_config(config, path.string());
   auto cmp_now = cfg_.to_json(), cmp_saved = saved.to_json();
-  cmp_now.erase("steps"), cmp_saved.erase("steps");  // a resumed run may train longer
+  // A resumed run may train longer, and on another device or precision.
+  for (const char* key : {"steps", "device", "precision"}) cmp_now.erase(key), cmp_saved.erase(key);
   if (cmp_now != cmp_saved)
     throw Error("checkpoint " + path.string() + ": its config differs from this run's (" + cmp_saved.dump() + ")");
   try {
     ar.read("step", v);
     step_ = v.toInt();
-    at::Tensor rng;
+    at::Tensor rng, rng_cuda;
     ar.read("rng", rng);
+    if (rng.dim() == 1) rng = rng.unsqueeze(0);  // written by one rank before ranks existed
+    const bool has_cuda = ar.try_read("rng_cuda", rng_cuda);
     torch::serialize::InputArchive m, o;
     ar.read("model", m);
     ar.read("optimizer", o);
     model_->load(m);
     opt_->load(o);
-    auto gen = at::detail::getDefaultCPUGenerator();
-    gen.set_state(rng);
+    const int64_t saved_world = rng.size(0);
+    if (saved_world != world_ && writer())
+      std::cerr << "train: warning: the checkpoint was written by " << saved_world << " ranks and this run has "
+                << world_ << ": the batches are the same, the dropout masks are not those of an uninterrupted run\n";
+    torch::manual_seed(rank_seed());
+    if (rank_ < saved_world) {
+      at::Generator cpu = at::detail::getDefaultCPUGenerator();  // a handle on the global one
+      cpu.set_state(rng[rank_].cpu());
+      if (device_.is_cuda() && has_cuda && rng_cuda.size(0) == saved_world) {
+        at::Generator cuda = at::globalContext().defaultGenerator(device_);
+        cuda.set_state(rng_cuda[rank_].cpu());
+      }
+    }
   } catch (const c10::Error&) {
     throw Error("checkpoint " + path.string() + ": its tensors do not match this model");
   }
 }
 
+uint64_t Trainer::rank_seed() const { return rank_ == 0 ? cfg_.seed : mix(cfg_.seed, uint64_t(rank_)); }
+
 void Trainer::run(bool resume, bool progress) {
-  std::filesystem::create_directories(out_);
+  progress = progress && writer();
+  if (writer()) std::filesystem::create_directories(out_);
   const auto ckpt = out_ / "checkpoint.pt";
   const auto log_path = out_ / "metrics.jsonl";
   if (resume) {
+    // Every rank reads it (several machines: OUT on a shared file system).
     if (!std::filesystem::exists(ckpt)) throw Error("train: --resume but " + ckpt.string() + " does not exist");
     load_checkpoint(ckpt);
+  }
+  if (writer() && resume) {
     // Drop log lines written after the checkpoint: the resumed run writes them again.
     std::istringstream in(std::filesystem::exists(log_path) ? read_input(log_path, InputKind::run_log) : "");
     std::string keep, line;
@@ -277,18 +375,20 @@ void Trainer::run(bool resume, bool progress) {
       if (!j.is_discarded() && j.value("step", int64_t(0)) < step_) keep += line + "\n";
     }
     write_file_atomic(log_path, keep);
-  } else {
+  } else if (writer()) {
     write_file_atomic(log_path, "");
-    torch::manual_seed(cfg_.seed);
   }
+  if (!resume) torch::manual_seed(rank_seed());
   // Announced once the inputs (the checkpoint included) have been read, so a bad one is the
   // only line a failed start prints.
   if (progress) {
     int64_t params = 0;
     for (const auto& p : model_->parameters()) params += p.numel();
-    std::cerr << "train: " << to_string(cfg_.method) << ", " << params << " parameters, " << cfg_.steps << " steps\n";
+    std::cerr << "train: " << to_string(cfg_.method) << ", " << params << " parameters, " << cfg_.steps << " steps on "
+              << device_.str() << (world_ > 1 ? " x " + std::to_string(world_) + " ranks" : "") << "\n";
   }
-  std::ofstream log(log_path, std::ios::app);
+  std::ofstream log;
+  if (writer()) log.open(log_path, std::ios::app);
   std::unique_ptr<Progress> bar;
   if (progress) bar = std::make_unique<Progress>("train " + std::string(to_string(cfg_.method)), cfg_.steps);
   auto t0 = std::chrono::steady_clock::now();
@@ -296,7 +396,7 @@ void Trainer::run(bool resume, bool progress) {
     auto s = train_step(step_);
     if (!std::isfinite(s.losses["total"]))
       throw Error("train: the loss became non-finite at step " + std::to_string(step_));
-    if (step_ % cfg_.log_every == 0) {
+    if (step_ % cfg_.log_every == 0 && writer()) {
       nlohmann::json j = {{"step", step_}};
       for (const auto& [k, v] : s.losses) j[k] = v;
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -304,7 +404,7 @@ void Trainer::run(bool resume, bool progress) {
       log << j.dump() << "\n" << std::flush;
     }
     ++step_;
-    if (step_ % cfg_.val_every == 0) {
+    if (step_ % cfg_.val_every == 0 && writer()) {
       auto v = validate();
       if (!v.empty()) {
         nlohmann::json j = {{"step", step_ - 1}};
@@ -320,6 +420,7 @@ void Trainer::run(bool resume, bool progress) {
     }
   }
   if (bar) bar->finish();
+  if (!writer()) return;
   // Generation needs the statistics the features were normalized with.
   formats::ModelMeta meta;
   meta.method = cfg_.method;

@@ -3,8 +3,13 @@
 // Methods: "teach" (past-conditioned, trained on pairs with two decoder passes), "independent"
 // (TEMOS on single segments, random 5 s crops) and "joint" (TEMOS on whole pairs with the two
 // texts joined by ", "). Batches are drawn from a seeded permutation per epoch, so a run is a
-// pure function of (config, seed, dataset); checkpoints carry the model, the optimizer, the
-// torch generator and the step, so --resume continues exactly where a killed run stood.
+// pure function of (config, seed, dataset), the noise of each sample a function of (seed,
+// step, its place in the batch); checkpoints carry the model, the optimizer, every rank's
+// torch generators and the step, so --resume continues exactly where a killed run stood.
+//
+// With a ProcessGroup, each rank trains on its slice of every batch, gradients are averaged
+// over the ranks, and the logged losses are those of the whole batch: N ranks x batch B/N
+// follow the curve of one rank x batch B (dropout masks aside). Only rank 0 writes files.
 #pragma once
 
 #include <filesystem>
@@ -26,6 +31,9 @@
 #include "teach/text/text_encoder.h"
 #include "teach_train/model/losses.h"
 #include "teach_train/model/teach_model.h"
+#include "teach_train/train/batch_prefetch.h"
+#include "teach_train/train/distributed.h"
+#include "teach_train/train/gradient_buckets.h"
 
 namespace teach::train {
 
@@ -47,8 +55,9 @@ struct StepLog {
 
 class Trainer {
  public:
+  // Trains on cfg.device; `group`: one of several data-parallel ranks (it outlives the trainer).
   Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
-          std::filesystem::path out_dir);
+          std::filesystem::path out_dir, ProcessGroup* group = nullptr);
   // Trains to cfg.steps; with `resume`, from out_dir/checkpoint.pt. Writes out_dir/metrics.jsonl,
   // out_dir/checkpoint.pt (atomically) and out_dir/model.safetensors at the end (with the
   // training vocabulary, embedded by the trainer's text encoder). `progress`: the model's size
@@ -67,8 +76,13 @@ class Trainer {
   void load_checkpoint(const std::filesystem::path& path);
 
  private:
-  model::PairBatch make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool, uint64_t crop_seed);
+  // Samples `idx` of `pool`; `first`: the place of idx[0] in the whole batch (crops are drawn per sample).
+  model::PairBatch make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool, uint64_t crop_seed,
+                              int64_t first);
   std::vector<size_t> batch_indices(int64_t step) const;
+  model::PairBatch rank_batch(int64_t step);  // this rank's slice of the batch of `step`, on the device
+  bool writer() const { return rank_ == 0; }
+  uint64_t rank_seed() const;  // of the dropout generator: cfg.seed on rank 0
 
   TrainConfig cfg_;
   std::vector<Sample> train_, val_;
@@ -77,8 +91,13 @@ class Trainer {
   std::filesystem::path out_;
   features::Normalizer norm_;
   double fps_ = 30;
+  ProcessGroup* group_ = nullptr;
+  c10::Device device_;
+  int rank_ = 0, world_ = 1;
   model::TeachModel model_{nullptr};
   std::unique_ptr<torch::optim::AdamW> opt_;
+  std::unique_ptr<GradientBuckets> buckets_;
+  BatchPrefetch prefetch_;
   int64_t step_ = 0;
 };
 
