@@ -46,6 +46,16 @@ grep -qx "wrote $dir/walk.mp4" "$dir/out.txt" || fail "no 'wrote' line: $(cat "$
 [ "$(probe "$dir/walk.mp4" codec_name,width,height,pix_fmt,nb_read_frames)" = "h264,640,480,yuv420p,60" ] ||
   fail "mp4: $(probe "$dir/walk.mp4" codec_name,width,height,pix_fmt,nb_read_frames)"
 
+# Progress: on a terminal (a pty from util-linux's script) a bar with frames, frames/s and time
+# left; with stderr on a file nothing but the closing line.
+"$teach" render "$dir/walk.npz" -o "$dir/tty.mp4" 2>"$dir/err.txt" >/dev/null
+[ "$(wc -l <"$dir/err.txt")" -eq 1 ] && grep -q '^render: 60 frames' "$dir/err.txt" ||
+  fail "stderr off a terminal: $(cat "$dir/err.txt")"
+if command -v script >/dev/null; then
+  script -qec "'$teach' render '$dir/walk.npz' -o '$dir/tty.mp4'" /dev/null >"$dir/tty.txt" </dev/null
+  grep -q 'render tty.mp4 \[#*\.*\] 60/60 [0-9.]*/s ETA 0:00' "$dir/tty.txt" || fail "no progress bar on a terminal: $(cat -v "$dir/tty.txt")"
+fi
+
 # GIF of another size.
 "$teach" render "$dir/walk.npz" --out "$dir/small.gif" --width 320 --height 240 >/dev/null
 [ "$(probe "$dir/small.gif" codec_name,width,height,nb_read_frames)" = "gif,320,240,60" ] ||
@@ -74,4 +84,4 @@ printf 'not a zip' >"$dir/junk.npz"
 check_error "junk.npz" "$dir/junk.npz" --out "$dir/junk.mp4"
 "$py" -c "import numpy as np, sys; np.savez(sys.argv[1], rots=np.zeros((5, 22, 3, 3)))" "$dir/partial.npz"
 check_error "missing 'transl'" "$dir/partial.npz" --out "$dir/partial.gif"
-echo "render e2e ok: mp4, gif and html from a numpy-written npz; 5 bad inputs rejected"
+echo "render e2e ok: mp4, gif and html from a numpy-written npz; a progress bar on a terminal only; 5 bad inputs rejected"

@@ -1,8 +1,14 @@
 // Video rendering (cairo frames piped to Debian's ffmpeg): the MP4 and GIF are checked with
 // ffprobe (frame count = motion frames, size, codec, pixel format) and a decoded frame is not
-// blank; option, motion and ffmpeg failures are one-line errors that leave no file behind.
+// blank; option, motion and ffmpeg failures are one-line errors that leave no file behind; the
+// frames piped by the many-threaded renderer are the reference frames, in order; no progress
+// bar off a terminal.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -185,6 +191,103 @@ TEST(RenderVideo, AFailedRenderKeepsThePreviousVideo) {
   EXPECT_THROW(render_video(out, m, failing), Error);
   EXPECT_EQ(teach::test::read_text(out), before);
   EXPECT_EQ(files_in(dir.path()).size(), 1u);
+}
+
+// An ffmpeg stand-in that appends the frames it is given to `capture` and writes its output
+// file (the last argument), so that render_video succeeds; the frames are what teach piped.
+fs::path capturing_ffmpeg(const fs::path& dir, const fs::path& capture) {
+  const auto fake = dir / "capture-ffmpeg";
+  teach::test::write_text(
+      fake, "#!/bin/sh\ncat >> '" + capture.string() + "'\nfor last; do :; done\necho video > \"$last\"\n");
+  fs::permissions(fake, fs::perms::owner_all);
+  return fake;
+}
+
+std::vector<uint8_t> read_bytes(const fs::path& p) {
+  const std::string s = teach::test::read_text(p);
+  return {s.begin(), s.end()};
+}
+
+TEST(RenderVideo, FramesDrawnOnManyThreadsAreTheReferenceFramesInOrder) {
+  // The GIF pipes BGRA: 24 palette samples, then every frame. With 1, 2 and 5 threads each
+  // frame must be render_frame's (drawn alone from scratch), byte for byte, in order.
+  const auto m = fixtures::fixture_motion(45, 30);
+  RenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  const size_t bytes = size_t(o.width) * size_t(o.height) * 4;
+  std::vector<std::vector<uint8_t>> ref;
+  for (int64_t t = 0; t < m.frames; ++t) ref.push_back(render_frame(m, t, o));
+  std::vector<uint8_t> want;
+  for (int64_t i = 0; i < 24; ++i) {
+    const auto& f = ref[size_t(i * (m.frames - 1) / 23)];
+    want.insert(want.end(), f.begin(), f.end());
+  }
+  for (const auto& f : ref) want.insert(want.end(), f.begin(), f.end());
+  for (int threads : {1, 2, 5}) {
+    TempDir dir;
+    const auto capture = dir / "frames.bgra";
+    RenderOptions p = o;
+    p.ffmpeg = capturing_ffmpeg(dir.path(), capture).string();
+    p.threads = threads;
+    render_video(dir / "v.gif", m, p);
+    const auto got = read_bytes(capture);
+    ASSERT_EQ(got.size(), want.size()) << threads << " threads";
+    for (size_t f = 0; f < want.size() / bytes; ++f)
+      ASSERT_TRUE(std::equal(got.begin() + ptrdiff_t(f * bytes), got.begin() + ptrdiff_t((f + 1) * bytes),
+                             want.begin() + ptrdiff_t(f * bytes)))
+          << "piped frame " << f << " differs from the reference, " << threads << " threads";
+  }
+}
+
+TEST(RenderVideo, Mp4PipesYuv420pFramesCloseToTheReference) {
+  // The MP4 pipes yuv420p converted on the drawing threads: as many bytes as the frames need,
+  // and each frame's luma that of the reference frame (BT.601, limited range) within one level.
+  const auto m = fixtures::fixture_motion(20, 30);
+  RenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  o.threads = 3;
+  TempDir dir;
+  const auto capture = dir / "frames.yuv";
+  RenderOptions p = o;
+  p.ffmpeg = capturing_ffmpeg(dir.path(), capture).string();
+  render_video(dir / "v.mp4", m, p);
+  const auto got = read_bytes(capture);
+  const size_t n = size_t(o.width) * size_t(o.height), frame = n * 3 / 2;
+  ASSERT_EQ(got.size(), frame * size_t(m.frames));
+  for (int64_t t = 0; t < m.frames; t += 7) {
+    const auto ref = render_frame(m, t, o);
+    int worst = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double y = 16 + 219.0 / 255 * (0.299 * ref[4 * i + 2] + 0.587 * ref[4 * i + 1] + 0.114 * ref[4 * i]);
+      worst = std::max(worst, int(std::abs(std::lround(y) - got[size_t(t) * frame + i])));
+    }
+    EXPECT_LE(worst, 1) << "frame " << t;
+  }
+}
+
+TEST(RenderVideo, NoProgressBarWhenStderrIsNotATerminal) {
+  // progress = true draws a bar only on a terminal; the test's stderr goes to a file here.
+  const auto m = fixtures::fixture_motion(30, 30);
+  TempDir dir;
+  RenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  o.progress = true;
+  const auto err = dir / "stderr.txt";
+  fflush(stderr);
+  const int saved = ::dup(2);
+  const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  ASSERT_GE(fd, 0);
+  ::dup2(fd, 2);
+  ::close(fd);
+  render_video(dir / "v.mp4", m, o);
+  render_video(dir / "v.gif", m, o);
+  fflush(stderr);
+  ::dup2(saved, 2);
+  ::close(saved);
+  EXPECT_EQ(teach::test::read_text(err), "");
 }
 
 }  // namespace

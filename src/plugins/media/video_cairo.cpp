@@ -184,11 +184,6 @@ void draw_background(cairo_t* cr, const Scene& sc) {
   cairo_pattern_destroy(g);
 }
 
-// True when cairo's 8-bit pixels take nothing of a colour with this alpha: cairo turns it into
-// 16 bits (alpha * 65535 + 0.5, cut) and pixman's 8-bit compositing keeps the top byte, so
-// alpha < 255.5 / 65535 paints with a zero source, and OVER with a zero source changes no pixel.
-bool invisible_alpha(double alpha) { return alpha * 65535.0 + 0.5 < 255.0; }
-
 // True when a stroke of `width` from a to b (any cap) leaves every pixel of the frame as it
 // is: both ends lie beyond the same edge by more than the stroke's reach and antialiasing.
 bool off_frame(const Scene& sc, const std::array<double, 2>& a, const std::array<double, 2>& b, double width) {
@@ -197,53 +192,179 @@ bool off_frame(const Scene& sc, const std::array<double, 2>& a, const std::array
          std::min(a[1], b[1]) > sc.H + r;
 }
 
-// `cull`: skip strokes that cannot touch the frame (off_frame) or whose colour's alpha is below
-// what an 8-bit pixel can take (the same pixels, thousands of cairo calls fewer per frame).
-void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t, bool cull) {
+// The share of a pixel (a unit square) on the far side of a line at signed distance x from its
+// centre, the line's normal along a unit (nx, ny): the pixel's area projected onto the normal is
+// a trapezoid (a box of width |nx| convolved with one of width |ny|), and this is its CDF.
+struct PixelFootprint {
+  double a, b;  // the larger and the smaller of |nx|, |ny|
+  PixelFootprint(double nx, double ny)
+      : a(std::max(std::abs(nx), std::abs(ny))), b(std::min(std::abs(nx), std::abs(ny))) {}
+  double cdf(double x) const {
+    const double half = (a + b) / 2;
+    if (x <= -half) return 0;
+    if (x >= half) return 1;
+    if (b < 1e-9) return x / a + 0.5;
+    if (x < 0) return 1 - upper(-x);
+    return upper(x);
+  }
+  double upper(double x) const {  // x in [0, half)
+    const double flat = (a - b) / 2;
+    if (x <= flat) return 0.5 + x / a;
+    const double r = (a + b) / 2 - x;
+    return 1 - r * r / (2 * a * b);
+  }
+};
+
+// One grid line on the frame's pixels: a band of `width` from pa to pb (butt ends) made of
+// pieces, piece i from s[i] to s[i + 1] (distances from pa along it) with alpha[i]. Each pixel
+// takes kGrid with the alpha of the band's exact area over it (pixel coverage across times the
+// coverage-weighted alpha of the pieces along), composited OVER, as cairo would stroke each piece.
+void stroke_grid_line(uint32_t* px, int stride_px, const Scene& sc, const std::array<double, 2>& pa,
+                      const std::array<double, 2>& pb, double width, const std::vector<double>& s,
+                      const std::vector<double>& alpha) {
+  const double dx = pb[0] - pa[0], dy = pb[1] - pa[1], len = std::hypot(dx, dy);
+  if (len < 1e-9) return;
+  const double ux = dx / len, uy = dy / len;  // along; the normal is (-uy, ux)
+  const PixelFootprint fp(ux, uy);
+  const double h = width / 2, reach = (fp.a + fp.b) / 2, band = h + reach;
+  const std::array<double, 3> ink = {kGrid.b * 255, kGrid.g * 255, kGrid.r * 255};
+  size_t i = 0;  // the first piece under the pixel's footprint (pixels come in order along the line)
+  // Pixel (x, y) whose centre is `e` across from the line and `along` it from pa.
+  auto shade = [&](int x, int y, double e, double along) {
+    const double across = fp.cdf(h - e) - fp.cdf(-h - e);
+    if (across <= 0) return;
+    while (i + 2 < s.size() && s[i + 1] <= along - reach) ++i;
+    while (i > 0 && s[i] > along - reach) --i;
+    double w = 0;
+    if (s[i] <= along - reach && (i + 1 >= s.size() || s[i + 1] >= along + reach)) {
+      w = i + 1 < s.size() ? alpha[i] : 0;
+    } else {
+      for (size_t j = i; j + 1 < s.size() && s[j] < along + reach; ++j)
+        w += alpha[j] * (fp.cdf(s[j + 1] - along) - fp.cdf(s[j] - along));
+    }
+    const double A = across * w;
+    if (A <= 0) return;
+    uint32_t& p = px[size_t(y) * size_t(stride_px) + size_t(x)];
+    uint32_t out = 0xff000000u;
+    for (int c = 0; c < 3; ++c) {
+      const double d = double((p >> (8 * c)) & 255);
+      out |= uint32_t(ink[size_t(c)] * A + d * (1 - A) + 0.5) << (8 * c);
+    }
+    p = out;
+  };
+  // Rows (or columns) of each column (row) whose centres are within `band` across the line:
+  // moving by one pixel along the minor axis moves `e` by ux (uy).
+  if (std::abs(ux) >= std::abs(uy)) {  // more horizontal: by columns
+    const int x0 = std::max(0, int(std::floor(std::min(pa[0], pb[0]) - 1)));
+    const int x1 = std::min(sc.W - 1, int(std::ceil(std::max(pa[0], pb[0]) + 1)));
+    const double slope = dy / dx, lim = band / std::abs(ux);
+    for (int x = x0; x <= x1; ++x) {
+      const double cx = x + 0.5 - pa[0], yc = pa[1] + cx * slope;  // the line's centre at this column
+      const int y0 = std::max(0, int(std::ceil(yc - lim - 0.5))),
+                y1 = std::min(sc.H - 1, int(std::floor(yc + lim - 0.5)));
+      for (int y = y0; y <= y1; ++y) {
+        const double cy = y + 0.5 - pa[1];
+        shade(x, y, -uy * cx + ux * cy, ux * cx + uy * cy);
+      }
+    }
+  } else {  // more vertical: by rows
+    const int y0 = std::max(0, int(std::floor(std::min(pa[1], pb[1]) - 1)));
+    const int y1 = std::min(sc.H - 1, int(std::ceil(std::max(pa[1], pb[1]) + 1)));
+    const double slope = dx / dy, lim = band / std::abs(uy);
+    for (int y = y0; y <= y1; ++y) {
+      const double cy = y + 0.5 - pa[1], xc = pa[0] + cy * slope;
+      const int x0 = std::max(0, int(std::ceil(xc - lim - 0.5))),
+                x1 = std::min(sc.W - 1, int(std::floor(xc + lim - 0.5)));
+      for (int x = x0; x <= x1; ++x) {
+        const double cx = x + 0.5 - pa[0];
+        shade(x, y, -uy * cx + ux * cy, ux * cx + uy * cy);
+      }
+    }
+  }
+}
+
+// Below this alpha a piece changes no 8-bit pixel (kGrid over the background moves a channel by
+// at most 103 levels: 103 * alpha < 0.5; the same as cairo's cut, 8-bit alpha 0).
+constexpr double kFaintest = 0.5 / 128;
+
+// The floor: grid lines every 0.5 m around the camera's target, out to 9 m, made of 0.25 m
+// pieces whose alpha fades with the piece's distance from the target (base * fade^2); and the
+// root's path on the ground, all of it faint and the part walked so far stronger.
+//
+// Grid lines go straight onto the pixels (stroke_grid_line; cairo took thousands of calls per
+// frame, one per piece, most of the frame's time). Each run of the root's path is one polyline
+// with round joins (the outline of one round-capped stroke per frame step). What cannot touch
+// the frame is skipped (off_frame).
+void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
   const V3& c = sc.follow[size_t(t)];
   const double step = 0.5, range = 9.0, piece = 0.25;
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+  const int n_pieces = int(std::lround(2 * range / piece));
   const double gx = std::round(c[0] / step) * step, gy = std::round(c[1] / step) * step;
+  cairo_surface_t* target = cairo_get_target(cr);
+  cairo_surface_flush(target);
+  auto* px = reinterpret_cast<uint32_t*>(cairo_image_surface_get_data(target));
+  const int stride_px = cairo_image_surface_get_stride(target) / 4;
+  std::vector<double> alpha(static_cast<size_t>(n_pieces)), s, piece_alpha;
   for (int axis = 0; axis < 2; ++axis) {
     for (double k = -range; k <= range + 1e-9; k += step) {
       const double line = (axis == 0 ? gx : gy) + k;
       const bool major = std::abs(std::remainder(line, 1.0)) < 1e-6;
       const double width = (major ? 1.3 : 0.8) * sc.s;
-      cairo_set_line_width(cr, width);
-      for (double u = -range; u < range - 1e-9; u += piece) {
-        const double along = (axis == 0 ? gy : gx) + u;
-        V3 a = axis == 0 ? V3{line, along, 0} : V3{along, line, 0};
-        V3 b = axis == 0 ? V3{line, along + piece, 0} : V3{along + piece, line, 0};
-        const V3 mid = mul(add(a, b), 0.5);
-        const double d = std::hypot(mid[0] - c[0], mid[1] - c[1]);
-        const double fade = std::clamp(1 - d / range, 0.0, 1.0);
-        if (fade <= 0) continue;
-        const double alpha = (major ? 0.55 : 0.3) * fade * fade;
-        if (cull && invisible_alpha(alpha)) continue;
-        std::array<double, 2> pa, pb;
-        if (!clip_segment(cam, a, b, pa, pb)) continue;
-        if (cull && off_frame(sc, pa, pb, width)) continue;
-        set(cr, kGrid, alpha);
-        cairo_move_to(cr, pa[0], pa[1]);
-        cairo_line_to(cr, pb[0], pb[1]);
-        cairo_stroke(cr);
+      const double start = (axis == 0 ? gy : gx) - range;
+      auto point = [&](int i) {  // the start of piece i (the end of piece i - 1)
+        const double along = start + piece * i;
+        return axis == 0 ? V3{line, along, 0} : V3{along, line, 0};
+      };
+      int first = n_pieces, last = -1;  // the visible pieces
+      for (int i = 0; i < n_pieces; ++i) {
+        const V3 mid = mul(add(point(i), point(i + 1)), 0.5);
+        const double fade = std::clamp(1 - std::hypot(mid[0] - c[0], mid[1] - c[1]) / range, 0.0, 1.0);
+        alpha[size_t(i)] = (major ? 0.55 : 0.3) * fade * fade;
+        if (alpha[size_t(i)] >= kFaintest) first = std::min(first, i), last = i;
       }
+      if (last < 0) continue;
+      std::array<double, 2> pa, pb;
+      if (!clip_segment(cam, point(first), point(last + 1), pa, pb)) continue;
+      if (off_frame(sc, pa, pb, width)) continue;
+      // Piece ends as distances from pa along the line (perspective keeps their order); ends
+      // behind the near plane are where the clipped line starts or ends.
+      const double dx = pb[0] - pa[0], dy = pb[1] - pa[1], len = std::hypot(dx, dy);
+      if (len < 1e-9) continue;
+      const bool start_clipped = cam.to_cam(point(first))[2] < kNear;
+      s.clear(), piece_alpha.clear();
+      for (int i = first; i <= last + 1; ++i) {
+        const V3 q = cam.to_cam(point(i));
+        double d = start_clipped ? 0.0 : len;
+        if (q[2] >= kNear) {
+          const auto p = cam.screen(q);
+          d = std::clamp(((p[0] - pa[0]) * dx + (p[1] - pa[1]) * dy) / len, 0.0, len);
+        }
+        s.push_back(i == first ? 0.0 : i == last + 1 ? len : d);
+        if (i <= last) piece_alpha.push_back(alpha[size_t(i)]);
+      }
+      stroke_grid_line(px, stride_px, sc, pa, pb, width, s, piece_alpha);
     }
   }
-  // The root's path on the ground: all of it faint, the part walked so far stronger.
+  cairo_surface_mark_dirty(target);
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
   cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
   for (int pass = 0; pass < 2; ++pass) {
     const int64_t end = pass == 0 ? sc.m.frames : t + 1;
     cairo_new_path(cr);
     const double width = (pass == 0 ? 1.5 : 2.2) * sc.s;
+    bool joined = false;  // the previous step ended where this one starts
+    std::array<double, 2> last{};
     for (int64_t u = 0; u + 1 < end; ++u) {
       const V3 p0 = sc.m.joint(u, 0), p1 = sc.m.joint(u + 1, 0);
       std::array<double, 2> pa, pb;
-      if (!clip_segment(cam, {p0[0], p0[1], 0.003}, {p1[0], p1[1], 0.003}, pa, pb)) continue;
-      if (cull && off_frame(sc, pa, pb, width)) continue;
-      cairo_move_to(cr, pa[0], pa[1]);
+      if (!clip_segment(cam, {p0[0], p0[1], 0.003}, {p1[0], p1[1], 0.003}, pa, pb) || off_frame(sc, pa, pb, width)) {
+        joined = false;
+        continue;
+      }
+      if (!joined || pa != last) cairo_move_to(cr, pa[0], pa[1]);
       cairo_line_to(cr, pb[0], pb[1]);
+      last = pb;
+      joined = true;
     }
     set(cr, pass == 0 ? kGrid : kMuted, pass == 0 ? 0.35 : 0.75);
     cairo_set_line_width(cr, width);
@@ -553,7 +674,7 @@ void draw_frame_on(cairo_surface_t* surf, const Scene& sc, int64_t t, const Prep
   cairo_set_antialias(cr, CAIRO_ANTIALIAS_BEST);
   const Camera cam = sc.camera(t);
   if (!pre) draw_background(cr, sc);
-  draw_ground(cr, sc, cam, t, pre != nullptr);
+  draw_ground(cr, sc, cam, t);
   draw_figure(cr, sc, cam, t);
   draw_overlay(cr, sc, t, pre ? &pre->texts : nullptr);
   try {
@@ -606,28 +727,87 @@ void prepared_frame(uint8_t* px, const Scene& sc, const Prepared& pre, int64_t t
   to_bgra(px, size_t(sc.W) * size_t(sc.H) * 4);
 }
 
+// The layout ffmpeg reads from the pipe: BGRA (GIF: its palette filters want RGB) or yuv420p
+// (MP4: converted here on the drawing threads, so that ffmpeg's one conversion thread is not the
+// bottleneck and 2.7 times fewer bytes cross the pipe).
+enum class PipeFormat { bgra, yuv420p };
+
+size_t pipe_bytes(const Scene& sc, PipeFormat f) {
+  const size_t n = size_t(sc.W) * size_t(sc.H);
+  return f == PipeFormat::bgra ? 4 * n : n + n / 2;
+}
+
+// BGRA (opaque) to yuv420p as ffmpeg's default conversion makes it: BT.601, limited range
+// (Y 16..235, Cb/Cr 16..240), each chroma sample from the mean colour of its 2 x 2 pixels.
+// In 16.16 fixed point (the rounding of the exact formulas but for about one value in a
+// thousand, one level off).
+void bgra_to_yuv420p(const uint8_t* bgra, int W, int H, uint8_t* out) {
+  uint8_t* Y = out;
+  uint8_t* U = out + size_t(W) * size_t(H);
+  uint8_t* V = U + size_t(W / 2) * size_t(H / 2);
+  constexpr double kr = 0.299, kb = 0.114, kg = 1 - kr - kb, ys = 219.0 / 255, cs = 224.0 / 255;
+  auto fix = [](double v) { return int32_t(std::lround(v * 65536)); };
+  // Y = 16 + ys (kr R + kg G + kb B); Cb = 128 + cs (B - luma) / (2 (1 - kb)); Cr likewise.
+  const int32_t yr = fix(ys * kr), yg = fix(ys * kg), yb = fix(ys * kb);
+  const double cb = cs / (2 * (1 - kb)), cr = cs / (2 * (1 - kr));
+  const int32_t ur = fix(-cb * kr), ug = fix(-cb * kg), ub = fix(cb * (1 - kb));
+  const int32_t vr = fix(cr * (1 - kr)), vg = fix(-cr * kg), vb = fix(-cr * kb);
+  constexpr int32_t half = 1 << 15;
+  for (int y = 0; y < H; ++y) {
+    const uint8_t* row = bgra + size_t(y) * size_t(W) * 4;
+    uint8_t* o = Y + size_t(y) * size_t(W);
+    for (int x = 0; x < W; ++x)
+      o[x] = uint8_t(16 + ((yr * row[4 * x + 2] + yg * row[4 * x + 1] + yb * row[4 * x] + half) >> 16));
+  }
+  // Chroma from the sum of 2 x 2 pixels (four times the mean: the coefficients take a quarter).
+  for (int y = 0; y < H / 2; ++y) {
+    const uint8_t* r0 = bgra + size_t(2 * y) * size_t(W) * 4;
+    const uint8_t* r1 = r0 + size_t(W) * 4;
+    uint8_t* ou = U + size_t(y) * size_t(W / 2);
+    uint8_t* ov = V + size_t(y) * size_t(W / 2);
+    for (int x = 0; x < W / 2; ++x) {
+      int32_t c[3];
+      for (int k = 0; k < 3; ++k) c[k] = r0[8 * x + k] + r0[8 * x + 4 + k] + r1[8 * x + k] + r1[8 * x + 4 + k];
+      const int32_t u = (ur * c[2] + ug * c[1] + ub * c[0] + 4 * half) >> 18;
+      const int32_t v = (vr * c[2] + vg * c[1] + vb * c[0] + 4 * half) >> 18;
+      ou[x] = uint8_t(std::clamp(128 + u, 0, 255));
+      ov[x] = uint8_t(std::clamp(128 + v, 0, 255));
+    }
+  }
+}
+
 // Draws frames index(0), ..., index(n - 1) on `threads` threads and hands them to `sink` in
 // that order while the next ones are drawn. Each worker takes the next frame nobody has taken
 // and draws it into one of 2 x threads slots (frame i in slot i mod slots); it waits while that
 // slot still holds a frame that `sink` has not had. `sink` returns false to stop early;
 // `on_handed(k)` runs after the k-th frame went to `sink`. A drawing error is rethrown here.
 void draw_in_order(const Scene& sc, const Prepared& pre, int64_t n, const std::function<int64_t(int64_t)>& index,
-                   int threads, const std::function<bool(const uint8_t*, size_t)>& sink,
+                   int threads, PipeFormat format, const std::function<bool(const uint8_t*, size_t)>& sink,
                    const std::function<void(int64_t)>& on_handed) {
-  const size_t bytes = size_t(sc.W) * size_t(sc.H) * 4;
+  const size_t bytes = pipe_bytes(sc, format);
+  // Frame index(i) into `out` (pipe_bytes), `px` the BGRA scratch.
+  auto frame = [&](int64_t i, std::vector<uint8_t>& px, std::vector<uint8_t>& out) {
+    px.resize(size_t(sc.W) * size_t(sc.H) * 4);
+    prepared_frame(px.data(), sc, pre, index(i));
+    if (format == PipeFormat::yuv420p) {
+      out.resize(bytes);
+      bgra_to_yuv420p(px.data(), sc.W, sc.H, out.data());
+    }
+    return format == PipeFormat::bgra ? px.data() : out.data();
+  };
   const int workers = int(std::clamp<int64_t>(threads, 1, std::max<int64_t>(1, n)));
   if (workers == 1) {
-    std::vector<uint8_t> px(bytes);
+    std::vector<uint8_t> px, out;
     for (int64_t i = 0; i < n; ++i) {
-      prepared_frame(px.data(), sc, pre, index(i));
-      if (!sink(px.data(), bytes)) return;
+      if (!sink(frame(i, px, out), bytes)) return;
       if (on_handed) on_handed(i + 1);
     }
     return;
   }
   struct Slot {
-    std::vector<uint8_t> px;
-    int64_t frame = -1;  // the frame the slot holds once drawn
+    std::vector<uint8_t> px, out;
+    const uint8_t* data = nullptr;  // px or out
+    int64_t frame = -1;             // the frame the slot holds once drawn
     std::exception_ptr error;
   };
   const int64_t n_slots = 2 * int64_t(workers);
@@ -648,8 +828,7 @@ void draw_in_order(const Scene& sc, const Prepared& pre, int64_t n, const std::f
       Slot& s = slots[size_t(i % n_slots)];
       std::exception_ptr error;
       try {
-        s.px.resize(bytes);
-        prepared_frame(s.px.data(), sc, pre, index(i));
+        s.data = frame(i, s.px, s.out);
       } catch (...) {
         error = std::current_exception();
       }
@@ -684,7 +863,7 @@ void draw_in_order(const Scene& sc, const Prepared& pre, int64_t n, const std::f
       drawn.wait(lk, [&] { return s.frame == i; });
     }
     if (s.error) std::rethrow_exception(s.error);
-    if (!sink(s.px.data(), bytes)) return;
+    if (!sink(s.data, bytes)) return;
     {
       std::lock_guard lk(mu);
       handed = i + 1;
@@ -837,8 +1016,13 @@ void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionRes
   if (surf) cairo_surface_destroy(surf);
 }
 
-// libx264's settings (to be chosen by measurement; for now those of before).
-constexpr std::array<const char*, 4> kX264 = {"-preset", "medium", "-crf", "18"};
+// libx264's settings, chosen by measurement on the 64 s example (bench/render.sh; the table in
+// bench/RESULTS.md, "Video rendering"): superfast with veryfast's 10-frame lookahead and
+// macroblock tree, which superfast turns off (without them the file is 2.3 times larger; the
+// frames are mostly still background). About half of veryfast's and a sixth of medium's encoding
+// time for a file 14 % larger than medium's, SSIM 0.994 against the drawn frames (medium 0.997).
+constexpr std::array<const char*, 6> kX264 = {"-preset", "superfast",    "-crf",
+                                              "18",      "-x264-params", "rc-lookahead=10:mbtree=1"};
 
 void render_video_cairo(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts) {
   const std::string ext = lower_ext(out);
@@ -848,11 +1032,12 @@ void render_video_cairo(const std::filesystem::path& out, const io::MotionResult
   const Scene sc(m, opts.width, opts.height);
   const Prepared pre = prepare(sc);
   const int threads = opts.threads > 0 ? opts.threads : default_threads();
+  const PipeFormat format = ext == ".mp4" ? PipeFormat::yuv420p : PipeFormat::bgra;
   const std::vector<std::string> input = {
       "-hide_banner", "-loglevel",
       "error",        "-y",
       "-f",           "rawvideo",
-      "-pix_fmt",     "bgra",
+      "-pix_fmt",     format == PipeFormat::bgra ? "bgra" : "yuv420p",
       "-s",           std::to_string(opts.width) + "x" + std::to_string(opts.height),
       "-framerate",   fmt_double(m.fps),
       "-i",           "pipe:0",
@@ -864,7 +1049,7 @@ void render_video_cairo(const std::filesystem::path& out, const io::MotionResult
   int64_t done_before = 0;  // frames of earlier passes, for the bar
   auto frames = [&](int64_t n, std::function<int64_t(int64_t)> index) {
     return [&, n, index](const Sink& sink) {
-      draw_in_order(sc, pre, n, index, threads, sink, [&](int64_t k) {
+      draw_in_order(sc, pre, n, index, threads, format, sink, [&](int64_t k) {
         if (bar) bar->update(done_before + k);
       });
       done_before += n;

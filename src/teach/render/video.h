@@ -1,9 +1,10 @@
 // MP4 / GIF rendering of a motion: each frame is drawn with cairo (a stick figure seen from a
 // three-quarter front view that follows the root, a ground grid with the root's path and a soft
-// shadow, the current prompt as a caption, a timeline of the prompts with a progress bar) and
-// piped as raw BGRA frames to Debian's ffmpeg, which writes a temp file next to the output that
-// is then renamed over it (no partial files). MP4: H.264 (libx264), yuv420p. GIF: a palette made
-// from sample frames in a first pass, then applied to every frame.
+// shadow, the current prompt as a caption, a timeline of the prompts with a progress bar), on
+// every core in frame order, and piped raw to Debian's ffmpeg, which writes a temp file next to
+// the output that is then renamed over it (no partial files). MP4: yuv420p frames (converted on
+// the drawing threads) to H.264 (libx264, settings in src/plugins/media/video_cairo.cpp). GIF:
+// BGRA frames; a palette made from sample frames in a first pass, then applied to every frame.
 #pragma once
 
 #include <cstdint>
