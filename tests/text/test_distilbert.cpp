@@ -109,14 +109,14 @@ TEST_F(DistilBertTest, TheFactoryPicksItByItsConfig) {
 }
 
 TEST_F(DistilBertTest, BadFoldersFailInOneLine) {
-  for (const auto& [kind, want] : std::vector<std::pair<std::string, std::string>>{
-           {"wrong-vocab", "vocab.txt has"},
-           {"no-unk", "no [UNK]"},
-           {"missing-key", "transformer.layer.1.ffn.lin2.weight"},
-           {"wrong-shape", "transformer.layer.0.attention.k_lin.weight"},
-           {"truncated", "truncated"},
-           {"truncated-bin", "pytorch_model.bin"},
-           {"bin-not-zip", "not a zip archive"}}) {
+  for (const auto& [kind, want] :
+       std::vector<std::pair<std::string, std::string>>{{"wrong-vocab", "vocab.txt has"},
+                                                        {"no-unk", "no [UNK]"},
+                                                        {"missing-key", "transformer.layer.1.ffn.lin2.weight"},
+                                                        {"wrong-shape", "transformer.layer.0.attention.k_lin.weight"},
+                                                        {"truncated", "truncated"},
+                                                        {"truncated-bin", "pytorch_model.bin"},
+                                                        {"bin-not-zip", "not a zip archive"}}) {
     test::TempDir d;
     test::run_python("tests/ref/distilbert_ref.py", "make " + d.path().string() + " --break " + kind);
     const auto msg = error_of([&] { DistilBertEncoder e(d.path() / "safetensors"); });
@@ -131,7 +131,9 @@ TEST(TorchArchive, RefusesPicklesItCannotRead) {
   EXPECT_NE(error_of([] { formats::unpickle("\x80\x02S'1'\n.", "x"); }).find("unsupported pickle opcode"),
             std::string::npos);
   // A tuple of an int and a nested dict, protocol 2.
-  const char pickle[] = "\x80\x02K\x07}q\x00X\x01\x00\x00\x00" "aK\x02s\x86q\x01.";
+  const char pickle[] =
+      "\x80\x02K\x07}q\x00X\x01\x00\x00\x00"
+      "aK\x02s\x86q\x01.";
   const auto v = formats::unpickle(std::string(pickle, sizeof pickle - 1), "x");
   ASSERT_EQ(v->kind, formats::PickleValue::Kind::tuple);
   ASSERT_EQ(v->items.size(), 2u);

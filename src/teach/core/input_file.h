@@ -26,10 +26,10 @@ enum class InputKind : uint8_t {
   run_log,       // metrics.jsonl of a training run
   bvh,
   babel_json,
-  numpy,         // .npz and .npy: AMASS clips, datasets, results
-  model,         // .safetensors model files
-  weight_shard,  // the text encoder's weights (tfjs shards, DistilBERT's model.safetensors)
-  checkpoint,    // LibTorch archives (checkpoint.pt, teach 0.1 model.pt)
+  numpy,          // .npz and .npy: AMASS clips, datasets, results
+  model,          // .safetensors model files
+  weight_shard,   // the text encoder's weights (tfjs shards, DistilBERT's model.safetensors)
+  checkpoint,     // LibTorch archives (checkpoint.pt, teach 0.1 model.pt)
   torch_archive,  // Python torch.save files (released checkpoint, rfeats_*.pt, pytorch_model.bin)
 };
 

@@ -24,9 +24,9 @@ PicklePtr make(Kind k) {
 // Storage classes of torch.save's persistent ids and what their bytes hold.
 bool storage_dtype(const std::string& cls, DType* t) {
   static const std::map<std::string, DType> kTypes = {
-      {"torch.FloatStorage", DType::f32},    {"torch.DoubleStorage", DType::f64}, {"torch.HalfStorage", DType::f16},
+      {"torch.FloatStorage", DType::f32},     {"torch.DoubleStorage", DType::f64}, {"torch.HalfStorage", DType::f16},
       {"torch.BFloat16Storage", DType::bf16}, {"torch.LongStorage", DType::i64},   {"torch.IntStorage", DType::i32},
-      {"torch.ShortStorage", DType::i16},    {"torch.CharStorage", DType::i8},    {"torch.ByteStorage", DType::u8},
+      {"torch.ShortStorage", DType::i16},     {"torch.CharStorage", DType::i8},    {"torch.ByteStorage", DType::u8},
       {"torch.BoolStorage", DType::boolean}};
   const auto it = kTypes.find(cls);
   if (it == kTypes.end()) return false;
@@ -43,22 +43,51 @@ class Unpickler {
     while (true) {
       const uint8_t op = u8();
       switch (op) {
-        case 0x80: u8(); break;              // PROTO
-        case 0x95: take(8); break;           // FRAME: a length hint
-        case '(': marks_.push_back(stack_.size()); break;
-        case '.': return pop();              // STOP
-        case '0': pop(); break;              // POP
-        case '1': pop_mark(); break;         // POP_MARK
-        case '2': push(top()); break;        // DUP
-        case 'N': push(make(Kind::none)); break;
-        case 0x88: push(boolean(true)); break;   // NEWTRUE
-        case 0x89: push(boolean(false)); break;  // NEWFALSE
-        case 'J': push(integer(int32_t(le(4)))); break;  // BININT
-        case 'K': push(integer(int64_t(le(1)))); break;  // BININT1
-        case 'M': push(integer(int64_t(le(2)))); break;  // BININT2
-        case 0x8a: push(long_int(u8())); break;           // LONG1
-        case 0x8b: push(long_int(le(4))); break;          // LONG4
-        case 'G': {                                       // BINFLOAT: big-endian double
+        case 0x80:
+          u8();
+          break;  // PROTO
+        case 0x95:
+          take(8);
+          break;  // FRAME: a length hint
+        case '(':
+          marks_.push_back(stack_.size());
+          break;
+        case '.':
+          return pop();  // STOP
+        case '0':
+          pop();
+          break;  // POP
+        case '1':
+          pop_mark();
+          break;  // POP_MARK
+        case '2':
+          push(top());
+          break;  // DUP
+        case 'N':
+          push(make(Kind::none));
+          break;
+        case 0x88:
+          push(boolean(true));
+          break;  // NEWTRUE
+        case 0x89:
+          push(boolean(false));
+          break;  // NEWFALSE
+        case 'J':
+          push(integer(int32_t(le(4))));
+          break;  // BININT
+        case 'K':
+          push(integer(int64_t(le(1))));
+          break;  // BININT1
+        case 'M':
+          push(integer(int64_t(le(2))));
+          break;  // BININT2
+        case 0x8a:
+          push(long_int(u8()));
+          break;  // LONG1
+        case 0x8b:
+          push(long_int(le(4)));
+          break;     // LONG4
+        case 'G': {  // BINFLOAT: big-endian double
           uint64_t bits = 0;
           for (unsigned char c : take(8)) bits = bits << 8 | c;
           auto v = make(Kind::real);
@@ -66,23 +95,55 @@ class Unpickler {
           push(v);
           break;
         }
-        case 'X': push(text(Kind::string, le(4))); break;     // BINUNICODE
-        case 0x8c: push(text(Kind::string, u8())); break;     // SHORT_BINUNICODE
-        case 0x8d: push(text(Kind::string, le(8))); break;    // BINUNICODE8
-        case 'T': push(text(Kind::string, le(4))); break;     // BINSTRING (Python 2 str)
-        case 'U': push(text(Kind::string, u8())); break;      // SHORT_BINSTRING
-        case 'B': push(text(Kind::bytes, le(4))); break;      // BINBYTES
-        case 'C': push(text(Kind::bytes, u8())); break;       // SHORT_BINBYTES
-        case 0x8e: push(text(Kind::bytes, le(8))); break;     // BINBYTES8
-        case 0x96: push(text(Kind::bytes, le(8))); break;     // BYTEARRAY8
-        case ')': push(make(Kind::tuple)); break;             // EMPTY_TUPLE
-        case ']': push(make(Kind::list)); break;              // EMPTY_LIST
-        case '}': push(make(Kind::dict)); break;              // EMPTY_DICT
-        case 0x8f: push(make(Kind::list)); break;             // EMPTY_SET (kept as a list)
-        case 0x85: push(tuple(1)); break;                     // TUPLE1
-        case 0x86: push(tuple(2)); break;                     // TUPLE2
-        case 0x87: push(tuple(3)); break;                     // TUPLE3
-        case 't': {                                           // TUPLE
+        case 'X':
+          push(text(Kind::string, le(4)));
+          break;  // BINUNICODE
+        case 0x8c:
+          push(text(Kind::string, u8()));
+          break;  // SHORT_BINUNICODE
+        case 0x8d:
+          push(text(Kind::string, le(8)));
+          break;  // BINUNICODE8
+        case 'T':
+          push(text(Kind::string, le(4)));
+          break;  // BINSTRING (Python 2 str)
+        case 'U':
+          push(text(Kind::string, u8()));
+          break;  // SHORT_BINSTRING
+        case 'B':
+          push(text(Kind::bytes, le(4)));
+          break;  // BINBYTES
+        case 'C':
+          push(text(Kind::bytes, u8()));
+          break;  // SHORT_BINBYTES
+        case 0x8e:
+          push(text(Kind::bytes, le(8)));
+          break;  // BINBYTES8
+        case 0x96:
+          push(text(Kind::bytes, le(8)));
+          break;  // BYTEARRAY8
+        case ')':
+          push(make(Kind::tuple));
+          break;  // EMPTY_TUPLE
+        case ']':
+          push(make(Kind::list));
+          break;  // EMPTY_LIST
+        case '}':
+          push(make(Kind::dict));
+          break;  // EMPTY_DICT
+        case 0x8f:
+          push(make(Kind::list));
+          break;  // EMPTY_SET (kept as a list)
+        case 0x85:
+          push(tuple(1));
+          break;  // TUPLE1
+        case 0x86:
+          push(tuple(2));
+          break;  // TUPLE2
+        case 0x87:
+          push(tuple(3));
+          break;     // TUPLE3
+        case 't': {  // TUPLE
           auto v = make(Kind::tuple);
           v->items = pop_mark();
           push(v);
@@ -128,12 +189,22 @@ class Unpickler {
           set_items(mapping(top()), xs);
           break;
         }
-        case 'q': memo(u8()) = top(); break;          // BINPUT
-        case 'r': memo(le(4)) = top(); break;         // LONG_BINPUT
-        case 0x94: memo(memo_.size()) = top(); break;  // MEMOIZE
-        case 'h': push(recall(u8())); break;          // BINGET
-        case 'j': push(recall(le(4))); break;         // LONG_BINGET
-        case 'c': {                                   // GLOBAL: "module\nname\n"
+        case 'q':
+          memo(u8()) = top();
+          break;  // BINPUT
+        case 'r':
+          memo(le(4)) = top();
+          break;  // LONG_BINPUT
+        case 0x94:
+          memo(memo_.size()) = top();
+          break;  // MEMOIZE
+        case 'h':
+          push(recall(u8()));
+          break;  // BINGET
+        case 'j':
+          push(recall(le(4)));
+          break;     // LONG_BINGET
+        case 'c': {  // GLOBAL: "module\nname\n"
           const std::string module = line(), name = line();
           push(global(module + "." + name));
           break;
@@ -165,8 +236,11 @@ class Unpickler {
           if (top()->kind == Kind::object) top()->state = state;
           break;
         }
-        case 'Q': push(persistent(*pop())); break;  // BINPERSID
-        default: fail("unsupported pickle opcode 0x" + hex(op) + " (not written by torch.save?)");
+        case 'Q':
+          push(persistent(*pop()));
+          break;  // BINPERSID
+        default:
+          fail("unsupported pickle opcode 0x" + hex(op) + " (not written by torch.save?)");
       }
     }
   }
@@ -420,19 +494,32 @@ const PickleValue* PickleValue::find_int(std::string_view key) const { return fi
 
 std::string PickleValue::describe() const {
   switch (kind) {
-    case Kind::none: return "None";
-    case Kind::boolean: return "a boolean";
-    case Kind::integer: return "an integer";
-    case Kind::real: return "a float";
-    case Kind::string: return "a string";
-    case Kind::bytes: return "bytes";
-    case Kind::list: return "a list";
-    case Kind::tuple: return "a tuple";
-    case Kind::dict: return "a dict";
-    case Kind::storage: return "a storage";
-    case Kind::tensor: return "a tensor";
-    case Kind::global: return "the class " + s;
-    case Kind::object: return "an object of " + s;
+    case Kind::none:
+      return "None";
+    case Kind::boolean:
+      return "a boolean";
+    case Kind::integer:
+      return "an integer";
+    case Kind::real:
+      return "a float";
+    case Kind::string:
+      return "a string";
+    case Kind::bytes:
+      return "bytes";
+    case Kind::list:
+      return "a list";
+    case Kind::tuple:
+      return "a tuple";
+    case Kind::dict:
+      return "a dict";
+    case Kind::storage:
+      return "a storage";
+    case Kind::tensor:
+      return "a tensor";
+    case Kind::global:
+      return "the class " + s;
+    case Kind::object:
+      return "an object of " + s;
   }
   return "?";
 }
@@ -470,7 +557,7 @@ TorchArchive TorchArchive::open(const std::filesystem::path& path, InputKind kin
 }
 
 std::vector<std::pair<std::string, const TorchTensor*>> TorchArchive::tensor_dict(const PickleValue& dict,
-                                                                                    const std::string& what) const {
+                                                                                  const std::string& what) const {
   if (dict.kind != Kind::dict) throw Error(where_ + ": " + what + " is " + dict.describe() + ", not a dict");
   std::vector<std::pair<std::string, const TorchTensor*>> out;
   for (const auto& [k, v] : dict.entries) {

@@ -39,16 +39,28 @@ struct TorchTensor {
 
 struct PickleValue {
   enum class Kind : uint8_t {
-    none, boolean, integer, real, string, bytes, list, tuple, dict, storage, tensor, global, object
+    none,
+    boolean,
+    integer,
+    real,
+    string,
+    bytes,
+    list,
+    tuple,
+    dict,
+    storage,
+    tensor,
+    global,
+    object
   };
   Kind kind = Kind::none;
-  int64_t i = 0;  // boolean, integer
-  double f = 0;   // real
-  std::string s;  // string, bytes; global and object: "module.name"
-  std::vector<PicklePtr> items;                           // list, tuple; object: its arguments
+  int64_t i = 0;                                         // boolean, integer
+  double f = 0;                                          // real
+  std::string s;                                         // string, bytes; global and object: "module.name"
+  std::vector<PicklePtr> items;                          // list, tuple; object: its arguments
   std::vector<std::pair<PicklePtr, PicklePtr>> entries;  // dict, in order; object: its items (dict subclasses)
-  PicklePtr state;                                        // object: what BUILD gave it
-  TorchTensor tensor;                                     // storage (key, dtype, numel), tensor
+  PicklePtr state;                                       // object: what BUILD gave it
+  TorchTensor tensor;                                    // storage (key, dtype, numel), tensor
 
   // The value of a string key of a dict or of an object's items (Lightning's AttributeDict is
   // a dict subclass), or null.
@@ -74,7 +86,7 @@ class TorchArchive {
   // The tensors of a dict whose keys are strings and values tensors (a state_dict), in order.
   // Other values are refused, naming the key.
   std::vector<std::pair<std::string, const TorchTensor*>> tensor_dict(const PickleValue& dict,
-                                                                       const std::string& what) const;
+                                                                      const std::string& what) const;
   // Reads the storages of these tensors (one pass over the archive), checking each tensor lies
   // inside its storage.
   void load(const std::vector<const TorchTensor*>& tensors);

@@ -8,8 +8,7 @@ void WeightPacker::linear(const std::string& prefix, int64_t out, int64_t in, Li
   requests_.push_back({{{st_.f32(prefix + ".weight", {out, in}), st_.f32(prefix + ".bias", {out})}}, out, in, dst});
 }
 
-void WeightPacker::linear_stacked(const std::vector<std::string>& prefixes, int64_t out_each, int64_t in,
-                                  Linear* dst) {
+void WeightPacker::linear_stacked(const std::vector<std::string>& prefixes, int64_t out_each, int64_t in, Linear* dst) {
   Request r{{}, out_each * int64_t(prefixes.size()), in, dst};
   for (const auto& p : prefixes)
     r.parts.emplace_back(st_.f32(p + ".weight", {out_each, in}), st_.f32(p + ".bias", {out_each}));
@@ -78,7 +77,8 @@ FloatBuffer WeightPacker::pack() {
     float* bias = arena.data() + at;
     at += stacked_bias_floats(r.parts.size(), r.out);
     for (size_t p = 0; p < r.parts.size(); ++p) {
-      std::copy(r.parts[p].first, r.parts[p].first + each * r.in, rows.begin() + std::ptrdiff_t(int64_t(p) * each * r.in));
+      std::copy(r.parts[p].first, r.parts[p].first + each * r.in,
+                rows.begin() + std::ptrdiff_t(int64_t(p) * each * r.in));
       std::copy(r.parts[p].second, r.parts[p].second + each, bias + int64_t(p) * each);
     }
     *r.dst = pack_linear(rows.data(), bias, r.out, r.in, dst);

@@ -90,7 +90,8 @@ struct DistilBertEncoder::Impl {
     if (weights.contains("distilbert.embeddings.word_embeddings.weight")) prefix = "distilbert.";
     if (int64_t(tokenizer.vocab_size()) != cfg.vocab_size)
       throw Error("DistilBERT " + dir.string() + ": vocab.txt has " + std::to_string(tokenizer.vocab_size()) +
-                  " pieces, config.json's vocab_size is " + std::to_string(cfg.vocab_size) + " (another model's vocabulary?)");
+                  " pieces, config.json's vocab_size is " + std::to_string(cfg.vocab_size) +
+                  " (another model's vocabulary?)");
     const int64_t D = cfg.dim;
     word = weight("embeddings.word_embeddings.weight", {cfg.vocab_size, D});
     position = weight("embeddings.position_embeddings.weight", {cfg.max_positions, D});

@@ -14,8 +14,7 @@ namespace {
 bool is_control(char32_t c) {
   if (c == '\t' || c == '\n' || c == '\r') return false;
   const auto t = u_charType(UChar32(c));
-  return t == U_CONTROL_CHAR || t == U_FORMAT_CHAR || t == U_UNASSIGNED || t == U_PRIVATE_USE_CHAR ||
-         t == U_SURROGATE;
+  return t == U_CONTROL_CHAR || t == U_FORMAT_CHAR || t == U_UNASSIGNED || t == U_PRIVATE_USE_CHAR || t == U_SURROGATE;
 }
 
 bool is_whitespace(char32_t c) { return c == '\t' || c == '\n' || c == '\r' || u_isUWhiteSpace(UChar32(c)); }
@@ -141,8 +140,8 @@ void WordPieceTokenizer::word_pieces(const std::u32string& word, std::vector<int
 }
 
 std::vector<int32_t> WordPieceTokenizer::encode(std::string_view utf8, int64_t max_len) const {
-  if (max_len < 2) throw Error("a BERT tokenizer needs room for [CLS] and [SEP] (max length " +
-                               std::to_string(max_len) + ")");
+  if (max_len < 2)
+    throw Error("a BERT tokenizer needs room for [CLS] and [SEP] (max length " + std::to_string(max_len) + ")");
   std::vector<int32_t> ids{cls_};
   for (const auto& w : words_of(utf8)) word_pieces(w, &ids);
   if (int64_t(ids.size()) > max_len - 1) ids.resize(size_t(max_len - 1));
