@@ -18,7 +18,7 @@ target_include_directories(teach_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 teach_needs_plugins(teach_test_support)
 
 # Tests of the torch-free library, one program per module folder (the sanitizer job runs all).
-set(TEACH_CORE_TEST_DIRS core geometry body features data text infer formats generate eval io api)
+set(TEACH_CORE_TEST_DIRS core geometry body features data text infer formats generate eval io api serve)
 foreach(dir ${TEACH_CORE_TEST_DIRS})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
   if(srcs)
@@ -94,6 +94,11 @@ if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   # ASan's shadow memory and slower code: the same runs, looser bounds.
   set_tests_properties(cli.bounded_reads PROPERTIES ENVIRONMENT "BOUNDED_READS_LIMITS=8 1500")
 endif()
+# teach serve over loopback: endpoints, formats (numpy, glTF validator, bytes equal to teach
+# generate's), 48 malformed requests, a stalled client, overload, SIGTERM, token, CORS.
+add_test(NAME serve.api COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/serve/api_test.py
+                                $<TARGET_FILE:teach_cli> ${CMAKE_SOURCE_DIR})
+set_tests_properties(serve.api PROPERTIES PASS_REGULAR_EXPRESSION "serve api: ok" TIMEOUT 300)
 # SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
 add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>
                                       $<TARGET_FILE:atomic_write_helper> ${TEACH_SYSTEM_PYTHON})

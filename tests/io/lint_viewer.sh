@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# ctest viewer.lint: the HTML viewer's JavaScript through the pinned ESLint (scripts/setup_npm.sh)
+# ctest viewer.lint: the HTML viewer's JavaScript and teach serve's web app (src/teach/serve/app/app.js)
+# through the pinned ESLint (scripts/setup_npm.sh)
 # with src/teach/io/viewer/.eslintrc.json: eslint:recommended, no var, const where possible,
 # strict equality; no-inner-declarations is off (block-level functions are standard ES2015+ in
 # strict code, and the viewer declares its functions inside its try block).
@@ -8,5 +9,5 @@ src=$(cd "$(dirname "$0")/../.." && pwd)/src/teach/io/viewer
 npm=${TEACH_NPM_DIR:-${TEACH_CACHE:-$HOME/.cache/teach}/npm}
 eslint=$npm/node_modules/eslint/bin/eslint.js
 [ -f "$eslint" ] || { echo "lint_viewer: $eslint is missing (run scripts/setup.sh)"; exit 1; }
-node "$eslint" --no-eslintrc -c "$src/.eslintrc.json" --resolve-plugins-relative-to "$npm" --max-warnings 0 "$src/viewer.js"
-echo "lint_viewer: viewer.js clean"
+node "$eslint" --no-eslintrc -c "$src/.eslintrc.json" --resolve-plugins-relative-to "$npm" --max-warnings 0 "$src/viewer.js" "$src/../../serve/app/app.js"
+echo "lint_viewer: viewer.js and app.js clean"

@@ -25,9 +25,12 @@ std::string known_formats() {
 
 // JSON numbers that are whole and fit: 3 and 3.0 are fine, 3.5, 1e300 and "3" are not.
 int64_t whole(const nlohmann::json& v, const std::string& field, int64_t lo, int64_t hi) {
+  const std::string range = "'" + field + "' must be " + std::to_string(lo) + ".." + std::to_string(hi);
   double d = 0;
-  if (v.is_number_integer()) {
-    if (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(hi)) bad("'" + field + "' is too large");
+  if (v.is_number_unsigned()) {
+    if (v.get<uint64_t>() > uint64_t(hi)) bad(range);
+    d = double(v.get<uint64_t>());
+  } else if (v.is_number_integer()) {
     d = double(v.get<int64_t>());
   } else if (v.is_number_float()) {
     d = v.get<double>();
@@ -35,8 +38,7 @@ int64_t whole(const nlohmann::json& v, const std::string& field, int64_t lo, int
   } else {
     bad("'" + field + "' must be a number");
   }
-  if (d < double(lo) || d > double(hi))
-    bad("'" + field + "' must be " + std::to_string(lo) + ".." + std::to_string(hi));
+  if (d < double(lo) || d > double(hi)) bad(range);
   return int64_t(d);
 }
 

@@ -47,18 +47,19 @@ void put_number(std::string& s, double v) {
   s.append(buf, r.ptr);
 }
 
-// v[t * per + ...] as [[...], ...] per frame, each frame split into groups of `inner`.
+// v[t * per + ...] as one array per frame, split into arrays of `inner` when inner < per.
 void put_frames(std::string& s, const std::vector<double>& v, int64_t frames, size_t per, size_t inner) {
+  const bool nested = inner < per;
   s += '[';
   for (int64_t t = 0; t < frames; ++t) {
     s += t ? ",[" : "[";
     for (size_t g = 0; g < per / inner; ++g) {
-      s += g ? ",[" : "[";
+      if (nested) s += g ? ",[" : "[";
       for (size_t k = 0; k < inner; ++k) {
         if (k) s += ',';
         put_number(s, v[size_t(t) * per + g * inner + k]);
       }
-      s += ']';
+      if (nested) s += ']';
     }
     s += ']';
   }

@@ -13,7 +13,7 @@ const snap = (s) => Math.min(limits.max_action_seconds, Math.max(MIN_S, Math.rou
 
 // ---- state, kept in the fragment: #s=<JSON>
 const defaults = { model: init.models[0].label, seed: 0, slerp: null, align: "full",
-                   actions: [{ text: "walk", seconds: 3 }, { text: "wave hello", seconds: 2 }] };
+                   actions: [{ text: "walk", seconds: 3 }, { text: "dance", seconds: 2 }] };
 function loadState() {
   const m = /[#&]s=([^&]*)/.exec(window.location.hash);
   if (!m) return JSON.parse(JSON.stringify(defaults));

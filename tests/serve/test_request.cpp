@@ -1,0 +1,81 @@
+#include "teach/serve/request.h"
+
+#include <gtest/gtest.h>
+
+using teach::serve::ApiError;
+using teach::serve::format_from_accept;
+using teach::serve::Limits;
+using teach::serve::parse_generate_request;
+using teach::serve::ResponseFormat;
+
+namespace {
+
+ApiError refusal(const std::string& body, const Limits& limits = {}) {
+  try {
+    parse_generate_request(body, limits);
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.message.find('\n'), std::string::npos) << e.message;
+    return e;
+  }
+  ADD_FAILURE() << "accepted: " << body;
+  return {0, "", ""};
+}
+
+}  // namespace
+
+TEST(ServeRequest, ReadsEveryField) {
+  const auto r = parse_generate_request(
+      R"({"model": "joint", "actions": [{"text": "walk", "seconds": 2}, {"text": "sit down", "seconds": 1.5}],
+          "seed": 9007199254740992, "samples": 3, "slerp": 0, "align": "none", "mean": true, "format": "glb"})",
+      {});
+  EXPECT_EQ(r.model, "joint");
+  ASSERT_EQ(r.actions.size(), 2u);
+  EXPECT_EQ(r.actions[1].first, "sit down");
+  EXPECT_EQ(r.actions[1].second, 1.5);
+  EXPECT_EQ(r.seed, uint64_t(1) << 53);
+  EXPECT_EQ(r.samples, 3);
+  EXPECT_EQ(r.slerp, 0);
+  EXPECT_EQ(r.align, teach::Align::none);
+  EXPECT_TRUE(r.mean);
+  EXPECT_EQ(r.format, ResponseFormat::glb);
+  const auto d =
+      parse_generate_request(R"({"actions": [{"text": "walk", "seconds": 2}], "slerp": null, "seed": 4.0})", {});
+  EXPECT_EQ(d.model, "");
+  EXPECT_FALSE(d.slerp.has_value());
+  EXPECT_EQ(d.seed, 4u);
+  EXPECT_EQ(d.samples, 1);
+  EXPECT_FALSE(d.format.has_value());
+}
+
+TEST(ServeRequest, RefusesWithTheStatusAndTheAction) {
+  EXPECT_EQ(refusal("{").code, "invalid_json");
+  EXPECT_EQ(refusal("[]").code, "invalid_request");
+  const auto e = refusal(R"({"actions": [{"text": "walk", "seconds": 2}, {"text": "", "seconds": 2}]})");
+  EXPECT_EQ(e.status, 400);
+  EXPECT_EQ(e.action, 1);
+  EXPECT_EQ(e.message, "actions[1].text is empty");
+  EXPECT_EQ(refusal(R"({"actions": [{"text": "walk", "seconds": 2}], "seed": 2.5})").message,
+            "'seed' must be a whole number");
+  EXPECT_EQ(refusal(R"({"actions": [{"text": "walk", "seconds": 2}], "samples": 5})").message,
+            "'samples' must be 1..4");
+  EXPECT_EQ(refusal(R"({"actions": [{"text": "walk", "seconds": 2}], "colour": 1})").message, "unknown field 'colour'");
+  Limits small;
+  small.max_total_seconds = 5;
+  small.body_bytes = 200;
+  EXPECT_EQ(refusal(R"({"actions": [{"text": "walk", "seconds": 3}, {"text": "run", "seconds": 3}]})", small).message,
+            "the actions last 6 s, over the limit of 5 s");
+  EXPECT_EQ(refusal(std::string(300, ' '), small).status, 413);
+}
+
+TEST(ServeRequest, AcceptHeader) {
+  EXPECT_EQ(format_from_accept(""), ResponseFormat::json);
+  EXPECT_EQ(format_from_accept("*/*"), ResponseFormat::json);
+  EXPECT_EQ(format_from_accept("text/plain, model/gltf-binary;q=0.9"), ResponseFormat::glb);
+  EXPECT_EQ(format_from_accept("text/html"), ResponseFormat::html);
+  try {
+    format_from_accept("image/png");
+    ADD_FAILURE();
+  } catch (const ApiError& e) {
+    EXPECT_EQ(e.status, 406);
+  }
+}
