@@ -1,6 +1,7 @@
 // teach-train: the LibTorch half of teach. `train` trains TEACH, Independent or Joint models and
 // writes the model files the torch-free `teach` reads; `convert` turns a teach 0.1 model.pt
-// into such a file; `vocabulary` gives a model file the training vocabulary of its dataset.
+// into such a file; `vocabulary` gives a model file the training vocabulary of its dataset;
+// `import-official` imports the authors' released checkpoint (import_official_cmd.cpp).
 // Every failure is one line on stderr and a non-zero exit.
 #include <torch/torch.h>
 #include <CLI/CLI.hpp>
@@ -16,6 +17,10 @@
 #include "teach_train/train/distributed.h"
 #include "teach_train/train/launcher.h"
 #include "teach_train/train/trainer.h"
+
+namespace teach::train {
+std::function<int()> register_import_official(CLI::App& app);  // import_official_cmd.cpp
+}
 
 namespace {
 
@@ -121,7 +126,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   const std::vector<std::string> args(argv, argv + argc);
   std::vector<std::function<int()>> commands = {register_train(app, args), register_convert(app),
-                                                register_vocabulary(app)};
+                                                register_vocabulary(app),
+                                                teach::train::register_import_official(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
