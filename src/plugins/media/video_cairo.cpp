@@ -753,23 +753,27 @@ void bgra_to_yuv420p(const uint8_t* bgra, int W, int H, uint8_t* out) {
   const int32_t ur = fix(-cb * kr), ug = fix(-cb * kg), ub = fix(cb * (1 - kb));
   const int32_t vr = fix(cr * (1 - kr)), vg = fix(-cr * kg), vb = fix(-cr * kb);
   constexpr int32_t half = 1 << 15;
-  for (int y = 0; y < H; ++y) {
-    const uint8_t* row = bgra + size_t(y) * size_t(W) * 4;
-    uint8_t* o = Y + size_t(y) * size_t(W);
-    for (int x = 0; x < W; ++x)
-      o[x] = uint8_t(16 + ((yr * row[4 * x + 2] + yg * row[4 * x + 1] + yb * row[4 * x] + half) >> 16));
+  const size_t w = size_t(W), cw = w / 2;
+  for (size_t y = 0; y < size_t(H); ++y) {
+    const uint8_t* __restrict row = bgra + y * w * 4;
+    uint8_t* __restrict o = Y + y * w;
+    for (size_t x = 0; x < w; ++x) {
+      const int32_t b = row[4 * x], g = row[4 * x + 1], r = row[4 * x + 2];
+      o[x] = uint8_t(16 + ((yr * r + yg * g + yb * b + half) >> 16));
+    }
   }
   // Chroma from the sum of 2 x 2 pixels (four times the mean: the coefficients take a quarter).
-  for (int y = 0; y < H / 2; ++y) {
-    const uint8_t* r0 = bgra + size_t(2 * y) * size_t(W) * 4;
-    const uint8_t* r1 = r0 + size_t(W) * 4;
-    uint8_t* ou = U + size_t(y) * size_t(W / 2);
-    uint8_t* ov = V + size_t(y) * size_t(W / 2);
-    for (int x = 0; x < W / 2; ++x) {
-      int32_t c[3];
-      for (int k = 0; k < 3; ++k) c[k] = r0[8 * x + k] + r0[8 * x + 4 + k] + r1[8 * x + k] + r1[8 * x + 4 + k];
-      const int32_t u = (ur * c[2] + ug * c[1] + ub * c[0] + 4 * half) >> 18;
-      const int32_t v = (vr * c[2] + vg * c[1] + vb * c[0] + 4 * half) >> 18;
+  for (size_t y = 0; y < size_t(H) / 2; ++y) {
+    const uint8_t* __restrict r0 = bgra + 2 * y * w * 4;
+    const uint8_t* __restrict r1 = r0 + w * 4;
+    uint8_t* __restrict ou = U + y * cw;
+    uint8_t* __restrict ov = V + y * cw;
+    for (size_t x = 0; x < cw; ++x) {
+      const int32_t b = r0[8 * x] + r0[8 * x + 4] + r1[8 * x] + r1[8 * x + 4];
+      const int32_t g = r0[8 * x + 1] + r0[8 * x + 5] + r1[8 * x + 1] + r1[8 * x + 5];
+      const int32_t r = r0[8 * x + 2] + r0[8 * x + 6] + r1[8 * x + 2] + r1[8 * x + 6];
+      const int32_t u = (ur * r + ug * g + ub * b + 4 * half) >> 18;
+      const int32_t v = (vr * r + vg * g + vb * b + 4 * half) >> 18;
       ou[x] = uint8_t(std::clamp(128 + u, 0, 255));
       ov[x] = uint8_t(std::clamp(128 + v, 0, 255));
     }
