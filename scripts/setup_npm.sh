@@ -9,7 +9,8 @@
 # - gltf-validator: the Khronos glTF validator, run by tests/ref/validate_gltf.mjs on our GLBs;
 # - three 0.170.0 (the last release whose build/three.module.js is one self-contained file):
 #   inlined into every HTML viewer that teach writes (TEACH_NPM_DIR overrides this folder);
-# - eslint 8.57.1: lints the viewer's JavaScript (src/teach/io/viewer/viewer.js, ctest viewer.lint).
+# - eslint 8.57.1: lints the viewer's JavaScript (src/teach/io/viewer/viewer.js, ctest viewer.lint);
+# - puppeteer-core 22.15.0: drives Debian's chromium in the web app's browser test (ctest serve.browser).
 # A fast no-op when the cache already holds this lock file's packages. Nothing is fetched at
 # run time. Usage: scripts/setup_npm.sh
 set -euo pipefail
@@ -24,7 +25,8 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] &&
    [ -f "$dest/node_modules/@tensorflow-models/universal-sentence-encoder/package.json" ] &&
    [ -f "$dest/node_modules/gltf-validator/package.json" ] &&
    [ -f "$dest/node_modules/three/build/three.module.min.js" ] &&
-   [ -f "$dest/node_modules/eslint/bin/eslint.js" ]; then
+   [ -f "$dest/node_modules/eslint/bin/eslint.js" ] &&
+   [ -f "$dest/node_modules/puppeteer-core/package.json" ]; then
   echo "setup_npm: the pinned npm packages are present ($dest)"
   exit 0
 fi

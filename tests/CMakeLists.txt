@@ -99,6 +99,10 @@ endif()
 add_test(NAME serve.api COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/serve/api_test.py
                                 $<TARGET_FILE:teach_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(serve.api PROPERTIES PASS_REGULAR_EXPRESSION "serve api: ok" TIMEOUT 300)
+# The web app in headless Chromium (puppeteer-core): type, drag, generate, play, scrub, download.
+add_test(NAME serve.browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/browser_test.sh $<TARGET_FILE:teach_cli>
+                                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/serve_app.png)
+set_tests_properties(serve.browser PROPERTIES PASS_REGULAR_EXPRESSION "serve browser: ok" TIMEOUT 200)
 # SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
 add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>
                                       $<TARGET_FILE:atomic_write_helper> ${TEACH_SYSTEM_PYTHON})

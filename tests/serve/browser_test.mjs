@@ -1,0 +1,118 @@
+// The web app of teach serve in a real browser: Debian's chromium driven by the pinned
+// puppeteer-core (scripts/setup_npm.sh). Loads the app, types two actions, drags the first one's
+// right edge by one second, generates with Ctrl+Enter, checks that the player's canvas changes
+// while it plays and between two scrubbed times and that the prompt label follows the playhead,
+// downloads the BVH and saves a screenshot. Prints one JSON line of what it saw.
+// Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR
+import { createRequire } from "node:module";
+import fs from "node:fs";
+import os from "node:os";
+import path from "node:path";
+
+const [port, shot, downloads] = process.argv.slice(2);
+const npm = process.env.TEACH_NPM_DIR || path.join(process.env.TEACH_CACHE || path.join(os.homedir(), ".cache/teach"), "npm");
+const require = createRequire(path.join(npm, "package.json"));
+const puppeteer = require("puppeteer-core");
+
+function fail(msg) {
+  process.stderr.write(`browser_test: ${msg}\n`);
+  process.exit(1);
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+async function until(what, f, ms = 20000) {
+  const t0 = Date.now();
+  for (;;) {
+    const v = await f();
+    if (v) return v;
+    if (Date.now() - t0 > ms) fail(`timed out waiting for ${what}`);
+    await sleep(100);
+  }
+}
+
+const userData = fs.mkdtempSync(path.join(os.tmpdir(), "teach-chromium-"));
+const browser = await puppeteer.launch({
+  executablePath: "/usr/bin/chromium",
+  headless: true,
+  userDataDir: userData,
+  args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage", "--enable-unsafe-swiftshader",
+         "--window-size=1280,800"],
+  defaultViewport: { width: 1280, height: 800 },
+  protocolTimeout: 60000,
+});
+const seen = { console: [] };
+try {
+  const page = await browser.newPage();
+  page.on("console", (m) => seen.console.push(m.text()));
+  page.on("pageerror", (e) => seen.console.push("pageerror " + e.message));
+  const cdp = await page.createCDPSession();
+  await cdp.send("Browser.setDownloadBehavior", { behavior: "allow", downloadPath: downloads });
+  await page.goto(`http://127.0.0.1:${port}/`, { waitUntil: "load", timeout: 30000 });
+  await until("the app", () => seen.console.includes("teach-app: ready"));
+
+  // Two actions, typed.
+  for (const [i, text] of [[0, "walk"], [1, "dance"]]) {
+    const input = await page.$(`.block[data-index="${i}"] input.text`);
+    await input.click({ clickCount: 3 });
+    await input.type(text);
+    await page.keyboard.press("Tab");
+  }
+  // Drag the first block's right edge by 90 px = 1 s (snapped to 0.1 s).
+  const edge = await (await page.$('.block[data-index="0"] .edge')).boundingBox();
+  const x = edge.x + edge.width / 2, y = edge.y + edge.height / 2;
+  await page.mouse.move(x, y);
+  await page.mouse.down();
+  for (let k = 1; k <= 10; ++k) await page.mouse.move(x + 9 * k, y);
+  await page.mouse.up();
+  seen.seconds = await page.$$eval(".block .seconds", (s) => s.map((e) => e.textContent));
+  if (seen.seconds[0] !== "4.0 s" || seen.seconds[1] !== "2.0 s") fail("the drag gave " + JSON.stringify(seen.seconds));
+  seen.fragment = decodeURIComponent(await page.evaluate(() => window.location.hash));
+
+  // Generate with Ctrl+Enter; the player (the HTML viewer) loads in the iframe.
+  await page.keyboard.down("Control");
+  await page.keyboard.press("Enter");
+  await page.keyboard.up("Control");
+  await until("the motion", () => seen.console.some((l) => l.startsWith("teach-app: generated")));
+  await until("the player", () => seen.console.some((l) => l.startsWith("teach-viewer: ready")));
+  const frame = await until("the player frame", async () => {
+    const f = page.frames().find((fr) => fr !== page.mainFrame());
+    return f && (await f.$("#scrub")) ? f : null;
+  });
+  const look = () => frame.evaluate(() => ({
+    frame: Number(document.getElementById("scrub").value),
+    caption: document.querySelector("#caption .text").textContent,
+    pixels: document.querySelector("#view canvas").toDataURL("image/png"),
+  }));
+  const first = await look();
+  await sleep(1500);  // it plays
+  const later = await look();
+  seen.playing = { from: first.frame, to: later.frame, canvasChanged: first.pixels !== later.pixels };
+  if (!(later.frame > first.frame) || first.pixels === later.pixels) fail("the player did not play: " + JSON.stringify(seen.playing));
+  const at = async (f) => {
+    await frame.evaluate((v) => {
+      const s = document.getElementById("scrub");
+      s.value = String(v);
+      s.dispatchEvent(new Event("input"));
+    }, f);
+    await sleep(300);
+    return look();
+  };
+  const a = await at(30), b = await at(150);
+  seen.scrub = { 30: a.caption, 150: b.caption, canvasChanged: a.pixels !== b.pixels };
+  if (a.caption !== "walk" || b.caption !== "dance" || a.pixels === b.pixels) fail("scrubbing: " + JSON.stringify(seen.scrub));
+  await at(60);
+  await page.screenshot({ path: shot });
+
+  // The BVH download.
+  await page.click('.downloads button[data-format="bvh"]');
+  const file = path.join(downloads, "teach.bvh");
+  await until("the download", () => fs.existsSync(file) && !fs.readdirSync(downloads).some((n) => n.endsWith(".crdownload")));
+  seen.download = { file, bytes: fs.statSync(file).size };
+  const errors = seen.console.filter((l) => / error /.test(" " + l + " ") || l.startsWith("pageerror"));
+  if (errors.length) fail("console errors: " + JSON.stringify(errors));
+} finally {
+  await browser.close();
+  fs.rmSync(userData, { recursive: true, force: true });
+}
+delete seen.console;
+console.log(JSON.stringify(seen));
