@@ -57,7 +57,7 @@ Command register_eval(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--json", o->json, "Write every number as JSON to this file");
   sub->add_option("--markdown", o->markdown, "Also write the tables to this markdown file");
-  sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
+  add_text_encoder_option(sub, &o->text_model);
   return {sub, [o] {
             std::vector<eval::EvalModel> models;
             for (const auto& m : o->models) {

@@ -20,7 +20,7 @@ Command register_explain(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   sub->add_option("PROMPT", o->prompts, "Texts as given to teach generate");
   sub->add_option("--model,-m", o->model, "Model file (.safetensors)")->capture_default_str();
-  sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
+  add_text_encoder_option(sub, &o->text_model);
   sub->add_flag("--json", o->json,
                 "One JSON array of reports (prompt, verdict, nearest: text, similarity, pairs, seconds)");
   sub->add_flag("--vocabulary", o->vocabulary, "List the model's training texts (pairs, seconds) instead");

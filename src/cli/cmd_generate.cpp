@@ -74,7 +74,7 @@ Command register_generate(CLI::App& app) {
       ->check(CLI::Range(1, 1024));
   sub->add_option("--bvh-scale", o->bvh_scale, "BVH units per metre (1 = metres, 100 = centimetres)")
       ->capture_default_str();
-  sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
+  add_text_encoder_option(sub, &o->text_model);
   sub->add_flag("--quiet,-q", o->quiet,
                 "Nothing on stderr but errors: no note on prompts far from the model's training texts, no timing");
   return {sub, [o] {

@@ -8,4 +8,10 @@ std::vector<Command> register_commands(CLI::App& app) {
           register_eval(app),        register_explain(app), register_serve(app)};
 }
 
+void add_text_encoder_option(CLI::App* sub, std::string* dir) {
+  sub->add_option("--text-encoder,--text-model", *dir,
+                  "Text encoder folder: DistilBERT (config.json, vocab.txt, model.safetensors) for the released "
+                  "TEACH model, or Universal Sentence Encoder Lite (default: the setup cache)");
+}
+
 }  // namespace teach::cli

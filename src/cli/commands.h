@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace teach::cli {
@@ -14,6 +15,10 @@ struct Command {
 };
 
 std::vector<Command> register_commands(CLI::App& app);
+
+// --text-encoder DIR (alias --text-model, its earlier name): the folder of the text encoder the
+// model needs, DistilBERT or USE-Lite, told apart by its files (text/text_encoder.h).
+void add_text_encoder_option(CLI::App* sub, std::string* dir);
 
 // One registration function per subcommand file.
 Command register_stats(CLI::App& app);

@@ -154,7 +154,8 @@ void check_text_encoder(const ModelMeta& meta, const TextEncoderId& have, const 
   if (want.name != have.name || want.dim != have.dim ||
       (!want.package.empty() && !have.package.empty() && want.package != have.package))
     throw Error("model " + model_path + " was trained with the text encoder " + want.describe() +
-                ", but the one given is " + have.describe());
+                ", but the one given is " + have.describe() +
+                (want.name == "distilbert" ? " (--text-encoder DIR: a local distilbert-base-uncased folder)" : ""));
 }
 
 }  // namespace teach::formats
