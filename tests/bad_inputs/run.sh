@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs every case of cases.tsv through the teach binary: each must exit with the expected
-# code, print exactly one line on stderr, starting "teach: error: " and containing the
+# Runs every case of cases.tsv through the teach binary (teach-train for lines starting so):
+# each must exit with the expected code, print exactly one line on stderr, starting
+# "teach: error: " (or "teach-train: error: ") and containing the
 # expected text, and leave nothing at its output paths ($W/out*, temp files included).
 # Usage: run.sh TEACH_BIN SHARED_DIR SOURCE_DIR [CASES.tsv]
 set -uo pipefail
@@ -18,7 +19,7 @@ while IFS=$'\t' read -r id code expect setup cmdline; do
   n=$((n + 1))
   if [ -n "${seen[$id]:-}" ]; then echo "FAIL $id: duplicate case id"; bad=$((bad + 1)); continue; fi
   seen[$id]=1
-  if [ $have_train = 0 ] && [[ "$cmdline" == train* ]]; then skipped=$((skipped + 1)); continue; fi
+  if [ $have_train = 0 ] && [[ "$cmdline" =~ ^(teach-)?train ]]; then skipped=$((skipped + 1)); continue; fi
   W="$root/$id"
   mkdir -p "$W"
   export W
@@ -36,13 +37,18 @@ while IFS=$'\t' read -r id code expect setup cmdline; do
     done
   fi
   eval "args=($cmdline)"
-  err=$(cd "$W" && "$teach" "${args[@]}" 2>&1 >/dev/null)
+  # A command line starting "teach-train" runs teach-train (beside teach) instead.
+  bin=$teach prefix="teach: error: "
+  if [ "${args[0]:-}" = teach-train ]; then
+    bin=$(dirname "$teach")/teach-train prefix="teach-train: error: " args=("${args[@]:1}")
+  fi
+  err=$(cd "$W" && "$bin" "${args[@]}" 2>&1 >/dev/null)
   rc=$?
   lines=$(printf '%s' "$err" | grep -c '')
   problem=""
   if [ "$rc" -ne "$code" ]; then problem="exit $rc, expected $code"
   elif [ "$lines" -ne 1 ]; then problem="$lines lines on stderr"
-  elif [[ "$err" != "teach: error: "* ]]; then problem="stderr does not start with 'teach: error: '"
+  elif [[ "$err" != "$prefix"* ]]; then problem="stderr does not start with '$prefix'"
   elif [[ "$err" != *"$expect"* ]]; then problem="stderr lacks '$expect'"
   elif compgen -G "$W/out*" >/dev/null || compgen -G "$W/.out*" >/dev/null; then
     problem="left output behind: $(cd "$W" && ls -d out* .out* 2>/dev/null | tr '\n' ' ')"
