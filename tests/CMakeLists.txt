@@ -121,6 +121,18 @@ if(TEACH_TORCH)
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/train_kill_resume.sh $<TARGET_FILE:teach_cli>
                    ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR}/configs/teach_small.json)
   set_tests_properties(cli.train_kill_resume PROPERTIES PASS_REGULAR_EXPRESSION "resumed curve equals")
+  # Data-parallel ranks (Gloo over 127.0.0.1): 2 x 8 == 1 x 16 per method, a killed or hung
+  # rank, torchrun (tests/cli/train_ranks.sh).
+  set(TRAIN_RANKS bash ${CMAKE_SOURCE_DIR}/tests/cli/train_ranks.sh $<TARGET_FILE:teach_train_cli>
+                  $<TARGET_FILE:teach_cli> ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR})
+  foreach(method teach independent joint)
+    add_test(NAME cli.train_ranks_equal_${method} COMMAND ${TRAIN_RANKS} equality ${method})
+    set_tests_properties(cli.train_ranks_equal_${method} PROPERTIES PASS_REGULAR_EXPRESSION "<= 1e-5: ok")
+  endforeach()
+  add_test(NAME cli.train_ranks_fault COMMAND ${TRAIN_RANKS} fault)
+  set_tests_properties(cli.train_ranks_fault PROPERTIES PASS_REGULAR_EXPRESSION "resumed 2-rank curve equals")
+  add_test(NAME cli.train_ranks_torchrun COMMAND ${TRAIN_RANKS} torchrun)
+  set_tests_properties(cli.train_ranks_torchrun PROPERTIES PASS_REGULAR_EXPRESSION "torchrun vs --nproc 2.*<= 1e-5: ok")
   add_test(NAME cli.train_help COMMAND teach_cli train --help)
   set_tests_properties(cli.train_help PROPERTIES PASS_REGULAR_EXPRESSION "teach-train.*--config")
 endif()

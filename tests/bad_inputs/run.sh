@@ -19,7 +19,7 @@ while IFS=$'\t' read -r id code expect setup cmdline; do
   n=$((n + 1))
   if [ -n "${seen[$id]:-}" ]; then echo "FAIL $id: duplicate case id"; bad=$((bad + 1)); continue; fi
   seen[$id]=1
-  if [ $have_train = 0 ] && [[ "$cmdline" =~ ^(teach-)?train ]]; then skipped=$((skipped + 1)); continue; fi
+  if [ $have_train = 0 ] && [[ "$cmdline" =~ ^([A-Z_]+=[^\ ]*\ )*(teach-)?train ]]; then skipped=$((skipped + 1)); continue; fi
   W="$root/$id"
   mkdir -p "$W"
   export W
@@ -37,12 +37,15 @@ while IFS=$'\t' read -r id code expect setup cmdline; do
     done
   fi
   eval "args=($cmdline)"
+  # Leading NAME=VALUE words are the command's environment (RANK=1 WORLD_SIZE=2 train ...).
+  envs=()
+  while [ ${#args[@]} -gt 0 ] && [[ "${args[0]}" =~ ^[A-Z_]+= ]]; do envs+=("${args[0]}"); args=("${args[@]:1}"); done
   # A command line starting "teach-train" runs teach-train (beside teach) instead.
   bin=$teach prefix="teach: error: "
   if [ "${args[0]:-}" = teach-train ]; then
     bin=$(dirname "$teach")/teach-train prefix="teach-train: error: " args=("${args[@]:1}")
   fi
-  err=$(cd "$W" && "$bin" "${args[@]}" 2>&1 >/dev/null)
+  err=$(cd "$W" && env "${envs[@]}" "$bin" "${args[@]}" 2>&1 >/dev/null)
   rc=$?
   lines=$(printf '%s' "$err" | grep -c '')
   problem=""

@@ -14,6 +14,7 @@
 #include "teach/text/text_encoder.h"
 #include "teach_train/import/add_vocabulary.h"
 #include "teach_train/import/convert_v1.h"
+#include "teach_train/train/device.h"
 #include "teach_train/train/distributed.h"
 #include "teach_train/train/launcher.h"
 #include "teach_train/train/trainer.h"
@@ -67,13 +68,15 @@ std::function<int()> register_train(CLI::App& app, const std::vector<std::string
       }
       return teach::train::launch_ranks(o->nproc, rank_args, timeout);
     }
+    // The world, the device and the other ranks are checked before the data is read.
     const auto world = teach::train::world_from_env();
-    auto ds = teach::data::load_dataset(o->data);
-    auto text = teach::text::make_default_text_encoder(o->text_model);
+    teach::train::resolve_device(cfg.device, cfg.precision, world.local_rank);
     std::unique_ptr<teach::train::ProcessGroup> group;
     if (world.world_size > 1)
       group = std::make_unique<teach::train::ProcessGroup>(world, cfg.device.kind == teach::train::DeviceKind::cuda,
                                                            timeout);
+    auto ds = teach::data::load_dataset(o->data);
+    auto text = teach::text::make_default_text_encoder(o->text_model);
     teach::train::Trainer trainer(cfg, ds, text, o->out, group.get());
     trainer.run(o->resume, !o->quiet);
     if (world.rank == 0) std::cout << "wrote " << o->out << "/model.safetensors\n";
@@ -126,8 +129,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   const std::vector<std::string> args(argv, argv + argc);
   std::vector<std::function<int()>> commands = {register_train(app, args), register_convert(app),
-                                                register_vocabulary(app),
-                                                teach::train::register_import_official(app)};
+                                                register_vocabulary(app), teach::train::register_import_official(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,5 +1,6 @@
 #include "teach_train/train/distributed.h"
 
+#include <c10/util/Logging.h>
 #include <torch/torch.h>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
@@ -35,6 +36,16 @@ int env_int(const char* name, int fallback, int lo, int hi) {
     throw Error("train: " + std::string(name) + "=" + printable(s) + " is not an integer in " + std::to_string(lo) +
                 ".." + std::to_string(hi));
   return v;
+}
+
+// c10d logs every failed connection attempt and broken pair on stderr (glog in Debian's
+// LibTorch, c10's own logger in others); each failure here becomes one error line instead.
+void quiet_c10d_logging() {
+#ifdef C10_USE_GLOG
+  FLAGS_minloglevel = google::GLOG_FATAL;
+#else
+  FLAGS_caffe2_log_level = c10::GLOG_FATAL;
+#endif
 }
 
 bool is_loopback(const std::string& host) { return host == "localhost" || host.rfind("127.", 0) == 0; }
@@ -83,6 +94,7 @@ ProcessGroup::ProcessGroup(const WorldEnv& env, bool cuda, std::chrono::millisec
       beat_(std::clamp(timeout / 8, std::chrono::milliseconds(100), std::chrono::milliseconds(2000))),
       where_(env.master_addr + ":" + std::to_string(env.master_port)),
       store_on_rank0_(!env.agent_store) {
+  quiet_c10d_logging();
   c10d::TCPStoreOptions opts;
   opts.port = uint16_t(env.master_port);
   opts.isServer = env.rank == 0 && !env.agent_store;
@@ -128,7 +140,7 @@ ProcessGroup::ProcessGroup(const WorldEnv& env, bool cuda, std::chrono::millisec
 #ifdef USE_C10D_NCCL
     if (cuda) {
       auto o = c10d::ProcessGroupNCCL::Options::create();
-      o->timeout = timeout;
+      o->timeout = collective_timeout();
       auto g = c10::make_intrusive<c10d::ProcessGroupNCCL>(pg_store, rank_, size_, o);
       bind_calls(g.get(), allreduce_, broadcast_, allgather_);
       pg_ = g;
@@ -137,7 +149,7 @@ ProcessGroup::ProcessGroup(const WorldEnv& env, bool cuda, std::chrono::millisec
 #endif
     if (cuda)
       throw Error("train: --device cuda with several ranks needs a LibTorch built with NCCL; this one has none");
-    auto o = c10d::ProcessGroupGloo::Options::create(timeout);
+    auto o = c10d::ProcessGroupGloo::Options::create(collective_timeout());
     // GLOO_SOCKET_IFNAME picks the interface, as in PyTorch; on one machine, loopback.
     const std::string ifname = env_or("GLOO_SOCKET_IFNAME", "");
     o->devices.push_back(!ifname.empty()                ? c10d::ProcessGroupGloo::createDeviceForInterface(ifname)
@@ -219,7 +231,7 @@ ProcessGroup::Work ProcessGroup::allreduce_sum_async(at::Tensor& t) {
 
 void ProcessGroup::wait(const Work& w) {
   try {
-    w->wait(timeout_);
+    w->wait(collective_timeout());
   } catch (const std::exception& e) {
     fail(e);
   }

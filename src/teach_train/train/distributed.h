@@ -54,7 +54,9 @@ class ProcessGroup {
 
  private:
   [[noreturn]] void fail(const std::exception& e);
-  std::string silent_ranks();  // the peers whose heartbeat stopped
+  std::string silent_ranks();  // the peers whose heartbeat stopped (takes 3 beats)
+  // What a collective may take, so that it and the look for the silent rank fit in the timeout.
+  std::chrono::milliseconds collective_timeout() const { return timeout_ - 3 * beat_; }
   void heartbeat();
 
   int rank_ = 0, size_ = 1, local_rank_ = 0;
