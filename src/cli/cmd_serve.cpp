@@ -1,4 +1,6 @@
 // teach serve: the HTTP API and the timeline web app (teach/serve/service.h) on cpp-httplib.
+#include <malloc.h>
+
 #include <iostream>
 
 #include "cli/commands.h"
@@ -57,6 +59,11 @@ Command register_serve(CLI::App& app) {
   sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
   return {sub, [o] {
             configure_process();
+            // glibc gives threads their own heaps (arenas, up to 8 per core) and configure_process
+            // lets each keep its peak; requests land on any of the connection threads, so the
+            // number of arenas in use, and RSS, would creep up for thousands of requests. A few
+            // arenas suffice: the connection threads only copy bytes.
+            mallopt(M_ARENA_MAX, o->cfg.workers + 1);
             std::vector<serve::ServedModel> models;
             std::vector<std::string> specs = o->models;
             if (specs.empty())

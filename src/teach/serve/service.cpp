@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -88,19 +89,11 @@ bool is_loopback(const std::string& host) {
   return host == "localhost" || host == "::1" || host == "[::1]" || host.rfind("127.", 0) == 0;
 }
 
-class Service::Slot {
- public:
-  explicit Slot(Service& s) : s_(s) {}
-  ~Slot() {
-    {
-      std::lock_guard lock(s_.mu_);
-      --s_.busy_;
-    }
-    s_.freed_.notify_one();
-  }
-
- private:
-  Service& s_;
+struct Service::Job {
+  std::function<void()> work;
+  std::condition_variable done_cv;
+  enum class State { queued, running, done } state = State::queued;
+  std::exception_ptr error;
 };
 
 Service::Service(ServeConfig cfg, std::vector<ServedModel> models) : cfg_(std::move(cfg)), models_(std::move(models)) {
@@ -117,6 +110,61 @@ Service::Service(ServeConfig cfg, std::vector<ServedModel> models) : cfg_(std::m
     init["models"].push_back({{"label", m.label}, {"vocabulary", texts}});
   }
   app_html_ = web_app_html(init);
+  for (int i = 0; i < cfg_.workers; ++i) workers_.emplace_back([this] { work_loop(); });
+}
+
+Service::~Service() {
+  {
+    std::lock_guard lock(mu_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  for (auto& t : workers_) t.join();
+}
+
+void Service::work_loop() {
+  std::unique_lock lock(mu_);
+  while (true) {
+    wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+    if (queue_.empty()) return;  // stopping, and nothing left to do
+    auto job = queue_.front();
+    queue_.pop_front();
+    job->state = Job::State::running;
+    ++busy_;
+    lock.unlock();
+    try {
+      job->work();
+    } catch (...) {
+      job->error = std::current_exception();
+    }
+    lock.lock();
+    --busy_;
+    job->state = Job::State::done;
+    job->done_cv.notify_all();
+  }
+}
+
+void Service::run(const std::function<void()>& work, std::chrono::steady_clock::time_point deadline) {
+  auto job = std::make_shared<Job>();
+  job->work = work;
+  std::unique_lock lock(mu_);
+  // Jobs that will wait: those queued beyond the workers that are idle now.
+  const int idle = cfg_.workers - busy_;
+  if (int(queue_.size()) - idle >= cfg_.queue)
+    throw ApiError{503, "overloaded",
+                   "all " + std::to_string(cfg_.workers) + " workers are busy and the queue of " +
+                       std::to_string(cfg_.queue) + " is full; retry shortly"};
+  queue_.push_back(job);
+  wake_.notify_one();
+  if (!job->done_cv.wait_until(lock, deadline, [&] { return job->state != Job::State::queued; })) {
+    queue_.erase(std::find(queue_.begin(), queue_.end(), job));
+    throw ApiError{
+        504, "deadline_exceeded",
+        "no worker was free within the deadline of " + std::to_string(int(cfg_.limits.deadline_seconds)) + " s"};
+  }
+  // Started: it finishes (its work refers to the caller's locals).
+  job->done_cv.wait(lock, [&] { return job->state == Job::State::done; });
+  if (job->error) std::rethrow_exception(job->error);
 }
 
 const ServedModel& Service::model_named(const std::string& label) const {
@@ -126,23 +174,6 @@ const ServedModel& Service::model_named(const std::string& label) const {
   std::string known;
   for (const auto& m : models_) known += (known.empty() ? "" : ", ") + m.label;
   throw ApiError{404, "unknown_model", "no model '" + printable(label, 60) + "' (this server has: " + known + ")"};
-}
-
-std::unique_ptr<Service::Slot> Service::admit(std::chrono::steady_clock::time_point deadline) {
-  std::unique_lock lock(mu_);
-  if (busy_ + waiting_ >= cfg_.workers + cfg_.queue)
-    throw ApiError{503, "overloaded",
-                   "all " + std::to_string(cfg_.workers) + " workers are busy and the queue of " +
-                       std::to_string(cfg_.queue) + " is full; retry shortly"};
-  ++waiting_;
-  const bool got = freed_.wait_until(lock, deadline, [&] { return busy_ < cfg_.workers; });
-  --waiting_;
-  if (!got)
-    throw ApiError{
-        504, "deadline_exceeded",
-        "no worker was free within the deadline of " + std::to_string(int(cfg_.limits.deadline_seconds)) + " s"};
-  ++busy_;
-  return std::make_unique<Slot>(*this);
 }
 
 void Service::finish(HttpResponse& r) const {
@@ -213,7 +244,7 @@ HttpResponse Service::route(const HttpRequest& req) {
     HttpResponse r;
     r.content_type = "text/plain; version=0.0.4";
     std::lock_guard lock(mu_);
-    r.body = metrics_.text(waiting_, busy_);
+    r.body = metrics_.text(int(queue_.size()), busy_);
     return r;
   }
   if (p == "/v1/models") return models();
@@ -275,8 +306,14 @@ HttpResponse Service::explain(const HttpRequest& req) {
   }
   const auto& m = model_named(header(req, "x-teach-model"));
   nlohmann::json out = nlohmann::json::array();
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(cfg_.limits.deadline_seconds * 1000));
   try {
-    for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker)) out.push_back(text::to_json(r));
+    run(
+        [&] {
+          for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker)) out.push_back(text::to_json(r));
+        },
+        deadline);
   } catch (const Error& e) {
     throw ApiError{422, "invalid_prompts", e.what()};
   }
@@ -315,13 +352,17 @@ HttpResponse Service::generate(const HttpRequest& req) {
     throw ApiError{422, "invalid_actions", e.what()};
   }
   std::vector<Motion> samples;
-  {
-    const auto slot = admit(deadline);
-    for (int k = 0; k < g.samples; ++k) {
-      opt.seed = g.seed + uint64_t(k);
-      samples.push_back(model.generate(actions, opt));
-    }
-  }
+  nlohmann::json reports = nlohmann::json::array();
+  run(
+      [&] {
+        for (int k = 0; k < g.samples; ++k) {
+          opt.seed = g.seed + uint64_t(k);
+          samples.push_back(model.generate(actions, opt));
+        }
+        if (format == ResponseFormat::json && !model.vocabulary().empty())
+          for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker)) reports.push_back(text::to_json(rep));
+      },
+      deadline);
   HttpResponse r;
   r.actions = int(actions.size());
   r.content_type = std::string(content_type(format));
@@ -340,9 +381,6 @@ HttpResponse Service::generate(const HttpRequest& req) {
       r.body = io::html_viewer(m);
       break;
     case ResponseFormat::json: {
-      nlohmann::json reports = nlohmann::json::array();
-      if (!model.vocabulary().empty())
-        for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker)) reports.push_back(text::to_json(rep));
       nlohmann::json head = {{"model", served.label}, {"method", to_string(model.method())},
                              {"fps", m.fps},          {"frames", m.frames},
                              {"texts", m.texts},      {"lengths", m.lengths},

@@ -6,10 +6,13 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "teach/api/teach.hpp"
@@ -53,6 +56,9 @@ struct ServedModel {
 class Service {
  public:
   Service(ServeConfig cfg, std::vector<ServedModel> models);
+  ~Service();
+  Service(const Service&) = delete;
+  Service& operator=(const Service&) = delete;
   // Thread-safe; never throws (a bug becomes a 500 with a JSON error).
   HttpResponse handle(const HttpRequest& req);
   // A JSON error response, with the CORS header when configured.
@@ -72,16 +78,23 @@ class Service {
   const ServedModel& model_named(const std::string& label) const;
   void finish(HttpResponse& r) const;
 
-  // Admission: at most `workers` generations, at most `queue` waiting.
-  class Slot;
-  std::unique_ptr<Slot> admit(std::chrono::steady_clock::time_point deadline);
+  // The generation workers: a fixed pool of threads (so that the inference core's per-thread
+  // workspaces and OpenMP teams exist `workers` times, whatever the number of connections)
+  // behind a queue of at most `queue` jobs. run() waits for its job; a job still queued at its
+  // deadline is dropped (504).
+  struct Job;
+  void run(const std::function<void()>& work, std::chrono::steady_clock::time_point deadline);
+  void work_loop();
 
   ServeConfig cfg_;
   std::vector<ServedModel> models_;
   Metrics metrics_;
   std::mutex mu_;
-  std::condition_variable freed_;
-  int busy_ = 0, waiting_ = 0;
+  std::condition_variable wake_;  // workers: a job arrived, or the service is stopping
+  std::deque<std::shared_ptr<Job>> queue_;
+  int busy_ = 0;
+  bool stopping_ = false;
+  std::vector<std::thread> workers_;
   std::string app_html_;  // the web app, made once
 };
 
