@@ -2,7 +2,8 @@
 // puppeteer-core (scripts/setup_npm.sh). Loads the app, types two actions, drags the first one's
 // right edge by one second, generates with Ctrl+Enter, checks that the player's canvas changes
 // while it plays and between two scrubbed times and that the prompt label follows the playhead,
-// downloads the BVH and saves a screenshot. Prints one JSON line of what it saw.
+// saves a screenshot, downloads the BVH, reorders the blocks by dragging and opens the page's link
+// in a new tab (the same state). Prints one JSON line of what it saw.
 // Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR
 import { createRequire } from "node:module";
 import fs from "node:fs";
@@ -50,12 +51,16 @@ try {
   await page.goto(`http://127.0.0.1:${port}/`, { waitUntil: "load", timeout: 30000 });
   await until("the app", () => seen.console.includes("teach-app: ready"));
 
-  // Two actions, typed.
+  // Two actions, typed. The blocks are rebuilt when the prompt reports arrive (after a pause in
+  // typing): each field is taken once the page is quiet.
+  const quiet = () => page.waitForNetworkIdle({ idleTime: 400, timeout: 20000 });
+  await quiet();
   for (const [i, text] of [[0, "walk"], [1, "dance"]]) {
     const input = await page.$(`.block[data-index="${i}"] input.text`);
     await input.click({ clickCount: 3 });
     await input.type(text);
     await page.keyboard.press("Tab");
+    await quiet();
   }
   // Drag the first block's right edge by 90 px = 1 s (snapped to 0.1 s).
   const edge = await (await page.$('.block[data-index="0"] .edge')).boundingBox();
@@ -108,6 +113,21 @@ try {
   const file = path.join(downloads, "teach.bvh");
   await until("the download", () => fs.existsSync(file) && !fs.readdirSync(downloads).some((n) => n.endsWith(".crdownload")));
   seen.download = { file, bytes: fs.statSync(file).size };
+  // Reorder: drag the second block's grip to the far left; then the link reproduces the state.
+  const grip = await (await page.$('.block[data-index="1"] .grip')).boundingBox();
+  await page.mouse.move(grip.x + grip.width / 2, grip.y + grip.height / 2);
+  await page.mouse.down();
+  for (let k = 1; k <= 10; ++k) await page.mouse.move(grip.x + grip.width / 2 - 40 * k, grip.y + grip.height / 2);
+  await page.mouse.up();
+  const texts = () => page.$$eval(".block input.text", (s) => s.map((e) => e.value));
+  seen.reordered = await texts();
+  if (seen.reordered.join() !== "dance,walk") fail("reordering gave " + JSON.stringify(seen.reordered));
+  const link = page.url();
+  const again = await browser.newPage();
+  await again.goto(link, { waitUntil: "load", timeout: 30000 });
+  seen.fromLink = await again.$$eval(".block", (bs) => bs.map((b) => b.querySelector("input.text").value + " " +
+                                                                     b.querySelector(".seconds").textContent));
+  if (seen.fromLink.join() !== "dance 2.0 s,walk 4.0 s") fail("the link gave " + JSON.stringify(seen.fromLink));
   const errors = seen.console.filter((l) => / error /.test(" " + l + " ") || l.startsWith("pageerror"));
   if (errors.length) fail("console errors: " + JSON.stringify(errors));
 } finally {

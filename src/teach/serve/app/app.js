@@ -222,6 +222,17 @@ function showError(e) {
   console.error("teach-app: error " + e.message);
 }
 
+// Rebuilding the blocks while the user types in one would drop the keystrokes: a report that
+// arrives then is shown when the field is left.
+let renderPending = false;
+function renderWhenIdle() {
+  if (timeline.contains(document.activeElement)) renderPending = true;
+  else render();
+}
+timeline.addEventListener("focusout", () => {
+  if (renderPending) { renderPending = false; setTimeout(render, 0); }
+});
+
 let explainTimer = 0;
 function explain() {
   clearTimeout(explainTimer);
@@ -229,7 +240,7 @@ function explain() {
     try {
       const r = await fetch("/v1/explain", { method: "POST", headers: Object.assign(headers(), { "X-Teach-Model": state.model }),
                                              body: JSON.stringify({ prompts: state.actions.map((a) => a.text) }) });
-      if (r.ok) { reports = (await r.json()).prompts; render(); }
+      if (r.ok) { reports = (await r.json()).prompts; renderWhenIdle(); }
     } catch (_) { /* the report is a hint; generating reports real errors */ }
   }, 250);
 }
