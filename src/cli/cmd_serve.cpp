@@ -56,7 +56,7 @@ Command register_serve(CLI::App& app) {
   sub->add_option("--io-timeout", c.io_timeout_seconds, "Seconds to read a request or write a response")
       ->check(CLI::Range(0.1, 600.0))
       ->capture_default_str();
-  sub->add_option("--text-model", o->text_model, "Universal Sentence Encoder Lite folder (default: the setup cache)");
+  add_text_encoder_option(sub, &o->text_model);
   return {sub, [o] {
             configure_process();
             // glibc gives threads their own heaps (arenas, up to 8 per core) and configure_process
