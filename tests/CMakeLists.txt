@@ -89,7 +89,8 @@ set_tests_properties(cli.bad_inputs PROPERTIES PASS_REGULAR_EXPRESSION "bad inpu
 # a file: one error line each, within 2 s and 200 MB (teach/core/input_file.h).
 add_test(NAME cli.bounded_reads COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bad_inputs/bounded_reads.sh
                                         $<TARGET_FILE:teach_cli> ${TEACH_SHARED_DIR} ${CMAKE_SOURCE_DIR})
-set_tests_properties(cli.bounded_reads PROPERTIES PASS_REGULAR_EXPRESSION "bounded reads: [0-9]+ runs, all ok")
+# Alone: its 2 s bound includes LibTorch's start-up for the teach-train commands.
+set_tests_properties(cli.bounded_reads PROPERTIES PASS_REGULAR_EXPRESSION "bounded reads: [0-9]+ runs, all ok" RUN_SERIAL TRUE)
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   # ASan's shadow memory and slower code: the same runs, looser bounds.
   set_tests_properties(cli.bounded_reads PROPERTIES ENVIRONMENT "BOUNDED_READS_LIMITS=8 1500")

@@ -131,7 +131,14 @@ def main():
     s, h, b = request(port, "POST", "/v1/explain", {"prompts": ["walk", "the stock market crashed"]})
     r = json.loads(b)["prompts"]
     assert s == 200 and [x["verdict"] for x in r] == ["known", "far"] and r[1]["note"].startswith("note:")
-    print("ok: /v1/explain")
+    prompts = ["walk", "walk forward", "sit down", "a person dances", "the stock market crashed"]
+    cli = json.loads(subprocess.run([TEACH, "explain", "--json", *prompts], capture_output=True, check=True,
+                                    timeout=60).stdout)
+    s, h, b = request(port, "POST", "/v1/explain", {"prompts": prompts})
+    assert json.loads(b)["prompts"] == cli, "the server's report differs from teach explain --json"
+    s, h, b = request(port, "POST", "/v1/generate", {"actions": [{"text": t, "seconds": 2} for t in prompts]})
+    assert json.loads(b)["prompts"] == cli, "generate's report differs from teach explain --json"
+    print("ok: /v1/explain, and the reports of /v1/explain and /v1/generate equal teach explain --json's")
 
     # ---- malformed and hostile requests
     ok_action = {"text": "walk", "seconds": 2}

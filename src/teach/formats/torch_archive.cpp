@@ -524,6 +524,28 @@ std::string PickleValue::describe() const {
   return "?";
 }
 
+PickleValue::~PickleValue() {
+  // The outermost value being freed drains a list of the values below it; the ones it frees
+  // add their own children to that list instead of freeing them in a nested call.
+  static thread_local std::vector<PicklePtr>* pending = nullptr;
+  std::vector<PicklePtr> local;
+  const bool outermost = pending == nullptr;
+  if (outermost) pending = &local;
+  for (auto& x : items) pending->push_back(std::move(x));
+  for (auto& [k, v] : entries) {
+    pending->push_back(std::move(k));
+    pending->push_back(std::move(v));
+  }
+  if (state) pending->push_back(std::move(state));
+  if (!outermost) return;
+  while (!local.empty()) {
+    PicklePtr p = std::move(local.back());
+    local.pop_back();
+    p.reset();  // may push its children onto `local`
+  }
+  pending = nullptr;
+}
+
 PicklePtr unpickle(std::string_view bytes, const std::string& where) { return Unpickler(bytes, where).run(); }
 
 TorchArchive TorchArchive::open(const std::filesystem::path& path, InputKind kind) {

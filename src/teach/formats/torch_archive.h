@@ -62,6 +62,12 @@ struct PickleValue {
   PicklePtr state;                                       // object: what BUILD gave it
   TorchTensor tensor;                                    // storage (key, dtype, numel), tensor
 
+  PickleValue() = default;
+  PickleValue(const PickleValue&) = delete;
+  PickleValue& operator=(const PickleValue&) = delete;
+  // Frees the values below without recursion: a crafted pickle can nest deeper than the stack.
+  ~PickleValue();
+
   // The value of a string key of a dict or of an object's items (Lightning's AttributeDict is
   // a dict subclass), or null.
   const PickleValue* get(std::string_view key) const;
