@@ -80,10 +80,10 @@ add_library(teach STATIC ${TEACH_SOURCES} ${TEACH_EMBEDDED} ${TEACH_KERNEL_OBJEC
 target_include_directories(teach PUBLIC src)
 target_link_libraries(teach PUBLIC nlohmann_json::nlohmann_json PRIVATE ICU::uc OpenMP::OpenMP_CXX dl)
 
-# ---- Plugins (teach/core/plugin.h): the parts that need libzip, cairo or tinygltf, loaded on
+# ---- Plugins (teach/core/plugin.h): the parts that need libzip, cairo, tinygltf or cpp-httplib, loaded on
 # first use so that commands that do not need them start without them; built next to the
 # teach executable. TEACH_PLUGINS=OFF links them into the library instead.
-option(TEACH_PLUGINS "Load libzip, cairo and tinygltf from plugins on first use (faster start-up)" ON)
+option(TEACH_PLUGINS "Load libzip, cairo, tinygltf and cpp-httplib from plugins on first use (faster start-up)" ON)
 set(TEACH_PLUGIN_zip src/plugins/zip/zip_libzip.cpp)
 set(TEACH_PLUGIN_LIBS_zip PkgConfig::LIBZIP)
 set(TEACH_PLUGIN_media src/plugins/media/video_cairo.cpp)

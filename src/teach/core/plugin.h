@@ -1,7 +1,8 @@
 // Parts of teach that need heavy shared libraries live in plugins loaded on first use, so that
 // a command that never touches them does not pay for loading them (libzip + libcrypto and
 // cairo + its X11/font stack cost ~5 ms of start-up each): libteach_zip.so (libzip: .npz
-// files) and libteach_media.so (cairo: MP4/GIF/PNG frames; tinygltf: GLB). Built with
+// files), libteach_media.so (cairo: MP4/GIF/PNG frames), libteach_gltf.so (tinygltf: GLB) and
+// libteach_serve.so (cpp-httplib + libssl: teach serve). Built with
 // -DTEACH_PLUGINS=OFF they are linked in instead (the WebAssembly build, static uses).
 #pragma once
 
