@@ -6,7 +6,7 @@
 # Usage: bench/train_ranks.sh [BUILD_DIR] (STEPS_SMALL=20 STEPS_PAPER=6)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build} shared=${SHARED:-../shared}
+build=${1:-build} shared=$(cd "${SHARED:-../shared}" && pwd)  # absolute: the label table lives in a temp folder
 small=${STEPS_SMALL:-20} paper=${STEPS_PAPER:-6}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -47,7 +47,7 @@ done
   echo "|---|---|---|---|---|---|"
   for row in "${rows[@]}"; do
     IFS='|' read -r cfg ranks threads sps batch rss <<<"$row"
-    base=$(for r in "${rows[@]}"; do IFS='|' read -r c k t s _ _ <<<"$r"; [ "$c|$k|$t" = "$cfg|1|1" ] && echo "$s"; done)
+    base=$(for r in "${rows[@]}"; do IFS='|' read -r c k t s _ _ <<<"$r"; if [ "$c|$k|$t" = "$cfg|1|1" ]; then echo "$s"; fi; done)
     python3 -c "print(f'| $cfg | $ranks x $threads | {$sps:.3f} | {$sps * $batch:.2f} | {$sps / $base:.2f}x | {$rss / 1024:.0f} |')"
   done
   echo "<!-- train_ranks end -->"
