@@ -1,5 +1,6 @@
-// teach serve's request parser: the whole body of a POST /v1/generate, and the Accept header.
-// What it accepts must lie within the limits it was given; what it refuses is an ApiError with
+// teach serve's request parsers: the whole body of a POST /v1/generate or /v1/explain, and the
+// Accept header.
+// What they accept must lie within the limits they were given; what they refuse is an ApiError with
 // a 4xx status and a one-line message.
 #include <cmath>
 #include <cstdio>
@@ -31,6 +32,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (total > limits.max_total_seconds) teach::fuzz::invariant_failed("accepted actions last too long");
     if (r.samples < 1 || r.samples > limits.max_samples) teach::fuzz::invariant_failed("samples out of range");
     if (r.slerp && (*r.slerp < 0 || *r.slerp > 120)) teach::fuzz::invariant_failed("slerp out of range");
+  } catch (const ApiError& e) {
+    refused(e);
+  }
+  try {
+    const auto prompts = parse_explain_request(body, limits);
+    if (prompts.size() > size_t(limits.max_actions)) teach::fuzz::invariant_failed("too many prompts accepted");
+    for (const auto& p : prompts)
+      if (p.size() > limits.max_text_bytes) teach::fuzz::invariant_failed("an accepted prompt is too long");
   } catch (const ApiError& e) {
     refused(e);
   }

@@ -3,7 +3,10 @@
 #include <cmath>
 #include <sstream>
 
+#include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
+#include "teach/data/bvh.h"
 #include "teach/io/bvh_export.h"
 #include "teach/io/gltf_export.h"
 #include "teach/io/html_viewer.h"
@@ -45,6 +48,14 @@ std::set<Format> parse_formats(const std::vector<std::string>& lists) {
   return out;
 }
 
+namespace {
+
+void check_bvh_scale(const ExportOptions& opt) {
+  if (!(opt.bvh_scale > 0 && opt.bvh_scale <= 1000)) throw Error("the BVH scale must be in (0, 1000]");
+}
+
+}  // namespace
+
 void save_motion(const std::filesystem::path& path, const MotionResult& m, Format f, const ExportOptions& opt) {
   validate(m);  // every format, so that a motion edited by a caller (bindings) fails in one line
   switch (f) {
@@ -53,7 +64,7 @@ void save_motion(const std::filesystem::path& path, const MotionResult& m, Forma
     case Format::amass:
       return save_amass_npz(path, m);
     case Format::bvh:
-      if (!(opt.bvh_scale > 0 && opt.bvh_scale <= 1000)) throw Error("the BVH scale must be in (0, 1000]");
+      check_bvh_scale(opt);
       return write_smpl_bvh(path, m, opt.bvh_scale);
     case Format::glb:
       return write_glb(path, m);
@@ -67,6 +78,36 @@ void save_motion(const std::filesystem::path& path, const MotionResult& m, Forma
       return render::render_video(path, m, r);
     }
   }
+}
+
+std::string motion_bytes(const MotionResult& m, Format f, const ExportOptions& opt) {
+  validate(m);
+  switch (f) {
+    case Format::bvh:
+      check_bvh_scale(opt);
+      return data::format_bvh(smpl_bvh(m, opt.bvh_scale));
+    case Format::glb:
+      return glb_bytes(m);
+    case Format::html:
+      return html_viewer(m);
+    case Format::npz:
+    case Format::amass: {
+      const auto path = temp_path_for(std::filesystem::temp_directory_path() / "teach-motion.npz");
+      struct Remove {
+        std::filesystem::path p;
+        ~Remove() {
+          std::error_code ec;
+          std::filesystem::remove(p, ec);
+        }
+      } remove{path};
+      save_motion(path, m, f, opt);
+      return read_input(path, InputKind::numpy);
+    }
+    case Format::mp4:
+    case Format::gif:
+      break;
+  }
+  throw Error(std::string(to_string(f)) + " is written to files only");
 }
 
 std::vector<std::filesystem::path> write_exports(const MotionResult& m, const std::filesystem::path& base,

@@ -17,6 +17,13 @@ constexpr std::pair<ResponseFormat, std::string_view> kFormats[] = {{ResponseFor
   throw ApiError{400, "invalid_request", message, action};
 }
 
+void check_body_size(std::string_view body, const Limits& limits) {
+  if (body.size() > limits.body_bytes)
+    throw ApiError{413, "body_too_large",
+                   "the body has " + std::to_string(body.size()) + " bytes, over the limit of " +
+                       std::to_string(limits.body_bytes)};
+}
+
 std::string known_formats() {
   std::string s;
   for (const auto& [f, n] : kFormats) s += (s.empty() ? "" : ", ") + std::string(n);
@@ -83,10 +90,7 @@ nlohmann::json Limits::to_json() const {
 }
 
 GenerateRequest parse_generate_request(std::string_view body, const Limits& limits) {
-  if (body.size() > limits.body_bytes)
-    throw ApiError{413, "body_too_large",
-                   "the body has " + std::to_string(body.size()) + " bytes, over the limit of " +
-                       std::to_string(limits.body_bytes)};
+  check_body_size(body, limits);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(body);
@@ -162,6 +166,22 @@ GenerateRequest parse_generate_request(std::string_view body, const Limits& limi
   }
   if (r.actions.empty()) bad("'actions' is missing");
   return r;
+}
+
+std::vector<std::string> parse_explain_request(std::string_view body, const Limits& limits) {
+  check_body_size(body, limits);
+  const nlohmann::json j = nlohmann::json::parse(body, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("prompts") || !j["prompts"].is_array() || j.size() != 1)
+    bad("expected {\"prompts\": [\"text\", ...]}");
+  if (j["prompts"].size() > size_t(limits.max_actions))
+    bad("more prompts than the limit of " + std::to_string(limits.max_actions));
+  std::vector<std::string> prompts;
+  for (const auto& p : j["prompts"]) {
+    if (!p.is_string() || p.get<std::string>().size() > limits.max_text_bytes)
+      bad("each prompt must be a string of at most " + std::to_string(limits.max_text_bytes) + " bytes");
+    prompts.push_back(p.get<std::string>());
+  }
+  return prompts;
 }
 
 ResponseFormat format_from_accept(std::string_view accept) {

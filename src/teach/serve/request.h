@@ -61,6 +61,10 @@ struct GenerateRequest {
 // Throws ApiError (400: not JSON, wrong types, unknown fields, values out of the limits).
 GenerateRequest parse_generate_request(std::string_view body, const Limits& limits);
 
+// POST /v1/explain's {"prompts": ["text", ...]} under the same limits (body size, prompts as
+// many as actions, text bytes); throws ApiError 400/413.
+std::vector<std::string> parse_explain_request(std::string_view body, const Limits& limits);
+
 // The format an Accept header asks for ("*/*" and an empty header: JSON); throws ApiError 406.
 ResponseFormat format_from_accept(std::string_view accept);
 

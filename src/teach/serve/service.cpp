@@ -1,20 +1,11 @@
 #include "teach/serve/service.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
-#include <filesystem>
 #include <thread>
 
 #include "teach/core/error.h"
-#include "teach/core/input_file.h"
-#include "teach/data/bvh.h"
-#include "teach/io/bvh_export.h"
-#include "teach/io/gltf_export.h"
-#include "teach/io/html_viewer.h"
-#include "teach/io/result_npz.h"
 #include "teach/serve/web_app.h"
 
 namespace teach::serve {
@@ -65,22 +56,6 @@ void put_frames(std::string& s, const std::vector<double>& v, int64_t frames, si
     s += ']';
   }
   s += ']';
-}
-
-// A temp file of this process for the exporters that want a path (libzip).
-std::string via_temp_file(const std::function<void(const std::filesystem::path&)>& write) {
-  static std::atomic<uint64_t> counter{0};
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("teach-serve-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".npz");
-  struct Remove {
-    std::filesystem::path p;
-    ~Remove() {
-      std::error_code ec;
-      std::filesystem::remove(p, ec);
-    }
-  } remove{path};
-  write(path);
-  return read_input(path, InputKind::numpy);
 }
 
 }  // namespace
@@ -144,7 +119,9 @@ void Service::work_loop() {
   }
 }
 
-void Service::run(const std::function<void()>& work, std::chrono::steady_clock::time_point deadline) {
+void Service::run(const std::function<void()>& work) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(cfg_.limits.deadline_seconds * 1000));
   auto job = std::make_shared<Job>();
   job->work = work;
   std::unique_lock lock(mu_);
@@ -289,31 +266,13 @@ static void require_json_body(const HttpRequest& req) {
 
 HttpResponse Service::explain(const HttpRequest& req) {
   require_json_body(req);
-  if (req.body.size() > cfg_.limits.body_bytes)
-    throw ApiError{413, "body_too_large", "the body is over the limit of " + std::to_string(cfg_.limits.body_bytes)};
-  nlohmann::json j = nlohmann::json::parse(req.body, nullptr, false);
-  if (j.is_discarded() || !j.is_object() || !j.contains("prompts") || !j["prompts"].is_array() || j.size() != 1)
-    throw ApiError{400, "invalid_request", "expected {\"prompts\": [\"text\", ...]}"};
-  if (j["prompts"].size() > size_t(cfg_.limits.max_actions))
-    throw ApiError{400, "invalid_request", "more prompts than the limit of " + std::to_string(cfg_.limits.max_actions)};
-  std::vector<std::string> prompts;
-  for (const auto& p : j["prompts"]) {
-    if (!p.is_string() || p.get<std::string>().size() > cfg_.limits.max_text_bytes)
-      throw ApiError{
-          400, "invalid_request",
-          "each prompt must be a string of at most " + std::to_string(cfg_.limits.max_text_bytes) + " bytes"};
-    prompts.push_back(p.get<std::string>());
-  }
+  const std::vector<std::string> prompts = parse_explain_request(req.body, cfg_.limits);
   const auto& m = model_named(header(req, "x-teach-model"));
   nlohmann::json out = nlohmann::json::array();
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(cfg_.limits.deadline_seconds * 1000));
   try {
-    run(
-        [&] {
-          for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker)) out.push_back(text::to_json(r));
-        },
-        deadline);
+    run([&] {
+      for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker)) out.push_back(text::to_json(r));
+    });
   } catch (const Error& e) {
     throw ApiError{422, "invalid_prompts", e.what()};
   }
@@ -321,8 +280,6 @@ HttpResponse Service::explain(const HttpRequest& req) {
 }
 
 HttpResponse Service::generate(const HttpRequest& req) {
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::milliseconds(int64_t(cfg_.limits.deadline_seconds * 1000));
   require_json_body(req);
   GenerateRequest g = parse_generate_request(req.body, cfg_.limits);
   const ResponseFormat format = g.format ? *g.format : format_from_accept(header(req, "accept"));
@@ -353,60 +310,45 @@ HttpResponse Service::generate(const HttpRequest& req) {
   }
   std::vector<Motion> samples;
   nlohmann::json reports = nlohmann::json::array();
-  run(
-      [&] {
-        for (int k = 0; k < g.samples; ++k) {
-          opt.seed = g.seed + uint64_t(k);
-          samples.push_back(model.generate(actions, opt));
-        }
-        if (format == ResponseFormat::json && !model.vocabulary().empty())
-          for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker)) reports.push_back(text::to_json(rep));
-      },
-      deadline);
+  run([&] {
+    for (int k = 0; k < g.samples; ++k) {
+      opt.seed = g.seed + uint64_t(k);
+      samples.push_back(model.generate(actions, opt));
+    }
+    if (format == ResponseFormat::json && !model.vocabulary().empty())
+      for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker)) reports.push_back(text::to_json(rep));
+  });
   HttpResponse r;
   r.actions = int(actions.size());
   r.content_type = std::string(content_type(format));
   const Motion& m = samples.front();
-  switch (format) {
-    case ResponseFormat::npz:
-      r.body = via_temp_file([&](const std::filesystem::path& p) { io::save_result_npz(p, m); });
-      break;
-    case ResponseFormat::bvh:
-      r.body = data::format_bvh(io::smpl_bvh(m));
-      break;
-    case ResponseFormat::glb:
-      r.body = io::glb_bytes(m);
-      break;
-    case ResponseFormat::html:
-      r.body = io::html_viewer(m);
-      break;
-    case ResponseFormat::json: {
-      nlohmann::json head = {{"model", served.label}, {"method", to_string(model.method())},
-                             {"fps", m.fps},          {"frames", m.frames},
-                             {"texts", m.texts},      {"lengths", m.lengths},
-                             {"seed", g.seed},        {"prompts", reports}};
-      std::string& s = r.body;
-      s = head.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-      s.pop_back();  // the closing brace: the samples follow
-      s += ",\"samples\":[";
-      for (size_t k = 0; k < samples.size(); ++k) {
-        const Motion& x = samples[k];
-        if (k) s += ',';
-        s += "{\"seed\":" + std::to_string(g.seed + k) + ",\"joints\":";
-        put_frames(s, x.joints, x.frames, 22 * 3, 3);
-        s += ",\"rotations\":";
-        put_frames(s, x.rots, x.frames, 22 * 9, 9);
-        s += ",\"translation\":";
-        put_frames(s, x.transl, x.frames, 3, 3);
-        s += '}';
-      }
-      s += "]}\n";
-      break;
-    }
-  }
-  if (format != ResponseFormat::json)
+  if (format != ResponseFormat::json) {
+    // The file formats carry teach::Format's names: the exporters' one dispatch writes them.
+    r.body = io::motion_bytes(m, parse_format(to_string(format)));
     r.headers.emplace_back("Content-Disposition",
                            "attachment; filename=\"teach." + std::string(to_string(format)) + "\"");
+    return r;
+  }
+  nlohmann::json head = {{"model", served.label}, {"method", to_string(model.method())},
+                         {"fps", m.fps},          {"frames", m.frames},
+                         {"texts", m.texts},      {"lengths", m.lengths},
+                         {"seed", g.seed},        {"prompts", reports}};
+  std::string& s = r.body;
+  s = head.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  s.pop_back();  // the closing brace: the samples follow
+  s += ",\"samples\":[";
+  for (size_t k = 0; k < samples.size(); ++k) {
+    const Motion& x = samples[k];
+    if (k) s += ',';
+    s += "{\"seed\":" + std::to_string(g.seed + k) + ",\"joints\":";
+    put_frames(s, x.joints, x.frames, 22 * 3, 3);
+    s += ",\"rotations\":";
+    put_frames(s, x.rots, x.frames, 22 * 9, 9);
+    s += ",\"translation\":";
+    put_frames(s, x.transl, x.frames, 3, 3);
+    s += '}';
+  }
+  s += "]}\n";
   return r;
 }
 

@@ -80,10 +80,10 @@ class Service {
 
   // The generation workers: a fixed pool of threads (so that the inference core's per-thread
   // workspaces and OpenMP teams exist `workers` times, whatever the number of connections)
-  // behind a queue of at most `queue` jobs. run() waits for its job; a job still queued at its
-  // deadline is dropped (504).
+  // behind a queue of at most `queue` jobs. run() waits for its job; a job still queued
+  // deadline_seconds after run() was called is dropped (504).
   struct Job;
-  void run(const std::function<void()>& work, std::chrono::steady_clock::time_point deadline);
+  void run(const std::function<void()>& work);
   void work_loop();
 
   ServeConfig cfg_;
