@@ -56,7 +56,7 @@ function syncControls() {
   $("align").value = state.align;
   fillVocabulary();
 }
-$("model").addEventListener("change", (e) => { state.model = e.target.value; fillVocabulary(); changed(); });
+$("model").addEventListener("change", (e) => { state.model = e.target.value; changed(); });
 $("seed").addEventListener("change", (e) => { state.seed = Math.max(0, Math.floor(Number(e.target.value) || 0)); changed(); });
 $("slerp").addEventListener("change", (e) => {
   state.slerp = e.target.value === "" ? null : Math.max(0, Math.min(120, Math.floor(Number(e.target.value))));
