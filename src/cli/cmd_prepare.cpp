@@ -42,12 +42,14 @@ struct Sum {
 Command register_prepare(CLI::App& app) {
   auto* sub = app.add_subcommand("prepare", "Build a dataset file from a BVH corpus or from BABEL + AMASS");
   struct Opts {
-    std::string labels, rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out;
+    std::vector<std::string> labels;
+    std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip";
     int val_percent = 15;
-    bool quiet = false;
+    bool mirror = false, quiet = false;
   };
   auto o = std::make_shared<Opts>();
-  sub->add_option("--bvh-labels", o->labels, "labels.tsv of a BVH corpus (file, rig, text columns)");
+  sub->add_option("--bvh-labels", o->labels,
+                  "labels.tsv of a BVH corpus (file, rig, text columns; paths relative to the table); repeatable");
   sub->add_option("--rigs", o->rigs, "Folder of rig maps <rig>.json")->capture_default_str();
   sub->add_option("--babel-train", o->babel_train, "BABEL train json (with --amass)");
   sub->add_option("--babel-val", o->babel_val, "BABEL val json (with --amass)");
@@ -55,6 +57,11 @@ Command register_prepare(CLI::App& app) {
   sub->add_option("--val-percent", o->val_percent, "Share of clips in the validation split (BVH corpus)")
       ->check(CLI::Range(0, 100))
       ->capture_default_str();
+  sub->add_option("--split", o->split,
+                  "BVH corpus: hold out whole clips (clip) or the last --val-percent of every clip (time)")
+      ->check(CLI::IsMember({"clip", "time"}))
+      ->capture_default_str();
+  sub->add_flag("--mirror", o->mirror, "BVH corpus: also add every clip mirrored left/right (text: left <-> right)");
   sub->add_option("--out", o->out, "Dataset file to write (.npz)")->required();
   sub->add_flag("--quiet", o->quiet, "Only the per-rig and total summary");
   return {
@@ -64,7 +71,9 @@ Command register_prepare(CLI::App& app) {
           if (!o->amass.empty() || !o->babel_train.empty() || !o->babel_val.empty())
             throw Error("prepare: give either --bvh-labels or --babel-* with --amass, not both");
           prepare::BvhCorpusOptions opt;
-          opt.labels = o->labels;
+          opt.labels.assign(o->labels.begin(), o->labels.end());
+          opt.split = o->split == "time" ? prepare::SplitBy::time : prepare::SplitBy::clip;
+          opt.mirror = o->mirror;
           opt.rigs_dir = o->rigs;
           opt.val_percent = o->val_percent;
           std::vector<prepare::ClipReport> report;
@@ -97,6 +106,21 @@ Command register_prepare(CLI::App& app) {
         int64_t val_clips = 0, val_pairs = 0;
         for (const auto& c : ds.clips) val_clips += c.val;
         for (const auto& p : ds.pairs) val_pairs += ds.clips[p.clip].val;
+        // Texts that have clips but no training pair cannot be learned: name them.
+        std::map<std::string, int64_t> train_pairs;
+        for (const auto& c : ds.clips)
+          if (!c.text.empty()) train_pairs.emplace(c.text, 0);
+        for (const auto& p : ds.pairs)
+          if (!ds.clips[p.clip].val) ++train_pairs[p.text_b];
+        std::vector<std::string> without;
+        for (const auto& [text, n] : train_pairs)
+          if (n == 0) without.push_back(text);
+        if (!train_pairs.empty() && ds.meta["source"] == "bvh-corpus") {
+          std::printf("texts %zu, with training pairs %zu", train_pairs.size(), train_pairs.size() - without.size());
+          for (size_t i = 0; i < without.size(); ++i)
+            std::printf("%s'%s'", i ? ", " : "; without: ", without[i].c_str());
+          std::printf("\n");
+        }
         data::save_dataset(o->out, ds);
         std::printf("wrote %s: %zu clips (%lld val), %lld frames, %zu segments, %zu pairs (%lld val)\n", o->out.c_str(),
                     ds.clips.size(), (long long)val_clips, (long long)ds.total_frames(), ds.segments.size(),

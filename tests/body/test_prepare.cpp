@@ -89,7 +89,7 @@ TEST(Prepare, BvhCorpusSubsetIsDeterministic) {
                                     << "\tdeepmimic_humanoid3d\twalk\n"
                                     << (mocap / "bvh/assimp_boxing/Boxing_Toes.bvh").string() << "\tboxing\tboxing\n";
   prepare::BvhCorpusOptions opt;
-  opt.labels = dir / "labels.tsv";
+  opt.labels = {dir / "labels.tsv"};
   opt.rigs_dir = test::source_path("data/rigs");
   std::vector<prepare::ClipReport> report;
   auto ds = prepare::prepare_bvh_corpus(opt, report);
@@ -100,12 +100,14 @@ TEST(Prepare, BvhCorpusSubsetIsDeterministic) {
     EXPECT_LT(r.quality.root_error_m, 0.03);
   }
   EXPECT_EQ(ds.clips.size(), 3u);
-  // Pairs are consecutive windows of 30..90 frames.
+  // Pairs are consecutive windows of 30..90 frames (15..half the clip in clips under 180 frames).
   for (const auto& p : ds.pairs) {
+    const int64_t F = ds.clips[p.clip].frames;
+    const int64_t lo = F >= 180 ? 30 : 15, hi = std::min<int64_t>(90, F / 2);
     EXPECT_EQ(p.t_begin, p.b_begin);
-    EXPECT_GE(p.t_begin - p.a_begin, 30);
-    EXPECT_LE(p.t_begin - p.a_begin, 90);
-    EXPECT_GE(p.b_end - p.b_begin, 30);
+    EXPECT_GE(p.t_begin - p.a_begin, lo);
+    EXPECT_LE(p.t_begin - p.a_begin, hi);
+    EXPECT_GE(p.b_end - p.b_begin, lo);
     EXPECT_EQ(p.text_a, ds.clips[p.clip].text);
   }
   // The boxing clip (30.7 s) gives many pairs; statistics are finite with some spread.
@@ -115,4 +117,142 @@ TEST(Prepare, BvhCorpusSubsetIsDeterministic) {
   report.clear();
   data::save_dataset(dir / "b.npz", prepare::prepare_bvh_corpus(opt, report));
   EXPECT_EQ(test::read_text(dir / "a.npz"), test::read_text(dir / "b.npz"));
+}
+
+TEST(Prepare, WindowCutsReachShortClips) {
+  // Long clips: windows of 30..90 frames; the remainder joins when it is a window itself.
+  for (int64_t F : {180, 500, 3000}) {
+    const auto cuts = prepare::window_cuts(F, "long" + std::to_string(F), 30, 90);
+    ASSERT_GE(cuts.size(), 3u);
+    for (size_t k = 1; k < cuts.size(); ++k) {
+      EXPECT_GE(cuts[k] - cuts[k - 1], 30);
+      EXPECT_LE(cuts[k] - cuts[k - 1], 90);
+    }
+    EXPECT_LE(cuts.back(), F);
+    EXPECT_GT(cuts.back(), F - 90);
+  }
+  // Hand cases: 30 frames = two windows of exactly 15 (one pair); 29 frames = no pair;
+  // 45 frames: windows of 15..22, at least one pair.
+  EXPECT_EQ(prepare::window_cuts(30, "a", 30, 90), (std::vector<int64_t>{0, 15, 30}));
+  EXPECT_EQ(prepare::window_cuts(29, "a", 30, 90), (std::vector<int64_t>{0}));
+  const auto c45 = prepare::window_cuts(45, "b", 30, 90);
+  ASSERT_GE(c45.size(), 3u);
+  for (size_t k = 1; k < c45.size(); ++k) {
+    EXPECT_GE(c45[k] - c45[k - 1], 15);
+    EXPECT_LE(c45[k] - c45[k - 1], 22);
+  }
+  // Seeded by the name: the same name gives the same cuts.
+  EXPECT_EQ(prepare::window_cuts(700, "x", 30, 90), prepare::window_cuts(700, "x", 30, 90));
+}
+
+namespace {
+
+// A two-table corpus in temp folders, each table with paths relative to itself: a real short
+// DeepMimic run (0.83 s: 25 frames at 30 fps, too short for a pair), a real walk and its real
+// mirror file, and a CMU clip whose text names a side.
+struct TwoTables {
+  test::TempDir dir;
+  prepare::BvhCorpusOptions opt;
+  TwoTables() {
+    const auto mocap = test::shared_path("data/mocap/bvh");
+    for (const char* sub : {"a/bvh", "b/clips"}) std::filesystem::create_directories(dir / sub);
+    for (const char* f : {"humanoid3d_long_walk1.bvh", "humanoid3d_long_walk1_mirror.bvh", "humanoid3d_run.bvh"})
+      std::filesystem::copy_file(mocap / "deepmimic" / f, dir / "a/bvh" / f);
+    std::filesystem::copy_file(mocap / "cmu_cgspeed_max/131_01.bvh", dir / "b/clips/131_01.bvh");
+    std::ofstream(dir / "a/labels.tsv")
+        << "file\trig\ttext\n"
+        << "bvh/humanoid3d_long_walk1.bvh\tdeepmimic_humanoid3d\twalk\n"
+        << "bvh/humanoid3d_long_walk1_mirror.bvh\tdeepmimic_humanoid3d\twalk (mirrored)\n"
+        << "bvh/humanoid3d_run.bvh\tdeepmimic_humanoid3d\trun\n";
+    std::ofstream(dir / "b/labels.tsv") << "file\trig\ttext\nclips/131_01.bvh\tcmu_max\tstart, turn left, stop\n";
+    opt.labels = {dir / "a/labels.tsv", dir / "b/labels.tsv"};
+    opt.rigs_dir = test::source_path("data/rigs");
+  }
+  const data::DatasetClip* clip(const data::Dataset& ds, const std::string& name) const {
+    for (const auto& c : ds.clips)
+      if (c.name == name) return &c;
+    return nullptr;
+  }
+};
+
+}  // namespace
+
+TEST(Prepare, SeveralTablesMirroringAndMirrorFiles) {
+  TwoTables t;
+  t.opt.mirror = true;
+  t.opt.val_percent = 50;
+  std::vector<prepare::ClipReport> report;
+  const auto ds = prepare::prepare_bvh_corpus(t.opt, report);
+  ASSERT_EQ(report.size(), 4u);
+  for (const auto& r : report) EXPECT_TRUE(r.kept) << r.name << ": " << r.reason;
+  // Paths resolved against each table's folder; the mirror file keeps its base text and is
+  // not mirrored again (its mirror is the base clip); every other clip gains a mirrored twin.
+  const auto* walk = t.clip(ds, "humanoid3d_long_walk1");
+  const auto* walk_file_mirror = t.clip(ds, "humanoid3d_long_walk1_mirror");
+  const auto* walk_twin = t.clip(ds, "humanoid3d_long_walk1~mirrored");
+  const auto* turn = t.clip(ds, "clips/131_01");
+  const auto* turn_twin = t.clip(ds, "clips/131_01~mirrored");
+  ASSERT_TRUE(walk && walk_file_mirror && walk_twin && turn && turn_twin);
+  EXPECT_EQ(t.clip(ds, "humanoid3d_long_walk1_mirror~mirrored"), nullptr);
+  EXPECT_EQ(ds.clips.size(), 7u);  // 4 clips + 3 mirrored twins
+  EXPECT_EQ(walk_file_mirror->text, "walk");
+  EXPECT_EQ(turn->text, "start, turn left, stop");
+  EXPECT_EQ(turn_twin->text, "start, turn right, stop");
+  // Mirrors stay in their base clip's split (a clip and its mirror are one recording).
+  EXPECT_EQ(walk->val, walk_file_mirror->val);
+  EXPECT_EQ(walk->val, walk_twin->val);
+  EXPECT_EQ(turn->val, turn_twin->val);
+  // The twin is the mirrored motion: the root reflected across x = 0 (up to the 3.6 mm
+  // asymmetry of SMPL's pelvis offset, which the translation absorbs), same frame count.
+  ASSERT_EQ(turn->frames, turn_twin->frames);
+  for (int64_t f : {int64_t(0), turn->frames / 2, turn->frames - 1}) {
+    const auto* a = &ds.trans[size_t((turn->start + f) * 3)];
+    const auto* b = &ds.trans[size_t((turn_twin->start + f) * 3)];
+    EXPECT_NEAR(b[0], -a[0], 4e-3);
+    EXPECT_NEAR(b[1], a[1], 4e-3);
+    EXPECT_NEAR(b[2], a[2], 4e-3);
+  }
+  // The 25-frame run has no pair; the other clips have pairs of their own text.
+  for (const auto& p : ds.pairs) {
+    EXPECT_NE(p.text_a, "run");
+    EXPECT_EQ(p.text_a, ds.clips[p.clip].text);
+  }
+  EXPECT_EQ(ds.meta["mirrored"], true);
+}
+
+TEST(Prepare, TimeSplitHoldsOutEveryClipsTail) {
+  TwoTables t;
+  t.opt.split = prepare::SplitBy::time;
+  t.opt.val_percent = 20;
+  std::vector<prepare::ClipReport> report;
+  const auto ds = prepare::prepare_bvh_corpus(t.opt, report);
+  // Every clip long enough (tail >= 30 frames, head >= 30) is cut into a training head and a
+  // held-out tail of 20 % of its frames; the short run trains whole.
+  for (const char* name : {"humanoid3d_long_walk1", "humanoid3d_long_walk1_mirror", "clips/131_01"}) {
+    const auto* head = t.clip(ds, name);
+    const auto* tail = t.clip(ds, std::string(name) + "#heldout");
+    ASSERT_TRUE(head && tail) << name;
+    EXPECT_FALSE(head->val);
+    EXPECT_TRUE(tail->val);
+    EXPECT_EQ(head->text, tail->text);
+    EXPECT_EQ(tail->frames, (head->frames + tail->frames) * 20 / 100);
+    EXPECT_EQ(tail->start, head->start + head->frames);  // the tail follows its head
+  }
+  const auto* run = t.clip(ds, "humanoid3d_run");
+  ASSERT_TRUE(run);
+  EXPECT_FALSE(run->val);
+  EXPECT_EQ(t.clip(ds, "humanoid3d_run#heldout"), nullptr);
+  EXPECT_EQ(ds.meta["split"], "time");
+}
+
+TEST(Prepare, DuplicateClipNamesAcrossTablesAreRefused) {
+  TwoTables t;
+  t.opt.labels.push_back(t.opt.labels[0]);
+  std::vector<prepare::ClipReport> report;
+  try {
+    prepare::prepare_bvh_corpus(t.opt, report);
+    FAIL() << "expected a refusal";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("two clips are named 'humanoid3d_long_walk1'"), std::string::npos) << e.what();
+  }
 }

@@ -4,6 +4,7 @@
 #include <random>
 #include <sstream>
 
+#include "teach/body/mirror.h"
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 #include "teach/core/progress.h"
@@ -13,6 +14,7 @@
 #include "teach/data/dataset_motion.h"
 #include "teach/features/normalization.h"
 #include "teach/geometry/rotation.h"
+#include "teach/text/mirror_text.h"
 
 namespace teach::prepare {
 namespace {
@@ -67,18 +69,96 @@ std::string clip_name_of(const std::string& file) {
 
 }  // namespace
 
+std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, int window_min, int window_max) {
+  const int64_t hi = std::min<int64_t>(window_max, frames / 2);
+  const int64_t lo = std::min<int64_t>(window_min, std::max<int64_t>(kMinActionFrames, 2 * hi / 3));
+  std::vector<int64_t> cuts = {0};
+  if (hi < kMinActionFrames) return cuts;
+  std::mt19937_64 rng(data::fnv1a64(seed_name.data(), seed_name.size()));
+  std::uniform_int_distribution<int64_t> len(lo, hi);
+  while (true) {
+    const int64_t next = cuts.back() + len(rng);
+    if (next > frames) break;
+    cuts.push_back(next);
+  }
+  if (frames - cuts.back() >= lo) cuts.push_back(frames);
+  return cuts;
+}
+
+namespace {
+
+// A clip that is the mirror of another in the corpus (the DeepMimic long walks: file
+// "<base>_mirror", text "<text> (mirrored)") keeps its base text and is split with its base.
+struct ClipIdentity {
+  std::string text, split_key;
+  bool is_mirror = false;
+};
+
+ClipIdentity identity_of(const std::string& name, const std::string& text) {
+  static const std::string kTextMark = " (mirrored)", kFileMark = "_mirror";
+  ClipIdentity id{text, name, false};
+  if (text.size() > kTextMark.size() && text.ends_with(kTextMark)) {
+    id.text = text.substr(0, text.size() - kTextMark.size());
+    id.is_mirror = true;
+    if (name.ends_with(kFileMark)) id.split_key = name.substr(0, name.size() - kFileMark.size());
+  }
+  return id;
+}
+
+// One stretch of a retargeted clip that becomes a dataset clip: the whole clip, or its
+// training head / held-out tail under SplitBy::time; plain or mirrored.
+struct ClipPart {
+  std::string name;
+  int64_t begin = 0, frames = 0;
+  bool val = false;
+};
+
+std::vector<ClipPart> split_parts(const std::string& name, const std::string& split_key, int64_t frames,
+                                  const BvhCorpusOptions& opt) {
+  if (opt.split == SplitBy::clip) return {{name, 0, frames, data::split_is_val(split_key, opt.val_percent)}};
+  // The held-out tail must hold a pair (two 15-frame windows) and leave one for training;
+  // shorter clips train whole.
+  const int64_t tail = frames * opt.val_percent / 100;
+  if (tail < 2 * kMinActionFrames || frames - tail < 2 * kMinActionFrames) return {{name, 0, frames, false}};
+  return {{name, 0, frames - tail, false}, {name + "#heldout", frames - tail, tail, true}};
+}
+
+void add_clip(data::Dataset& ds, const ClipPart& part, const std::string& text, const std::string& source,
+              const body::Motion& motion, const BvhCorpusOptions& opt) {
+  const int32_t clip = int32_t(ds.clips.size());
+  ds.clips.push_back({part.name, text, source, ds.total_frames(), part.frames, part.val});
+  append_motion(ds, motion.slice(part.begin, part.frames));
+  ds.segments.push_back({clip, 0, part.frames, text});
+  const auto cuts = window_cuts(part.frames, part.name, opt.window_min, opt.window_max);
+  for (size_t k = 0; k + 2 < cuts.size(); ++k)
+    ds.pairs.push_back({clip, cuts[k], cuts[k + 1], cuts[k + 1], cuts[k + 2], text, text, false});
+}
+
+}  // namespace
+
 data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipReport>& report) {
-  const auto rows = read_tsv(opt.labels);
-  const auto root = opt.labels.parent_path();
+  if (opt.labels.empty()) throw Error("prepare: no labels table given");
+  struct Entry {
+    Row row;
+    std::filesystem::path root;  // the table's folder: its file paths are relative to it
+  };
+  std::vector<Entry> entries;
+  for (const auto& table : opt.labels)
+    for (auto& row : read_tsv(table)) entries.push_back({std::move(row), table.parent_path()});
   std::map<std::string, body::RigMap> maps;
+  std::map<std::string, std::string> seen;  // clip name -> its row's file
   data::Dataset ds;
-  Progress bar("prepare", int64_t(rows.size()));
+  Progress bar("prepare", int64_t(entries.size()));
   int64_t done = 0;
-  for (const auto& row : rows) {
+  for (const auto& [row, root] : entries) {
     ClipReport rep;
     rep.name = clip_name_of(row.at("file"));
     rep.rig = row.at("rig");
     bar.update(done++, rep.name);
+    const auto file = root / row.at("file");
+    if (auto [it, fresh] = seen.emplace(rep.name, file.string()); !fresh)
+      throw Error("prepare: two clips are named '" + rep.name + "' (" + it->second + " and " + file.string() +
+                  "): clip names must be unique across the labels tables");
     if (!maps.count(rep.rig)) {
       const auto p = opt.rigs_dir / (rep.rig + ".json");
       if (!std::filesystem::exists(p))
@@ -88,7 +168,6 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
     // A file that cannot be read at all (missing, not a regular file, over the limit, not text)
     // stops the run: the corpus is broken. One that reads but does not parse or retarget well
     // is dropped with its reason.
-    const auto file = root / row.at("file");
     const std::string text = read_input(file, InputKind::bvh);
     try {
       const auto bvh = data::parse_bvh(text, file.string());
@@ -104,32 +183,27 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
         continue;
       }
       rep.kept = true;
-      const int32_t clip = int32_t(ds.clips.size());
-      ds.clips.push_back({rep.name, row.count("text") ? row.at("text") : "", rep.rig, ds.total_frames(), rep.frames,
-                          data::split_is_val(rep.name, opt.val_percent)});
-      append_motion(ds, r.motion);
-      ds.segments.push_back({clip, 0, rep.frames, ds.clips.back().text});
-      // Consecutive windows of seeded random length; the last window takes the remainder when
-      // it is long enough.
-      std::mt19937_64 rng(data::fnv1a64(rep.name.data(), rep.name.size()));
-      std::uniform_int_distribution<int> len(opt.window_min, opt.window_max);
-      std::vector<int64_t> cuts = {0};
-      while (true) {
-        const int64_t next = cuts.back() + len(rng);
-        if (next > rep.frames) break;
-        cuts.push_back(next);
+      const auto id = identity_of(rep.name, row.count("text") ? row.at("text") : "");
+      const auto parts = split_parts(rep.name, id.split_key, rep.frames, opt);
+      for (const auto& part : parts) add_clip(ds, part, id.text, rep.rig, r.motion, opt);
+      // A clip that is a mirror already has its mirror (the base clip) in the corpus.
+      if (opt.mirror && !id.is_mirror) {
+        const auto mirrored = body::mirror_motion(r.motion);
+        const auto mirrored_text = text::mirror_text(id.text);
+        for (auto part : parts) {
+          part.name = rep.name + "~mirrored" + part.name.substr(rep.name.size());
+          add_clip(ds, part, mirrored_text, rep.rig, mirrored, opt);
+        }
       }
-      if (rep.frames - cuts.back() >= opt.window_min) cuts.push_back(rep.frames);
-      const auto& text = ds.clips.back().text;
-      for (size_t k = 0; k + 2 < cuts.size(); ++k)
-        ds.pairs.push_back({clip, cuts[k], cuts[k + 1], cuts[k + 1], cuts[k + 2], text, text, false});
     } catch (const Error& e) {
       rep.reason = e.what();
     }
     report.push_back(rep);
   }
   bar.finish();
-  if (ds.clips.empty()) throw Error("prepare: no clip of " + opt.labels.string() + " could be used");
+  if (ds.clips.empty()) throw Error("prepare: no clip of the labels tables could be used");
+  ds.meta["split"] = opt.split == SplitBy::time ? "time" : "clip";
+  ds.meta["mirrored"] = opt.mirror;
   compute_statistics(ds);
   return ds;
 }

@@ -13,16 +13,36 @@
 
 namespace teach::prepare {
 
+// How a BVH corpus is split into training and validation motion.
+enum class SplitBy : int {
+  clip,  // whole clips, by a hash of the clip name (mirrors stay with their base clip)
+  time,  // the last val_percent of every clip's frames, so every text has held-out windows
+};
+
 struct BvhCorpusOptions {
-  std::filesystem::path labels;    // labels.tsv: file, rig, fps, ..., text (paths relative to its folder)
+  // labels.tsv files (file, rig, text columns; each table's paths relative to its own folder).
+  std::vector<std::filesystem::path> labels;
   std::filesystem::path rigs_dir;  // <rig>.json maps
   int val_percent = 15;
+  SplitBy split = SplitBy::clip;
+  // Also add every clip mirrored left/right (body::mirror_motion, "left" <-> "right" in its text).
+  bool mirror = false;
   // A BVH clip has one text: its pairs are consecutive windows of the clip, with window
-  // lengths drawn (seeded by the clip name) between these bounds, in frames.
+  // lengths drawn (seeded by the clip name) between these bounds, in frames. Clips shorter than
+  // three windows get windows down to half their length, never under SPEC's 15 frames.
   int window_min = 30, window_max = 90;
   double max_bone_deg = 5, max_root_m = 0.03;  // clips worse than this are reported and skipped
   body::RetargetOptions retarget;
 };
+
+// The shortest action of a training pair (SPEC §3.7).
+inline constexpr int kMinActionFrames = 15;
+
+// Cut points [0, c1, ..., frames'] of consecutive windows over a clip of `frames` frames:
+// lengths drawn from [lo, hi] by a generator seeded with `seed_name`, where hi = min(window_max,
+// frames / 2) and lo = min(window_min, max(15, 2 hi / 3)); the last window takes the remainder
+// when it is at least lo long. Fewer than three cuts (no pair) when frames < 30.
+std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, int window_min, int window_max);
 
 struct ClipReport {
   std::string name, rig;
