@@ -144,7 +144,7 @@ Points source_points(const data::Bvh& bvh, const RigMap& map, char up, double un
         throw Error("rig map '" + map.rig + "': joint '" + p.joint + "' has no End Site");
       idx[j].push_back({b, p.end_site});
     }
-  const auto poses = data::bvh_global_positions(bvh);
+  const auto poses = data::bvh_global_positions(bvh, map.position_channels);
   const size_t F = poses.size();
   Points out(F * kNumJoints, Vec3{kNaN, kNaN, kNaN});
   for (size_t f = 0; f < F; ++f)
@@ -290,6 +290,16 @@ RigMap parse_rig_map(const std::string& json_text, const std::string& name) {
       m.unit_scale = u.get<double>();
     else
       throw Error("rig map " + name + ": unit_scale must be a positive number or \"detect\"");
+  }
+  if (j.contains("position_channels")) {
+    const auto& v = j["position_channels"];
+    const std::string s = v.is_string() ? v.get<std::string>() : "";
+    if (s == "add")
+      m.position_channels = data::BvhPositionChannels::add_to_offset;
+    else if (s == "replace")
+      m.position_channels = data::BvhPositionChannels::replace_offset;
+    else
+      throw Error("rig map " + name + ": position_channels must be \"add\" or \"replace\"");
   }
   if (!j.contains("joints") || !j["joints"].is_object())
     throw Error("rig map " + name + ": missing the \"joints\" object");

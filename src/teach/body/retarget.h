@@ -34,13 +34,16 @@ struct RigMap {
   std::string description;
   char up_axis = 'Y';     // 'Y' or 'Z'; 0 = detect from the motion
   double unit_scale = 0;  // file units -> metres; 0 = detect from the body size
+  // How the file's position channels combine with the OFFSETs ("replace" for Blender's exports).
+  data::BvhPositionChannels position_channels = data::BvhPositionChannels::add_to_offset;
   // Per SMPL joint: the rig point(s) it sits at (averaged), empty when the rig has none.
   std::array<std::vector<RigPoint>, kNumJoints> points;
 };
 
 // Reads a map: {"rig", "description", "up_axis": "Y"|"Z"|"detect", "unit_scale": number|"detect",
-// "joints": {smpl_joint: "RigJoint" | "End Site of RigJoint" | [..] | null}}. The legs, arms,
-// pelvis, spine3, neck and head must be mapped.
+// "position_channels": "add" (default) | "replace", "joints": {smpl_joint: "RigJoint" |
+// "End Site of RigJoint" | [..] | null}}. The legs, arms, pelvis, spine3, neck and head must be
+// mapped. Other keys (e.g. "forward", notes) are ignored.
 RigMap load_rig_map(const std::filesystem::path& path);
 RigMap parse_rig_map(const std::string& json_text, const std::string& name);
 

@@ -384,7 +384,7 @@ void check_finite(double v, const std::string& who, const std::string& what) {
   if (!std::isfinite(v)) throw Error(who + ": non-finite " + what);
 }
 
-void pose_frame(const Bvh& bvh, std::span<const double> row, BvhPose& pose) {
+void pose_frame(const Bvh& bvh, std::span<const double> row, BvhPositionChannels positions, BvhPose& pose) {
   const std::size_t n = bvh.joints.size();
   pose.positions.resize(n);
   pose.rotations.resize(n);
@@ -398,6 +398,8 @@ void pose_frame(const Bvh& bvh, std::span<const double> row, BvhPose& pose) {
       const double v = row[c++];
       if (is_rotation(ch))
         r = r * axis_rotation(channel_axis(ch), deg_to_rad(v));
+      else if (positions == BvhPositionChannels::replace_offset)
+        t[channel_axis(ch)] = v;
       else
         t[channel_axis(ch)] += v;
     }
@@ -531,17 +533,17 @@ void write_bvh(const std::filesystem::path& path, const Bvh& bvh) {
   write_file_atomic(path, text);
 }
 
-BvhPose bvh_global_positions(const Bvh& bvh, int64_t frame) {
+BvhPose bvh_global_positions(const Bvh& bvh, int64_t frame, BvhPositionChannels positions) {
   check_structure(bvh, label(bvh));
   BvhPose pose;
-  pose_frame(bvh, bvh.frame(frame), pose);
+  pose_frame(bvh, bvh.frame(frame), positions, pose);
   return pose;
 }
 
-std::vector<BvhPose> bvh_global_positions(const Bvh& bvh) {
+std::vector<BvhPose> bvh_global_positions(const Bvh& bvh, BvhPositionChannels positions) {
   check_structure(bvh, label(bvh));
   std::vector<BvhPose> poses(std::size_t(bvh.frames));
-  for (int64_t f = 0; f < bvh.frames; ++f) pose_frame(bvh, bvh.frame(f), poses[std::size_t(f)]);
+  for (int64_t f = 0; f < bvh.frames; ++f) pose_frame(bvh, bvh.frame(f), positions, poses[std::size_t(f)]);
   return poses;
 }
 

@@ -64,12 +64,24 @@ struct BvhPose {
   std::vector<Vec3> end_sites;  // per joint: its End Site's position, or the joint's own when it has none
 };
 
+// How a joint's position channels combine with its OFFSET. Files disagree: most tools add them
+// (the usual root has OFFSET 0 0 0, so either reading works there); Blender's BVH exporter writes
+// every joint's whole local translation into its position channels (OFFSET included, so a joint
+// that does not move reads back its OFFSET every frame), which adding would count twice.
+enum class BvhPositionChannels : uint8_t {
+  add_to_offset,   // local translation = OFFSET + channels
+  replace_offset,  // local translation = the channels, OFFSET kept on axes without a channel
+};
+
 // Forward kinematics: a joint's local translation is its OFFSET plus its position channels (on
-// any joint), its local rotation the product of its rotation channels in the listed order
-// (channels "Zrotation Xrotation Yrotation" give Rz*Rx*Ry, as Blender and most tools read it);
-// G = G_parent * R_local and p = p_parent + G_parent * t_local.
-BvhPose bvh_global_positions(const Bvh& bvh, int64_t frame);
+// any joint; with replace_offset the channels instead of the OFFSET), its local rotation the
+// product of its rotation channels in the listed order (channels "Zrotation Xrotation
+// Yrotation" give Rz*Rx*Ry, as Blender and most tools read it); G = G_parent * R_local and
+// p = p_parent + G_parent * t_local.
+BvhPose bvh_global_positions(const Bvh& bvh, int64_t frame,
+                             BvhPositionChannels positions = BvhPositionChannels::add_to_offset);
 // Every frame.
-std::vector<BvhPose> bvh_global_positions(const Bvh& bvh);
+std::vector<BvhPose> bvh_global_positions(const Bvh& bvh,
+                                          BvhPositionChannels positions = BvhPositionChannels::add_to_offset);
 
 }  // namespace teach::data
