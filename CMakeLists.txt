@@ -132,6 +132,26 @@ target_include_directories(teach_cli PRIVATE src)
 target_compile_definitions(teach_cli PRIVATE TEACH_DATA_DIR="${CMAKE_SOURCE_DIR}/data" TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
 teach_needs_plugins(teach_cli)
 
+# ---- teach_wasm: teach.js + teach.wasm (src/wasm, its own emscripten project in build/wasm)
+# for `teach web-export`; built when Debian's emscripten is installed (scripts/setup.sh).
+option(TEACH_WASM "Build the WebAssembly core (teach.js, teach.wasm) when emscripten is installed" ON)
+find_program(TEACH_EMCMAKE emcmake)
+set(TEACH_WASM_DIR ${CMAKE_BINARY_DIR}/wasm)
+target_compile_definitions(teach_cli PRIVATE TEACH_WASM_DIR="${TEACH_WASM_DIR}")
+if(TEACH_WASM AND TEACH_EMCMAKE)
+  find_path(TEACH_NLOHMANN_INCLUDE nlohmann/json.hpp REQUIRED)
+  find_path(TEACH_TINYGLTF_INCLUDE tiny_gltf.h REQUIRED)
+  # Debian's emscripten runs its JS tools on node with Debian's node modules (acorn).
+  set(em_env ${CMAKE_COMMAND} -E env NODE_PATH=/usr/share/nodejs)
+  add_custom_target(teach_wasm ALL
+    COMMAND ${em_env} ${TEACH_EMCMAKE} ${CMAKE_COMMAND} -S ${CMAKE_SOURCE_DIR}/src/wasm -B ${TEACH_WASM_DIR}
+            -DCMAKE_BUILD_TYPE=Release -DTEACH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+            -DTEACH_NLOHMANN_DIR=${TEACH_NLOHMANN_INCLUDE} -DTEACH_TINYGLTF_HEADER=${TEACH_TINYGLTF_INCLUDE}/tiny_gltf.h
+            -DTEACH_VERSION=${PROJECT_VERSION}
+    COMMAND ${em_env} ${CMAKE_COMMAND} --build ${TEACH_WASM_DIR} -j2
+    COMMENT "teach.js + teach.wasm (emscripten, build/wasm)" VERBATIM)
+endif()
+
 # The header records of training checkpoints and teach 0.1 model files: torch-free, so the
 # fuzz target and the sanitizer build check them too.
 add_library(teach_checkpoint_header STATIC src/teach_train/train/checkpoint_header.cpp)

@@ -104,6 +104,17 @@ set_tests_properties(serve.api PROPERTIES PASS_REGULAR_EXPRESSION "serve api: ok
 add_test(NAME serve.browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/browser_test.sh $<TARGET_FILE:teach_cli>
                                     ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/serve_app.png)
 set_tests_properties(serve.browser PROPERTIES PASS_REGULAR_EXPRESSION "serve browser: ok" TIMEOUT 200)
+# teach in the browser (teach web-export, src/wasm): teach.wasm under node equals the native core
+# (10 sequences: joints within 1e-3 m with f16 weights, 1e-5 m with f32; tokens of the 41 text
+# test sentences), and the exported site in headless Chromium from a loopback static server.
+if(TARGET teach_wasm)
+  add_executable(web_reference cli/web_reference.cpp)
+  target_link_libraries(web_reference PRIVATE teach)
+  teach_needs_plugins(web_reference)
+  add_test(NAME web.node COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/node_test.sh $<TARGET_FILE:teach_cli>
+                                 $<TARGET_FILE:web_reference> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(web.node PROPERTIES PASS_REGULAR_EXPRESSION "web node: both precisions ok" TIMEOUT 300)
+endif()
 # SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
 add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>
                                       $<TARGET_FILE:atomic_write_helper> ${TEACH_SYSTEM_PYTHON})

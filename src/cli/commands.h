@@ -32,5 +32,6 @@ Command register_text_similarity(CLI::App& app);
 Command register_eval(CLI::App& app);
 Command register_explain(CLI::App& app);
 Command register_serve(CLI::App& app);
+Command register_web_export(CLI::App& app);
 
 }  // namespace teach::cli

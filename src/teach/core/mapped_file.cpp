@@ -23,7 +23,11 @@ std::shared_ptr<const MappedFile> MappedFile::open_concatenated(const std::vecto
   const size_t page = size_t(::sysconf(_SC_PAGESIZE));
   std::vector<size_t> sizes;
   std::vector<std::unique_ptr<InputFile>> fds;
+#ifdef __EMSCRIPTEN__
+  bool mappable = false;  // its mmap has no MAP_FIXED, and a mapping of MEMFS is a copy anyway
+#else
   bool mappable = true;
+#endif
   for (size_t i = 0; i < paths.size(); ++i) {
     fds.push_back(std::make_unique<InputFile>(paths[i], kind));
     sizes.push_back(size_t(fds.back()->size()));

@@ -2,7 +2,9 @@
 
 #include <cmath>
 
+#if !TEACH_TEXT_NO_ICU
 #include "teach/text/distilbert.h"
+#endif
 #include "teach/text/use_lite.h"
 
 namespace teach::text {
@@ -45,8 +47,10 @@ void CachedTextEncoder::clear() {
 }
 
 std::shared_ptr<TextEncoder> make_default_text_encoder(const std::filesystem::path& model_dir) {
+#if !TEACH_TEXT_NO_ICU  // DistilBERT's WordPiece needs ICU, which the WebAssembly build has not
   if (DistilBertEncoder::is_distilbert_dir(model_dir))
     return std::make_shared<CachedTextEncoder>(std::make_shared<DistilBertEncoder>(model_dir));
+#endif
   return std::make_shared<CachedTextEncoder>(std::make_shared<UseLiteEncoder>(model_dir));
 }
 

@@ -1,7 +1,9 @@
 #include "teach/text/tokenizer.h"
 
+#if !TEACH_TEXT_NO_ICU
 #include <unicode/normalizer2.h>
 #include <unicode/unistr.h>
+#endif
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
@@ -88,6 +90,11 @@ std::u16string utf8_to_u16(std::string_view s) {
 std::u16string UseTokenizer::preprocess(std::string_view utf8) {
   std::u16string units = utf8_to_u16(utf8);  // validates
   const bool ascii = std::all_of(units.begin(), units.end(), [](char16_t c) { return c < 0x80; });
+#if TEACH_TEXT_NO_ICU
+  // The WebAssembly build has no ICU: its callers normalise first (src/wasm/api.js, with
+  // String.prototype.normalize("NFKC")), and the text arrives in NFKC.
+  (void)ascii;
+#else
   if (!ascii) {  // ASCII text is already in NFKC
     UErrorCode err = U_ZERO_ERROR;
     const icu::Normalizer2* nfkc = icu::Normalizer2::getNFKCInstance(err);
@@ -97,6 +104,7 @@ std::u16string UseTokenizer::preprocess(std::string_view utf8) {
     if (U_FAILURE(err)) throw Error(std::string("NFKC normalization failed: ") + u_errorName(err));
     units.assign(norm.getBuffer(), static_cast<size_t>(norm.length()));
   }
+#endif
   if (units.empty()) return units;
   std::u16string out;
   out.reserve(units.size() + 1);

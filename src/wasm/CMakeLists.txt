@@ -1,0 +1,78 @@
+# teach.js + teach.wasm: the torch-free core's generation path built with emscripten (Debian's
+# emscripten 3.1.6), single-threaded, with the WebAssembly SIMD128 kernels. A project of its own,
+# configured with `emcmake cmake` by the main build (CMakeLists.txt: teach_wasm) into
+# build/wasm; only the sources generation needs (text tokenizer and USE-Lite, infer/,
+# generate/, features, body FK, geometry, the model file, the exporters) are compiled.
+#   -DTEACH_SOURCE_DIR=<checkout> -DTEACH_NLOHMANN_DIR=<dir holding nlohmann/> -DTEACH_TINYGLTF_HEADER=<tiny_gltf.h>
+cmake_minimum_required(VERSION 3.25)
+project(teach_wasm LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3")
+set(S ${TEACH_SOURCE_DIR}/src)
+
+# The two header-only libraries, through a folder of their own (not all of /usr/include, whose
+# C library headers would shadow emscripten's).
+set(sysinc ${CMAKE_BINARY_DIR}/sysinc)
+file(MAKE_DIRECTORY ${sysinc})
+file(CREATE_LINK ${TEACH_NLOHMANN_DIR}/nlohmann ${sysinc}/nlohmann SYMBOLIC)
+file(CREATE_LINK ${TEACH_TINYGLTF_HEADER} ${sysinc}/tiny_gltf.h SYMBOLIC)
+
+set(embedded "")
+foreach(asset io/viewer/viewer.css:kViewerCss io/viewer/viewer.js:kViewerJs)
+  string(REPLACE ":" ";" parts ${asset})
+  list(GET parts 0 file)
+  list(GET parts 1 name)
+  string(MAKE_C_IDENTIFIER ${file} stem)
+  set(out ${CMAKE_BINARY_DIR}/generated/${stem}.cpp)
+  add_custom_command(OUTPUT ${out}
+                     COMMAND ${CMAKE_COMMAND} -DINPUT=${S}/teach/${file} -DOUTPUT=${out} -DNAME=${name} -DNAMESPACE=teach::io
+                             -DHEADER=teach/io/viewer_assets.h -P ${TEACH_SOURCE_DIR}/cmake/embed_text.cmake
+                     DEPENDS ${S}/teach/${file} ${TEACH_SOURCE_DIR}/cmake/embed_text.cmake)
+  list(APPEND embedded ${out})
+endforeach()
+
+set(sources)
+foreach(f core/atomic_file core/input_file core/mapped_file
+          text/tokenizer text/use_lite text/tfjs_weights text/text_encoder text/vocabulary
+          formats/safetensors formats/model_file formats/model_config formats/model_vocabulary
+          formats/tfjs_manifest formats/prompts
+          features/normalization features/rfeats body/fk geometry/rotation geometry/slerp
+          runtime/runtime io/bvh_export io/gltf_export io/html_viewer io/motion_result io/result_npz
+          data/bvh data/npy data/zip_archive serve/request web/web_weights)
+  list(APPEND sources ${S}/teach/${f}.cpp)
+endforeach()
+# The inference path and generation whole (as they grow, so does this build).
+file(GLOB whole CONFIGURE_DEPENDS ${S}/teach/infer/*.cpp ${S}/teach/generate/*.cpp)
+list(FILTER whole EXCLUDE REGEX "kernels_isa\\.cpp$")
+list(APPEND sources ${whole})
+
+# The kernels twice: the portable table and the SIMD128 one (teach/infer/kernels.h picks the
+# latter first).
+foreach(isa generic wasm)
+  add_library(kernels_${isa} OBJECT ${S}/teach/infer/kernels_isa.cpp)
+  target_include_directories(kernels_${isa} PRIVATE ${S})
+  target_compile_definitions(kernels_${isa} PRIVATE TEACH_ISA_NAME=${isa})
+endforeach()
+target_compile_options(kernels_wasm PRIVATE -msimd128)
+
+add_executable(teach ${sources} ${embedded} ${S}/wasm/teach_wasm.cpp ${S}/wasm/zip_stored.cpp ${S}/wasm/tinygltf_impl.cpp
+                     ${S}/plugins/gltf/glb_tinygltf.cpp $<TARGET_OBJECTS:kernels_generic> $<TARGET_OBJECTS:kernels_wasm>)
+target_include_directories(teach PRIVATE ${S})
+target_include_directories(teach SYSTEM PRIVATE ${sysinc})
+# tinygltf without its image codecs (GLB writing uses no images).
+target_compile_definitions(teach PRIVATE TEACH_TEXT_NO_ICU=1 TEACH_KERNELS_WASM=1 TEACH_VERSION="${TEACH_VERSION}"
+                                          TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
+set(exceptions -fexceptions)
+target_compile_options(teach PRIVATE ${exceptions} -include ${S}/wasm/compat.h)
+target_compile_options(kernels_generic PRIVATE ${exceptions})
+target_compile_options(kernels_wasm PRIVATE ${exceptions})
+target_link_options(teach PRIVATE ${exceptions} -sMODULARIZE=1 -sEXPORT_NAME=createTeachCore -sALLOW_MEMORY_GROWTH=1
+                    -sINITIAL_MEMORY=67108864 -sFORCE_FILESYSTEM=1
+                    -sEXPORTED_FUNCTIONS=_malloc,_free -sEXPORTED_RUNTIME_METHODS=FS,ccall,UTF8ToString
+                    --extern-post-js ${S}/wasm/api.js)
+set_target_properties(teach PROPERTIES SUFFIX ".js" LINK_DEPENDS ${S}/wasm/api.js)
