@@ -29,7 +29,8 @@ FULL_PACKAGES=(
   libgloo-dev                             # teach-train: the headers c10d's ProcessGroupGloo includes (data-parallel ranks)
   libgtest-dev libgmock-dev clang-format
   python3-torch python3-pytest python3-wheel  # test references, the PyTorch comparison, the module's tests, its wheel
-  chromium                                # headless real-client test of the HTML viewer
+  chromium                                # headless real-client test of the HTML viewer and the web site
+  emscripten                              # teach.wasm for teach web-export (the teach_wasm target)
   blender                                 # headless real-client test of the BVH and GLB exports
   libdnnl-dev libeigen3-dev libblis-dev hyperfine  # benchmarks: the GEMM backends compared, whole-process timing
 )
