@@ -40,6 +40,24 @@ int main(int argc, char** argv) {
          j[((T - 1) * 22 + 15) * 3 + 2]);
   if (T != 240) return fprintf(stderr, "expected 240 frames\n"), 1;
 
+  /* Foot grounding (on by default) puts the lowest joint on the floor (z = 0) where the body
+   * touches it; ground = 0 keeps the root height the decoder gave. */
+  teach_generate_options raw = opt;
+  raw.ground = 0;
+  teach_motion* ungrounded = NULL;
+  if (!check(teach_generate(model, actions, 3, &raw, &ungrounded), "teach_generate (ground = 0)")) return 1;
+  double low[2] = {1e9, 1e9}, diff = 0;
+  const double* ju = teach_motion_joints(ungrounded);
+  for (int64_t i = 0; i < T * 22; ++i) {
+    if (j[i * 3 + 2] < low[0]) low[0] = j[i * 3 + 2];
+    if (ju[i * 3 + 2] < low[1]) low[1] = ju[i * 3 + 2];
+    diff = fmax(diff, fabs(j[i * 3 + 2] - ju[i * 3 + 2]));
+  }
+  printf("lowest joint: %.4f m grounded, %.4f m with ground = 0 (heights differ by up to %.3f m)\n", low[0], low[1],
+         diff);
+  if (low[0] < -1e-6 || diff == 0) return fprintf(stderr, "grounding did not ground\n"), 1;
+  teach_motion_free(ungrounded);
+
   char path[1024];
   snprintf(path, sizeof path, "%s/teach_c_example.bvh", out_dir);
   if (!check(teach_motion_save(motion, path, TEACH_FORMAT_FROM_EXTENSION), "teach_motion_save bvh")) return 1;

@@ -231,7 +231,8 @@ class Model:
         return self._native.default_slerp_window
 
     def generate(self, actions: Sequence[Any], seed: int = 0, samples: int = 1, slerp: int | None = None,
-                 align: str = "full", mean: bool = False, threads: int | None = None) -> Motion | list[Motion]:
+                 align: str = "full", mean: bool = False, threads: int | None = None,
+                 ground: bool = True) -> Motion | list[Motion]:
         """Generates one continuous motion that performs ``actions`` in order.
 
         Args:
@@ -244,6 +245,8 @@ class Model:
                 or 'none'.
             mean: decode the mean latent instead of a sample (deterministic).
             threads: threads for this call (None: TEACH_THREADS, else every hardware thread).
+            ground: foot grounding (the feet rest on the floor where they touch it); False keeps
+                the decoded root height.
 
         Returns:
             A Motion, or a list of ``samples`` Motions.
@@ -264,9 +267,12 @@ class Model:
             _fail(f"unknown alignment {align!r} (known: {', '.join(ALIGNS)})")
         if not isinstance(mean, bool):
             _fail(f"generate: mean must be True or False, got {mean!r}")
+        if not isinstance(ground, bool):
+            _fail(f"generate: ground must be True or False, got {ground!r}")
         threads = _threads(threads)
         out = [Motion._from_native(self._native.generate(texts, frames, (seed + k) % (_MAX_SEED + 1),
-                                                         min(int(slerp), 1 << 30), align, mean, threads))
+                                                         min(int(slerp), 1 << 30), align, mean, threads,
+                                                         ground))
                for k in range(samples)]
         return out[0] if samples == 1 else out
 

@@ -24,6 +24,7 @@ Command register_eval(CLI::App& app) {
     int64_t samples = 1, slerp = 8, max_pairs = 0, faith_labels = 20, faith_samples = 5;
     double faith_seconds = 2;
     int jobs = 0;
+    bool no_ground = false;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--data,-d", o->data, "Dataset from teach prepare")->required();
@@ -55,6 +56,7 @@ Command register_eval(CLI::App& app) {
   sub->add_option("--faith-seconds", o->faith_seconds, "Length of the faithfulness samples and reference windows")
       ->check(CLI::Range(0.5, 20.0))
       ->capture_default_str();
+  sub->add_flag("--no-ground", o->no_ground, "Score the generated motion without foot grounding");
   sub->add_option("--json", o->json, "Write every number as JSON to this file");
   sub->add_option("--markdown", o->markdown, "Also write the tables to this markdown file");
   add_text_encoder_option(sub, &o->text_model);
@@ -77,6 +79,7 @@ Command register_eval(CLI::App& app) {
             opt.align = parse_align(o->align);
             opt.max_pairs = o->max_pairs;
             opt.jobs = o->jobs;
+            opt.ground = !o->no_ground;
             opt.faith_labels = o->faith_labels;
             opt.faith_samples = o->faith_samples;
             opt.faith_frames = static_cast<int64_t>(std::lround(o->faith_seconds * ds.fps));

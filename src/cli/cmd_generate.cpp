@@ -47,7 +47,7 @@ Command register_generate(CLI::App& app) {
     int64_t samples = 1;
     uint64_t seed = 0;
     int threads = 0;
-    bool mean = false, quiet = false;
+    bool mean = false, no_ground = false, quiet = false;
     double bvh_scale = 1.0;
   };
   auto o = std::make_shared<Opts>();
@@ -66,6 +66,7 @@ Command register_generate(CLI::App& app) {
   sub->add_option("--seed", o->seed, "Seed of the first sample (sample k uses seed + k)")->capture_default_str();
   sub->add_option("--samples", o->samples, "Number of samples")->check(CLI::Range(1, 100))->capture_default_str();
   sub->add_flag("--mean", o->mean, "Decode the mean latent instead of a sample");
+  sub->add_flag("--no-ground", o->no_ground, "Skip foot grounding (keep the decoded root height as it is)");
   sub->add_option("--slerp", o->slerp, "Slerp window W in frames (0 disables; default: the model's, 8)");
   sub->add_option("--align", o->align, "Alignment at boundaries: " + joined(names_of<Align>()))
       ->check(CLI::IsMember(names_of<Align>()))
@@ -85,6 +86,7 @@ Command register_generate(CLI::App& app) {
             GenerateOptions opt;
             opt.slerp_window = o->slerp.value_or(-1);  // unset: the model's default
             opt.mean = o->mean;
+            opt.ground = !o->no_ground;
             opt.align = parse_align(o->align);
             opt.threads = o->threads;
             ExportOptions eo;

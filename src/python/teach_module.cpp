@@ -124,7 +124,7 @@ PYBIND11_MODULE(_teach, m) {
       .def_property_readonly("sentence_dim", &teach::Model::sentence_dim)
       .def("generate",
            [](const teach::Model& self, const std::vector<std::string>& texts, const std::vector<int64_t>& frames,
-              uint64_t seed, int64_t slerp, const std::string& align, bool mean, int threads) {
+              uint64_t seed, int64_t slerp, const std::string& align, bool mean, int threads, bool ground) {
              if (texts.size() != frames.size()) throw teach::Error("generate: one duration per text");
              std::vector<teach::Action> actions(texts.size());
              for (size_t i = 0; i < texts.size(); ++i) actions[i] = {texts[i], frames[i]};
@@ -133,6 +133,7 @@ PYBIND11_MODULE(_teach, m) {
              opt.slerp_window = slerp;
              opt.align = teach::parse_align(align);
              opt.mean = mean;
+             opt.ground = ground;
              opt.threads = threads;
              teach::Motion out;
              {

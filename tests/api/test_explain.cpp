@@ -124,6 +124,6 @@ TEST(Explain, CApiEqualsCpp) {
   EXPECT_STREQ(teach_last_error(), "teach_explain: prompt 2 is NULL");
   EXPECT_EQ(r, nullptr);
   EXPECT_EQ(teach_explain(m, nullptr, 1, &r), TEACH_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(teach_api_version(), 2);
+  EXPECT_GE(teach_api_version(), 2);  // teach_explain came with API 2
   teach_model_free(m);
 }

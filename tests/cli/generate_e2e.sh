@@ -34,6 +34,17 @@ printf 'walk # 2\nsit down # 1.5\n' | "$teach" generate -i - -f npz -o "$work" -
 printf 'text,seconds\nwalk,2\n"sit down",1.5\n' | "$teach" generate -i - -f npz -o "$work" --name s2 >/dev/null
 printf '{"text": ["walk", "sit down"], "lengths": [60, 45]}' | "$teach" generate -i - -f npz -o "$work" --name s3 >/dev/null
 for k in 1 2 3; do cmp -s "$work/s0.npz" "$work/s$k.npz" || { echo "stdin format $k differs"; exit 1; }; done
+# Foot grounding is on by default: nothing under the floor; --no-ground keeps the decoded
+# height (the shipped model sinks a few centimetres), with the same rotations and path.
+"$teach" generate "walk" 2 "sit down" 1.5 -f npz -o "$work" --name raw --no-ground >/dev/null
+/usr/bin/python3 - "$work" <<'PY'
+import sys, numpy as np
+g, r = np.load(sys.argv[1] + "/s0.npz"), np.load(sys.argv[1] + "/raw.npz")
+assert g["joints"][:, :, 2].min() >= -1e-6, g["joints"][:, :, 2].min()
+assert np.abs(g["transl"][:, 2] - r["transl"][:, 2]).max() > 1e-3
+assert np.array_equal(g["rots"], r["rots"]) and np.array_equal(g["transl"][:, :2], r["transl"][:, :2])
+print("grounded: lowest joint %.4f m, --no-ground: %.4f m" % (g["joints"][:, :, 2].min(), r["joints"][:, :, 2].min()))
+PY
 
 fail() {  # expects a one-line error, exit != 0, no file left
   local out rc

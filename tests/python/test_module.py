@@ -92,6 +92,15 @@ def test_samples_follow_the_seeds(model):
     assert not np.allclose(model.generate(ACTIONS, seed=5, slerp=0).joints, a.joints)
 
 
+def test_grounding_puts_the_feet_on_the_floor(model):
+    grounded, raw = model.generate(ACTIONS), model.generate(ACTIONS, ground=False)
+    assert grounded.joints[:, :, 2].min() >= -1e-6  # Z up: nothing under the floor
+    assert not np.allclose(grounded.translation[:, 2], raw.translation[:, 2])
+    # Only the root height moves: rotations and the horizontal path are the same.
+    assert np.array_equal(grounded.rotations, raw.rotations)
+    assert np.array_equal(grounded.translation[:, :2], raw.translation[:, :2])
+
+
 def test_npz_round_trip(tmp_path, motion):
     p = motion.save(tmp_path / "m.npz")
     z = np.load(p)  # numpy reads it
@@ -239,6 +248,7 @@ BAD_GENERATE = [
     ([("walk", 2)], {"align": "sideways"}, "alignment"),
     ([("walk", 2)], {"align": None}, "alignment"),
     ([("walk", 2)], {"mean": "yes"}, "mean"),
+    ([("walk", 2)], {"ground": 1}, "ground"),
     ([("walk", 2)], {"threads": 0}, "threads"),
     ([("walk", 2)], {"threads": 10**9}, "threads"),
     ([("walk", 2)], {"threads": 1.0}, "threads"),

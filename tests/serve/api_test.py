@@ -197,6 +197,8 @@ def main():
          "invalid_request"),
         ("mean a string", "POST", "/v1/generate", {"actions": [ok_action], "mean": "yes"}, None, 400,
          "invalid_request"),
+        ("ground a number", "POST", "/v1/generate", {"actions": [ok_action], "ground": 0}, None, 400,
+         "invalid_request"),
         ("model unknown", "POST", "/v1/generate", {"actions": [ok_action], "model": "gpt"}, None, 404,
          "unknown_model"),
         ("invalid UTF-8", "POST", "/v1/generate", b'{"actions": [{"text": "w\xffalk", "seconds": 2}]}', None, 400,

@@ -26,7 +26,8 @@ ApiError refusal(const std::string& body, const Limits& limits = {}) {
 TEST(ServeRequest, ReadsEveryField) {
   const auto r = parse_generate_request(
       R"({"model": "joint", "actions": [{"text": "walk", "seconds": 2}, {"text": "sit down", "seconds": 1.5}],
-          "seed": 9007199254740992, "samples": 3, "slerp": 0, "align": "none", "mean": true, "format": "glb"})",
+          "seed": 9007199254740992, "samples": 3, "slerp": 0, "align": "none", "mean": true, "ground": false,
+          "format": "glb"})",
       {});
   EXPECT_EQ(r.model, "joint");
   ASSERT_EQ(r.actions.size(), 2u);
@@ -37,10 +38,12 @@ TEST(ServeRequest, ReadsEveryField) {
   EXPECT_EQ(r.slerp, 0);
   EXPECT_EQ(r.align, teach::Align::none);
   EXPECT_TRUE(r.mean);
+  EXPECT_FALSE(r.ground);
   EXPECT_EQ(r.format, ResponseFormat::glb);
   const auto d =
       parse_generate_request(R"({"actions": [{"text": "walk", "seconds": 2}], "slerp": null, "seed": 4.0})", {});
   EXPECT_EQ(d.model, "");
+  EXPECT_TRUE(d.ground);  // grounding is on unless asked off
   EXPECT_FALSE(d.slerp.has_value());
   EXPECT_EQ(d.seed, 4u);
   EXPECT_EQ(d.samples, 1);

@@ -61,12 +61,17 @@ int teach_api_version(void) { return TEACH_API_VERSION; }
 const char* teach_version(void) { return teach::version(); }
 const char* teach_last_error(void) { return last_error.c_str(); }
 
+// API 3's `ground` took the padding after `threads`: the struct kept its size, and programs
+// built against API 2 (which call teach_generate_options_init) get grounding on.
+static_assert(sizeof(teach_generate_options) == 32);
+
 void teach_generate_options_init(teach_generate_options* opt) {
   if (!opt) return;
   *opt = teach_generate_options{};
   opt->struct_size = sizeof(teach_generate_options);
   opt->slerp_window = -1;
   opt->align = TEACH_ALIGN_FULL;
+  opt->ground = 1;
 }
 
 teach_status teach_model_load(const char* path, const char* text_encoder_dir, teach_model** out) {
@@ -113,6 +118,7 @@ teach_status teach_generate(const teach_model* model, const teach_action* action
       g.mean = opt->mean != 0;
       g.seed = opt->seed;
       g.threads = opt->threads;
+      g.ground = opt->ground != 0;
     }
     *out = new teach_motion{model->model.generate(acts, g)};
   });

@@ -28,6 +28,7 @@ generate::GenerateOptions to_internal(const GenerateOptions& o, const formats::M
   g.slerp_window = o.slerp_window < 0 ? meta.slerp_window : o.slerp_window;
   g.align = o.align;
   g.mean = o.mean;
+  g.ground = o.ground;
   g.seed = o.seed;
   g.threads = o.threads > 0 ? o.threads : default_threads();
   return g;

@@ -27,7 +27,7 @@
 extern "C" {
 #endif
 
-#define TEACH_API_VERSION 2 /* 2: teach_explain and teach_report_* */
+#define TEACH_API_VERSION 3 /* 2: teach_explain and teach_report_*; 3: teach_generate_options.ground */
 
 typedef enum teach_status {
   TEACH_OK = 0,
@@ -68,6 +68,7 @@ typedef struct teach_generate_options {
   int32_t mean; /* non-zero: decode the mean latent */
   uint64_t seed;
   int32_t threads; /* 0: TEACH_THREADS, else every hardware thread */
+  int32_t ground;  /* non-zero (the default): foot grounding (API 3) */
 } teach_generate_options;
 
 int teach_api_version(void);

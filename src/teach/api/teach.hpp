@@ -34,15 +34,16 @@ using text::far_note;
 using text::NearText;
 using text::PromptReport;
 
-inline constexpr int kApiVersion = 2;
+inline constexpr int kApiVersion = 3;
 const char* version();  // "0.2.0"
 
 struct GenerateOptions {
   int64_t slerp_window = -1;  // W in frames (0 disables Slerp); -1: the model's default
   Align align = Align::full;
-  bool mean = false;  // decode the mean latent instead of a sample
-  uint64_t seed = 0;  // the noise stream of the sample (docs/GENERATION.md)
-  int threads = 0;    // 0: TEACH_THREADS, else every hardware thread
+  bool mean = false;   // decode the mean latent instead of a sample
+  uint64_t seed = 0;   // the noise stream of the sample (docs/GENERATION.md)
+  int threads = 0;     // 0: TEACH_THREADS, else every hardware thread
+  bool ground = true;  // foot grounding (docs/GENERATION.md): feet on the floor where they touch it
 };
 
 struct LoadOptions {

@@ -187,6 +187,7 @@ RunResult generation_run(EvalContext& c, const Job& job, EvalReport& rep) {
         g.slerp_window = job.setting.window;
         g.align = job.setting.align;
         g.seed = static_cast<uint64_t>(i);  // pair k, sample s: k * S + s
+        g.ground = c.opt.ground;
         g.threads = c.threads_per_generation();
         const std::vector<generate::Action> actions = {{p.text_a, p.t_begin - p.a_begin},
                                                        {p.text_b, p.b_end - p.t_begin}};
@@ -281,6 +282,7 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
         [&](int64_t i) {
           generate::GenerateOptions g;
           g.seed = 1000000 + static_cast<uint64_t>(i);  // text k, sample s: k * FS + s
+          g.ground = c.opt.ground;
           g.threads = c.threads_per_generation();
           const auto motion = c.gens[m]->generate({{faith_texts[i / FS], c.opt.faith_frames}}, g);
           feats[i] = pose_features(result_joints(motion), motion.fps);
@@ -326,6 +328,7 @@ EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, co
   EvalReport rep;
   rep.dataset = dataset_name;
   rep.split = opt.split;
+  rep.ground = opt.ground;
   rep.pairs = c.pair_count();
   rep.samples = opt.samples;
   for (const auto& job : jobs_of(c)) rep.runs.push_back(generation_run(c, job, rep));

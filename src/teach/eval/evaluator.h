@@ -37,6 +37,7 @@ struct EvalOptions {
   Align align = Align::full;
   int64_t max_pairs = 0;  // 0: every pair of the split
   int jobs = 0;           // pairs generated at once; 0: one per hardware thread
+  bool ground = true;     // foot grounding of the generated motion, as teach generate does
   // Text faithfulness (faithfulness.h): the most frequent training texts, samples of each,
   // frames per sample (also the length of the real reference windows). 0 labels: skipped.
   int64_t faith_labels = 20, faith_samples = 5, faith_frames = 60;
@@ -68,6 +69,7 @@ struct FaithfulnessResult {
 struct EvalReport {
   std::string dataset, split;
   int64_t pairs = 0, samples = 1;
+  bool ground = true;                          // the generated motion was grounded
   double gt_transition = 0, gt_peak_jerk = 0;  // of the real pairs
   std::vector<RunResult> runs;
   Plausibility gt_plausibility;                  // of the real pairs

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "teach/core/error.h"
 
@@ -21,13 +22,22 @@ void PlausibilityAccumulator::add(const JointSeq& j) {
       ++contact_steps_;
       skate_sum_ += std::hypot(j.at(t + 1, f, 0) - j.at(t, f, 0), j.at(t + 1, f, 2) - j.at(t, f, 2)) * fps_;
     }
+  std::vector<double> lowest(size_t(j.frames));
   for (int64_t t = 0; t < j.frames; ++t) {
-    double lowest = j.at(t, 0, 1);
-    for (int k = 1; k < kJoints; ++k) lowest = std::min(lowest, j.at(t, k, 1));
-    const double depth = std::max(0.0, -lowest);
+    lowest[t] = j.at(t, 0, 1);
+    for (int k = 1; k < kJoints; ++k) lowest[t] = std::min(lowest[t], j.at(t, k, 1));
+    const double depth = std::max(0.0, -lowest[t]);
     pen_sum_ += depth;
     pen_max_ = std::max(pen_max_, depth);
     ++frames_;
+  }
+  const int64_t max_flight = static_cast<int64_t>(std::lround(kMaxFlightSeconds * fps_));
+  for (int64_t t = 0; t < j.frames;) {
+    int64_t e = t;
+    while (e < j.frames && lowest[e] > kFloatHeight) ++e;
+    if (e - t > max_flight)
+      for (int64_t s = t; s < e; ++s) float_sum_ += lowest[s], ++float_frames_;
+    t = e == t ? t + 1 : e;
   }
   for (double v : jerk_curve(j)) jerk_sum_ += v, ++jerk_frames_;
   for (int64_t t = 0; t + 1 < j.frames; ++t, ++root_steps_)
@@ -43,6 +53,8 @@ Plausibility PlausibilityAccumulator::result() const {
   p.penetration_max = pen_max_;
   p.mean_jerk = jerk_frames_ ? jerk_sum_ / static_cast<double>(jerk_frames_) : 0.0;
   p.root_speed = root_sum_ / static_cast<double>(root_steps_);
+  p.floating_fraction = static_cast<double>(float_frames_) / static_cast<double>(frames_);
+  p.floating_mean = float_frames_ ? float_sum_ / static_cast<double>(float_frames_) : 0.0;
   return p;
 }
 

@@ -36,7 +36,9 @@ nlohmann::json plausibility_json(const Plausibility& p) {
           {"penetration_mean_m", p.penetration},
           {"penetration_max_m", p.penetration_max},
           {"mean_jerk", p.mean_jerk},
-          {"root_speed_mps", p.root_speed}};
+          {"root_speed_mps", p.root_speed},
+          {"floating_fraction", p.floating_fraction},
+          {"floating_mean_m", p.floating_mean}};
 }
 
 std::string pct(int64_t a, int64_t b) { return b ? fmt(100.0 * double(a) / double(b), 1) + " %" : "n/a"; }
@@ -80,6 +82,7 @@ nlohmann::json EvalReport::to_json() const {
   return {
       {"dataset", dataset},
       {"split", split},
+      {"ground", ground},
       {"pairs", pairs},
       {"samples", samples},
       {"units", {{"APE", "m"}, {"AVE", "m^2"}, {"transition_distance", "m"}, {"jerk", "m / frame^3 (30 fps)"}}},
@@ -104,7 +107,7 @@ std::string EvalReport::markdown() const {
       "AVE mean global |";
   const char* rule = "---|---|---|---|---|---|---|---|";
   o << "Evaluation on " << dataset << ", split " << split << ": " << pairs << " pairs x " << samples
-    << " sample(s)\n\n";
+    << " sample(s), foot grounding " << (ground ? "on" : "off") << "\n\n";
 
   o << "Table 1 (methods; main setting)\n\n| Method |" << cols << "\n|---|" << rule << "\n";
   for (const auto& r : runs)
@@ -169,12 +172,13 @@ std::string EvalReport::markdown() const {
 
   o << "\nPhysical plausibility (feet within 5 cm of the floor count as in contact; floor at height 0)\n\n"
        "| Motion | Foot skating (m/s) | Foot contact | Penetration mean (cm) | Penetration max (cm) | Mean jerk (m / "
-       "frame^3) | Root speed (m/s) |\n"
-       "|---|---|---|---|---|---|---|\n";
+       "frame^3) | Root speed (m/s) | Floating (> 2 cm for > 1 s) | Floating height (cm) |\n"
+       "|---|---|---|---|---|---|---|---|---|\n";
   auto plaus_row = [&](const std::string& name, const Plausibility& p) {
     o << "| " << name << " | " << fmt(p.skating) << " | " << fmt(100 * p.contact_fraction, 1) << " % | "
       << fmt(100 * p.penetration, 2) << " | " << fmt(100 * p.penetration_max, 2) << " | " << fmt(p.mean_jerk, 4)
-      << " | " << fmt(p.root_speed) << " |\n";
+      << " | " << fmt(p.root_speed) << " | " << fmt(100 * p.floating_fraction, 1) << " % | "
+      << fmt(100 * p.floating_mean, 2) << " |\n";
   };
   plaus_row("ground truth (real pairs)", gt_plausibility);
   for (const auto& r : runs)

@@ -9,6 +9,7 @@
 #include "teach/core/error.h"
 #include "teach/core/random.h"
 #include "teach/features/rfeats.h"
+#include "teach/generate/grounding.h"
 #include "teach/geometry/rotation.h"
 #include "teach/geometry/slerp.h"
 #include "teach/runtime/runtime.h"
@@ -171,6 +172,7 @@ body::Motion Generator::postprocess(const std::vector<std::vector<float>>& parts
   std::vector<int64_t> lengths;
   for (const auto& a : actions) lengths.push_back(a.frames);
   if (method() != Method::joint) align_and_slerp(m, lengths, opt);
+  if (opt.ground) ground_motion(m, meta().fps);
   return m;
 }
 

@@ -28,9 +28,10 @@ namespace teach::generate {
 struct GenerateOptions {
   int64_t slerp_window = 8;  // W; 0 disables Slerp
   Align align = Align::full;
-  bool mean = false;  // decode mu instead of a sample
-  uint64_t seed = 0;  // the noise stream (core/random.h)
-  int threads = 0;    // 0: the process default (runtime.h)
+  bool mean = false;   // decode mu instead of a sample
+  uint64_t seed = 0;   // the noise stream (core/random.h)
+  int threads = 0;     // 0: the process default (runtime.h)
+  bool ground = true;  // foot grounding after alignment and Slerp (grounding.h)
 };
 
 // The standard-normal noise of action `index` (latent_dim values); the default draws them from

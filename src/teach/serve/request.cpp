@@ -154,6 +154,9 @@ GenerateRequest parse_generate_request(std::string_view body, const Limits& limi
     } else if (key == "mean") {
       if (!v.is_boolean()) bad("'mean' must be true or false");
       r.mean = v.get<bool>();
+    } else if (key == "ground") {
+      if (!v.is_boolean()) bad("'ground' must be true or false");
+      r.ground = v.get<bool>();
     } else if (key == "format") {
       if (!v.is_string()) bad("'format' must be a string");
       bool found = false;

@@ -55,6 +55,7 @@ struct GenerateRequest {
   std::optional<int64_t> slerp;  // frames; none: the model's default
   Align align = Align::full;
   bool mean = false;
+  bool ground = true;
   std::optional<ResponseFormat> format;  // none: from the Accept header
 };
 

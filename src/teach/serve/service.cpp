@@ -302,6 +302,7 @@ HttpResponse Service::generate(const HttpRequest& req) {
   opt.slerp_window = g.slerp ? *g.slerp : -1;
   opt.align = g.align;
   opt.mean = g.mean;
+  opt.ground = g.ground;
   opt.threads = cfg_.threads_per_worker;
   try {
     model.validate(actions, opt);

@@ -1,0 +1,86 @@
+#include "teach/generate/grounding.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "teach/body/fk.h"
+#include "teach/core/error.h"
+
+namespace teach::generate {
+
+using body::kNumJoints;
+
+std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, const GroundingOptions& opt) {
+  if (joints.size() % kNumJoints) throw Error("grounding: joints must be frames x 22");
+  const int64_t T = int64_t(joints.size() / kNumJoints);
+  if (T == 0) return {};
+  auto at = [&](int64_t t, int j) -> const Vec3& { return joints[size_t(t * kNumJoints + j)]; };
+  std::vector<int> low(static_cast<size_t>(T));
+  std::vector<double> height(static_cast<size_t>(T));
+  for (int64_t t = 0; t < T; ++t) {
+    int best = 0;
+    for (int j = 1; j < kNumJoints; ++j)
+      if (at(t, j).z < at(t, best).z) best = j;
+    low[t] = best, height[t] = at(t, best).z;
+  }
+  // Slow frames of the lowest joint (central differences of that same joint).
+  std::vector<char> slow(static_cast<size_t>(T), 0);
+  for (int64_t t = 0; t < T && T > 1; ++t) {
+    const int64_t a = std::max<int64_t>(0, t - 1), b = std::min<int64_t>(T - 1, t + 1);
+    const Vec3 d = at(b, low[t]) - at(a, low[t]);
+    const double speed = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) * fps / double(b - a);
+    slow[t] = speed < opt.contact_speed;
+  }
+  // Near the local floor: within the margin of the lowest height of the surrounding window.
+  const int64_t W = std::max<int64_t>(1, int64_t(std::lround(opt.window_seconds * fps)));
+  for (int64_t t = 0; t < T; ++t) {
+    double local = height[t];
+    for (int64_t s = std::max<int64_t>(0, t - W); s <= std::min<int64_t>(T - 1, t + W); ++s)
+      local = std::min(local, height[s]);
+    if (height[t] - local > opt.contact_margin) slow[t] = 0;
+  }
+  std::vector<char> contact(static_cast<size_t>(T), 0);
+  for (int64_t t = 0; t < T;) {
+    int64_t e = t;
+    while (e < T && slow[e]) ++e;
+    if (e - t >= opt.min_contact_frames) std::fill(contact.begin() + t, contact.begin() + e, 1);
+    t = e == t ? t + 1 : e;
+  }
+  std::vector<double> target(static_cast<size_t>(T));
+  int64_t prev = -1;
+  for (int64_t t = 0; t < T; ++t) {
+    if (!contact[t]) continue;
+    target[t] = -height[t];
+    // Fill the gap since the previous contact frame (or the start) from its two ends.
+    for (int64_t s = prev + 1; s < t; ++s)
+      target[s] =
+          prev < 0 ? target[t] : target[prev] + (target[t] - target[prev]) * double(s - prev) / double(t - prev);
+    prev = t;
+  }
+  if (prev < 0) {
+    std::fill(target.begin(), target.end(), -*std::min_element(height.begin(), height.end()));
+  } else {
+    for (int64_t s = prev + 1; s < T; ++s) target[s] = target[prev];
+  }
+  std::vector<double> out(static_cast<size_t>(T));
+  const int64_t R = int64_t(std::ceil(3 * opt.smooth_sigma));
+  for (int64_t t = 0; t < T; ++t) {
+    double sum = 0, wsum = 0;
+    for (int64_t s = std::max<int64_t>(0, t - R); s <= std::min<int64_t>(T - 1, t + R); ++s) {
+      const double w = opt.smooth_sigma > 0
+                           ? std::exp(-0.5 * double((s - t) * (s - t)) / (opt.smooth_sigma * opt.smooth_sigma))
+                           : 1.0;
+      sum += w * target[s], wsum += w;
+    }
+    out[t] = std::max(sum / wsum, -height[t]);
+  }
+  return out;
+}
+
+void ground_motion(body::Motion& m, double fps, const GroundingOptions& opt) {
+  const auto joints = body::forward_kinematics(m.rots, m.trans);
+  const auto off = floor_offsets(joints, fps, opt);
+  for (int64_t t = 0; t < m.frames(); ++t) m.trans[t].z += off[t];
+}
+
+}  // namespace teach::generate

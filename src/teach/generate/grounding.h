@@ -1,0 +1,41 @@
+// Foot grounding: a post-process that puts the body back on the floor (z = 0) where it touches
+// it. A decoder trained with a per-feature reconstruction loss gets the root height right only
+// on average, so generated bodies sink into the floor or hover above it by a few centimetres.
+//
+// Per frame, the lowest of the 22 joints (a foot while standing or walking, a knee or hand
+// when kneeling or crawling) is the body's support candidate. Contact phases are runs of at
+// least min_contact_frames frames in which that joint moves slower than contact_speed and is
+// within contact_margin of the lowest height seen in the surrounding second (so the slow top of
+// a jump is not mistaken for a stance): there
+// the vertical offset is the one that puts it at height 0. Between contact phases (a jump, a
+// flip) the offset is interpolated linearly, so flight keeps its height over the floor; before
+// the first and after the last phase it is held. A sequence without any contact phase is
+// shifted once so that its lowest point touches the floor. The offsets are smoothed (Gaussian)
+// and then raised wherever a joint would still be below the floor: the result never
+// penetrates, and only the root translation's height changes.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "teach/body/motion.h"
+#include "teach/core/mat3.h"
+
+namespace teach::generate {
+
+struct GroundingOptions {
+  double contact_speed = 0.6;    // m/s of the lowest joint in a contact phase (a stance foot: ~0)
+  int min_contact_frames = 3;    // a shorter slow run is not contact
+  double contact_margin = 0.05;  // m above the lowest height within +-window_seconds
+  double window_seconds = 1.0;
+  double smooth_sigma = 2.0;  // frames
+};
+
+// The vertical offset (m) of every frame for joints (frames x 22, Z up) sampled at fps.
+std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, const GroundingOptions& opt = {});
+
+// Adds floor_offsets to the motion's root height, in place.
+void ground_motion(body::Motion& m, double fps, const GroundingOptions& opt = {});
+
+}  // namespace teach::generate

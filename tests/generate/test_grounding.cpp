@@ -1,0 +1,105 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+
+#include "teach/body/fk.h"
+#include "teach/core/error.h"
+#include "teach/generate/grounding.h"
+#include "teach/geometry/rotation.h"
+
+using namespace teach;
+
+namespace {
+
+// A standing body (rest pose stood up in the Z-up world) whose root height follows `z(t)`
+// and that walks forward by `step` m per frame.
+body::Motion standing(int64_t T, const std::function<double(int64_t)>& z, double step = 0) {
+  body::Motion m;
+  const Mat3 up = geometry::axis_angle_to_matrix({std::numbers::pi / 2, 0, 0});
+  for (int64_t t = 0; t < T; ++t) {
+    m.rots.push_back(up);
+    for (int j = 1; j < body::kNumJoints; ++j) m.rots.push_back(Mat3{});
+    m.trans.push_back({0, step * double(t), z(t)});
+  }
+  return m;
+}
+
+std::vector<double> lowest(const body::Motion& m) {
+  const auto j = body::forward_kinematics(m.rots, m.trans);
+  std::vector<double> out(size_t(m.frames()));
+  for (int64_t t = 0; t < m.frames(); ++t) {
+    out[t] = j[size_t(t * body::kNumJoints)].z;
+    for (int k = 1; k < body::kNumJoints; ++k) out[t] = std::min(out[t], j[size_t(t * body::kNumJoints + k)].z);
+  }
+  return out;
+}
+
+// Root height at which the standing rest pose's lowest joint is at the floor.
+double floor_height() {
+  const auto l = lowest(standing(1, [](int64_t) { return 0.0; }));
+  return -l[0];
+}
+
+}  // namespace
+
+TEST(Grounding, SunkAndFloatingBodiesStandOnTheFloor) {
+  const double h0 = floor_height();
+  ASSERT_GT(h0, 0.8);  // the pelvis of a standing SMPL body is about 0.9 m up
+  for (double bias : {-0.03, 0.05}) {
+    auto m = standing(60, [&](int64_t) { return h0 + bias; });
+    generate::ground_motion(m, 30);
+    for (double l : lowest(m)) EXPECT_NEAR(l, 0.0, 1e-9) << "bias " << bias;
+  }
+}
+
+TEST(Grounding, AJumpKeepsItsFlightAndLandsOnTheFloor) {
+  // Standing 20 frames, a 0.5 s ballistic jump peaking 0.3 m up, standing 20 frames; the whole
+  // motion 2 cm too low. The flight is not contact (the lowest joint moves fast, and where it slows at the
+  // apex, it is far above the surrounding floor), so it keeps its height over the floor.
+  const double h0 = floor_height(), g = 9.81, vz = std::sqrt(2 * g * 0.3), flight = 2 * vz / g;
+  const int64_t F = int64_t(std::lround(flight * 30));
+  auto height = [&](int64_t t) {
+    if (t < 20 || t >= 20 + F) return 0.0;
+    const double s = double(t - 20) / 30;
+    return std::max(0.0, vz * s - 0.5 * g * s * s);
+  };
+  auto m = standing(40 + F, [&](int64_t t) { return h0 - 0.02 + height(t); });
+  generate::ground_motion(m, 30);
+  const auto l = lowest(m);
+  for (int64_t t = 0; t < 40 + F; ++t) EXPECT_NEAR(l[t], height(t), 1e-6) << "frame " << t;
+  EXPECT_NEAR(*std::max_element(l.begin(), l.end()), 0.3, 0.01);
+}
+
+TEST(Grounding, OffsetsAreSmoothAndNeverLeaveAJointUnderTheFloor) {
+  // Standing while the root height wobbles by +-2 cm around 1 cm under the floor.
+  const double h0 = floor_height();
+  auto m = standing(90, [&](int64_t t) { return h0 - 0.01 + 0.02 * std::sin(double(t) * 0.2); });
+  const auto before = lowest(m);
+  generate::ground_motion(m, 30);
+  for (double l : lowest(m)) EXPECT_GE(l, -1e-9);
+  // The stand is slow (0.12 m/s) and within 4 cm of its lowest point, so every frame is
+  // contact: the feet rest on the floor up to what smoothing (sigma 2 frames) leaves of the
+  // wobble (8 % of it, 1.6 mm).
+  for (double l : lowest(m)) EXPECT_LT(l, 0.002);
+  EXPECT_LT(*std::min_element(before.begin(), before.end()), -0.025);
+}
+
+TEST(Grounding, NoContactShiftsTheLowestPointOntoTheFloor) {
+  // Sliding forward at 2 m/s the whole time (never a contact phase), 4 cm above the floor:
+  // one shift for the whole motion.
+  const double h0 = floor_height();
+  auto m = standing(
+      30, [&](int64_t t) { return h0 + 0.04 + 0.001 * double(t); }, 2.0 / 30);
+  const auto off = generate::floor_offsets(body::forward_kinematics(m.rots, m.trans), 30);
+  ASSERT_EQ(off.size(), 30u);
+  for (double o : off) EXPECT_NEAR(o, -0.04, 1e-9);
+  EXPECT_TRUE(generate::floor_offsets({}, 30).empty());
+}
+
+TEST(Grounding, RefusesJointsThatAreNotWholeFrames) {
+  std::vector<Vec3> joints(23);
+  EXPECT_THROW(generate::floor_offsets(joints, 30), Error);
+}
