@@ -114,6 +114,9 @@ if(TARGET teach_wasm)
   add_test(NAME web.node COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/node_test.sh $<TARGET_FILE:teach_cli>
                                  $<TARGET_FILE:web_reference> ${CMAKE_SOURCE_DIR})
   set_tests_properties(web.node PROPERTIES PASS_REGULAR_EXPRESSION "web node: both precisions ok" TIMEOUT 300)
+  add_test(NAME web.browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/browser_test.sh $<TARGET_FILE:teach_cli>
+                                    $<TARGET_FILE:web_reference> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/web_site.png)
+  set_tests_properties(web.browser PROPERTIES PASS_REGULAR_EXPRESSION "web browser: ok" TIMEOUT 240)
 endif()
 # SIGKILL during a write leaves the previous file intact and only a temp file, removed next time.
 add_test(NAME cli.atomic_kill COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cli/atomic_kill.sh $<TARGET_FILE:teach_cli>

@@ -11,11 +11,13 @@
 // no ICU. In a browser the files are fetched (with progress, kept in the Cache API when the page
 // may use it); under node `base` and `wasm` are paths. Errors are Error objects whose message
 // is teach's one-line message (err.code, err.action as teach serve's error bodies).
+/* global createTeachCore, module, require, process */
 (function (root) {
   "use strict";
   const core = typeof createTeachCore === "function" ? createTeachCore : null;
   const isNode = typeof process === "object" && !!(process.versions && process.versions.node) &&
                  typeof window === "undefined";
+  let lastModel = null;
   const WEIGHT_FILES = ["teach.safetensors", "use/model.json", "use/weights.bin", "use/vocab.json", "use/package.json"];
 
   function normalize(text) { return String(text).normalize("NFKC"); }
@@ -132,7 +134,7 @@
     const sizes = manifest.files || {};
     const wasmUrl = urls.wasm || "teach.wasm";
     const names = WEIGHT_FILES.slice();
-    let total = WEIGHT_FILES.reduce((s, f) => s + (sizes[f] || 0), 0) + (manifest.wasm_bytes || 0) + (urls.three ? manifest.three_bytes || 0 : 0);
+    const total = WEIGHT_FILES.reduce((s, f) => s + (sizes[f] || 0), 0) + (manifest.wasm_bytes || 0) + (urls.three ? manifest.three_bytes || 0 : 0);
     let loaded = 0;
     const tick = (n) => { loaded += n; progress(loaded, Math.max(total, loaded)); };
     const version = manifest.version;
@@ -148,10 +150,17 @@
       m.FS.writeFile("/npm/node_modules/three/build/three.module.min.js", three);
     }
     if (m.ccall("teach_wasm_load", "number", ["string"], ["/web"]) !== 0) throw fail(m.UTF8ToString(m._teach_wasm_error()));
-    return new Model(m);
+    lastModel = new Model(m);
+    return lastModel;
   }
 
-  const api = { load: load, normalize: normalize, Model: Model, createCore: core };
+  // The sentence embedding of a text under the model loaded last.
+  function encodeText(text) {
+    if (!lastModel) throw new Error("teach: no model loaded (teach.load first)");
+    return lastModel.encodeText(text);
+  }
+
+  const api = { load: load, normalize: normalize, encodeText: encodeText, Model: Model, createCore: core };
   if (typeof module === "object" && module && module.exports !== undefined) module.exports = api;  // node (CommonJS)
   root.teach = api;
 })(typeof globalThis !== "undefined" ? globalThis : this);

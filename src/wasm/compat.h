@@ -2,16 +2,17 @@
 // lacks, the floating-point overloads of <charconv> (it has only the integer ones):
 // - std::from_chars for float and double, with the standard's rules on top of strtod: no
 //   leading whitespace or '+', no hexadecimal (chars_format::hex is never asked for here);
-// - std::to_chars for double: fixed with a precision (snprintf "%.*f"), and the shortest form
-//   that reads back exactly (the fewest "%.*g" digits that round-trip; the same text as
-//   libc++'s shortest form for the values teach writes: frame times, fps, joint coordinates).
+// - std::to_chars for double: fixed with a precision (snprintf "%.*f"), and for float and double
+//   the shortest form that reads back exactly (teach_to_chars_shortest).
 #pragma once
 
 #ifdef __EMSCRIPTEN__
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 namespace std {
@@ -49,28 +50,36 @@ inline to_chars_result to_chars(char* first, char* last, double v, chars_format 
   if (n < 0 || n >= last - first) return {last, errc::value_too_large};
   return {first + n, errc()};
 }
+// The shortest form: the fewest significant digits that read back exactly, written as %f or %e
+// would, whichever is shorter (fixed on a tie), as the standard's format-less to_chars does.
+template <class T>
+inline to_chars_result teach_to_chars_shortest(char* first, char* last, T v, int max_digits) {
+  char sci[48], fix[400];
+  int digits = max_digits;
+  for (int p = 1; p <= max_digits; ++p) {
+    std::snprintf(sci, sizeof sci, "%.*e", p - 1, double(v));
+    if (T(std::strtod(sci, nullptr)) == v) {
+      digits = p;
+      break;
+    }
+  }
+  int n = std::snprintf(sci, sizeof sci, "%.*e", digits - 1, double(v));
+  const char* e = std::strchr(sci, 'e');
+  const int exp10 = e ? std::atoi(e + 1) : 0;
+  const char* out = sci;
+  if (std::isfinite(double(v))) {
+    const int decimals = digits - 1 - exp10 > 0 ? digits - 1 - exp10 : 0;
+    const int m = std::snprintf(fix, sizeof fix, "%.*f", decimals, double(v));
+    if (m > 0 && m <= n) out = fix, n = m;
+  }
+  if (n < 0 || n > last - first) return {last, errc::value_too_large};
+  std::memcpy(first, out, size_t(n));
+  return {first + n, errc()};
+}
 inline to_chars_result to_chars(char* first, char* last, double v) {
-  char buf[40];
-  int n = 0;
-  for (int p = 1; p <= 17; ++p) {
-    n = std::snprintf(buf, sizeof buf, "%.*g", p, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  if (n < 0 || n > last - first) return {last, errc::value_too_large};
-  for (int i = 0; i < n; ++i) first[i] = buf[i];
-  return {first + n, errc()};
+  return teach_to_chars_shortest(first, last, v, 17);
 }
-inline to_chars_result to_chars(char* first, char* last, float v) {
-  char buf[40];
-  int n = 0;
-  for (int p = 1; p <= 9; ++p) {
-    n = std::snprintf(buf, sizeof buf, "%.*g", p, double(v));
-    if (std::strtof(buf, nullptr) == v) break;
-  }
-  if (n < 0 || n > last - first) return {last, errc::value_too_large};
-  for (int i = 0; i < n; ++i) first[i] = buf[i];
-  return {first + n, errc()};
-}
+inline to_chars_result to_chars(char* first, char* last, float v) { return teach_to_chars_shortest(first, last, v, 9); }
 
 }  // namespace std
 #endif

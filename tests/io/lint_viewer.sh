@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# ctest viewer.lint: the HTML viewer's JavaScript and teach serve's web app (src/teach/serve/app/app.js)
+# ctest viewer.lint: the HTML viewer's JavaScript, teach serve's web app (src/teach/serve/app/app.js) and
+# teach.js's API (src/wasm/api.js)
 # through the pinned ESLint (scripts/setup_npm.sh)
 # with src/teach/io/viewer/.eslintrc.json: eslint:recommended, no var, const where possible,
 # strict equality; no-inner-declarations is off (block-level functions are standard ES2015+ in
@@ -9,5 +10,6 @@ src=$(cd "$(dirname "$0")/../.." && pwd)/src/teach/io/viewer
 npm=${TEACH_NPM_DIR:-${TEACH_CACHE:-$HOME/.cache/teach}/npm}
 eslint=$npm/node_modules/eslint/bin/eslint.js
 [ -f "$eslint" ] || { echo "lint_viewer: $eslint is missing (run scripts/setup.sh)"; exit 1; }
-node "$eslint" --no-eslintrc -c "$src/.eslintrc.json" --resolve-plugins-relative-to "$npm" --max-warnings 0 "$src/viewer.js" "$src/../../serve/app/app.js"
-echo "lint_viewer: viewer.js and app.js clean"
+node "$eslint" --no-eslintrc -c "$src/.eslintrc.json" --resolve-plugins-relative-to "$npm" --max-warnings 0 "$src/viewer.js" "$src/../../serve/app/app.js" \
+  "$src/../../../wasm/api.js"
+echo "lint_viewer: viewer.js, app.js and src/wasm/api.js clean"

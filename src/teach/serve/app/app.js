@@ -2,6 +2,9 @@
 // and played by the HTML viewer that teach writes (format "html", shown in an iframe). The state
 // lives in the URL fragment, so a link reproduces the motion. Embedded into the library at build
 // time (src/teach/serve/app/, cmake/embed_text.cmake) and linted with the viewer's ESLint rules.
+// Local mode (init.local, the static site of teach web-export): the same app with teach.wasm in
+// the page instead of the server: teach.js is loaded, the weights with a progress bar, and
+// generation, the prompt reports and the downloads are made in the page.
 (function () {
 "use strict";
 const init = JSON.parse(document.getElementById("teach-init").textContent);
@@ -186,6 +189,71 @@ function startMove(e, i, block) {
 
 $("add").addEventListener("click", () => { state.actions.push({ text: "walk", seconds: 2 }); changed(); });
 
+// ---- the backend: teach serve's API, or teach.wasm in the page (local mode)
+const local = init.local || null;
+let localModel = null;
+window.teachApp = { model: null, motion: null };
+const localReady = local ? loadLocal() : null;
+function loadLocal() {
+  const bar = document.createElement("progress");
+  bar.id = "loading";
+  bar.max = 1;
+  bar.value = 0;
+  statusEl.before(bar);
+  statusEl.textContent = "loading the model\u2026";
+  const t0 = performance.now();
+  return new Promise((resolve, reject) => {
+    const script = document.createElement("script");
+    script.src = local.script;
+    script.onload = resolve;
+    script.onerror = () => reject(new Error("cannot load " + local.script));
+    document.head.append(script);
+  }).then(() => window.teach.load({ base: local.weights, wasm: local.wasm, three: local.three }, {
+    onProgress: (loaded, total) => {
+      bar.value = total ? loaded / total : 0;
+      statusEl.textContent = "loading the model: " + (loaded / 1048576).toFixed(1) + " of " + (total / 1048576).toFixed(1) + " MB";
+    },
+  })).then((m) => {
+    localModel = m;
+    bar.remove();
+    statusEl.textContent = "model loaded (" + m.info.kernels + " kernels)";
+    console.log("teach-app: model loaded in " + Math.round(performance.now() - t0) + " ms");
+    window.teachApp.model = m;
+    explain();
+    return m;
+  }, (e) => {
+    bar.remove();
+    showError(new Error("the model did not load: " + e.message));
+    throw e;
+  });
+}
+// What the page generated last (local mode): its request and motion, so that a download of the
+// same state reuses it. window.teachApp exposes them (tests, the console).
+let lastBody = null;
+function localGenerate(body) {
+  const b = JSON.parse(body);
+  const key = JSON.stringify(Object.assign({}, b, { format: null }));
+  if (key !== lastBody) {
+    window.teachApp.motion = localModel.generate(b.actions, { seed: b.seed, align: b.align, slerp: b.slerp });
+    lastBody = key;
+  }
+  return new Blob([localModel.file(b.format)]);
+}
+// The motion of the current state as a file of `format` (a Blob).
+async function motionFile(format) {
+  if (!local) return (await call("/v1/generate", requestBody(format))).blob();
+  await localReady;
+  return localGenerate(requestBody(format));
+}
+async function promptReports(prompts) {
+  if (!local) {
+    const r = await fetch("/v1/explain", { method: "POST", headers: Object.assign(headers(), { "X-Teach-Model": state.model }),
+                                           body: JSON.stringify({ prompts: prompts }) });
+    return r.ok ? (await r.json()).prompts : null;
+  }
+  return localModel ? localModel.explain(prompts) : null;
+}
+
 // ---- talking to the server
 function headers() {
   const h = { "Content-Type": "application/json" };
@@ -238,9 +306,8 @@ function explain() {
   clearTimeout(explainTimer);
   explainTimer = setTimeout(async () => {
     try {
-      const r = await fetch("/v1/explain", { method: "POST", headers: Object.assign(headers(), { "X-Teach-Model": state.model }),
-                                             body: JSON.stringify({ prompts: state.actions.map((a) => a.text) }) });
-      if (r.ok) { reports = (await r.json()).prompts; renderWhenIdle(); }
+      const r = await promptReports(state.actions.map((a) => a.text));
+      if (r) { reports = r; renderWhenIdle(); }
     } catch (_) { /* the report is a hint; generating reports real errors */ }
   }, 250);
 }
@@ -257,7 +324,7 @@ async function generate() {
   render();
   const t0 = performance.now();
   try {
-    const html = await (await call("/v1/generate", requestBody("html"))).text();
+    const html = await (await motionFile("html")).text();
     $("player").srcdoc = html;
     const total = state.actions.reduce((s, a) => s + a.seconds, 0);
     statusEl.textContent = total.toFixed(1) + " s of motion in " + Math.round(performance.now() - t0) + " ms";
@@ -274,7 +341,7 @@ window.addEventListener("keydown", (e) => { if (e.key === "Enter" && (e.ctrlKey 
 
 async function download(format) {
   try {
-    const blob = await (await call("/v1/generate", requestBody(format))).blob();
+    const blob = await motionFile(format);
     const a = document.createElement("a");
     a.href = URL.createObjectURL(blob);
     a.download = "teach." + format;

@@ -1,0 +1,128 @@
+// ctest web.browser: the static site of teach web-export in a real browser (Debian's chromium,
+// the pinned puppeteer-core), served from a loopback static server. Waits for the model to load
+// (progress bar), types two actions, clicks Generate, checks that the player's canvas changes
+// between two play times (and that the prompt label follows), that the joints the page exposes
+// (window.teachApp.motion) equal the native ones, that every request stayed on the server, saves
+// a screenshot and downloads the BVH. Prints one JSON line of what it saw.
+// Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR NATIVE.json TOL
+import { createRequire } from "node:module";
+import fs from "node:fs";
+import os from "node:os";
+import path from "node:path";
+
+const [port, shot, downloads, nativeFile, tolText] = process.argv.slice(2);
+const tol = Number(tolText);
+const npm = process.env.TEACH_NPM_DIR || path.join(process.env.TEACH_CACHE || path.join(os.homedir(), ".cache/teach"), "npm");
+const require = createRequire(path.join(npm, "package.json"));
+const puppeteer = require("puppeteer-core");
+const native = JSON.parse(fs.readFileSync(nativeFile, "utf8")).motions[0];
+
+function fail(msg) {
+  process.stderr.write(`web browser_test: ${msg}\n`);
+  process.exit(1);
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+async function until(what, f, ms = 60000) {
+  const t0 = Date.now();
+  for (;;) {
+    const v = await f();
+    if (v) return v;
+    if (Date.now() - t0 > ms) fail(`timed out waiting for ${what}`);
+    await sleep(100);
+  }
+}
+
+const origin = `http://127.0.0.1:${port}`;
+const userData = fs.mkdtempSync(path.join(os.tmpdir(), "teach-chromium-"));
+const browser = await puppeteer.launch({
+  executablePath: "/usr/bin/chromium",
+  headless: true,
+  userDataDir: userData,
+  args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage", "--enable-unsafe-swiftshader",
+         "--window-size=1280,800"],
+  defaultViewport: { width: 1280, height: 800 },
+  protocolTimeout: 120000,
+});
+const seen = { console: [], requests: [] };
+try {
+  const page = await browser.newPage();
+  page.on("console", (m) => seen.console.push(m.text()));
+  page.on("pageerror", (e) => seen.console.push("pageerror " + e.message));
+  page.on("request", (r) => seen.requests.push(r.url()));
+  const cdp = await page.createCDPSession();
+  await cdp.send("Browser.setDownloadBehavior", { behavior: "allow", downloadPath: downloads });
+  const t0 = Date.now();
+  await page.goto(origin + "/", { waitUntil: "load", timeout: 60000 });
+  await until("the app", () => seen.console.includes("teach-app: ready"));
+  seen.progressBar = await page.evaluate(() => !!document.getElementById("loading") || !!window.teachApp.model);
+  await until("the model", () => seen.console.some((l) => l.startsWith("teach-app: model loaded")));
+  seen.loadMs = Date.now() - t0;
+  seen.kernels = await page.evaluate(() => window.teachApp.model.info.kernels);
+
+  // Two actions, typed (the defaults are walk 3 s and dance 2 s).
+  for (const [i, text] of [[0, "jump"], [1, "walk"]]) {
+    const input = await page.$(`.block[data-index="${i}"] input.text`);
+    await input.click({ clickCount: 3 });
+    await input.type(text);
+    await page.keyboard.press("Tab");
+    await sleep(400);
+  }
+  seen.blocks = await page.$$eval(".block", (bs) => bs.map((b) => b.querySelector("input.text").value + " " +
+                                                              b.querySelector(".seconds").textContent));
+  if (seen.blocks.join() !== "jump 3.0 s,walk 2.0 s") fail("the timeline holds " + JSON.stringify(seen.blocks));
+  seen.verdicts = await page.$$eval(".block .verdict", (vs) => vs.map((v) => v.textContent));
+
+  await page.click("#generate");
+  await until("the motion", () => seen.console.some((l) => l.startsWith("teach-app: generated")));
+  await until("the player", () => seen.console.some((l) => l.startsWith("teach-viewer: ready")));
+  seen.status = await page.$eval("#status", (e) => e.textContent);
+  const frame = await until("the player frame", async () => {
+    const f = page.frames().find((fr) => fr !== page.mainFrame());
+    return f && (await f.$("#scrub")) ? f : null;
+  });
+  const look = () => frame.evaluate(() => ({
+    frame: Number(document.getElementById("scrub").value),
+    caption: document.querySelector("#caption .text").textContent,
+    pixels: document.querySelector("#view canvas").toDataURL("image/png"),
+  }));
+  const at = async (f) => {
+    await frame.evaluate((v) => {
+      const s = document.getElementById("scrub");
+      s.value = String(v);
+      s.dispatchEvent(new Event("input"));
+    }, f);
+    await sleep(300);
+    return look();
+  };
+  const a = await at(30), b = await at(120);
+  seen.scrub = { 30: a.caption, 120: b.caption, canvasChanged: a.pixels !== b.pixels };
+  if (a.caption !== "jump" || b.caption !== "walk" || a.pixels === b.pixels) fail("playing: " + JSON.stringify(seen.scrub));
+
+  // The joints the page generated against the native core's.
+  const joints = await page.evaluate(() => Array.from(window.teachApp.motion.joints));
+  if (joints.length !== native.joints.length) fail(`the page has ${joints.length / 66} frames, native ${native.frames}`);
+  let d = 0;
+  for (let k = 0; k < joints.length; ++k) d = Math.max(d, Math.abs(joints[k] - native.joints[k]));
+  seen.frames = joints.length / 66;
+  seen.maxJointError = d;
+  if (!(d <= tol)) fail(`joints differ from native by ${d} m (bound ${tol})`);
+  await at(45);
+  await page.screenshot({ path: shot });
+
+  await page.click('.downloads button[data-format="bvh"]');
+  const file = path.join(downloads, "teach.bvh");
+  await until("the download", () => fs.existsSync(file) && !fs.readdirSync(downloads).some((n) => n.endsWith(".crdownload")));
+  seen.download = { file, bytes: fs.statSync(file).size };
+
+  const foreign = seen.requests.filter((u) => !u.startsWith(origin + "/") && !/^(data|blob|about):/.test(u));
+  if (foreign.length) fail("requests outside the site: " + JSON.stringify(foreign));
+  seen.requests = seen.requests.map((u) => u.slice(origin.length));
+  const errors = seen.console.filter((l) => / error /.test(" " + l + " ") || l.startsWith("pageerror"));
+  if (errors.length) fail("console errors: " + JSON.stringify(errors));
+} finally {
+  await browser.close();
+  fs.rmSync(userData, { recursive: true, force: true });
+}
+delete seen.console;
+console.log(JSON.stringify(seen));
