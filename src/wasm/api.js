@@ -90,11 +90,12 @@
       return r;
     }
     // actions: [{text, seconds}] (or {text, frames}); opts: seed, slerp (frames; null: the
-    // model's), align ("full" | "translation" | "none"), mean.
+    // model's), align ("full" | "translation" | "none"), mean, ground (default true).
     generate(actions, opts = {}) {
       const body = { actions: actions.map((a) => ({ text: normalize(a.text),
                                                     seconds: a.seconds !== undefined ? a.seconds : a.frames / this.fps })),
-                     seed: opts.seed || 0, align: opts.align || "full", mean: !!opts.mean };
+                     seed: opts.seed || 0, align: opts.align || "full", mean: !!opts.mean,
+                     ground: opts.ground === undefined ? true : !!opts.ground };
       if (opts.slerp !== undefined && opts.slerp !== null) body.slerp = opts.slerp;
       const frames = this.call("teach_wasm_generate", "number", ["string"], [JSON.stringify(body)]);
       if (frames < 0) throw fail(this.module.UTF8ToString(this.module._teach_wasm_error()));

@@ -143,7 +143,7 @@ EMSCRIPTEN_KEEPALIVE const char* teach_wasm_info() {
 }
 
 // A request as POST /v1/generate takes it ({"actions": [{"text", "seconds"}], "seed", "slerp",
-// "align", "mean"}; "model", "samples" and "format" are ignored); the texts must already be in
+// "align", "mean", "ground"}; "model", "samples" and "format" are ignored); the texts must already be in
 // NFKC (api.js normalises them). Returns the frames; the motion stays for teach_wasm_result and
 // teach_wasm_export.
 EMSCRIPTEN_KEEPALIVE int teach_wasm_generate(const char* body) {
@@ -164,6 +164,7 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_generate(const char* body) {
         opt.align = r.align;
         opt.mean = r.mean;
         opt.seed = r.seed;
+        opt.ground = r.ground;
         opt.threads = 1;
         try {
           g.validate(actions, opt);

@@ -234,7 +234,8 @@ function localGenerate(body) {
   const b = JSON.parse(body);
   const key = JSON.stringify(Object.assign({}, b, { format: null }));
   if (key !== lastBody) {
-    window.teachApp.motion = localModel.generate(b.actions, { seed: b.seed, align: b.align, slerp: b.slerp });
+    window.teachApp.motion = localModel.generate(b.actions, { seed: b.seed, align: b.align, slerp: b.slerp,
+                                                                   ground: b.ground });
     lastBody = key;
   }
   return new Blob([localModel.file(b.format)]);
