@@ -45,7 +45,7 @@ Command register_prepare(CLI::App& app) {
     std::vector<std::string> labels;
     std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip";
     int val_percent = 15;
-    bool mirror = false, quiet = false;
+    bool mirror = false, keep_tpose = false, quiet = false;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--bvh-labels", o->labels,
@@ -61,6 +61,7 @@ Command register_prepare(CLI::App& app) {
                   "BVH corpus: hold out whole clips (clip) or the last --val-percent of every clip (time)")
       ->check(CLI::IsMember({"clip", "time"}))
       ->capture_default_str();
+  sub->add_flag("--keep-tpose", o->keep_tpose, "BVH corpus: keep a clip's leading T-pose frames");
   sub->add_flag("--mirror", o->mirror, "BVH corpus: also add every clip mirrored left/right (text: left <-> right)");
   sub->add_option("--out", o->out, "Dataset file to write (.npz)")->required();
   sub->add_flag("--quiet", o->quiet, "Only the per-rig and total summary");
@@ -74,6 +75,7 @@ Command register_prepare(CLI::App& app) {
           opt.labels.assign(o->labels.begin(), o->labels.end());
           opt.split = o->split == "time" ? prepare::SplitBy::time : prepare::SplitBy::clip;
           opt.mirror = o->mirror;
+          opt.trim_tpose = !o->keep_tpose;
           opt.rigs_dir = o->rigs;
           opt.val_percent = o->val_percent;
           std::vector<prepare::ClipReport> report;
@@ -84,6 +86,9 @@ Command register_prepare(CLI::App& app) {
             if (!o->quiet) {
               if (r.frames) print_retarget_quality(r.name, r.quality);
               if (!r.kept) std::printf("  skipped %s: %s\n", r.name.c_str(), r.reason.c_str());
+              if (r.tpose_frames)
+                std::printf("  dropped the first %lld frames of %s (%.1f s): a T-pose\n", (long long)r.tpose_frames,
+                            r.name.c_str(), double(r.tpose_frames) / 30.0);
             }
             per_rig[r.rig].add(r);
             total.add(r);

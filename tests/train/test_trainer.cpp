@@ -85,6 +85,15 @@ TEST(TrainConfig, ParsesAndRejects) {
   EXPECT_EQ(c.model.latent_dim, 64);
   EXPECT_EQ(c.model.kind, "temos");
   EXPECT_DOUBLE_EQ(c.lr, 0.001);
+  // Loss weights: the released 1e-5 unless set; kept through to_json (checkpoints carry them).
+  EXPECT_DOUBLE_EQ(c.kl_weight, 1e-5);
+  EXPECT_DOUBLE_EQ(c.latent_weight, 1e-5);
+  train::TrainConfig::apply_set(j, "kl_weight=1e-3");
+  c = train::TrainConfig::from_json(j);
+  EXPECT_DOUBLE_EQ(c.kl_weight, 1e-3);
+  EXPECT_DOUBLE_EQ(train::TrainConfig::from_json(c.to_json()).kl_weight, 1e-3);
+  EXPECT_THROW(train::TrainConfig::from_json({{"kl_weight", -1}}), Error);
+  EXPECT_THROW(train::TrainConfig::from_json({{"latent_weight", "big"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"metod", "teach"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"method", "dance"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"model", {{"latent_dim", 30}, {"num_heads", 4}}}}), Error);

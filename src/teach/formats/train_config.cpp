@@ -56,6 +56,8 @@ nlohmann::json TrainConfig::to_json() const {
           {"checkpoint_every", checkpoint_every},
           {"val_batches", val_batches},
           {"max_frames", max_frames},
+          {"kl_weight", kl_weight},
+          {"latent_weight", latent_weight},
           {"seed", seed},
           {"device", device.str()},
           {"precision", std::string(to_string(precision))}};
@@ -64,8 +66,9 @@ nlohmann::json TrainConfig::to_json() const {
 TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw Error("train config: expected a JSON object");
   static const std::vector<std::string> known = {
-      "method",           "model",       "batch_size", "lr",   "weight_decay", "steps",     "log_every", "val_every",
-      "checkpoint_every", "val_batches", "max_frames", "seed", "device",       "precision", "comment"};
+      "method",    "model",     "batch_size",       "lr",          "weight_decay", "steps",
+      "log_every", "val_every", "checkpoint_every", "val_batches", "max_frames",   "seed",
+      "device",    "precision", "comment",          "kl_weight",   "latent_weight"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -89,6 +92,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   read_key(j, "val_batches", c.val_batches);
   read_key(j, "max_frames", c.max_frames);
   read_key(j, "seed", c.seed);
+  read_key(j, "kl_weight", c.kl_weight);
+  read_key(j, "latent_weight", c.latent_weight);
   std::string device = c.device.str(), precision(to_string(c.precision));
   read_key(j, "device", device);
   read_key(j, "precision", precision);
@@ -99,6 +104,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)
     throw Error("train config: steps must be >= 0 and the *_every / val_batches values >= 1");
   if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
+  if (!(c.kl_weight >= 0 && c.kl_weight <= 1e3) || !(c.latent_weight >= 0 && c.latent_weight <= 1e3))
+    throw Error("train config: kl_weight and latent_weight must be in [0, 1000]");
   return c;
 }
 

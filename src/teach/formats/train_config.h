@@ -43,6 +43,9 @@ struct TrainConfig {
   int64_t checkpoint_every = 200;
   int64_t val_batches = 8;
   int64_t max_frames = 150;  // independent: crop longer segments to 5 s
+  // Weights of the KL terms and of the latent (text-motion embedding) loss; the reconstruction
+  // terms weigh 1. The released values are 1e-5 each.
+  double kl_weight = 1e-5, latent_weight = 1e-5;
   uint64_t seed = 0;
   DeviceSpec device;  // how a run trains, not what: a checkpoint resumes on any device/precision
   Precision precision = Precision::fp32;

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "teach/body/mirror.h"
+#include "teach/body/tpose.h"
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 #include "teach/core/progress.h"
@@ -172,6 +173,11 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
     try {
       const auto bvh = data::parse_bvh(text, file.string());
       auto r = body::retarget_bvh(bvh, maps[rep.rig], opt.retarget);
+      if (opt.trim_tpose) {
+        rep.tpose_frames = body::leading_tpose_frames(r.joints);
+        if (rep.tpose_frames == r.motion.frames()) throw Error("the clip is a T-pose throughout");
+        if (rep.tpose_frames) r.motion = r.motion.slice(rep.tpose_frames, r.motion.frames() - rep.tpose_frames);
+      }
       rep.frames = r.motion.frames();
       rep.quality = r.quality;
       if (r.quality.bone_mean_deg >= opt.max_bone_deg)

@@ -32,6 +32,7 @@ struct BvhCorpusOptions {
   // three windows get windows down to half their length, never under SPEC's 15 frames.
   int window_min = 30, window_max = 90;
   double max_bone_deg = 5, max_root_m = 0.03;  // clips worse than this are reported and skipped
+  bool trim_tpose = true;                      // drop a clip's leading T-pose frames (body/tpose.h)
   body::RetargetOptions retarget;
 };
 
@@ -49,7 +50,8 @@ struct ClipReport {
   int64_t frames = 0;
   body::RetargetQuality quality;
   bool kept = false;
-  std::string reason;  // why it was skipped
+  std::string reason;        // why it was skipped
+  int64_t tpose_frames = 0;  // leading T-pose frames dropped (at the clip's frame rate after resampling)
 };
 
 data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipReport>& report);

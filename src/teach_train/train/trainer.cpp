@@ -242,8 +242,8 @@ StepLog Trainer::train_step(int64_t step) {
   std::map<std::string, at::Tensor> losses;
   {
     PrecisionScope precision(device_, cfg_.precision);
-    losses = model::training_losses(model_, batch,
-                                    sample_noise(cfg_.seed, step, rank_ * (cfg_.batch_size / world_), device_));
+    losses = model::training_losses(
+        model_, batch, sample_noise(cfg_.seed, step, rank_ * (cfg_.batch_size / world_), device_), loss_weights());
   }
   opt_->zero_grad();
   losses["total"].backward();
@@ -280,7 +280,8 @@ std::map<std::string, double> Trainer::validate() {
     for (int64_t i = 0; i < cfg_.batch_size && size_t(k * cfg_.batch_size + i) < val_.size(); ++i)
       idx.push_back(size_t(k * cfg_.batch_size + i));
     if (idx.empty()) break;
-    auto losses = model::training_losses(model_, to_device(make_batch(idx, val_, uint64_t(k), 0), device_), noise);
+    auto losses = model::training_losses(model_, to_device(make_batch(idx, val_, uint64_t(k), 0), device_), noise,
+                                         loss_weights());
     for (const auto& [name, v] : losses) sum["val_" + name] += v.item<double>();
     ++n;
   }
