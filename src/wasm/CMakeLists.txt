@@ -73,6 +73,6 @@ target_compile_options(kernels_generic PRIVATE ${exceptions})
 target_compile_options(kernels_wasm PRIVATE ${exceptions})
 target_link_options(teach PRIVATE ${exceptions} -sMODULARIZE=1 -sEXPORT_NAME=createTeachCore -sALLOW_MEMORY_GROWTH=1
                     -sINITIAL_MEMORY=67108864 -sFORCE_FILESYSTEM=1
-                    -sEXPORTED_FUNCTIONS=_malloc,_free -sEXPORTED_RUNTIME_METHODS=FS,ccall,UTF8ToString
+                    -sEXPORTED_FUNCTIONS=_malloc,_free -sEXPORTED_RUNTIME_METHODS=FS,ENV,ccall,UTF8ToString
                     --extern-post-js ${S}/wasm/api.js)
 set_target_properties(teach PROPERTIES SUFFIX ".js" LINK_DEPENDS ${S}/wasm/api.js)

@@ -126,7 +126,8 @@
   }
 
   // urls: base (the weights folder, default "weights/"), wasm (default "teach.wasm"), three (the
-  // three.js module build for the player page; optional). opts.onProgress(loaded, total).
+  // three.js module build for the player page; optional). opts.onProgress(loaded, total),
+  // opts.kernels.
   async function load(urls = {}, opts = {}) {
     if (!core) throw new Error("teach: teach.js was loaded without its module factory");
     const base = urls.base !== undefined ? urls.base : "weights/";
@@ -143,7 +144,10 @@
       fetchBytes(wasmUrl, version, tick),
       urls.three ? fetchBytes(urls.three, version, tick) : Promise.resolve(null),
       ...names.map((f) => fetchBytes(join(base, f), version, tick))]);
-    const m = await core({ wasmBinary: wasm, print: () => {}, printErr: (s) => console.warn("teach.wasm: " + s) });
+    // opts.kernels: "wasm" (SIMD128, the default) or "generic" (plain C++; for comparisons).
+    const preRun = opts.kernels ? [(mod) => { mod.ENV.TEACH_ISA = opts.kernels; }] : [];
+    const m = await core({ wasmBinary: wasm, preRun: preRun, print: () => {},
+                           printErr: (s) => console.warn("teach.wasm: " + s) });
     m.FS.mkdirTree("/web/use");
     names.forEach((f, i) => m.FS.writeFile("/web/" + f, files[i]));
     if (three) {

@@ -4,6 +4,8 @@
 // "action"]}}, the same shape as teach serve's error bodies (src/teach/serve/request.h), so the
 // web app reports both alike.
 #include <emscripten/emscripten.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -56,16 +58,23 @@ void set_error(const std::string& code, const std::string& message, int action =
 }
 
 std::string read_bytes(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
+  std::ifstream f(p, std::ios::binary | std::ios::ate);
   if (!f) throw Error("cannot read " + p.string());
-  return std::string(std::istreambuf_iterator<char>(f), {});
+  std::string b(size_t(f.tellg()), '\0');
+  f.seekg(0);
+  if (!f.read(b.data(), std::streamsize(b.size()))) throw Error("cannot read " + p.string());
+  return b;
 }
 
+// One write() call: MEMFS then sizes the file once (a stream's chunked writes grow it by 1/8
+// at a time, copying it each time: a quarter of a second for the 28 MB of USE-Lite).
 void write_bytes(const fs::path& p, std::string_view b) {
   fs::create_directories(p.parent_path());
-  std::ofstream f(p, std::ios::binary);
-  f.write(b.data(), std::streamsize(b.size()));
-  if (!f) throw Error("cannot write " + p.string());
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw Error("cannot write " + p.string());
+  const ssize_t n = ::write(fd, b.data(), b.size());
+  ::close(fd);
+  if (n != ssize_t(b.size())) throw Error("cannot write " + p.string());
 }
 
 // Runs f; a teach::Error or serve::ApiError becomes the error JSON and `fail` is returned.

@@ -7,7 +7,10 @@
 // metres): it prints "bvh: F frames, J joints, max |position - native| = E m" and fails above TOL.
 // Usage: web_reference SEQUENCES.json SENTENCES.json
 //        web_reference --bvh FILE.bvh SEQUENCES.json TOL
+//        web_reference --time SEQUENCES.json RUNS   (bench/web_bench.sh: the median ms of generating
+//        the first sequence natively, one thread, in process, after one warm-up run)
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -67,9 +70,29 @@ int check_bvh(const char* bvh_file, const char* sequences, double tol) {
   return worst <= tol ? 0 : 1;
 }
 
+int time_generation(const char* sequences, int runs) {
+  std::ifstream f(sequences);
+  const auto in = nlohmann::json::parse(f);
+  const auto model = teach::Model::load();
+  const auto actions = actions_of(in["sequences"][0], model.fps());
+  teach::GenerateOptions opt;
+  opt.threads = 1;
+  std::vector<double> ms;
+  for (int i = 0; i <= runs; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto m = model.generate(actions, opt);
+    const double d = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (i > 0) ms.push_back(d);
+  }
+  std::sort(ms.begin(), ms.end());
+  std::printf("%.2f\n", ms.size() % 2 ? ms[ms.size() / 2] : (ms[ms.size() / 2 - 1] + ms[ms.size() / 2]) / 2);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--time") return time_generation(argv[2], std::atoi(argv[3]));
   if (argc == 5 && std::string(argv[1]) == "--bvh") {
     try {
       return check_bvh(argv[2], argv[3], std::atof(argv[4]));
