@@ -1,7 +1,9 @@
 // bench/web_bench.sh's measurements of the static site (teach web-export) and teach.wasm.
-//   node web_bench.mjs node SITE_DIR RUNS [KERNELS]   -> {"load_ms", "generate_ms" (median), "kernels"}
+//   node web_bench.mjs node SITE_DIR RUNS [KERNELS]   -> {"load_ms", "generate_ms", "generate_text_ms", "kernels"}
 //   node web_bench.mjs chromium PORT RUNS LOADS       -> {"cold_load_ms", "warm_load_ms", "transfer_bytes",
-//                                                        "generate_ms", "generate_page_ms", "kernels"}
+//                                                        "generate_ms", "generate_page_ms", "generate_text_ms", "kernels"}
+// generate_ms: the texts' encodings cached (as after a first generation); generate_text_ms: with
+// the text encoder run too (the cache cleared first). Times are medians.
 // The sequence is the README's: walk 3 s, punch/strike 2 s, walk 3 s, seed 0.
 import { createRequire } from "node:module";
 import fs from "node:fs";
@@ -21,13 +23,18 @@ if (mode === "node") {
                                  kernels ? { kernels: kernels } : {});
   const load = performance.now() - t0;
   model.generate(ACTIONS, { seed: 0 });  // warm-up
-  const ms = [];
+  const ms = [], fresh = [];
   for (let i = 0; i < Number(runs); ++i) {
-    const t = performance.now();
+    let t = performance.now();
     model.generate(ACTIONS, { seed: 0 });
     ms.push(performance.now() - t);
+    model.clearTextCache();
+    t = performance.now();
+    model.generate(ACTIONS, { seed: 0 });
+    fresh.push(performance.now() - t);
   }
-  console.log(JSON.stringify({ load_ms: load, generate_ms: median(ms), kernels: model.info.kernels }));
+  console.log(JSON.stringify({ load_ms: load, generate_ms: median(ms), generate_text_ms: median(fresh),
+                               kernels: model.info.kernels }));
 } else if (mode === "chromium") {
   const [port, runs, loads] = args;
   const npm = process.env.TEACH_NPM_DIR || path.join(process.env.TEACH_CACHE || path.join(os.homedir(), ".cache/teach"), "npm");
@@ -68,21 +75,26 @@ if (mode === "node") {
       if (i + 1 < Number(loads)) await ctx.close();
     }
     const timed = await page.evaluate((actions, n) => {
-      const m = window.teachApp.model, gen = [], withPage = [];
+      const m = window.teachApp.model, gen = [], withPage = [], fresh = [];
       m.generate(actions, { seed: 0 });
       for (let i = 0; i < n; ++i) {
         let t = performance.now();
         m.generate(actions, { seed: 0 });
         gen.push(performance.now() - t);
+        m.clearTextCache();
+        t = performance.now();
+        m.generate(actions, { seed: 0 });
+        fresh.push(performance.now() - t);
         t = performance.now();
         m.generate(actions, { seed: 0 });
         m.file("html");
         withPage.push(performance.now() - t);
       }
-      return { gen, withPage, kernels: m.info.kernels };
+      return { gen, withPage, fresh, kernels: m.info.kernels };
     }, ACTIONS, Number(runs));
     console.log(JSON.stringify({ cold_load_ms: median(cold), warm_load_ms: median(warm), transfer_bytes: transfer,
                                  generate_ms: median(timed.gen), generate_page_ms: median(timed.withPage),
+                                 generate_text_ms: median(timed.fresh),
                                  kernels: timed.kernels, loads: Number(loads) }));
   } finally {
     await browser.close();

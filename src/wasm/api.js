@@ -117,6 +117,8 @@
       return JSON.parse(this.call("teach_wasm_explain", "string", ["string"],
                                   [JSON.stringify({ prompts: prompts.map(normalize) })])).prompts;
     }
+    // Generation keeps each text's encoding (as the native core does); this forgets them.
+    clearTextCache() { this.module._teach_wasm_clear_text_cache(); }
     tokens(text) { return JSON.parse(this.call("teach_wasm_tokens", "string", ["string"], [normalize(text)])); }
     encodeText(text) {
       const p = this.module.ccall("teach_wasm_encode_text", "number", ["string"], [normalize(text)]);

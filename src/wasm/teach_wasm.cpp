@@ -224,6 +224,12 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_export(const char* format) {
 
 EMSCRIPTEN_KEEPALIVE const char* teach_wasm_bytes() { return st().out.data(); }
 
+// Forgets the texts' encodings (generation caches them per text, as natively): benchmarks time
+// a generation that encodes its texts with it.
+EMSCRIPTEN_KEEPALIVE void teach_wasm_clear_text_cache() {
+  if (auto* c = dynamic_cast<text::CachedTextEncoder*>(st().text.get())) c->clear();
+}
+
 // POST /v1/explain's body ({"prompts": [...]}) -> {"prompts": [report]} as teach serve answers.
 EMSCRIPTEN_KEEPALIVE const char* teach_wasm_explain(const char* body) {
   return guarded(
