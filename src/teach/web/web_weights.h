@@ -4,8 +4,9 @@
 // - f32: as shipped (joints equal native to ~1e-5 m; 34 MB with the model's motion encoder gone);
 // - compact (the default, ~24 MB in all): the model in float32; USE-Lite's embedding table as
 //   uint16 per row (each row's min and step in float32: abs. error <= step / 2), its other
-//   float32 tensors as "float24" (float32 rounded to nearest even at 16 mantissa bits, the three
-//   high bytes stored; rel. error <= 2^-17). Joints within 2e-4 m of native on the test sequences;
+//   float32 tensors as "float24" (float32 rounded to nearest even at 15 of its 23 mantissa bits,
+//   the three high bytes stored; rel. error <= 2^-16). Joints within 2e-4 m of native on the test
+//   sequences;
 // - f16: everything IEEE float16 (16 MB; joints off by up to ~1e-2 m: below the 1e-3 m bound
 //   the site promises, so not the default).
 // The model is a safetensors file (F16 tensors for f16; metadata unchanged) without its motion
@@ -30,7 +31,7 @@ const char* to_string(Precision p);
 
 uint16_t float_to_half(float f);
 float half_to_float(uint16_t h);
-// float24: the three high bytes of f rounded to nearest even at 16 mantissa bits.
+// float24: the three high bytes of f rounded to nearest even at 15 mantissa bits.
 uint32_t float_to_f24(float f);  // in the low 24 bits
 float f24_to_float(uint32_t b);
 
