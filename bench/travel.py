@@ -1,0 +1,81 @@
+"""Why generated motion travels less than the real data: root speed of real pairs against the
+model's samples and mean-latent decodes (train and held-out pairs), and how much speed survives
+averaging each text's velocity over its pairs in the canonical frame the features use (what a
+decoder that regresses to the mean of a text's motions would produce).
+
+Run with Debian's python3 (numpy) and the build's module:
+  PYTHONPATH=build/python /usr/bin/python3 bench/travel.py out/dataset.npz [MODEL.safetensors ...]
+"""
+import collections
+import sys
+
+import numpy as np
+from teach import _teach as native
+
+ds = np.load(sys.argv[1])
+trans, rot, starts, val = ds["trans"], ds["rot6d"], ds["clip_start"], ds["clip_val"]
+pc, pa, pb, pe = ds["pair_clip"], ds["pair_a_begin"], ds["pair_b_begin"], ds["pair_b_end"]
+ta, tb = ds["pair_text_a"], ds["pair_text_b"]
+
+
+def speed(tr):  # mean horizontal root speed (m/s at 30 fps)
+    return float(np.linalg.norm(np.diff(tr[:, :2], axis=0), axis=1).mean() * 30)
+
+
+def matrix(r6):  # rot6d = the first two rows, Gram-Schmidt
+    a, b = r6[:3] / np.linalg.norm(r6[:3]), r6[3:]
+    b = b - a * (a @ b)
+    b /= np.linalg.norm(b)
+    return np.stack([a, b, np.cross(a, b)])
+
+
+def axis_angle_z(R):  # the released code's heading: z of the axis-angle
+    ang = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
+    if ang < 1e-8:
+        return 0.0
+    return ang * (R[1, 0] - R[0, 1]) / (2 * np.sin(ang))
+
+
+def turn(h):  # R^T of Rz(h), acting on xy rows
+    return np.array([[np.cos(h), np.sin(h)], [-np.sin(h), np.cos(h)]])
+
+
+print("Per text (training pairs, first 30 frames of action A): mean speed, and the speed of the"
+      " mean velocity over the text's pairs in the canonical frame (released heading | true facing)")
+by_released, by_facing = collections.defaultdict(list), collections.defaultdict(list)
+for k in range(len(pc)):
+    if val[pc[k]] or pb[k] - pa[k] < 30:
+        continue
+    s = starts[pc[k]] + pa[k]
+    R0 = matrix(rot[s, 0])
+    v = np.diff(trans[s:s + 30, :2], axis=0) * 30
+    by_released[str(tb[k])].append(v @ turn(axis_angle_z(R0) + np.pi / 2).T)
+    f = R0[:, 2]  # the body's forward axis in the world
+    by_facing[str(tb[k])].append(v @ turn(np.arctan2(f[1], f[0]) - np.pi / 2).T)
+print("| text | pairs | mean speed | mean velocity, released heading | mean velocity, true facing |")
+print("|---|---|---|---|---|")
+for t, vs in sorted(by_released.items(), key=lambda kv: -len(kv[1]))[:12]:
+    V, W = np.stack(vs), np.stack(by_facing[t])
+    print(f"| {t} | {len(V)} | {np.linalg.norm(V, axis=2).mean():.3f} | "
+          f"{np.linalg.norm(V.mean(0), axis=1).mean():.3f} | {np.linalg.norm(W.mean(0), axis=1).mean():.3f} |")
+
+for path in sys.argv[2:]:
+    m = native.Model.load(path, "")
+    print(f"\n{path}: root speed (m/s) of real pairs, samples (seed k) and mean-latent decodes, no grounding")
+    print("| split | pairs | real | sampled | mean latent | sampled, action A | sampled, action B | real A | real B |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for split in (0, 1):
+        rows = []
+        for k in range(len(pc)):
+            if val[pc[k]] != split:
+                continue
+            s = starts[pc[k]]
+            real = trans[s + pa[k]: s + pe[k]]
+            la, lb = int(pb[k] - pa[k]), int(pe[k] - pb[k])
+            texts = [str(ta[k]), str(tb[k])]
+            g = m.generate(texts, [la, lb], k, 8, "full", False, 1, False)["translation"]
+            gm = m.generate(texts, [la, lb], k, 8, "full", True, 1, False)["translation"]
+            rows.append((speed(real), speed(g), speed(gm), speed(g[:la]), speed(g[la:]), speed(real[:la]),
+                         speed(real[la:])))
+        r = np.array(rows).mean(0)
+        print(f"| {'held-out' if split else 'train'} | {len(rows)} | " + " | ".join(f"{x:.3f}" for x in r) + " |")
