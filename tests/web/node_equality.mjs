@@ -4,12 +4,14 @@
 // sentences of the native text tests (tests/ref/use_sentences.json): the page normalises with
 // String.prototype.normalize("NFKC"), the native tokenizer with ICU. Prints one line per
 // sequence and a summary; exits 1 when a joint differs by more than TOL metres or a token differs.
-// Usage: node node_equality.mjs SITE_DIR REFERENCE.json TOL SOURCE_DIR
+// With OUT_DIR it also writes the first sequence's downloads as the page makes them (seq0.bvh,
+// seq0.glb, seq0.npz) for node_test.sh to check with numpy and the glTF validator.
+// Usage: node node_equality.mjs SITE_DIR REFERENCE.json TOL SOURCE_DIR [OUT_DIR]
 import { createRequire } from "node:module";
 import fs from "node:fs";
 import path from "node:path";
 
-const [site, refFile, tolText, src] = process.argv.slice(2);
+const [site, refFile, tolText, src, out] = process.argv.slice(2);
 const tol = Number(tolText);
 const require = createRequire(import.meta.url);
 const teach = require(path.resolve(site, "teach.js"));
@@ -24,7 +26,8 @@ input.sequences.forEach((s, i) => {
   const m = model.generate(s.actions, { seed: s.seed });
   const r = ref.motions[i];
   if (m.frames !== r.frames) {
-    console.log(`sequence ${i}: ${m.frames} frames, native ${r.frames}`);
+    if (i === 0 && out) for (const f of ["bvh", "glb", "npz"]) fs.writeFileSync(path.join(out, "seq0." + f), model.file(f));
+  console.log(`sequence ${i}: ${m.frames} frames, native ${r.frames}`);
     failed = true;
     return;
   }
@@ -32,6 +35,7 @@ input.sequences.forEach((s, i) => {
   for (let k = 0; k < r.joints.length; ++k) d = Math.max(d, Math.abs(m.joints[k] - r.joints[k]));
   worst = Math.max(worst, d);
   if (!(d <= tol)) failed = true;
+  if (i === 0 && out) for (const f of ["bvh", "glb", "npz"]) fs.writeFileSync(path.join(out, "seq0." + f), model.file(f));
   console.log(`sequence ${i}: ${m.frames} frames, ${s.actions.map((a) => a.text).join(" | ")}: max |joint - native| = ${d.toExponential(2)} m`);
 });
 let same = 0;
