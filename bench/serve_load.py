@@ -87,12 +87,14 @@ p.wait(30)
 
 p, port = start()  # the defaults: 2 workers, queue 16
 run(port, 4, 25)  # the first 100 requests
+time.sleep(0.5)  # RSS of the idle server (teach serve trims its heap when it goes idle)
 rss100 = rss_mb(p.pid)
 done = 100
 while done < LONG_RUN:
     n = min(LONG_RUN - done, 1000)
     run(port, 4, n // 4)
     done += n // 4 * 4
+time.sleep(0.5)
 rss_long = rss_mb(p.pid)
 p.terminate()
 p.wait(30)

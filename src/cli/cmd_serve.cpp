@@ -64,6 +64,9 @@ Command register_serve(CLI::App& app) {
             // number of arenas in use, and RSS, would creep up for thousands of requests. A few
             // arenas suffice: the connection threads only copy bytes.
             mallopt(M_ARENA_MAX, o->cfg.workers + 1);
+            // configure_process also keeps freed memory in the heap (a generation reuses it);
+            // a server that has gone idle gives it back.
+            o->cfg.on_idle = [] { malloc_trim(0); };
             std::vector<serve::ServedModel> models;
             std::vector<std::string> specs = o->models;
             if (specs.empty())

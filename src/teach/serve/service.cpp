@@ -116,6 +116,13 @@ void Service::work_loop() {
     --busy_;
     job->state = Job::State::done;
     job->done_cv.notify_all();
+    const auto now = std::chrono::steady_clock::now();
+    if (cfg_.on_idle && busy_ == 0 && queue_.empty() && now - last_idle_ >= std::chrono::seconds(1)) {
+      last_idle_ = now;
+      lock.unlock();
+      cfg_.on_idle();
+      lock.lock();
+    }
   }
 }
 

@@ -43,6 +43,9 @@ struct ServeConfig {
   std::string cors_origin;         // empty: no CORS headers
   double io_timeout_seconds = 10;  // reading a request, writing a response
   Limits limits;
+  // Called by the worker that leaves every worker idle and the queue empty, at most once a
+  // second (teach serve returns freed heap memory to the system there).
+  std::function<void()> on_idle;
 };
 
 // True for 127.0.0.0/8, ::1 and "localhost".
@@ -93,6 +96,7 @@ class Service {
   std::condition_variable wake_;  // workers: a job arrived, or the service is stopping
   std::deque<std::shared_ptr<Job>> queue_;
   int busy_ = 0;
+  std::chrono::steady_clock::time_point last_idle_{};
   bool stopping_ = false;
   std::vector<std::thread> workers_;
   std::string app_html_;  // the web app, made once
