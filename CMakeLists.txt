@@ -141,13 +141,18 @@ target_compile_definitions(teach_cli PRIVATE TEACH_WASM_DIR="${TEACH_WASM_DIR}")
 if(TEACH_WASM AND TEACH_EMCMAKE)
   find_path(TEACH_NLOHMANN_INCLUDE nlohmann/json.hpp REQUIRED)
   find_path(TEACH_TINYGLTF_INCLUDE tiny_gltf.h REQUIRED)
+  # The kernel tests for WebAssembly too (ctest web.kernels), from Debian's googletest sources.
+  set(TEACH_WASM_GTEST_SRC "")
+  if(TEACH_BUILD_TESTS AND EXISTS /usr/src/googletest/googletest/src/gtest-all.cc)
+    set(TEACH_WASM_GTEST_SRC /usr/src/googletest/googletest)
+  endif()
   # Debian's emscripten runs its JS tools on node with Debian's node modules (acorn).
   set(em_env ${CMAKE_COMMAND} -E env NODE_PATH=/usr/share/nodejs)
   add_custom_target(teach_wasm ALL
     COMMAND ${em_env} ${TEACH_EMCMAKE} ${CMAKE_COMMAND} -S ${CMAKE_SOURCE_DIR}/src/wasm -B ${TEACH_WASM_DIR}
             -DCMAKE_BUILD_TYPE=Release -DTEACH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
             -DTEACH_NLOHMANN_DIR=${TEACH_NLOHMANN_INCLUDE} -DTEACH_TINYGLTF_HEADER=${TEACH_TINYGLTF_INCLUDE}/tiny_gltf.h
-            -DTEACH_VERSION=${PROJECT_VERSION}
+            -DTEACH_VERSION=${PROJECT_VERSION} -DTEACH_GTEST_SRC=${TEACH_WASM_GTEST_SRC}
     COMMAND ${em_env} ${CMAKE_COMMAND} --build ${TEACH_WASM_DIR} -j2
     COMMENT "teach.js + teach.wasm (emscripten, build/wasm)" VERBATIM)
 endif()

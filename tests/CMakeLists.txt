@@ -114,6 +114,11 @@ if(TARGET teach_wasm)
   add_test(NAME web.node COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/node_test.sh $<TARGET_FILE:teach_cli>
                                  $<TARGET_FILE:web_reference> ${CMAKE_SOURCE_DIR})
   set_tests_properties(web.node PROPERTIES PASS_REGULAR_EXPRESSION "web node: both precisions ok" TIMEOUT 300)
+  # The kernel tests of tests/infer built for WebAssembly (build/wasm/teach_wasm_tests.js): the
+  # SIMD128 table against double references and the generic table, under node.
+  add_test(NAME web.kernels COMMAND node ${CMAKE_BINARY_DIR}/wasm/teach_wasm_tests.js)
+  set_tests_properties(web.kernels PROPERTIES FAIL_REGULAR_EXPRESSION "FAILED"
+                       PASS_REGULAR_EXPRESSION "OK \\] Isa/KernelsTest.GemmMatchesDoubleReferenceOnEveryTail/wasm")
   add_test(NAME web.browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/browser_test.sh $<TARGET_FILE:teach_cli>
                                     $<TARGET_FILE:web_reference> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/web_site.png)
   set_tests_properties(web.browser PROPERTIES PASS_REGULAR_EXPRESSION "web browser: ok" TIMEOUT 240)

@@ -76,3 +76,26 @@ target_link_options(teach PRIVATE ${exceptions} -sMODULARIZE=1 -sEXPORT_NAME=cre
                     -sEXPORTED_FUNCTIONS=_malloc,_free -sEXPORTED_RUNTIME_METHODS=FS,ENV,ccall,UTF8ToString
                     --extern-post-js ${S}/wasm/api.js)
 set_target_properties(teach PROPERTIES SUFFIX ".js" LINK_DEPENDS ${S}/wasm/api.js)
+
+# teach_wasm_tests (with -DTEACH_GTEST_SRC=<googletest source folder>, Debian's libgtest-dev:
+# /usr/src/googletest/googletest): the native kernel tests (tests/infer) compiled for WebAssembly
+# and run under node by ctest web.kernels: the SIMD128 table against double references and
+# against the generic table, as natively for AVX2 / AVX-512.
+if(TEACH_GTEST_SRC)
+  add_library(wasm_gtest STATIC ${TEACH_GTEST_SRC}/src/gtest-all.cc ${TEACH_GTEST_SRC}/src/gtest_main.cc)
+  target_include_directories(wasm_gtest SYSTEM PUBLIC ${TEACH_GTEST_SRC}/include PRIVATE ${TEACH_GTEST_SRC})
+  target_compile_definitions(wasm_gtest PUBLIC GTEST_HAS_PTHREAD=0)
+  target_compile_options(wasm_gtest PRIVATE -O1)
+  file(GLOB infer_sources ${S}/teach/infer/*.cpp)
+  list(FILTER infer_sources EXCLUDE REGEX "kernels_isa\\.cpp$")
+  add_executable(teach_wasm_tests ${TEACH_SOURCE_DIR}/tests/infer/test_kernels.cpp ${TEACH_SOURCE_DIR}/tests/infer/test_attention.cpp
+                                  ${infer_sources} ${S}/teach/core/input_file.cpp ${S}/teach/core/mapped_file.cpp
+                                  $<TARGET_OBJECTS:kernels_generic> $<TARGET_OBJECTS:kernels_wasm>)
+  target_include_directories(teach_wasm_tests PRIVATE ${S})
+  target_include_directories(teach_wasm_tests SYSTEM PRIVATE ${sysinc})
+  target_compile_definitions(teach_wasm_tests PRIVATE TEACH_KERNELS_WASM=1)
+  target_compile_options(teach_wasm_tests PRIVATE ${exceptions} -include ${S}/wasm/compat.h)
+  target_link_libraries(teach_wasm_tests PRIVATE wasm_gtest)
+  target_link_options(teach_wasm_tests PRIVATE ${exceptions} -sWASM_ASYNC_COMPILATION=0 -sEXIT_RUNTIME=1
+                      -sALLOW_MEMORY_GROWTH=1)
+endif()

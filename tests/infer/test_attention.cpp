@@ -30,7 +30,7 @@ std::vector<double> reference(const std::vector<float>& qkv, int64_t B, int64_t 
   for (int64_t b = 0; b < B; ++b)
     for (int64_t h = 0; h < H; ++h)
       for (int64_t s = 0; s < S; ++s) {
-        std::vector<double> w(size_t(len[b]));
+        std::vector<double> w(static_cast<size_t>(len[b]));  // (clang reads size_t(len[b]) as a declaration)
         double m = -INFINITY, z = 0;
         for (int64_t t = 0; t < len[b]; ++t) {
           double d = 0;
