@@ -55,10 +55,16 @@ try {
   const t0 = Date.now();
   await page.goto(origin + "/", { waitUntil: "load", timeout: 60000 });
   await until("the app", () => seen.console.includes("teach-app: ready"));
-  seen.progressBar = await page.evaluate(() => !!document.getElementById("loading") || !!window.teachApp.model);
+  // The app is ready before the weights are: the progress bar is up (it goes when they are in).
+  seen.progressBar = await page.evaluate(() => {
+    const bar = document.getElementById("loading");
+    return bar ? { value: bar.value, max: bar.max } : (window.teachApp.model ? "already loaded" : null);
+  });
+  if (!seen.progressBar) fail("no progress bar while the weights load");
   await until("the model", () => seen.console.some((l) => l.startsWith("teach-app: model loaded")));
   seen.loadMs = Date.now() - t0;
   seen.kernels = await page.evaluate(() => window.teachApp.model.info.kernels);
+  if (await page.evaluate(() => !!document.getElementById("loading"))) fail("the progress bar stayed after loading");
 
   // Two actions, typed (the defaults are walk 3 s and dance 2 s).
   for (const [i, text] of [[0, "jump"], [1, "walk"]]) {
