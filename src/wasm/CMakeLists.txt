@@ -41,13 +41,15 @@ foreach(f core/atomic_file core/input_file core/mapped_file
           text/tokenizer text/use_lite text/tfjs_weights text/text_encoder text/vocabulary
           formats/safetensors formats/model_file formats/model_config formats/model_vocabulary
           formats/tfjs_manifest formats/prompts
-          features/normalization features/rfeats body/fk geometry/rotation geometry/slerp
           runtime/runtime io/bvh_export io/gltf_export io/html_viewer io/motion_result io/result_npz
           data/bvh data/npy data/zip_archive serve/request web/web_weights)
   list(APPEND sources ${S}/teach/${f}.cpp)
 endforeach()
-# The inference path and generation whole (as they grow, so does this build).
-file(GLOB whole CONFIGURE_DEPENDS ${S}/teach/infer/*.cpp ${S}/teach/generate/*.cpp)
+# The inference path, generation and the motion math whole (as they grow, so does this build).
+# They go into a static library, so that only what generation reaches is linked: a new file there
+# that needs more of the core than this build has costs nothing until generation calls it.
+file(GLOB whole CONFIGURE_DEPENDS ${S}/teach/infer/*.cpp ${S}/teach/generate/*.cpp ${S}/teach/body/*.cpp
+     ${S}/teach/features/*.cpp ${S}/teach/geometry/*.cpp)
 list(FILTER whole EXCLUDE REGEX "kernels_isa\\.cpp$")
 list(APPEND sources ${whole})
 
@@ -60,15 +62,20 @@ foreach(isa generic wasm)
 endforeach()
 target_compile_options(kernels_wasm PRIVATE -msimd128)
 
-add_executable(teach ${sources} ${embedded} ${S}/wasm/teach_wasm.cpp ${S}/wasm/zip_stored.cpp ${S}/wasm/tinygltf_impl.cpp
-                     ${S}/plugins/gltf/glb_tinygltf.cpp $<TARGET_OBJECTS:kernels_generic> $<TARGET_OBJECTS:kernels_wasm>)
-target_include_directories(teach PRIVATE ${S})
-target_include_directories(teach SYSTEM PRIVATE ${sysinc})
-# tinygltf without its image codecs (GLB writing uses no images).
-target_compile_definitions(teach PRIVATE TEACH_TEXT_NO_ICU=1 TEACH_KERNELS_WASM=1 TEACH_VERSION="${TEACH_VERSION}"
-                                          TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
+add_library(teach_core STATIC ${sources} ${embedded} ${S}/wasm/zip_stored.cpp ${S}/wasm/tinygltf_impl.cpp
+                              ${S}/plugins/gltf/glb_tinygltf.cpp $<TARGET_OBJECTS:kernels_generic>
+                              $<TARGET_OBJECTS:kernels_wasm>)
+add_executable(teach ${S}/wasm/teach_wasm.cpp)
+target_link_libraries(teach PRIVATE teach_core)
 set(exceptions -fexceptions)
-target_compile_options(teach PRIVATE ${exceptions} -include ${S}/wasm/compat.h)
+foreach(t teach_core teach)
+  target_include_directories(${t} PRIVATE ${S})
+  target_include_directories(${t} SYSTEM PRIVATE ${sysinc})
+  # tinygltf without its image codecs (GLB writing uses no images).
+  target_compile_definitions(${t} PRIVATE TEACH_TEXT_NO_ICU=1 TEACH_KERNELS_WASM=1 TEACH_VERSION="${TEACH_VERSION}"
+                                          TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
+  target_compile_options(${t} PRIVATE ${exceptions} -include ${S}/wasm/compat.h)
+endforeach()
 target_compile_options(kernels_generic PRIVATE ${exceptions})
 target_compile_options(kernels_wasm PRIVATE ${exceptions})
 target_link_options(teach PRIVATE ${exceptions} -sMODULARIZE=1 -sEXPORT_NAME=createTeachCore -sALLOW_MEMORY_GROWTH=1
@@ -86,16 +93,12 @@ if(TEACH_GTEST_SRC)
   target_include_directories(wasm_gtest SYSTEM PUBLIC ${TEACH_GTEST_SRC}/include PRIVATE ${TEACH_GTEST_SRC})
   target_compile_definitions(wasm_gtest PUBLIC GTEST_HAS_PTHREAD=0)
   target_compile_options(wasm_gtest PRIVATE -O1)
-  file(GLOB infer_sources ${S}/teach/infer/*.cpp)
-  list(FILTER infer_sources EXCLUDE REGEX "kernels_isa\\.cpp$")
-  add_executable(teach_wasm_tests ${TEACH_SOURCE_DIR}/tests/infer/test_kernels.cpp ${TEACH_SOURCE_DIR}/tests/infer/test_attention.cpp
-                                  ${infer_sources} ${S}/teach/core/input_file.cpp ${S}/teach/core/mapped_file.cpp
-                                  $<TARGET_OBJECTS:kernels_generic> $<TARGET_OBJECTS:kernels_wasm>)
+  add_executable(teach_wasm_tests ${TEACH_SOURCE_DIR}/tests/infer/test_kernels.cpp ${TEACH_SOURCE_DIR}/tests/infer/test_attention.cpp)
   target_include_directories(teach_wasm_tests PRIVATE ${S})
   target_include_directories(teach_wasm_tests SYSTEM PRIVATE ${sysinc})
   target_compile_definitions(teach_wasm_tests PRIVATE TEACH_KERNELS_WASM=1)
   target_compile_options(teach_wasm_tests PRIVATE ${exceptions} -include ${S}/wasm/compat.h)
-  target_link_libraries(teach_wasm_tests PRIVATE wasm_gtest)
+  target_link_libraries(teach_wasm_tests PRIVATE teach_core wasm_gtest)
   target_link_options(teach_wasm_tests PRIVATE ${exceptions} -sWASM_ASYNC_COMPILATION=0 -sEXIT_RUNTIME=1
                       -sALLOW_MEMORY_GROWTH=1)
 endif()
