@@ -6,9 +6,8 @@
 // the text encoder run too (the cache cleared first). Times are medians.
 // The sequence is the README's: walk 3 s, punch/strike 2 s, walk 3 s, seed 0.
 import { createRequire } from "node:module";
-import fs from "node:fs";
-import os from "node:os";
 import path from "node:path";
+import { launchChromium } from "../tests/support/chromium.mjs";
 
 const ACTIONS = [{ text: "walk", seconds: 3 }, { text: "punch/strike", seconds: 2 }, { text: "walk", seconds: 3 }];
 const median = (xs) => { const s = xs.slice().sort((a, b) => a - b); const n = s.length; return n % 2 ? s[(n - 1) / 2] : (s[n / 2 - 1] + s[n / 2]) / 2; };
@@ -37,15 +36,7 @@ if (mode === "node") {
                                kernels: model.info.kernels }));
 } else if (mode === "chromium") {
   const [port, runs, loads] = args;
-  const npm = process.env.TEACH_NPM_DIR || path.join(process.env.TEACH_CACHE || path.join(os.homedir(), ".cache/teach"), "npm");
-  const puppeteer = createRequire(path.join(npm, "package.json"))("puppeteer-core");
-  const userData = fs.mkdtempSync(path.join(os.tmpdir(), "teach-chromium-"));
-  const browser = await puppeteer.launch({
-    executablePath: "/usr/bin/chromium", headless: true, userDataDir: userData,
-    args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-           "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage", "--enable-unsafe-swiftshader"],
-    protocolTimeout: 120000,
-  });
+  const { browser, close } = await launchChromium();
   const url = `http://127.0.0.1:${port}/`;
   // One load: navigation to "teach-app: model loaded"; the bytes received over the network.
   async function load(page) {
@@ -97,8 +88,7 @@ if (mode === "node") {
                                  generate_text_ms: median(timed.fresh),
                                  kernels: timed.kernels, loads: Number(loads) }));
   } finally {
-    await browser.close();
-    fs.rmSync(userData, { recursive: true, force: true });
+    await close();
   }
 } else {
   console.error("usage: web_bench.mjs node SITE RUNS [KERNELS] | chromium PORT RUNS LOADS");

@@ -5,42 +5,19 @@
 // saves a screenshot, downloads the BVH, reorders the blocks by dragging and opens the page's link
 // in a new tab (the same state). Prints one JSON line of what it saw.
 // Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR
-import { createRequire } from "node:module";
 import fs from "node:fs";
-import os from "node:os";
 import path from "node:path";
+import { launchChromium, sleep, until as poll } from "../support/chromium.mjs";
 
 const [port, shot, downloads] = process.argv.slice(2);
-const npm = process.env.TEACH_NPM_DIR || path.join(process.env.TEACH_CACHE || path.join(os.homedir(), ".cache/teach"), "npm");
-const require = createRequire(path.join(npm, "package.json"));
-const puppeteer = require("puppeteer-core");
 
 function fail(msg) {
   process.stderr.write(`browser_test: ${msg}\n`);
   process.exit(1);
 }
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-async function until(what, f, ms = 20000) {
-  const t0 = Date.now();
-  for (;;) {
-    const v = await f();
-    if (v) return v;
-    if (Date.now() - t0 > ms) fail(`timed out waiting for ${what}`);
-    await sleep(100);
-  }
-}
+const until = (what, f, ms = 20000) => poll(what, f, fail, ms);
 
-const userData = fs.mkdtempSync(path.join(os.tmpdir(), "teach-chromium-"));
-const browser = await puppeteer.launch({
-  executablePath: "/usr/bin/chromium",
-  headless: true,
-  userDataDir: userData,
-  args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage", "--enable-unsafe-swiftshader",
-         "--window-size=1280,800"],
-  defaultViewport: { width: 1280, height: 800 },
-  protocolTimeout: 60000,
-});
+const { browser, close } = await launchChromium({ width: 1280, height: 800 });
 const seen = { console: [] };
 try {
   const page = await browser.newPage();
@@ -131,8 +108,7 @@ try {
   const errors = seen.console.filter((l) => / error /.test(" " + l + " ") || l.startsWith("pageerror"));
   if (errors.length) fail("console errors: " + JSON.stringify(errors));
 } finally {
-  await browser.close();
-  fs.rmSync(userData, { recursive: true, force: true });
+  await close();
 }
 delete seen.console;
 console.log(JSON.stringify(seen));

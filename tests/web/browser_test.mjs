@@ -5,45 +5,22 @@
 // (window.teachApp.motion) equal the native ones, that every request stayed on the server, saves
 // a screenshot and downloads the BVH. Prints one JSON line of what it saw.
 // Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR NATIVE.json TOL
-import { createRequire } from "node:module";
 import fs from "node:fs";
-import os from "node:os";
 import path from "node:path";
+import { launchChromium, sleep, until as poll } from "../support/chromium.mjs";
 
 const [port, shot, downloads, nativeFile, tolText] = process.argv.slice(2);
 const tol = Number(tolText);
-const npm = process.env.TEACH_NPM_DIR || path.join(process.env.TEACH_CACHE || path.join(os.homedir(), ".cache/teach"), "npm");
-const require = createRequire(path.join(npm, "package.json"));
-const puppeteer = require("puppeteer-core");
 const native = JSON.parse(fs.readFileSync(nativeFile, "utf8")).motions[0];
 
 function fail(msg) {
   process.stderr.write(`web browser_test: ${msg}\n`);
   process.exit(1);
 }
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-async function until(what, f, ms = 60000) {
-  const t0 = Date.now();
-  for (;;) {
-    const v = await f();
-    if (v) return v;
-    if (Date.now() - t0 > ms) fail(`timed out waiting for ${what}`);
-    await sleep(100);
-  }
-}
+const until = (what, f, ms) => poll(what, f, fail, ms);
 
 const origin = `http://127.0.0.1:${port}`;
-const userData = fs.mkdtempSync(path.join(os.tmpdir(), "teach-chromium-"));
-const browser = await puppeteer.launch({
-  executablePath: "/usr/bin/chromium",
-  headless: true,
-  userDataDir: userData,
-  args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage", "--enable-unsafe-swiftshader",
-         "--window-size=1280,800"],
-  defaultViewport: { width: 1280, height: 800 },
-  protocolTimeout: 120000,
-});
+const { browser, close } = await launchChromium({ width: 1280, height: 800 });
 const seen = { console: [], requests: [] };
 try {
   const page = await browser.newPage();
@@ -127,8 +104,7 @@ try {
   const errors = seen.console.filter((l) => / error /.test(" " + l + " ") || l.startsWith("pageerror"));
   if (errors.length) fail("console errors: " + JSON.stringify(errors));
 } finally {
-  await browser.close();
-  fs.rmSync(userData, { recursive: true, force: true });
+  await close();
 }
 delete seen.console;
 console.log(JSON.stringify(seen));
