@@ -22,7 +22,7 @@ server=$!
 for _ in $(seq 100); do grep -q "port [0-9]" "$work/http.log" && break; sleep 0.1; done
 port=$(grep -o 'port [0-9]*' "$work/http.log" | head -1 | grep -o '[0-9]*$')
 chrome=$(timeout 600 node bench/web_bench.mjs chromium "$port" "$runs" "$loads")
-cpu=$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')
+cpu="$(grep -m1 "model name" /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//'), $(nproc) cores, load average $(cut -d' ' -f1 /proc/loadavg) at the end"
 /usr/bin/python3 - "$work/files.txt" "$native" "$node_simd" "$node_generic" "$chrome" "$runs" "$loads" "$cpu" <<'PY' | tee bench/RESULTS_web.md
 import json, sys
 files, native, simd, generic, chrome, runs, loads, cpu = sys.argv[1:]
@@ -47,6 +47,11 @@ print(f"| site load again, same browser context (the page's Cache Storage, the H
 print(f"| teach.load under node (read, unpack, build the model) | {simd['load_ms']:.0f} ms |")
 print(f"| transfer of a cold load (bytes received) | {mb(chrome['transfer_bytes'])} |")
 print(f"| the site's files (compact weights) | {mb(total)} |")
+print("\nReading: the SIMD128 kernels make generation about 2x faster than the portable ones in the same "
+      "module; with the texts cached the page is about 3-4x slower than the native core on one thread (AVX2 kernels). "
+      "A cold load is dominated by unpacking the weights and building the model (teach.load under node, no "
+      "network at all, takes a third to a half of it); the second load skips the download. The machine is "
+      "shared (other jobs run beside this one), so the numbers move by up to ~30 % between runs.")
 print("\nThe site (`teach web-export DIR`):\n")
 print("| bytes | file |")
 print("|---:|---|")
