@@ -3,7 +3,7 @@
 // (progress bar), types two actions, clicks Generate, checks that the player's canvas changes
 // between two play times (and that the prompt label follows), that the joints the page exposes
 // (window.teachApp.motion) equal the native ones, that every request stayed on the server, saves
-// a screenshot and downloads the BVH. Prints one JSON line of what it saw.
+// a screenshot and downloads the BVH, GLB and npz. Prints one JSON line of what it saw.
 // Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR NATIVE.json TOL
 import fs from "node:fs";
 import path from "node:path";
@@ -93,10 +93,18 @@ try {
   await at(45);
   await page.screenshot({ path: shot });
 
-  await page.click('.downloads button[data-format="bvh"]');
-  const file = path.join(downloads, "teach.bvh");
-  await until("the download", () => fs.existsSync(file) && !fs.readdirSync(downloads).some((n) => n.endsWith(".crdownload")));
-  seen.download = { file, bytes: fs.statSync(file).size };
+  // The downloads, made in the page: the BVH (read back by browser_test.sh), the GLB and the npz
+  // (their magic bytes here; web.node checks their content).
+  seen.downloads = {};
+  for (const [format, magic] of [["bvh", "HIERARCHY"], ["glb", "glTF"], ["npz", "PK\x03\x04"]]) {
+    await page.click(`.downloads button[data-format="${format}"]`);
+    const file = path.join(downloads, "teach." + format);
+    await until("the " + format + " download", () => fs.existsSync(file) &&
+                !fs.readdirSync(downloads).some((n) => n.endsWith(".crdownload")));
+    const bytes = fs.readFileSync(file);
+    if (bytes.subarray(0, magic.length).toString("latin1") !== magic) fail(`the ${format} download starts with ${JSON.stringify(bytes.subarray(0, 9).toString("latin1"))}`);
+    seen.downloads[format] = bytes.length;
+  }
 
   const foreign = seen.requests.filter((u) => !u.startsWith(origin + "/") && !/^(data|blob|about):/.test(u));
   if (foreign.length) fail("requests outside the site: " + JSON.stringify(foreign));
