@@ -242,28 +242,47 @@ TEST(RenderVideo, FramesDrawnOnManyThreadsAreTheReferenceFramesInOrder) {
 
 TEST(RenderVideo, Mp4PipesYuv420pFramesCloseToTheReference) {
   // The MP4 pipes yuv420p converted on the drawing threads: as many bytes as the frames need,
-  // and each frame's luma that of the reference frame (BT.601, limited range) within one level.
+  // and each frame's luma and chroma (the mean of 2 x 2 pixels) that of the reference frame
+  // (BT.601, limited range) within one level. 168 x 122 leaves a tail for the scalar code
+  // beside the vectorized one (32 luma, 16 chroma samples a step).
   const auto m = fixtures::fixture_motion(20, 30);
-  RenderOptions o;
-  o.width = 160;
-  o.height = 120;
-  o.threads = 3;
-  TempDir dir;
-  const auto capture = dir / "frames.yuv";
-  RenderOptions p = o;
-  p.ffmpeg = capturing_ffmpeg(dir.path(), capture).string();
-  render_video(dir / "v.mp4", m, p);
-  const auto got = read_bytes(capture);
-  const size_t n = size_t(o.width) * size_t(o.height), frame = n * 3 / 2;
-  ASSERT_EQ(got.size(), frame * size_t(m.frames));
-  for (int64_t t = 0; t < m.frames; t += 7) {
-    const auto ref = render_frame(m, t, o);
-    int worst = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const double y = 16 + 219.0 / 255 * (0.299 * ref[4 * i + 2] + 0.587 * ref[4 * i + 1] + 0.114 * ref[4 * i]);
-      worst = std::max(worst, int(std::abs(std::lround(y) - got[size_t(t) * frame + i])));
+  for (const auto& [w, h] : {std::pair{160, 120}, std::pair{168, 122}}) {
+    RenderOptions o;
+    o.width = w;
+    o.height = h;
+    o.threads = 3;
+    TempDir dir;
+    const auto capture = dir / "frames.yuv";
+    RenderOptions p = o;
+    p.ffmpeg = capturing_ffmpeg(dir.path(), capture).string();
+    render_video(dir / "v.mp4", m, p);
+    const auto got = read_bytes(capture);
+    const size_t W = size_t(w), H = size_t(h), n = W * H, frame = n * 3 / 2;
+    ASSERT_EQ(got.size(), frame * size_t(m.frames));
+    for (int64_t t = 0; t < m.frames; t += 7) {
+      const auto ref = render_frame(m, t, o);
+      const uint8_t* f = got.data() + size_t(t) * frame;
+      int worst = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const double y = 16 + 219.0 / 255 * (0.299 * ref[4 * i + 2] + 0.587 * ref[4 * i + 1] + 0.114 * ref[4 * i]);
+        worst = std::max(worst, int(std::abs(std::lround(y) - f[i])));
+      }
+      for (size_t cy = 0; cy < H / 2; ++cy)
+        for (size_t cx = 0; cx < W / 2; ++cx) {
+          double c[3] = {0, 0, 0};  // mean B, G, R of the 2 x 2 pixels
+          for (size_t k = 0; k < 4; ++k) {
+            const size_t i = (2 * cy + k / 2) * W + 2 * cx + k % 2;
+            for (size_t ch = 0; ch < 3; ++ch) c[ch] += ref[4 * i + ch] / 4.0;
+          }
+          const double luma = 0.299 * c[2] + 0.587 * c[1] + 0.114 * c[0];
+          const double u = 128 + 224.0 / 255 * (c[0] - luma) / (2 * (1 - 0.114));
+          const double v = 128 + 224.0 / 255 * (c[2] - luma) / (2 * (1 - 0.299));
+          const size_t j = cy * (W / 2) + cx;
+          worst = std::max(worst, int(std::abs(std::lround(u) - f[n + j])));
+          worst = std::max(worst, int(std::abs(std::lround(v) - f[n + n / 4 + j])));
+        }
+      EXPECT_LE(worst, 1) << w << "x" << h << " frame " << t;
     }
-    EXPECT_LE(worst, 1) << "frame " << t;
   }
 }
 

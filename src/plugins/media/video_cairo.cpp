@@ -3,6 +3,9 @@
 #include "teach/render/media_backend.h"
 
 #include <cairo.h>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -215,6 +218,16 @@ struct PixelFootprint {
   }
 };
 
+// An opaque pixel (cairo's ARGB32 word) with `ink` (B, G, R in 0..255) at alpha A OVER it:
+// each channel ink A + d (1 - A), rounded.
+inline uint32_t blend_over(uint32_t p, const std::array<double, 3>& ink, double A) {
+  const double k = 1 - A;
+  const uint32_t b = uint32_t(ink[0] * A + double(p & 255) * k + 0.5);
+  const uint32_t g = uint32_t(ink[1] * A + double((p >> 8) & 255) * k + 0.5);
+  const uint32_t r = uint32_t(ink[2] * A + double((p >> 16) & 255) * k + 0.5);
+  return 0xff000000u | b | (g << 8) | (r << 16);
+}
+
 // One grid line on the frame's pixels: a band of `width` from pa to pb (butt ends) made of
 // pieces, piece i from s[i] to s[i + 1] (distances from pa along it) with alpha[i]. Each pixel
 // takes kGrid with the alpha of the band's exact area over it (pixel coverage across times the
@@ -245,12 +258,7 @@ void stroke_grid_line(uint32_t* px, int stride_px, const Scene& sc, const std::a
     const double A = across * w;
     if (A <= 0) return;
     uint32_t& p = px[size_t(y) * size_t(stride_px) + size_t(x)];
-    uint32_t out = 0xff000000u;
-    for (int c = 0; c < 3; ++c) {
-      const double d = double((p >> (8 * c)) & 255);
-      out |= uint32_t(ink[size_t(c)] * A + d * (1 - A) + 0.5) << (8 * c);
-    }
-    p = out;
+    p = blend_over(p, ink, A);
   };
   // Rows (or columns) of each column (row) whose centres are within `band` across the line:
   // moving by one pixel along the minor axis moves `e` by ux (uy).
@@ -287,14 +295,155 @@ void stroke_grid_line(uint32_t* px, int stride_px, const Scene& sc, const std::a
 // at most 103 levels: 103 * alpha < 0.5; the same as cairo's cut, 8-bit alpha 0).
 constexpr double kFaintest = 0.5 / 128;
 
+// The root's path on the ground: a polyline of `width` with round caps and joins, i.e. the union
+// of the capsules (the points within width / 2) of its steps, composited OVER once, as one cairo
+// stroke of the polyline is. Coverage is sampled on 8 rows a pixel, 16 samples across each
+// (cairo: 15 rows, exact across): every step marks the samples inside its capsule (a union: a
+// sample is in or not, however many steps overlap), and a pixel's coverage is the share of its
+// samples marked; within 9/255 of cairo's pixels (bench/RESULTS.md). Cairo's stroker and scan
+// converter took about a quarter of a frame's drawing for the two strokes of up to 1,920 steps.
+// The frame is done in strips of kStrip rows, so that the scratch stays small at any size.
+class PathCoverage {
+ public:
+  struct Step {
+    std::array<double, 2> a, b;
+    bool joined;  // the previous step ended at a (its cap there covers this one's)
+  };
+  PathCoverage(const Scene& sc, double width) : W_(sc.W), H_(sc.H), h_(width / 2) {}
+
+  // The steps in `ink` at `alpha` times each pixel's coverage OVER the pixels.
+  void draw(const std::vector<Step>& steps, uint32_t* px, int stride_px, const Rgb& ink, double alpha) {
+    if (steps.empty()) return;
+    static thread_local std::vector<uint16_t> scratch;  // left cleared after use
+    static thread_local std::vector<int> spans;
+    scratch.resize(size_t(W_) * kStrip * kSubRows);
+    spans.resize(2 * kStrip);
+    bits_ = scratch.data(), lo_ = spans.data(), hi_ = lo_ + kStrip;
+    double top = HUGE_VAL, bottom = -HUGE_VAL;
+    for (const auto& st : steps) top = std::min({top, st.a[1], st.b[1]}), bottom = std::max({bottom, st.a[1], st.b[1]});
+    // (Clamped before converting: a step clipped at the near plane can end far off the frame.)
+    const int first = int(std::max(0.0, std::floor(top - h_)));
+    const int last = int(std::min(H_ - 1.0, std::floor(bottom + h_)));
+    for (int s0 = first; s0 <= last; s0 += kStrip) {
+      y0_ = s0, y1_ = std::min(last, s0 + kStrip - 1);
+      std::fill(lo_, lo_ + kStrip, W_), std::fill(hi_, hi_ + kStrip, -1);
+      for (const auto& st : steps) {
+        if (std::max(st.a[1], st.b[1]) + h_ < y0_ || std::min(st.a[1], st.b[1]) - h_ >= y1_ + 1) continue;
+        add(st.a, st.b, st.joined);
+      }
+      composite(px, stride_px, ink, alpha);
+    }
+  }
+
+ private:
+  static constexpr int kSubRows = 8, kStrip = 64;
+  static constexpr std::array<uint8_t, 256> kBits = [] {  // set bits of each byte
+    std::array<uint8_t, 256> t{};
+    for (int i = 0; i < 256; ++i) t[size_t(i)] = uint8_t(std::popcount(unsigned(i)));
+    return t;
+  }();
+
+  // Marks the samples of rows y0_..y1_ inside the capsule from a to b.
+  void add(const std::array<double, 2>& a, const std::array<double, 2>& b, bool joined) {
+    const double h = h_, h2 = h * h;
+    const double dx = b[0] - a[0], dy = b[1] - a[1], len = std::hypot(dx, dy);
+    const double top = std::min(a[1], b[1]) - h, bottom = std::max(a[1], b[1]) + h;
+    const int r0 = int(std::max(double(y0_), std::floor(top))), r1 = int(std::min(double(y1_), std::floor(bottom)));
+    // The band |n . (p - a)| <= h, 0 <= u . (p - a) <= len on the sample row at height Y = ys - a[1]
+    // is x - a[0] in [max(s1 Y + l1, s2 Y + l2), min(s1 Y + u1, s2 Y + u2)] (each constraint an
+    // interval of x, or a range of Y where it does not depend on x).
+    const bool band = len > 1e-12;
+    const double ux = band ? dx / len : 1, uy = band ? dy / len : 0;
+    double s1 = 0, l1 = -HUGE_VAL, u1 = HUGE_VAL, s2 = 0, l2 = -HUGE_VAL, u2 = HUGE_VAL;
+    double ylo = -HUGE_VAL, yhi = HUGE_VAL;
+    if (std::abs(uy) > 1e-12) {  // -h <= -uy X + ux Y <= h
+      s1 = ux / uy, l1 = -std::abs(h / uy), u1 = std::abs(h / uy);
+    } else {  // horizontal: |Y| <= h
+      ylo = std::max(ylo, -h), yhi = std::min(yhi, h);
+    }
+    if (std::abs(ux) > 1e-12) {  // 0 <= ux X + uy Y <= len
+      s2 = -uy / ux, l2 = std::min(0.0, len / ux), u2 = std::max(0.0, len / ux);
+    } else {  // vertical: 0 <= uy Y <= len
+      ylo = std::max(ylo, std::min(0.0, len * uy)), yhi = std::min(yhi, std::max(0.0, len * uy));
+    }
+    for (int y = r0; y <= r1; ++y) {
+      uint16_t* rows = bits_ + size_t(y - y0_) * size_t(W_) * kSubRows;
+      int plo = W_, phi = -1;
+      // The sample rows (at y + (k + 0.5) / kSubRows) within [top, bottom].
+      const int k0 = int(std::max(0.0, std::ceil((top - y) * kSubRows - 0.5)));
+      const int k1 = int(std::min(kSubRows - 1.0, std::floor((bottom - y) * kSubRows - 0.5)));
+      for (int k = k0; k <= k1; ++k) {
+        const double ys = y + (k + 0.5) / kSubRows;
+        double lo = HUGE_VAL, hi = -HUGE_VAL;
+        const double ea = ys - a[1], eb = ys - b[1];
+        if (!joined && ea * ea < h2) {  // the round caps (and joins)
+          const double w = std::sqrt(h2 - ea * ea);
+          lo = a[0] - w, hi = a[0] + w;
+        }
+        if (eb * eb < h2) {
+          const double w = std::sqrt(h2 - eb * eb);
+          lo = std::min(lo, b[0] - w), hi = std::max(hi, b[0] + w);
+        }
+        if (band && ea >= ylo && ea <= yhi) {
+          const double x0 = std::max(s1 * ea + l1, s2 * ea + l2), x1 = std::min(s1 * ea + u1, s2 * ea + u2);
+          if (x0 <= x1) lo = std::min(lo, a[0] + x0), hi = std::max(hi, a[0] + x1);
+        }
+        // Samples j at (j + 0.5) / 16 across, j0 = ceil(16 lo - 0.5) to j1 = floor(16 hi - 0.5)
+        // within the frame (both >= 0 here, so that truncation rounds them).
+        const double v0 = std::max(0.0, lo * 16 - 0.5), v1 = std::min(16.0 * W_ - 1, hi * 16 - 0.5);
+        if (!(v0 <= v1)) continue;
+        const int t0 = int(v0), j0 = t0 + (double(t0) < v0), j1 = int(v1);
+        if (j0 > j1) continue;
+        uint16_t* row = rows + k;  // pixel p's mask at row[p * kSubRows]
+        const int p0 = j0 >> 4, p1 = j1 >> 4;
+        uint16_t& m0 = row[size_t(p0) * kSubRows];
+        if (p0 == p1) {
+          m0 = uint16_t(m0 | (((2u << (j1 & 15)) - 1) & ~((1u << (j0 & 15)) - 1)));
+        } else {
+          m0 = uint16_t(m0 | ~((1u << (j0 & 15)) - 1));
+          for (int p = p0 + 1; p < p1; ++p) row[size_t(p) * kSubRows] = 0xffff;
+          uint16_t& m1 = row[size_t(p1) * kSubRows];
+          m1 = uint16_t(m1 | ((2u << (j1 & 15)) - 1));
+        }
+        plo = std::min(plo, p0), phi = std::max(phi, p1);
+      }
+      if (phi < 0) continue;
+      lo_[y - y0_] = std::min(lo_[y - y0_], plo), hi_[y - y0_] = std::max(hi_[y - y0_], phi);
+    }
+  }
+
+  // The strip's marked pixels OVER the frame; clears the scratch.
+  void composite(uint32_t* px, int stride_px, const Rgb& ink, double alpha) {
+    const std::array<double, 3> c = {ink.b * 255, ink.g * 255, ink.r * 255};
+    for (int y = y0_; y <= y1_; ++y) {
+      uint16_t* rows = bits_ + size_t(y - y0_) * size_t(W_) * kSubRows;
+      uint32_t* prow = px + size_t(y) * size_t(stride_px);
+      for (int x = lo_[y - y0_]; x <= hi_[y - y0_]; ++x) {
+        uint16_t* m = rows + size_t(x) * kSubRows;
+        unsigned any = 0;
+        for (int k = 0; k < kSubRows; ++k) any |= m[k];
+        if (any == 0) continue;
+        int n = 0;
+        for (int k = 0; k < kSubRows; ++k) n += kBits[m[k] & 255] + kBits[m[k] >> 8], m[k] = 0;
+        prow[x] = blend_over(prow[x], c, alpha * n / (16.0 * kSubRows));
+      }
+    }
+  }
+
+  uint16_t* bits_ = nullptr;           // per pixel of the strip (rows of W), kSubRows masks of 16 samples
+  int *lo_ = nullptr, *hi_ = nullptr;  // the columns marked in each row of the strip (none: lo_ > hi_)
+  int W_, H_;
+  double h_;
+  int y0_ = 0, y1_ = -1;  // the strip's rows
+};
+
 // The floor: grid lines every 0.5 m around the camera's target, out to 9 m, made of 0.25 m
 // pieces whose alpha fades with the piece's distance from the target (base * fade^2); and the
 // root's path on the ground, all of it faint and the part walked so far stronger.
 //
 // Grid lines go straight onto the pixels (stroke_grid_line; cairo took thousands of calls per
-// frame, one per piece, most of the frame's time). Each run of the root's path is one polyline
-// with round joins (the outline of one round-capped stroke per frame step). What cannot touch
-// the frame is skipped (off_frame).
+// frame, one per piece, most of the frame's time), and so does the root's path (PathCoverage).
+// What cannot touch the frame is skipped (off_frame).
 void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
   const V3& c = sc.follow[size_t(t)];
   const double step = 0.5, range = 9.0, piece = 0.25;
@@ -345,13 +494,11 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
       stroke_grid_line(px, stride_px, sc, pa, pb, width, s, piece_alpha);
     }
   }
-  cairo_surface_mark_dirty(target);
-  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  std::vector<PathCoverage::Step> steps;
   for (int pass = 0; pass < 2; ++pass) {
     const int64_t end = pass == 0 ? sc.m.frames : t + 1;
-    cairo_new_path(cr);
     const double width = (pass == 0 ? 1.5 : 2.2) * sc.s;
+    steps.clear();
     bool joined = false;  // the previous step ended where this one starts
     std::array<double, 2> last{};
     for (int64_t u = 0; u + 1 < end; ++u) {
@@ -361,15 +508,13 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
         joined = false;
         continue;
       }
-      if (!joined || pa != last) cairo_move_to(cr, pa[0], pa[1]);
-      cairo_line_to(cr, pb[0], pb[1]);
+      steps.push_back({pa, pb, joined && pa == last});
       last = pb;
       joined = true;
     }
-    set(cr, pass == 0 ? kGrid : kMuted, pass == 0 ? 0.35 : 0.75);
-    cairo_set_line_width(cr, width);
-    cairo_stroke(cr);
+    PathCoverage(sc, width).draw(steps, px, stride_px, pass == 0 ? kGrid : kMuted, pass == 0 ? 0.35 : 0.75);
   }
+  cairo_surface_mark_dirty(target);
   // A soft shadow under the pelvis, larger when it is low: a radial gradient on the ellipse
   // that the ground circle projects to.
   const V3 pel = sc.m.joint(t, 0);
@@ -740,44 +885,144 @@ size_t pipe_bytes(const Scene& sc, PipeFormat f) {
 // BGRA (opaque) to yuv420p as ffmpeg's default conversion makes it: BT.601, limited range
 // (Y 16..235, Cb/Cr 16..240), each chroma sample from the mean colour of its 2 x 2 pixels.
 // In 16.16 fixed point (the rounding of the exact formulas but for about one value in a
-// thousand, one level off).
-void bgra_to_yuv420p(const uint8_t* bgra, int W, int H, uint8_t* out) {
+// thousand, one level off). The AVX2 version (8 pixels a step) computes the same integers.
+struct YuvCoefficients {
+  int32_t yr, yg, yb, ur, ug, ub, vr, vg, vb;
+  static constexpr int32_t half = 1 << 15;
+  YuvCoefficients() {
+    constexpr double kr = 0.299, kb = 0.114, kg = 1 - kr - kb, ys = 219.0 / 255, cs = 224.0 / 255;
+    auto fix = [](double v) { return int32_t(std::lround(v * 65536)); };
+    // Y = 16 + ys (kr R + kg G + kb B); Cb = 128 + cs (B - luma) / (2 (1 - kb)); Cr likewise.
+    yr = fix(ys * kr), yg = fix(ys * kg), yb = fix(ys * kb);
+    const double cb = cs / (2 * (1 - kb)), cr = cs / (2 * (1 - kr));
+    ur = fix(-cb * kr), ug = fix(-cb * kg), ub = fix(cb * (1 - kb));
+    vr = fix(cr * (1 - kr)), vg = fix(-cr * kg), vb = fix(-cr * kb);
+  }
+};
+
+// Rows [y0, y1) of luma and chroma rows [c0, c1) from x = x0 on (the part the AVX2 version left).
+void yuv420p_rows(const YuvCoefficients& k, const uint8_t* bgra, size_t w, size_t h, uint8_t* out, size_t x0,
+                  size_t cx0) {
   uint8_t* Y = out;
-  uint8_t* U = out + size_t(W) * size_t(H);
-  uint8_t* V = U + size_t(W / 2) * size_t(H / 2);
-  constexpr double kr = 0.299, kb = 0.114, kg = 1 - kr - kb, ys = 219.0 / 255, cs = 224.0 / 255;
-  auto fix = [](double v) { return int32_t(std::lround(v * 65536)); };
-  // Y = 16 + ys (kr R + kg G + kb B); Cb = 128 + cs (B - luma) / (2 (1 - kb)); Cr likewise.
-  const int32_t yr = fix(ys * kr), yg = fix(ys * kg), yb = fix(ys * kb);
-  const double cb = cs / (2 * (1 - kb)), cr = cs / (2 * (1 - kr));
-  const int32_t ur = fix(-cb * kr), ug = fix(-cb * kg), ub = fix(cb * (1 - kb));
-  const int32_t vr = fix(cr * (1 - kr)), vg = fix(-cr * kg), vb = fix(-cr * kb);
-  constexpr int32_t half = 1 << 15;
-  const size_t w = size_t(W), cw = w / 2;
-  for (size_t y = 0; y < size_t(H); ++y) {
+  uint8_t* U = out + w * h;
+  uint8_t* V = U + (w / 2) * (h / 2);
+  const size_t cw = w / 2;
+  const int32_t half = YuvCoefficients::half;
+  for (size_t y = 0; y < h; ++y) {
     const uint8_t* __restrict row = bgra + y * w * 4;
     uint8_t* __restrict o = Y + y * w;
-    for (size_t x = 0; x < w; ++x) {
+    for (size_t x = x0; x < w; ++x) {
       const int32_t b = row[4 * x], g = row[4 * x + 1], r = row[4 * x + 2];
-      o[x] = uint8_t(16 + ((yr * r + yg * g + yb * b + half) >> 16));
+      o[x] = uint8_t(16 + ((k.yr * r + k.yg * g + k.yb * b + half) >> 16));
     }
   }
   // Chroma from the sum of 2 x 2 pixels (four times the mean: the coefficients take a quarter).
-  for (size_t y = 0; y < size_t(H) / 2; ++y) {
+  for (size_t y = 0; y < h / 2; ++y) {
     const uint8_t* __restrict r0 = bgra + 2 * y * w * 4;
     const uint8_t* __restrict r1 = r0 + w * 4;
     uint8_t* __restrict ou = U + y * cw;
     uint8_t* __restrict ov = V + y * cw;
-    for (size_t x = 0; x < cw; ++x) {
+    for (size_t x = cx0; x < cw; ++x) {
       const int32_t b = r0[8 * x] + r0[8 * x + 4] + r1[8 * x] + r1[8 * x + 4];
       const int32_t g = r0[8 * x + 1] + r0[8 * x + 5] + r1[8 * x + 1] + r1[8 * x + 5];
       const int32_t r = r0[8 * x + 2] + r0[8 * x + 6] + r1[8 * x + 2] + r1[8 * x + 6];
-      const int32_t u = (ur * r + ug * g + ub * b + 4 * half) >> 18;
-      const int32_t v = (vr * r + vg * g + vb * b + 4 * half) >> 18;
+      const int32_t u = (k.ur * r + k.ug * g + k.ub * b + 4 * half) >> 18;
+      const int32_t v = (k.vr * r + k.vg * g + k.vb * b + 4 * half) >> 18;
       ou[x] = uint8_t(std::clamp(128 + u, 0, 255));
       ov[x] = uint8_t(std::clamp(128 + v, 0, 255));
     }
   }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// 4 vectors of 8 x 32-bit lanes (0..255 after saturation) -> 32 bytes in order (the packs work
+// on each 128-bit half, the permute undoes their interleaving).
+__attribute__((target("avx2"), always_inline)) inline __m256i pack4(__m256i a, __m256i b, __m256i c, __m256i d) {
+  return _mm256_permutevar8x32_epi32(_mm256_packus_epi16(_mm256_packs_epi32(a, b), _mm256_packs_epi32(c, d)),
+                                     _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
+}
+
+// The same integers, 32 luma and 16 chroma samples a step; returns where the scalar tail starts
+// (luma x, chroma x).
+__attribute__((target("avx2"))) std::array<size_t, 2> yuv420p_avx2(const YuvCoefficients& k, const uint8_t* bgra,
+                                                                   size_t w, size_t h, uint8_t* out) {
+  uint8_t* Y = out;
+  uint8_t* U = out + w * h;
+  uint8_t* V = U + (w / 2) * (h / 2);
+  const size_t cw = w / 2, xl = w / 32 * 32, xc = cw / 16 * 16;
+  const __m256i byte = _mm256_set1_epi32(255), half = _mm256_set1_epi32(YuvCoefficients::half);
+  const __m256i yr = _mm256_set1_epi32(k.yr), yg = _mm256_set1_epi32(k.yg), yb = _mm256_set1_epi32(k.yb);
+  for (size_t y = 0; y < h; ++y) {
+    const uint8_t* row = bgra + y * w * 4;
+    uint8_t* o = Y + y * w;
+    for (size_t x = 0; x < xl; x += 32) {
+      __m256i l[4];
+      for (int q = 0; q < 4; ++q) {
+        const __m256i p = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + 4 * (x + 8 * size_t(q))));
+        const __m256i b = _mm256_and_si256(p, byte), g = _mm256_and_si256(_mm256_srli_epi32(p, 8), byte),
+                      r = _mm256_and_si256(_mm256_srli_epi32(p, 16), byte);
+        const __m256i s = _mm256_add_epi32(_mm256_add_epi32(_mm256_mullo_epi32(r, yr), _mm256_mullo_epi32(g, yg)),
+                                           _mm256_add_epi32(_mm256_mullo_epi32(b, yb), half));
+        l[q] = _mm256_add_epi32(_mm256_srli_epi32(s, 16), _mm256_set1_epi32(16));
+      }
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(o + x), pack4(l[0], l[1], l[2], l[3]));
+    }
+  }
+  const __m256i ur = _mm256_set1_epi32(k.ur), ug = _mm256_set1_epi32(k.ug), ub = _mm256_set1_epi32(k.ub);
+  const __m256i vr = _mm256_set1_epi32(k.vr), vg = _mm256_set1_epi32(k.vg), vb = _mm256_set1_epi32(k.vb);
+  const __m256i half4 = _mm256_set1_epi32(4 * YuvCoefficients::half), mid = _mm256_set1_epi32(128);
+  for (size_t y = 0; y < h / 2; ++y) {
+    const uint8_t* r0 = bgra + 2 * y * w * 4;
+    const uint8_t* r1 = r0 + w * 4;
+    for (size_t x = 0; x < xc; x += 16) {
+      __m256i cu[2], cv[2];
+      for (int q = 0; q < 2; ++q) {
+        // 16 pixels of each row: sums of the two rows per channel, then of horizontal pairs
+        // (hadd gives samples 0 1 4 5 | 2 3 6 7; the permute puts them in order).
+        __m256i sum[3][2];
+        for (int half_i = 0; half_i < 2; ++half_i) {
+          const size_t px = 2 * (x + 8 * size_t(q)) + 8 * size_t(half_i);
+          const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(r0 + 4 * px));
+          const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(r1 + 4 * px));
+          for (int ch = 0; ch < 3; ++ch) {
+            const __m256i sh = _mm256_set1_epi64x(8 * ch);
+            sum[ch][half_i] = _mm256_add_epi32(_mm256_and_si256(_mm256_srl_epi32(a, _mm256_castsi256_si128(sh)), byte),
+                                               _mm256_and_si256(_mm256_srl_epi32(c, _mm256_castsi256_si128(sh)), byte));
+          }
+        }
+        __m256i ch3[3];
+        for (int ch = 0; ch < 3; ++ch)
+          ch3[ch] = _mm256_permute4x64_epi64(_mm256_hadd_epi32(sum[ch][0], sum[ch][1]), 0xD8);
+        const __m256i b = ch3[0], g = ch3[1], r = ch3[2];
+        const __m256i u = _mm256_add_epi32(_mm256_mullo_epi32(r, ur), _mm256_mullo_epi32(g, ug));
+        const __m256i v = _mm256_add_epi32(_mm256_mullo_epi32(r, vr), _mm256_mullo_epi32(g, vg));
+        cu[q] = _mm256_add_epi32(
+            mid, _mm256_srai_epi32(_mm256_add_epi32(u, _mm256_add_epi32(_mm256_mullo_epi32(b, ub), half4)), 18));
+        cv[q] = _mm256_add_epi32(
+            mid, _mm256_srai_epi32(_mm256_add_epi32(v, _mm256_add_epi32(_mm256_mullo_epi32(b, vb), half4)), 18));
+      }
+      // Saturating packs clamp to 0..255 as the scalar code does; U in the low 16 bytes, V high.
+      const __m256i uv = pack4(cu[0], cu[1], cv[0], cv[1]);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(U + y * cw + x), _mm256_castsi256_si128(uv));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(V + y * cw + x), _mm256_extracti128_si256(uv, 1));
+    }
+  }
+  return {xl, xc};
+}
+#endif
+
+void bgra_to_yuv420p(const uint8_t* bgra, int W, int H, uint8_t* out) {
+  static const YuvCoefficients k;
+  const size_t w = size_t(W), h = size_t(H);
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) {
+    const auto [xl, xc] = yuv420p_avx2(k, bgra, w, h, out);
+    if (xl < w || xc < w / 2) yuv420p_rows(k, bgra, w, h, out, xl, xc);
+    return;
+  }
+#endif
+  yuv420p_rows(k, bgra, w, h, out, 0, 0);
 }
 
 // Draws frames index(0), ..., index(n - 1) on `threads` threads and hands them to `sink` in
