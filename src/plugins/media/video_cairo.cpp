@@ -346,7 +346,7 @@ class PathCoverage {
   // Marks the samples of rows y0_..y1_ inside the capsule from a to b.
   void add(const std::array<double, 2>& a, const std::array<double, 2>& b, bool joined) {
     const double h = h_, h2 = h * h;
-    const double dx = b[0] - a[0], dy = b[1] - a[1], len = std::hypot(dx, dy);
+    const double dx = b[0] - a[0], dy = b[1] - a[1], len = std::sqrt(dx * dx + dy * dy);
     const double top = std::min(a[1], b[1]) - h, bottom = std::max(a[1], b[1]) + h;
     const int r0 = int(std::max(double(y0_), std::floor(top))), r1 = int(std::min(double(y1_), std::floor(bottom)));
     // The band |n . (p - a)| <= h, 0 <= u . (p - a) <= len on the sample row at height Y = ys - a[1]
@@ -467,7 +467,8 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
       int first = n_pieces, last = -1;  // the visible pieces
       for (int i = 0; i < n_pieces; ++i) {
         const V3 mid = mul(add(point(i), point(i + 1)), 0.5);
-        const double fade = std::clamp(1 - std::hypot(mid[0] - c[0], mid[1] - c[1]) / range, 0.0, 1.0);
+        const double ex = mid[0] - c[0], ey = mid[1] - c[1];  // (std::hypot is many times slower)
+        const double fade = std::clamp(1 - std::sqrt(ex * ex + ey * ey) / range, 0.0, 1.0);
         alpha[size_t(i)] = (major ? 0.55 : 0.3) * fade * fade;
         if (alpha[size_t(i)] >= kFaintest) first = std::min(first, i), last = i;
       }
