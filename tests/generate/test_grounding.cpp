@@ -88,8 +88,8 @@ TEST(Grounding, OffsetsAreSmoothAndNeverLeaveAJointUnderTheFloor) {
 }
 
 TEST(Grounding, NoContactShiftsTheLowestPointOntoTheFloor) {
-  // Sliding forward at 2 m/s the whole time (never a contact phase), 4 cm above the floor:
-  // one shift for the whole motion.
+  // Sliding forward at 2 m/s for 1 s (never a contact phase, but no longer than a flight),
+  // 4 cm above the floor: one shift for the whole motion.
   const double h0 = floor_height();
   auto m = standing(
       30, [&](int64_t t) { return h0 + 0.04 + 0.001 * double(t); }, 2.0 / 30);
@@ -102,4 +102,53 @@ TEST(Grounding, NoContactShiftsTheLowestPointOntoTheFloor) {
 TEST(Grounding, RefusesJointsThatAreNotWholeFrames) {
   std::vector<Vec3> joints(23);
   EXPECT_THROW(generate::floor_offsets(joints, 30), Error);
+}
+
+TEST(Grounding, NoContactForLongerThanAFlightIsSupportedThroughout) {
+  // Sliding at 2 m/s (never a contact phase) for 2 s, hovering 5 cm over the floor and slowly
+  // rising 3 cm more: longer than any flight, so it is grounded frame by frame to the lowest
+  // point of the surrounding second (at most 0.8 cm lower here), not shifted once by the lowest
+  // point of all of it (which would leave the end 3 cm up).
+  const double h0 = floor_height();
+  auto m = standing(
+      60, [&](int64_t t) { return h0 + 0.05 + 0.03 * double(t) / 59; }, 2.0 / 30);
+  generate::ground_motion(m, 30);
+  for (double l : lowest(m)) {
+    EXPECT_GE(l, -1e-9);
+    EXPECT_LT(l, 0.02);  // floating would be more than 2 cm up for more than a second
+  }
+}
+
+TEST(Grounding, HoveringLongerThanAFlightIsPutOnTheFloor) {
+  // Sliding without contact for 2 s while rising to 20 cm and coming back down: the lowest
+  // point of each second is not enough (the rise is slow), so what still hovers more than 2 cm
+  // for more than a second is put on the floor.
+  const double h0 = floor_height();
+  auto m = standing(
+      60, [&](int64_t t) { return h0 + 0.2 * std::sin(std::numbers::pi * double(t) / 59); }, 2.0 / 30);
+  generate::ground_motion(m, 30);
+  const auto l = lowest(m);
+  int64_t run = 0, longest = 0;
+  for (double x : l) {
+    EXPECT_GE(x, -1e-9);
+    run = x > 0.02 ? run + 1 : 0;
+    longest = std::max(longest, run);
+  }
+  EXPECT_LE(longest, 30);
+}
+
+TEST(Grounding, HopsInQuickSuccessionKeepTheirHeight) {
+  // Jumping jacks: 3 s of 0.33 s hops 10 cm high with only 2 frames on the floor between them
+  // (never a 3-frame contact phase), the whole motion 3 cm too high: each frame is grounded to
+  // the lowest point of the surrounding second, which is a landing, so the hops stay 10 cm.
+  const double h0 = floor_height();
+  auto hop = [](int64_t t) {
+    const int64_t k = t % 12;  // 10 frames in the air, 2 on the floor
+    return k < 10 ? 0.1 * std::sin(std::numbers::pi * double(k + 1) / 11) : 0.0;
+  };
+  auto m = standing(
+      90, [&](int64_t t) { return h0 + 0.03 + hop(t); }, 0.5 / 30);
+  generate::ground_motion(m, 30);
+  const auto l = lowest(m);
+  for (int64_t t = 15; t < 75; ++t) EXPECT_NEAR(l[t], hop(t), 0.005) << "frame " << t;
 }

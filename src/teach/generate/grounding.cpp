@@ -46,11 +46,31 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
     if (e - t >= opt.min_contact_frames) std::fill(contact.begin() + t, contact.begin() + e, 1);
     t = e == t ? t + 1 : e;
   }
+  // Nobody is airborne for longer than a second (a 1.2 m jump): in a longer stretch without a
+  // contact phase (fast spinning footwork, hops in quick succession) the floor is under the
+  // lowest point of the surrounding max_flight_seconds, so short hops keep their height.
+  const int64_t max_flight = int64_t(std::lround(opt.max_flight_seconds * fps)), half = max_flight / 2;
+  std::vector<double> support(static_cast<size_t>(T), 0.0);  // anchored frames' target
+  std::vector<char> anchored(contact);
+  for (int64_t t = 0; t < T; ++t)
+    if (contact[t]) support[t] = -height[t];
+  for (int64_t t = 0; t < T;) {
+    int64_t e = t;
+    while (e < T && !contact[e]) ++e;
+    if (e - t > max_flight)
+      for (int64_t s = t; s < e; ++s) {
+        double lowest = height[s];
+        for (int64_t r = std::max<int64_t>(0, s - half); r <= std::min<int64_t>(T - 1, s + half); ++r)
+          lowest = std::min(lowest, height[r]);
+        support[s] = -lowest, anchored[s] = 1;
+      }
+    t = e == t ? t + 1 : e;
+  }
   std::vector<double> target(static_cast<size_t>(T));
   int64_t prev = -1;
   for (int64_t t = 0; t < T; ++t) {
-    if (!contact[t]) continue;
-    target[t] = -height[t];
+    if (!anchored[t]) continue;
+    target[t] = support[t];
     // Fill the gap since the previous contact frame (or the start) from its two ends.
     for (int64_t s = prev + 1; s < t; ++s)
       target[s] =
@@ -73,6 +93,15 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
       sum += w * target[s], wsum += w;
     }
     out[t] = std::max(sum / wsum, -height[t]);
+  }
+  // What still hovers more than float_height for longer than a flight is floating, not flying:
+  // there the lowest joint is put on the floor.
+  for (int64_t t = 0; t < T;) {
+    int64_t e = t;
+    while (e < T && height[e] + out[e] > opt.float_height) ++e;
+    if (e - t > max_flight)
+      for (int64_t s = t; s < e; ++s) out[s] = -height[s];
+    t = e == t ? t + 1 : e;
   }
   return out;
 }

@@ -6,13 +6,16 @@
 // when kneeling or crawling) is the body's support candidate. Contact phases are runs of at
 // least min_contact_frames frames in which that joint moves slower than contact_speed and is
 // within contact_margin of the lowest height seen in the surrounding second (so the slow top of
-// a jump is not mistaken for a stance): there
-// the vertical offset is the one that puts it at height 0. Between contact phases (a jump, a
-// flip) the offset is interpolated linearly, so flight keeps its height over the floor; before
-// the first and after the last phase it is held. A sequence without any contact phase is
-// shifted once so that its lowest point touches the floor. The offsets are smoothed (Gaussian)
-// and then raised wherever a joint would still be below the floor: the result never
-// penetrates, and only the root translation's height changes.
+// a jump is not mistaken for a stance): there the vertical offset is the one that puts it at
+// height 0. Between contact phases (a jump, a flip) the offset is interpolated linearly, so
+// flight keeps its height over the floor; before the first and after the last phase it is
+// held. A stretch without contact that lasts longer than max_flight_seconds cannot be a flight:
+// there each frame's offset puts the lowest point of the surrounding max_flight_seconds on the
+// floor (hops in quick succession keep their height), and wherever the result still hovers more
+// than float_height for longer than that, the lowest joint is put on the floor. A sequence of at
+// most that length without any contact phase is shifted once so that its lowest point touches
+// the floor. The offsets are smoothed (Gaussian) and then raised wherever a joint would still be
+// below the floor: the result never penetrates, and only the root translation's height changes.
 #pragma once
 
 #include <cstdint>
@@ -29,7 +32,10 @@ struct GroundingOptions {
   int min_contact_frames = 3;    // a shorter slow run is not contact
   double contact_margin = 0.05;  // m above the lowest height within +-window_seconds
   double window_seconds = 1.0;
-  double smooth_sigma = 2.0;  // frames
+  double max_flight_seconds = 1.0;
+  double float_height = 0.02;  // m: higher than this for longer than a flight is floating  // a longer stretch without
+                               // contact is supported throughout
+  double smooth_sigma = 2.0;   // frames
 };
 
 // The vertical offset (m) of every frame for joints (frames x 22, Z up) sampled at fps.
