@@ -43,8 +43,8 @@ TEST(Explain, HandCases) {
   EXPECT_EQ(r[0].verdict, Verdict::known);
   EXPECT_EQ(r[0].nearest[0].text, "walk");
   EXPECT_NEAR(r[0].nearest[0].similarity, 1.0, 1e-6);
-  EXPECT_EQ(r[0].nearest[0].pairs, 46);
-  EXPECT_NEAR(r[0].nearest[0].seconds, 149.7, 0.05);
+  EXPECT_EQ(r[0].nearest[0].pairs, 147);
+  EXPECT_NEAR(r[0].nearest[0].seconds, 350.5, 0.05);
   // A paraphrase of a training text: near, that text first.
   EXPECT_EQ(r[1].verdict, Verdict::near);
   EXPECT_EQ(r[1].nearest[0].text, "dance");
@@ -65,7 +65,7 @@ TEST(Explain, EveryShippedModelKnowsItsTexts) {
     const auto model = Model::load(shipped_model_path(m));
     const auto r = model.explain({"stealthy walk"});
     EXPECT_EQ(r[0].verdict, Verdict::known);
-    EXPECT_EQ(r[0].nearest[0].pairs, 67);
+    EXPECT_EQ(r[0].nearest[0].pairs, 115);
   }
 }
 

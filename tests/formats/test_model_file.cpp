@@ -103,15 +103,18 @@ TEST(ModelFile, ShippedModelsAreCurrent) {
     EXPECT_EQ(std::string(to_string(f.meta.method)), m);
     EXPECT_EQ(f.meta.text_encoder.describe(), kUse.describe());
     EXPECT_EQ(f.meta.feat_mean.size(), 135u);
-    // The card's vocabulary (models/README.md): 45 texts with training pairs, 334 pairs in all.
+    // The card's vocabulary (models/README.md, v2): 73 texts with training pairs, 978 pairs in all.
     const auto& v = f.meta.vocabulary;
-    ASSERT_EQ(v.entries.size(), 45u) << m;
+    ASSERT_EQ(v.entries.size(), 73u) << m;
     EXPECT_EQ(v.dim, 512);
     EXPECT_EQ(v.entries[0].text, "walk");
-    EXPECT_EQ(v.entries[0].pairs, 46);
-    EXPECT_NEAR(v.entries[0].seconds, 149.7, 0.05);
+    EXPECT_EQ(v.entries[0].pairs, 147);
+    EXPECT_NEAR(v.entries[0].seconds, 350.5, 0.05);
     EXPECT_EQ(v.entries[1].text, "stealthy walk");
-    EXPECT_EQ(v.entries[1].pairs, 67);
+    EXPECT_EQ(v.entries[1].pairs, 115);
+    int64_t pairs = 0;
+    for (const auto& e : v.entries) pairs += e.pairs;
+    EXPECT_EQ(pairs, 978);
   }
 }
 

@@ -91,17 +91,17 @@ def main():
     print("ok: /healthz, /v1/models, /v1/openapi.json, / (the web app)")
 
     # ---- formats, and the same seed gives the same bytes as teach generate
-    actions = [("walk", 2), ("wave hello", 1.5)]
+    actions = [("walk", 2), ("sit down", 1.5)]
     body = {"actions": [{"text": t, "seconds": s} for t, s in actions], "seed": 7}
     s, h, b = request(port, "POST", "/v1/generate", body)
     assert s == 200 and h["content-type"] == "application/json", (s, b[:200])
     j = json.loads(b)
     T = j["frames"]
-    assert j["lengths"] == [60, 45] and T == 105 and j["texts"] == ["walk", "wave hello"]
+    assert j["lengths"] == [60, 45] and T == 105 and j["texts"] == ["walk", "sit down"]
     x = j["samples"][0]
     assert np.array(x["joints"]).shape == (T, 22, 3) and np.array(x["rotations"]).shape == (T, 22, 9)
     assert np.array(x["translation"]).shape == (T, 3)
-    assert [r["verdict"] for r in j["prompts"]] == ["known", "far"], j["prompts"]  # no "wave hello" clip yet
+    assert [r["verdict"] for r in j["prompts"]] == ["known", "far"], j["prompts"]  # no clip sits down
     for fmt, ctype in [("npz", "application/x-npz"), ("bvh", "application/x-bvh"), ("glb", "model/gltf-binary")]:
         s, h, b = request(port, "POST", "/v1/generate", dict(body, format=fmt))
         assert s == 200 and h["content-type"] == ctype, (fmt, s, b[:200])
