@@ -86,7 +86,7 @@ section=$("$py" bench/make_table.py --render "$raw")
 import re, sys
 path, section = sys.argv[1], sys.argv[2].rstrip("\n") + "\n"
 text = open(path).read()
-m = re.search(r"^## Video rendering.*?(?=^## |\Z)", text, flags=re.S | re.M)
+m = re.search(r"^## Video rendering.*?(?=^## |^<!-- |\Z)", text, flags=re.S | re.M)  # up to the next section or marker
 text = text[:m.start()] + section + "\n" + text[m.end():] if m else text.rstrip("\n") + "\n\n" + section
 open(path, "w").write(text)
 EOF
