@@ -2,6 +2,7 @@
 // annotations over AMASS files, with the retargeting quality of every clip, rig and in total.
 #include <cstdio>
 #include <map>
+#include <set>
 
 #include "cli/commands.h"
 #include "teach/core/error.h"
@@ -86,9 +87,9 @@ Command register_prepare(CLI::App& app) {
             if (!o->quiet) {
               if (r.frames) print_retarget_quality(r.name, r.quality);
               if (!r.kept) std::printf("  skipped %s: %s\n", r.name.c_str(), r.reason.c_str());
-              if (r.tpose_frames)
+              if (r.kept && r.tpose_frames)
                 std::printf("  dropped the first %lld frames of %s (%.1f s): a T-pose\n", (long long)r.tpose_frames,
-                            r.name.c_str(), double(r.tpose_frames) / 30.0);
+                            r.name.c_str(), double(r.tpose_frames) / opt.retarget.target_fps);
             }
             per_rig[r.rig].add(r);
             total.add(r);
@@ -111,17 +112,23 @@ Command register_prepare(CLI::App& app) {
         int64_t val_clips = 0, val_pairs = 0;
         for (const auto& c : ds.clips) val_clips += c.val;
         for (const auto& p : ds.pairs) val_pairs += ds.clips[p.clip].val;
-        // Texts that have clips but no training pair cannot be learned: name them.
+        // Texts that have clips but no training pair cannot be learned: name them. (And count
+        // the texts the validation split tests.)
         std::map<std::string, int64_t> train_pairs;
+        std::set<std::string> tested;
         for (const auto& c : ds.clips)
           if (!c.text.empty()) train_pairs.emplace(c.text, 0);
         for (const auto& p : ds.pairs)
-          if (!ds.clips[p.clip].val) ++train_pairs[p.text_b];
+          if (!ds.clips[p.clip].val)
+            ++train_pairs[p.text_b];
+          else
+            tested.insert(p.text_b);
         std::vector<std::string> without;
         for (const auto& [text, n] : train_pairs)
           if (n == 0) without.push_back(text);
         if (!train_pairs.empty() && ds.meta["source"] == "bvh-corpus") {
-          std::printf("texts %zu, with training pairs %zu", train_pairs.size(), train_pairs.size() - without.size());
+          std::printf("texts %zu, with held-out pairs %zu, with training pairs %zu", train_pairs.size(), tested.size(),
+                      train_pairs.size() - without.size());
           for (size_t i = 0; i < without.size(); ++i)
             std::printf("%s'%s'", i ? ", " : "; without: ", without[i].c_str());
           std::printf("\n");

@@ -256,3 +256,25 @@ TEST(Prepare, DuplicateClipNamesAcrossTablesAreRefused) {
     EXPECT_NE(std::string(e.what()).find("two clips are named 'humanoid3d_long_walk1'"), std::string::npos) << e.what();
   }
 }
+
+TEST(Prepare, LeadingTPoseIsDropped) {
+  // AnimatedDrawings' wave_hello starts with 2.4 s of T-pose (arms straight out) before the
+  // actor moves: prepare drops those frames, --keep-tpose (trim_tpose = false) keeps them.
+  test::TempDir dir;
+  const auto clip = test::shared_path("data/mocap_extra/bvh/animdrawings_fair1/wave_hello.bvh");
+  std::ofstream(dir / "labels.tsv") << "file\trig\ttext\n" << clip.string() << "\tanimdrawings_fair1\twave hello\n";
+  prepare::BvhCorpusOptions opt;
+  opt.labels = {dir / "labels.tsv"};
+  opt.rigs_dir = test::source_path("data/rigs");
+  std::vector<prepare::ClipReport> trimmed, kept;
+  const auto a = prepare::prepare_bvh_corpus(opt, trimmed);
+  opt.trim_tpose = false;
+  const auto b = prepare::prepare_bvh_corpus(opt, kept);
+  ASSERT_TRUE(trimmed.at(0).kept && kept.at(0).kept);
+  EXPECT_GT(trimmed[0].tpose_frames, 30);
+  EXPECT_EQ(kept[0].tpose_frames, 0);
+  EXPECT_EQ(a.clips.at(0).frames + trimmed[0].tpose_frames, b.clips.at(0).frames);
+  // What is left starts where the T-pose ended: the same frame as the untrimmed clip's.
+  const size_t f = size_t(trimmed[0].tpose_frames);
+  for (int k = 0; k < 132; ++k) EXPECT_FLOAT_EQ(a.rot6d[size_t(k)], b.rot6d[f * 132 + size_t(k)]);
+}

@@ -135,6 +135,9 @@ TEST(Grounding, HoveringLongerThanAFlightIsPutOnTheFloor) {
     longest = std::max(longest, run);
   }
   EXPECT_LE(longest, 30);
+  // No pop where the correction starts and ends (applied after smoothing, the lowest joint
+  // dropped 2.1 cm in one frame there).
+  for (size_t t = 1; t < l.size(); ++t) EXPECT_LT(std::abs(l[t] - l[t - 1]), 0.01) << "frame " << t;
 }
 
 TEST(Grounding, HopsInQuickSuccessionKeepTheirHeight) {

@@ -1,6 +1,13 @@
+#include "teach/api/teach.hpp"
 #include "teach/serve/request.h"
+#include "teach/serve/service.h"
 
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 using teach::serve::ApiError;
 using teach::serve::format_from_accept;
@@ -81,4 +88,38 @@ TEST(ServeRequest, AcceptHeader) {
   } catch (const ApiError& e) {
     EXPECT_EQ(e.status, 406);
   }
+}
+
+TEST(ServeService, OnIdleAlsoFollowsTheLastRequestOfABurst) {
+  // Three requests back to back: the first leaves the pool idle and calls on_idle at once; the
+  // others finish within the second, so their call is deferred until the second is over, and
+  // then made (the service is still idle): a call follows the burst's last request.
+  teach::serve::ServeConfig cfg;
+  std::mutex mu;
+  std::vector<std::chrono::steady_clock::time_point> calls;
+  cfg.on_idle = [&] {
+    std::lock_guard g(mu);
+    calls.push_back(std::chrono::steady_clock::now());
+  };
+  std::vector<teach::serve::ServedModel> models;
+  models.push_back({"teach", teach::Model::load(teach::default_model_path())});
+  teach::serve::Service service(cfg, std::move(models));
+  const teach::serve::HttpRequest req{"POST",
+                                      "/v1/generate",
+                                      R"({"actions": [{"text": "walk", "seconds": 1}]})",
+                                      {{"content-type", "application/json"}}};
+  std::chrono::steady_clock::time_point last_started;
+  for (int i = 0; i < 3; ++i) {
+    last_started = std::chrono::steady_clock::now();
+    ASSERT_EQ(service.handle(req).status, 200);
+  }
+  auto latest = [&] {
+    std::lock_guard g(mu);
+    return calls.empty() ? std::chrono::steady_clock::time_point{} : calls.back();
+  };
+  for (int k = 0; k < 30 && latest() < last_started; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_GT(latest(), last_started);
+  std::lock_guard g(mu);
+  EXPECT_GE(calls.size(), 2u);
+  for (size_t k = 1; k < calls.size(); ++k) EXPECT_GE(calls[k] - calls[k - 1], std::chrono::milliseconds(990));
 }

@@ -61,9 +61,10 @@ int teach_api_version(void) { return TEACH_API_VERSION; }
 const char* teach_version(void) { return teach::version(); }
 const char* teach_last_error(void) { return last_error.c_str(); }
 
-// API 3's `ground` took the padding after `threads`: the struct kept its size, and programs
-// built against API 2 (which call teach_generate_options_init) get grounding on.
-static_assert(sizeof(teach_generate_options) == 32);
+// API 3's `ground` took the padding after `threads`: on 64-bit targets the struct kept its
+// size, and programs built against API 2 (which call teach_generate_options_init) get grounding
+// on. (On 32-bit targets it grew by 4 bytes: there an API 2 struct_size is refused.)
+static_assert(sizeof(void*) != 8 || sizeof(teach_generate_options) == 32);
 
 void teach_generate_options_init(teach_generate_options* opt) {
   if (!opt) return;

@@ -61,6 +61,9 @@ typedef struct teach_action {
   double seconds;
 } teach_action;
 
+/* Fill with teach_generate_options_init before setting fields: it sets struct_size and the
+ * defaults (slerp_window -1, align full, ground 1); a struct filled otherwise may leave options
+ * off that are on by default. */
 typedef struct teach_generate_options {
   uint32_t struct_size; /* sizeof(teach_generate_options), set by teach_generate_options_init */
   int32_t slerp_window; /* frames; 0 disables Slerp; -1: the model's default */

@@ -82,28 +82,36 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
   } else {
     for (int64_t s = prev + 1; s < T; ++s) target[s] = target[prev];
   }
-  std::vector<double> out(static_cast<size_t>(T));
   const int64_t R = int64_t(std::ceil(3 * opt.smooth_sigma));
-  for (int64_t t = 0; t < T; ++t) {
-    double sum = 0, wsum = 0;
-    for (int64_t s = std::max<int64_t>(0, t - R); s <= std::min<int64_t>(T - 1, t + R); ++s) {
-      const double w = opt.smooth_sigma > 0
-                           ? std::exp(-0.5 * double((s - t) * (s - t)) / (opt.smooth_sigma * opt.smooth_sigma))
-                           : 1.0;
-      sum += w * target[s], wsum += w;
+  auto smoothed = [&] {
+    std::vector<double> out(static_cast<size_t>(T));
+    for (int64_t t = 0; t < T; ++t) {
+      double sum = 0, wsum = 0;
+      for (int64_t s = std::max<int64_t>(0, t - R); s <= std::min<int64_t>(T - 1, t + R); ++s) {
+        const double w = opt.smooth_sigma > 0
+                             ? std::exp(-0.5 * double((s - t) * (s - t)) / (opt.smooth_sigma * opt.smooth_sigma))
+                             : 1.0;
+        sum += w * target[s], wsum += w;
+      }
+      out[t] = std::max(sum / wsum, -height[t]);
     }
-    out[t] = std::max(sum / wsum, -height[t]);
-  }
+    return out;
+  };
+  auto out = smoothed();
   // What still hovers more than float_height for longer than a flight is floating, not flying:
-  // there the lowest joint is put on the floor.
+  // there the lowest joint is put on the floor, and the offsets are smoothed again so that the
+  // ends of such a stretch do not pop.
+  bool floating = false;
   for (int64_t t = 0; t < T;) {
     int64_t e = t;
     while (e < T && height[e] + out[e] > opt.float_height) ++e;
-    if (e - t > max_flight)
-      for (int64_t s = t; s < e; ++s) out[s] = -height[s];
+    if (e - t > max_flight) {
+      for (int64_t s = t; s < e; ++s) target[s] = -height[s];
+      floating = true;
+    }
     t = e == t ? t + 1 : e;
   }
-  return out;
+  return floating ? smoothed() : out;
 }
 
 void ground_motion(body::Motion& m, double fps, const GroundingOptions& opt) {

@@ -11,11 +11,12 @@
 // flight keeps its height over the floor; before the first and after the last phase it is
 // held. A stretch without contact that lasts longer than max_flight_seconds cannot be a flight:
 // there each frame's offset puts the lowest point of the surrounding max_flight_seconds on the
-// floor (hops in quick succession keep their height), and wherever the result still hovers more
-// than float_height for longer than that, the lowest joint is put on the floor. A sequence of at
+// floor (hops in quick succession keep their height). The offsets are smoothed (Gaussian), and
+// wherever the result still hovers more than float_height for longer than that, the lowest joint
+// is put on the floor and the offsets smoothed again. A sequence of at
 // most that length without any contact phase is shifted once so that its lowest point touches
-// the floor. The offsets are smoothed (Gaussian) and then raised wherever a joint would still be
-// below the floor: the result never penetrates, and only the root translation's height changes.
+// the floor. Every smoothed offset is raised wherever a joint would still be below the floor: the
+// result never penetrates, and only the root translation's height changes.
 #pragma once
 
 #include <cstdint>
@@ -33,8 +34,7 @@ struct GroundingOptions {
   double contact_margin = 0.05;  // m above the lowest height within +-window_seconds
   double window_seconds = 1.0;
   double max_flight_seconds = 1.0;
-  double float_height = 0.02;  // m: higher than this for longer than a flight is floating  // a longer stretch without
-                               // contact is supported throughout
+  double float_height = 0.02;  // m: higher than this for longer than a flight is floating
   double smooth_sigma = 2.0;   // frames
 };
 

@@ -1,5 +1,6 @@
 #include "teach/prepare/prepare.h"
 
+#include <cmath>
 #include <map>
 #include <random>
 #include <sstream>
@@ -99,7 +100,8 @@ ClipIdentity identity_of(const std::string& name, const std::string& text) {
   static const std::string kTextMark = " (mirrored)", kFileMark = "_mirror";
   ClipIdentity id{text, name, false};
   if (text.size() > kTextMark.size() && text.ends_with(kTextMark)) {
-    id.text = text.substr(0, text.size() - kTextMark.size());
+    // The base clip's text, mirrored as the motion is ("turn left" of the base turns right here).
+    id.text = text::mirror_text(text.substr(0, text.size() - kTextMark.size()));
     id.is_mirror = true;
     if (name.ends_with(kFileMark)) id.split_key = name.substr(0, name.size() - kFileMark.size());
   }
@@ -174,9 +176,12 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
       const auto bvh = data::parse_bvh(text, file.string());
       auto r = body::retarget_bvh(bvh, maps[rep.rig], opt.retarget);
       if (opt.trim_tpose) {
-        rep.tpose_frames = body::leading_tpose_frames(r.joints);
-        if (rep.tpose_frames == r.motion.frames()) throw Error("the clip is a T-pose throughout");
-        if (rep.tpose_frames) r.motion = r.motion.slice(rep.tpose_frames, r.motion.frames() - rep.tpose_frames);
+        const int64_t tpose = body::leading_tpose_frames(r.joints), rest = r.motion.frames() - tpose;
+        // As retarget_bvh refuses clips under 0.5 s, so what is left after the T-pose.
+        if (rest < int64_t(std::lround(0.5 * opt.retarget.target_fps)))
+          throw Error("only " + std::to_string(rest) + " frames are left after its leading T-pose");
+        if (tpose) r.motion = r.motion.slice(tpose, rest);
+        rep.tpose_frames = tpose;
       }
       rep.frames = r.motion.frames();
       rep.quality = r.quality;

@@ -97,10 +97,39 @@ Service::~Service() {
   for (auto& t : workers_) t.join();
 }
 
+void Service::went_idle(std::unique_lock<std::mutex>& lock) {
+  if (!cfg_.on_idle) return;
+  if (busy_ > 0 || !queue_.empty()) {
+    idle_pending_ = false;  // the worker that finishes last decides again
+    return;
+  }
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_idle_ < kIdleInterval) {
+    idle_pending_ = true;  // a waiting worker calls it when the interval is over
+    return;
+  }
+  last_idle_ = now;
+  idle_pending_ = false;
+  lock.unlock();
+  try {
+    cfg_.on_idle();
+  } catch (...) {  // a hook's failure must not take a worker down
+  }
+  lock.lock();
+}
+
 void Service::work_loop() {
   std::unique_lock lock(mu_);
   while (true) {
-    wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+    const auto ready = [&] { return stopping_ || !queue_.empty(); };
+    if (idle_pending_) {
+      if (!wake_.wait_until(lock, last_idle_ + kIdleInterval, ready)) {
+        if (idle_pending_) went_idle(lock);  // the deferred call, unless another worker made it
+        continue;
+      }
+    } else {
+      wake_.wait(lock, ready);
+    }
     if (queue_.empty()) return;  // stopping, and nothing left to do
     auto job = queue_.front();
     queue_.pop_front();
@@ -116,13 +145,7 @@ void Service::work_loop() {
     --busy_;
     job->state = Job::State::done;
     job->done_cv.notify_all();
-    const auto now = std::chrono::steady_clock::now();
-    if (cfg_.on_idle && busy_ == 0 && queue_.empty() && now - last_idle_ >= std::chrono::seconds(1)) {
-      last_idle_ = now;
-      lock.unlock();
-      cfg_.on_idle();
-      lock.lock();
-    }
+    went_idle(lock);
   }
 }
 

@@ -44,7 +44,8 @@ struct ServeConfig {
   double io_timeout_seconds = 10;  // reading a request, writing a response
   Limits limits;
   // Called by the worker that leaves every worker idle and the queue empty, at most once a
-  // second (teach serve returns freed heap memory to the system there).
+  // second; a call that comes too soon is made when the second is over if the service is still
+  // idle (teach serve returns freed heap memory to the system there). Exceptions are dropped.
   std::function<void()> on_idle;
 };
 
@@ -88,6 +89,9 @@ class Service {
   struct Job;
   void run(const std::function<void()>& work);
   void work_loop();
+  // on_idle when no job runs or waits (lock held; released around the call).
+  void went_idle(std::unique_lock<std::mutex>& lock);
+  static constexpr std::chrono::seconds kIdleInterval{1};
 
   ServeConfig cfg_;
   std::vector<ServedModel> models_;
@@ -97,6 +101,7 @@ class Service {
   std::deque<std::shared_ptr<Job>> queue_;
   int busy_ = 0;
   std::chrono::steady_clock::time_point last_idle_{};
+  bool idle_pending_ = false;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
   std::string app_html_;  // the web app, made once
