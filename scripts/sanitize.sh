@@ -2,7 +2,8 @@
 # The torch-free library (the whole inference path, data, exports, evaluation), its tests and
 # the teach CLI, built with AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/ and run
 # with ctest: any sanitizer report fails the run (-fno-sanitize-recover=all, halt_on_error).
-# teach-train is left out: LibTorch is not instrumented; so is the Python module (python3 would
+# teach-train is left out: LibTorch is not instrumented; so are the WebAssembly build (emscripten
+# compiles it; the plain build tests it) and the Python module (python3 would
 # need the ASan runtime preloaded), whose C++ side is the same public API the CLI tests cover.
 # The real-client tests (Blender, Chromium, the Khronos validator) run outside programs the
 # sanitizers do not see; the plain build's test suite runs them.
@@ -14,7 +15,7 @@ SAN="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-poin
 # libstdc++'s <regex> at -O1), so that one warning is off in this build; -Werror stays on.
 WARN="-Wno-maybe-uninitialized"
 if [ ! -f build-asan/CMakeCache.txt ]; then
-  flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DTEACH_PYTHON=OFF -DTEACH_WERROR=${TEACH_WERROR:-OFF} -DTEACH_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DTEACH_PYTHON=OFF -DTEACH_WASM=OFF -DTEACH_WERROR=${TEACH_WERROR:-OFF} -DTEACH_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$SAN $WARN" -DCMAKE_C_FLAGS="$SAN $WARN" \
     -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi
