@@ -7,7 +7,7 @@
 // Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR
 import fs from "node:fs";
 import path from "node:path";
-import { launchChromium, sleep, until as poll } from "../support/chromium.mjs";
+import { launchChromium, sleep, until as poll, viewerPlayer } from "../support/chromium.mjs";
 
 const [port, shot, downloads] = process.argv.slice(2);
 
@@ -60,25 +60,12 @@ try {
     const f = page.frames().find((fr) => fr !== page.mainFrame());
     return f && (await f.$("#scrub")) ? f : null;
   });
-  const look = () => frame.evaluate(() => ({
-    frame: Number(document.getElementById("scrub").value),
-    caption: document.querySelector("#caption .text").textContent,
-    pixels: document.querySelector("#view canvas").toDataURL("image/png"),
-  }));
+  const { look, at } = viewerPlayer(frame);
   const first = await look();
   await sleep(1500);  // it plays
   const later = await look();
   seen.playing = { from: first.frame, to: later.frame, canvasChanged: first.pixels !== later.pixels };
   if (!(later.frame > first.frame) || first.pixels === later.pixels) fail("the player did not play: " + JSON.stringify(seen.playing));
-  const at = async (f) => {
-    await frame.evaluate((v) => {
-      const s = document.getElementById("scrub");
-      s.value = String(v);
-      s.dispatchEvent(new Event("input"));
-    }, f);
-    await sleep(300);
-    return look();
-  };
   const a = await at(30), b = await at(150);
   seen.scrub = { 30: a.caption, 150: b.caption, canvasChanged: a.pixels !== b.pixels };
   if (a.caption !== "walk" || b.caption !== "dance" || a.pixels === b.pixels) fail("scrubbing: " + JSON.stringify(seen.scrub));

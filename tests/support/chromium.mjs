@@ -42,3 +42,23 @@ export async function until(what, f, fail, ms = 60000) {
     await sleep(100);
   }
 }
+
+// The HTML viewer's player in `frame`: look() reads its frame number, caption and canvas
+// pixels; at(f) scrubs to frame f, waits for the redraw and looks.
+export function viewerPlayer(frame) {
+  const look = () => frame.evaluate(() => ({
+    frame: Number(document.getElementById("scrub").value),
+    caption: document.querySelector("#caption .text").textContent,
+    pixels: document.querySelector("#view canvas").toDataURL("image/png"),
+  }));
+  const at = async (f) => {
+    await frame.evaluate((v) => {
+      const s = document.getElementById("scrub");
+      s.value = String(v);
+      s.dispatchEvent(new Event("input"));
+    }, f);
+    await sleep(300);
+    return look();
+  };
+  return { look, at };
+}

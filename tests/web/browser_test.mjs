@@ -7,7 +7,7 @@
 // Usage: node browser_test.mjs PORT SCREENSHOT.png DOWNLOAD_DIR NATIVE.json TOL
 import fs from "node:fs";
 import path from "node:path";
-import { launchChromium, sleep, until as poll } from "../support/chromium.mjs";
+import { launchChromium, sleep, until as poll, viewerPlayer } from "../support/chromium.mjs";
 
 const [port, shot, downloads, nativeFile, tolText] = process.argv.slice(2);
 const tol = Number(tolText);
@@ -64,20 +64,7 @@ try {
     const f = page.frames().find((fr) => fr !== page.mainFrame());
     return f && (await f.$("#scrub")) ? f : null;
   });
-  const look = () => frame.evaluate(() => ({
-    frame: Number(document.getElementById("scrub").value),
-    caption: document.querySelector("#caption .text").textContent,
-    pixels: document.querySelector("#view canvas").toDataURL("image/png"),
-  }));
-  const at = async (f) => {
-    await frame.evaluate((v) => {
-      const s = document.getElementById("scrub");
-      s.value = String(v);
-      s.dispatchEvent(new Event("input"));
-    }, f);
-    await sleep(300);
-    return look();
-  };
+  const { at } = viewerPlayer(frame);
   const a = await at(30), b = await at(120);
   seen.scrub = { 30: a.caption, 120: b.caption, canvasChanged: a.pixels !== b.pixels };
   if (a.caption !== "jump" || b.caption !== "walk" || a.pixels === b.pixels) fail("playing: " + JSON.stringify(seen.scrub));
