@@ -151,6 +151,48 @@ TEST(Rfeats, CanonicalHeadingIsUnchanged) {
   EXPECT_ALL_NEAR(flat(cc.rots), flat(c.rots), 1e-12);
 }
 
+TEST(Rfeats, TravelFrameTurnsTheFirstActionsTravelOntoMinusX) {
+  // A body facing +y that walks off at 30 degrees for 1 s (30 frames, 1 m), then turns back
+  // along -x for the second action: the travel frame puts the first action's displacement on
+  // -x, whatever the facing; the heading frame turns by the facing only.
+  const int T = 60, first = 30;
+  Motion m = identity_motion(T);
+  const double a = kPi / 6;
+  for (int t = 0; t < T; ++t) {
+    m.rots[size_t(t * kNumJoints)] = axis_angle_to_matrix({0.0, 0.0, 1.2});
+    const double s = std::min(t, first) / 30.0, back = std::max(0, t - first) / 30.0;
+    m.trans[size_t(t)] = {3.0 + s * std::cos(a) - back, -1.0 + s * std::sin(a), 0.9};
+  }
+  const Mat3 R = travel_turn(m, first);
+  EXPECT_ALL_NEAR(R.m, teach::geometry::rotation_z(a + kPi).m, 1e-12);
+  const auto f = motion_to_features(m, Facing::travel, first);
+  for (int t = 1; t < first; ++t) {
+    EXPECT_NEAR(f[size_t(t * kFeatureDim + 1)], -1.0 / 30.0, 1e-12) << t;
+    EXPECT_NEAR(f[size_t(t * kFeatureDim + 2)], 0.0, 1e-12) << t;
+  }
+  // The root orientation turns with it: the same turn on every frame, and the inverse
+  // transform gives the canonicalized motion.
+  const Motion c = canonicalize(m, R), back = features_to_motion(f);
+  EXPECT_ALL_NEAR(flat(back.rots), flat(c.rots), 1e-12);
+  EXPECT_ALL_NEAR(flat(back.trans), flat(c.trans), 1e-12);
+  EXPECT_ALL_NEAR(c.rots[0].m, (R.transpose() * m.rots[0]).m, 1e-12);
+  // The heading frame ignores the travel.
+  EXPECT_ALL_NEAR(motion_to_features(m, Facing::heading, first), motion_to_features(m), 1e-12);
+  // Under 0.1 m/s of net travel over the first action it is the heading frame: standing
+  // still, and a step back and forth.
+  Motion still = m;
+  for (int t = 0; t < T; ++t) still.trans[size_t(t)] = {3.0 + 0.01 * std::sin(t), -1.0, 0.9};
+  EXPECT_ALL_NEAR(travel_turn(still, first).m, canonical_turn(still).m, 1e-12);
+  EXPECT_ALL_NEAR(motion_to_features(still, Facing::travel, first), motion_to_features(still), 1e-12);
+  // Only the first 2 s count: a first action that walks +x for 2 s and then -x for longer
+  // still travels +x.
+  Motion longer = identity_motion(150);
+  for (int t = 0; t < 150; ++t) longer.trans[size_t(t)] = {t < 60 ? t / 30.0 : 2.0 - (t - 60) / 30.0, 0.0, 0.9};
+  EXPECT_ALL_NEAR(travel_turn(longer, 150).m, teach::geometry::rotation_z(kPi).m, 1e-12);
+  // A one-frame action has no travel.
+  EXPECT_ALL_NEAR(travel_turn(m, 1).m, canonical_turn(m).m, 1e-12);
+}
+
 TEST(Rfeats, VelocityIntegration) {
   // A root walking a circle: velocities integrate back to the path (from its first point).
   const int T = 90;

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "teach/core/error.h"
+#include "teach/data/dataset_motion.h"
 #include "teach/features/rfeats.h"
 #include "teach/geometry/rotation.h"
 #include "teach/prepare/prepare.h"
@@ -100,10 +101,34 @@ TEST(TrainConfig, ParsesAndRejects) {
   EXPECT_THROW(train::TrainConfig::from_json({{"model", {{"layers", 2}}}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"batch_size", "eight"}}), Error);
   EXPECT_THROW(train::TrainConfig::apply_set(j, "no_equals_sign"), Error);
+  // The canonical frame: the released heading unless set.
+  EXPECT_EQ(c.facing, features::Facing::heading);
+  train::TrainConfig::apply_set(j, "facing=travel");
+  EXPECT_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(j).to_json()).facing, features::Facing::travel);
+  EXPECT_THROW(train::TrainConfig::from_json({{"facing", "north"}}), Error);
   // The shipped configs parse.
   for (const char* f :
        {"teach_small", "teach_paper", "independent_small", "joint_small", "independent_paper", "joint_paper"})
     EXPECT_NO_THROW(train::load_train_config(test::source_path(std::string("configs/") + f + ".json"))) << f;
+}
+
+TEST(Trainer, TravelFacingHasItsOwnStatistics) {
+  // The synthetic clips move +x at 0.01 m per frame with random headings: in the travel frame
+  // every pair moves along -x, so the statistics' vel_x mean is -0.01 (0 for the first frame)
+  // with no spread; the samples are normalized with those statistics.
+  const auto ds = synthetic_dataset();
+  auto cfg = tiny("teach");
+  const auto heading = train::training_normalizer(ds, cfg);
+  EXPECT_EQ(heading.mean(), ds.mean);
+  cfg.facing = features::Facing::travel;
+  const auto travel = train::training_normalizer(ds, cfg);
+  EXPECT_NEAR(travel.mean()[1], -0.01 * 59.0 / 60.0, 1e-6);
+  EXPECT_NEAR(travel.mean()[2], 0.0, 1e-6);
+  const auto samples = train::make_samples(ds, cfg, false);
+  ASSERT_FALSE(samples.empty());
+  const auto raw = data::pair_features(ds, ds.pairs[0], features::Facing::travel);
+  const double std_x = travel.std()[1];
+  EXPECT_NEAR(samples[0].motion_0[5][1].item<double>(), (raw[5 * 135 + 1] - travel.mean()[1]) / (std_x + 1e-12), 1e-4);
 }
 
 TEST(Trainer, DeterministicAndResumesExactly) {

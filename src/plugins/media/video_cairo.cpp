@@ -437,6 +437,48 @@ class PathCoverage {
   int y0_ = 0, y1_ = -1;  // the strip's rows
 };
 
+// A joined polyline (screen points, one per frame of the root's path: mostly under a pixel apart)
+// as the steps of a coarser one whose every dropped point lies within kPathTolerance pixels of
+// its chord (and not past the chord's ends): the union of the coarse capsules then differs from
+// the fine one only within that distance of its edge, below the coverage samples' 1/16 pixel,
+// while PathCoverage::add runs per step (it was a fifth of a frame's drawing with every frame's
+// step). Greedy, one pass: the directions from the chord's start that keep every point so far
+// within the tolerance narrow to an interval; the chord ends at the last point inside it.
+constexpr double kPathTolerance = 1.0 / 32;
+
+void simplify_run(const std::vector<std::array<double, 2>>& pts, std::vector<PathCoverage::Step>& steps) {
+  if (pts.size() < 2) return;
+  const double tol = kPathTolerance;
+  size_t s = 0;  // the chord's start
+  bool joined = false;
+  while (s + 1 < pts.size()) {
+    // Directions (angles relative to `ref`) from pts[s] within tol of every point so far.
+    double ref = 0, lo = -HUGE_VAL, hi = HUGE_VAL, reach = 0;  // reach: the farthest point so far
+    bool has_ref = false;
+    size_t e = s + 1;  // the last point the chord may end at
+    for (size_t k = s + 1; k < pts.size(); ++k) {
+      const double dx = pts[k][0] - pts[s][0], dy = pts[k][1] - pts[s][1], d = std::sqrt(dx * dx + dy * dy);
+      if (d <= tol) {  // a chord this short: every point so far must be as near its start
+        if (reach > tol) break;
+        e = k, reach = std::max(reach, d);
+        continue;
+      }
+      if (!has_ref) ref = std::atan2(dy, dx), has_ref = true;
+      const double ang = std::remainder(std::atan2(dy, dx) - ref, 2 * M_PI);
+      // pts[k] ends the chord when the direction to it keeps every point before within tol of
+      // the line and none of them is farther from the start.
+      if (ang < lo || ang > hi || d < reach) break;
+      e = k;
+      const double half = std::asin(tol / d);
+      lo = std::max(lo, ang - half), hi = std::min(hi, ang + half);
+      reach = d;
+    }
+    steps.push_back({pts[s], pts[e], joined});
+    joined = true;
+    s = e;
+  }
+}
+
 // The floor: grid lines every 0.5 m around the camera's target, out to 9 m, made of 0.25 m
 // pieces whose alpha fades with the piece's distance from the target (base * fade^2); and the
 // root's path on the ground, all of it faint and the part walked so far stronger.
@@ -496,23 +538,22 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
     }
   }
   std::vector<PathCoverage::Step> steps;
+  std::vector<std::array<double, 2>> run;  // the screen points of one joined run of steps
   for (int pass = 0; pass < 2; ++pass) {
     const int64_t end = pass == 0 ? sc.m.frames : t + 1;
     const double width = (pass == 0 ? 1.5 : 2.2) * sc.s;
-    steps.clear();
-    bool joined = false;  // the previous step ended where this one starts
-    std::array<double, 2> last{};
+    steps.clear(), run.clear();
     for (int64_t u = 0; u + 1 < end; ++u) {
       const V3 p0 = sc.m.joint(u, 0), p1 = sc.m.joint(u + 1, 0);
       std::array<double, 2> pa, pb;
-      if (!clip_segment(cam, {p0[0], p0[1], 0.003}, {p1[0], p1[1], 0.003}, pa, pb) || off_frame(sc, pa, pb, width)) {
-        joined = false;
-        continue;
-      }
-      steps.push_back({pa, pb, joined && pa == last});
-      last = pb;
-      joined = true;
+      const bool drawn =
+          clip_segment(cam, {p0[0], p0[1], 0.003}, {p1[0], p1[1], 0.003}, pa, pb) && !off_frame(sc, pa, pb, width);
+      if (!run.empty() && (!drawn || pa != run.back())) simplify_run(run, steps), run.clear();
+      if (!drawn) continue;
+      if (run.empty()) run.push_back(pa);
+      run.push_back(pb);
     }
+    simplify_run(run, steps);
     PathCoverage(sc, width).draw(steps, px, stride_px, pass == 0 ? kGrid : kMuted, pass == 0 ? 0.35 : 0.75);
   }
   cairo_surface_mark_dirty(target);

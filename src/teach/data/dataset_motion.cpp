@@ -24,8 +24,18 @@ body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t
   return m;
 }
 
-std::vector<double> pair_features(const Dataset& ds, const DatasetPair& p) {
-  return features::motion_to_features(clip_motion(ds, p.clip, p.a_begin, p.b_end));
+std::vector<double> pair_features(const Dataset& ds, const DatasetPair& p, features::Facing facing) {
+  return features::motion_to_features(clip_motion(ds, p.clip, p.a_begin, p.b_end), facing, p.t_begin - p.a_begin);
+}
+
+features::Normalizer pair_statistics(const Dataset& ds, features::Facing facing) {
+  std::vector<std::vector<double>> feats;
+  for (const auto& p : ds.pairs)
+    if (!ds.clips[p.clip].val) feats.push_back(pair_features(ds, p, facing));
+  if (feats.empty())
+    for (const auto& p : ds.pairs) feats.push_back(pair_features(ds, p, facing));  // val-only data: stats from it
+  if (feats.empty()) throw Error("dataset: no pairs to compute feature statistics from");
+  return features::Normalizer::compute(feats);
 }
 
 }  // namespace teach::data

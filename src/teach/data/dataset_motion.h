@@ -7,13 +7,20 @@
 
 #include "teach/body/motion.h"
 #include "teach/data/dataset.h"
+#include "teach/features/normalization.h"
+#include "teach/features/rfeats.h"
 
 namespace teach::data {
 
 // Frames [begin, end) of a clip, in double precision.
 body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t end);
 // Unnormalized features (frames x 135) of a whole pair, canonicalized on its first frame
-// (DEFINITIONS §3.8).
-std::vector<double> pair_features(const Dataset& ds, const DatasetPair& pair);
+// (DEFINITIONS §3.8), or on its first action's travel (features::Facing::travel).
+std::vector<double> pair_features(const Dataset& ds, const DatasetPair& pair,
+                                  features::Facing facing = features::Facing::heading);
+
+// Per-dimension statistics of the training pairs' features (of every pair where none is for
+// training), the model file's normalization.
+features::Normalizer pair_statistics(const Dataset& ds, features::Facing facing = features::Facing::heading);
 
 }  // namespace teach::data

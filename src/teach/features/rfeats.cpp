@@ -1,5 +1,7 @@
 #include "teach/features/rfeats.h"
 
+#include <algorithm>
+#include <cmath>
 #include <numbers>
 
 #include "teach/core/error.h"
@@ -30,8 +32,21 @@ Mat3 canonical_turn(const Motion& m) {
   return geometry::rotation_z(geometry::axis_angle_heading(m.rots[0]) + std::numbers::pi / 2);
 }
 
-Motion canonicalize(const Motion& m) {
-  const Mat3 R = canonical_turn(m), Rt = R.transpose();
+Mat3 travel_turn(const Motion& m, int64_t first_action) {
+  check_motion(m);
+  constexpr int64_t kWindow = 60;           // 2 s at 30 fps
+  constexpr double kMinSpeed = 0.1 / 30.0;  // 0.1 m/s in metres per frame
+  const int64_t n = std::clamp<int64_t>(first_action, 1, std::min<int64_t>(kWindow, m.frames()));
+  const double dx = m.trans[size_t(n - 1)].x - m.trans[0].x, dy = m.trans[size_t(n - 1)].y - m.trans[0].y;
+  if (n < 2 || std::hypot(dx, dy) < kMinSpeed * double(n - 1)) return canonical_turn(m);
+  return geometry::rotation_z(std::atan2(dy, dx) + std::numbers::pi);
+}
+
+Motion canonicalize(const Motion& m) { return canonicalize(m, canonical_turn(m)); }
+
+Motion canonicalize(const Motion& m, const Mat3& R) {
+  check_motion(m);
+  const Mat3 Rt = R.transpose();
   Motion out = m;
   const Vec3 origin = m.trans[0];
   for (int64_t t = 0; t < m.frames(); ++t) {
@@ -39,6 +54,12 @@ Motion canonicalize(const Motion& m) {
     turn_xy(R, m.trans[t].x - origin.x, m.trans[t].y - origin.y, out.trans[t].x, out.trans[t].y);
   }
   return out;
+}
+
+std::vector<double> motion_to_features(const Motion& m, Facing facing, int64_t first_action) {
+  check_motion(m);
+  return motion_to_features(
+      canonicalize(m, facing == Facing::travel ? travel_turn(m, first_action) : canonical_turn(m)), false);
 }
 
 std::vector<double> motion_to_features(const Motion& m_in, bool canon) {

@@ -17,9 +17,18 @@ inline constexpr int kFeatureDim = 135;
 
 using body::Motion;
 
+// Which turn about the vertical a motion is featurized in (its canonical frame).
+enum class Facing : uint8_t {
+  heading,  // DEFINITIONS §2.3, the released code: the first frame's axis-angle heading
+  travel,   // the first action's direction of travel, where it travels (travel_turn)
+};
+
 // Forward transform (unnormalized). With `canonicalize`, the motion is turned about the
 // vertical so that its first frame faces the canonical heading (see canonical_turn).
 std::vector<double> motion_to_features(const Motion& m, bool canonicalize = true);
+// The same in the frame `facing` picks; `first_action` = the frames of the motion's first
+// action, whose travel Facing::travel measures.
+std::vector<double> motion_to_features(const Motion& m, Facing facing, int64_t first_action);
 
 // Inverse transform of unnormalized features (frames x 135): trajectory = cumsum(velocity)
 // started at 0, height from the feature, rotations by Gram-Schmidt. The root stays in the
@@ -30,9 +39,17 @@ Motion features_to_motion(std::span<const double> feats);
 // approximation of the heading that the released code makes.
 Mat3 canonical_turn(const Motion& m);
 
+// Facing::travel's turn: R = Rz(angle of d + pi), d = the net ground displacement over the
+// first min(first_action, 60) frames, which puts d on -x, where forward walking lands under
+// canonical_turn. A text's pairs then travel one way in the canonical frame, so the mean
+// velocity a decoder regresses to keeps their speed (models/README.md, "Why it
+// under-travels"). Under 0.1 m/s of net travel the direction is noise: canonical_turn.
+Mat3 travel_turn(const Motion& m, int64_t first_action);
+
 // What features_to_motion(motion_to_features(m)) reproduces: G0 <- R^T G0,
 // trajectory <- R2^T (xy - xy[0]), height unchanged.
 Motion canonicalize(const Motion& m);
+Motion canonicalize(const Motion& m, const Mat3& turn);
 
 // The 135 dimension names ("root_height(transl_z)", "vel_x(transl,canonical)", ...,
 // "right_wrist.R[1][2]"), as in the released statistics file.

@@ -44,6 +44,14 @@ Precision parse_precision(const std::string& s) {
   throw Error("unknown precision '" + printable(s) + "' (known: fp32, bf16)");
 }
 
+std::string_view to_string(features::Facing f) { return f == features::Facing::travel ? "travel" : "heading"; }
+
+features::Facing parse_facing(const std::string& s) {
+  if (s == "heading") return features::Facing::heading;
+  if (s == "travel") return features::Facing::travel;
+  throw Error("train config: facing must be heading or travel, got '" + printable(s) + "'");
+}
+
 nlohmann::json TrainConfig::to_json() const {
   return {{"method", std::string(to_string(method))},
           {"model", model.to_json()},
@@ -58,6 +66,7 @@ nlohmann::json TrainConfig::to_json() const {
           {"max_frames", max_frames},
           {"kl_weight", kl_weight},
           {"latent_weight", latent_weight},
+          {"facing", std::string(to_string(facing))},
           {"seed", seed},
           {"device", device.str()},
           {"precision", std::string(to_string(precision))}};
@@ -68,7 +77,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   static const std::vector<std::string> known = {
       "method",    "model",     "batch_size",       "lr",          "weight_decay", "steps",
       "log_every", "val_every", "checkpoint_every", "val_batches", "max_frames",   "seed",
-      "device",    "precision", "comment",          "kl_weight",   "latent_weight"};
+      "device",    "precision", "comment",          "kl_weight",   "latent_weight", "facing"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -94,6 +103,9 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   read_key(j, "seed", c.seed);
   read_key(j, "kl_weight", c.kl_weight);
   read_key(j, "latent_weight", c.latent_weight);
+  std::string facing(to_string(c.facing));
+  read_key(j, "facing", facing);
+  c.facing = parse_facing(facing);
   std::string device = c.device.str(), precision(to_string(c.precision));
   read_key(j, "device", device);
   read_key(j, "precision", precision);

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "teach/core/enums.h"
+#include "teach/features/rfeats.h"
 #include "teach/formats/model_config.h"
 
 namespace teach::train {
@@ -31,6 +32,9 @@ enum class Precision { fp32, bf16 };
 std::string_view to_string(Precision p);
 Precision parse_precision(const std::string& s);
 
+std::string_view to_string(features::Facing f);
+features::Facing parse_facing(const std::string& s);
+
 struct TrainConfig {
   Method method = Method::teach;
   model::ModelConfig model;
@@ -46,6 +50,9 @@ struct TrainConfig {
   // Weights of the KL terms and of the latent (text-motion embedding) loss; the reconstruction
   // terms weigh 1. The released values are 1e-5 each.
   double kl_weight = 1e-5, latent_weight = 1e-5;
+  // The canonical frame of the training motions (and so of the statistics): "heading"
+  // (released) or "travel" (features/rfeats.h). Generation inverts both the same way.
+  features::Facing facing = features::Facing::heading;
   uint64_t seed = 0;
   DeviceSpec device;  // how a run trains, not what: a checkpoint resumes on any device/precision
   Precision precision = Precision::fp32;

@@ -270,13 +270,7 @@ data::Dataset prepare_babel_amass(const BabelAmassOptions& opt, BabelReport& rep
 }
 
 void compute_statistics(data::Dataset& ds) {
-  std::vector<std::vector<double>> feats;
-  for (const auto& p : ds.pairs)
-    if (!ds.clips[p.clip].val) feats.push_back(data::pair_features(ds, p));
-  if (feats.empty())
-    for (const auto& p : ds.pairs) feats.push_back(data::pair_features(ds, p));  // val-only data: stats from it
-  if (feats.empty()) throw Error("prepare: no pairs to compute statistics from");
-  const auto norm = features::Normalizer::compute(feats);
+  const auto norm = data::pair_statistics(ds);
   ds.mean = norm.mean();
   ds.std = norm.std();
 }

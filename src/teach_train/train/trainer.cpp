@@ -110,8 +110,18 @@ model::PairBatch to_device(model::PairBatch b, c10::Device device) {
 
 }  // namespace
 
+features::Normalizer training_normalizer(const data::Dataset& ds, const TrainConfig& cfg) {
+  // The dataset's statistics are of the released frame; another frame has its own.
+  if (cfg.facing == features::Facing::heading) return features::Normalizer(ds.mean, ds.std);
+  return data::pair_statistics(ds, cfg.facing);
+}
+
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
-  const features::Normalizer norm(ds.mean, ds.std);
+  return make_samples(ds, cfg, val, training_normalizer(ds, cfg));
+}
+
+std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val,
+                                 const features::Normalizer& norm) {
   std::vector<Sample> out;
   if (cfg.method == Method::independent) {
     for (const auto& s : ds.segments) {
@@ -126,7 +136,7 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
   const int64_t P = cfg.model.hist_frames;
   for (const auto& p : ds.pairs) {
     if (ds.clips[p.clip].val != val) continue;
-    auto f = feature_tensor(data::pair_features(ds, p), norm);
+    auto f = feature_tensor(data::pair_features(ds, p, cfg.facing), norm);
     const int64_t len0 = p.t_begin - p.a_begin;
     Sample s;
     s.clip = p.clip;
@@ -149,7 +159,7 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
     : cfg_(std::move(cfg)),
       text_(std::move(text)),
       out_(std::move(out_dir)),
-      norm_(ds.mean, ds.std),
+      norm_(training_normalizer(ds, cfg_)),
       fps_(ds.fps),
       group_(group),
       device_(resolve_device(cfg_.device, cfg_.precision, group ? group->local_rank() : 0)),
@@ -162,8 +172,8 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
   if (text_->dim() != cfg_.model.text_dim)
     throw Error("train: the text encoder gives " + std::to_string(text_->dim()) +
                 "-d token features but model.text_dim is " + std::to_string(cfg_.model.text_dim));
-  train_ = make_samples(ds, cfg_, false);
-  val_ = make_samples(ds, cfg_, true);
+  train_ = make_samples(ds, cfg_, false, norm_);
+  val_ = make_samples(ds, cfg_, true, norm_);
   vocabulary_ = data::training_vocabulary(ds);
   if (train_.empty())
     throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
@@ -217,7 +227,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
         std::uniform_int_distribution<int64_t> start(0, n - cfg_.max_frames);
         b0 = start(rng), n = cfg_.max_frames;
       }
-      x = feature_tensor(features::motion_to_features(s.motion.slice(b0, n)), norm_);
+      x = feature_tensor(features::motion_to_features(s.motion.slice(b0, n), cfg_.facing, n), norm_);
     }
     m0.push_back(x);
     b.len_0.push_back(x.size(0));

@@ -47,6 +47,11 @@ struct Sample {
   int64_t begin = 0, end = 0;
 };
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val);
+std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val,
+                                 const features::Normalizer& norm);
+// The statistics training normalizes with (and writes into the model file): the dataset's,
+// or for another canonical frame (TrainConfig::facing) the training pairs' in that frame.
+features::Normalizer training_normalizer(const data::Dataset& ds, const TrainConfig& cfg);
 
 struct StepLog {
   int64_t step = 0;
