@@ -31,6 +31,18 @@ def render_section(path):
         out.append(f"| {r['binary']} | {r['render']['wall']:.2f} | {r['render']['cpu']:.1f} | "
                    f"{r['frames'] / r['render']['wall']:.0f} | {r['draw']['wall']:.2f} | {r['draw']['cpu']:.1f} | "
                    f"{e_cpu} | {r['mp4_bytes'] // 1024} | {r['pipe_bytes'] / 2**20:.0f} |")
+    runs = {r["binary"]: r for r in rr if r["mode"] == "render"}
+    if "baseline" in runs and "current" in runs:
+        b, c = runs["baseline"], runs["current"]
+        out += ["", f"Speed-up of the current renderer over the baseline: {b['render']['wall'] / c['render']['wall']:.2f}x "
+                    f"wall, {b['render']['cpu'] / c['render']['cpu']:.2f}x CPU."]
+    for p in (r for r in rr if r["mode"] == "pixels"):
+        out += ["", f"Frames against the baseline's (all {p['frames']:,}, BGRA as drawn): "
+                    f"{100 * (1 - p['differing'] / p['pixels']):.2f} % of pixels identical; the others differ by "
+                    f"{p['mean_levels_differing']:.2f} levels on average (largest channel), {p['over_4_levels']:,} "
+                    f"pixels by more than 4, at most {p['max_levels']} (frame {p['max_frame']}): the floor grid "
+                    "and the root's path, now drawn without cairo (`docs/images/render_before_after.png`: before | "
+                    "after | difference x20)."]
     if enc:
         out += ["", "libx264 on the drawn frames (yuv420p from the pipe; SSIM against them):\n",
                 "| settings | wall (s) | CPU (s) | MP4 (KB) | SSIM |", "|---|---|---|---|---|"]

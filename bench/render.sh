@@ -5,7 +5,8 @@
 #     BASELINE_TEACH=PATH (a teach binary with its libteach_media.so beside it) adds an older one;
 #   - drawing alone (ffmpeg replaced by a reader that discards the frames) and encoding alone
 #     (Debian's ffmpeg on the same frames, read from a file in /dev/shm);
-#   - libx264 settings on those frames: time, size and SSIM against the drawn frames.
+#   - libx264 settings on those frames: time, size and SSIM against the drawn frames;
+#   - with BASELINE_TEACH, the frames against the baseline's, pixel by pixel (bench/pixel_diff.py).
 # Raw numbers: bench/render_results.jsonl; the "Video rendering" section of bench/RESULTS.md is
 # rewritten from them (make_table.py --render). Usage: bench/render.sh [RUNS]  (BUILD_DIR=build)
 set -euo pipefail
@@ -60,6 +61,19 @@ for bin in "${bins[@]}"; do
   log "{\"mode\":\"render\",\"binary\":\"$label\",\"encoder\":\"$encoder\",\"frames\":1920,\"render\":$render,\"draw\":$draw,\"mp4_bytes\":$size,\"pipe_bytes\":$(stat -c %s "$shm/$label.raw")}"
 done
 
+# The frames against the baseline's, pixel by pixel: both as BGRA (the baseline pipes BGRA for
+# MP4; the current one for GIF, whose palette pass the stand-in lets through).
+if [ -n "${BASELINE_TEACH:-}" ]; then
+  mkdir -p "$out/fake_gif"
+  printf '#!/bin/sh\ncase "$*" in *palettegen*) cat > /dev/null; exit 0;; esac\ncat > "$RAW_OUT"; exit 1\n' \
+    > "$out/fake_gif/ffmpeg"
+  chmod +x "$out/fake_gif/ffmpeg"
+  RAW_OUT="$out/baseline.bgra" PATH="$out/fake:$PATH" "$BASELINE_TEACH" render "$npz" -o "$out/x.mp4" >/dev/null 2>&1 || true
+  RAW_OUT="$out/current.bgra" PATH="$out/fake_gif:$PATH" "$teach" render "$npz" -o "$out/x.gif" >/dev/null 2>&1 || true
+  log "$("$py" bench/pixel_diff.py "$out/baseline.bgra" "$out/current.bgra" 640 480)"
+  rm -f "$out/baseline.bgra" "$out/current.bgra"
+fi
+
 # Encoder settings on the current binary's frames (yuv420p as it pipes them; the baseline piped BGRA).
 frames=$shm/current.raw
 in=(-hide_banner -loglevel error -y -f rawvideo -pix_fmt yuv420p -s 640x480 -framerate 30 -i "$frames" -an)
@@ -79,6 +93,8 @@ enc "-preset superfast -crf 18" -preset superfast -crf 18
 enc "-preset superfast -crf 18 -x264-params rc-lookahead=10:mbtree=1" -preset superfast -crf 18 -x264-params rc-lookahead=10:mbtree=1
 enc "-preset superfast -crf 20 -x264-params rc-lookahead=10:mbtree=1" -preset superfast -crf 20 -x264-params rc-lookahead=10:mbtree=1
 enc "-preset ultrafast -crf 18" -preset ultrafast -crf 18
+enc "-preset superfast -crf 18 -x264-params rc-lookahead=5:mbtree=1" -preset superfast -crf 18 -x264-params rc-lookahead=5:mbtree=1
+enc "-preset superfast -tune animation -crf 18 -x264-params rc-lookahead=10:mbtree=1" -preset superfast -tune animation -crf 18 -x264-params rc-lookahead=10:mbtree=1
 
 mv "$raw.tmp" "$raw"
 section=$("$py" bench/make_table.py --render "$raw")

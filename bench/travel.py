@@ -1,7 +1,8 @@
 """Why generated motion travels less than the real data: root speed of real pairs against the
 model's samples and mean-latent decodes (train and held-out pairs), and how much speed survives
 averaging each text's velocity over its pairs in the canonical frame the features use (what a
-decoder that regresses to the mean of a text's motions would produce).
+decoder that regresses to the mean of a text's motions would produce), in the released frame
+and in the travel frame of the training config's facing=travel.
 
 Run with Debian's python3 (numpy) and the build's module:
   PYTHONPATH=build/python /usr/bin/python3 bench/travel.py out/dataset.npz [MODEL.safetensors ...]
@@ -41,23 +42,28 @@ def turn(h):  # R^T of Rz(h), acting on xy rows
 
 
 print("Per text (training pairs, first 30 frames of action A): mean speed, and the speed of the"
-      " mean velocity over the text's pairs in the canonical frame (released heading | true facing)")
-by_released, by_facing = collections.defaultdict(list), collections.defaultdict(list)
+      " mean velocity over the text's pairs in the canonical frame (released heading | true facing |"
+      " the first action's direction of travel, training config facing=travel)")
+frames = collections.defaultdict(lambda: collections.defaultdict(list))
 for k in range(len(pc)):
     if val[pc[k]] or pb[k] - pa[k] < 30:
         continue
     s = starts[pc[k]] + pa[k]
     R0 = matrix(rot[s, 0])
     v = np.diff(trans[s:s + 30, :2], axis=0) * 30
-    by_released[str(tb[k])].append(v @ turn(axis_angle_z(R0) + np.pi / 2).T)
     f = R0[:, 2]  # the body's forward axis in the world
-    by_facing[str(tb[k])].append(v @ turn(np.arctan2(f[1], f[0]) - np.pi / 2).T)
-print("| text | pairs | mean speed | mean velocity, released heading | mean velocity, true facing |")
-print("|---|---|---|---|---|")
-for t, vs in sorted(by_released.items(), key=lambda kv: -len(kv[1]))[:12]:
-    V, W = np.stack(vs), np.stack(by_facing[t])
-    print(f"| {t} | {len(V)} | {np.linalg.norm(V, axis=2).mean():.3f} | "
-          f"{np.linalg.norm(V.mean(0), axis=1).mean():.3f} | {np.linalg.norm(W.mean(0), axis=1).mean():.3f} |")
+    d = trans[s + 29, :2] - trans[s, :2]  # features/rfeats.h travel_turn over these frames
+    moving = np.linalg.norm(d) >= 0.1 * 29 / 30
+    by_text = frames[str(ta[k])]
+    by_text["released"].append(v @ turn(axis_angle_z(R0) + np.pi / 2).T)
+    by_text["facing"].append(v @ turn(np.arctan2(f[1], f[0]) - np.pi / 2).T)
+    by_text["travel"].append(v @ turn(np.arctan2(d[1], d[0]) + np.pi if moving else axis_angle_z(R0) + np.pi / 2).T)
+print("| text | pairs | mean speed | mean velocity, released heading | mean velocity, true facing | mean velocity, travel |")
+print("|---|---|---|---|---|---|")
+for t, by in sorted(frames.items(), key=lambda kv: -len(kv[1]["released"]))[:12]:
+    V = np.stack(by["released"])
+    cols = [np.linalg.norm(np.stack(by[c]).mean(0), axis=1).mean() for c in ("released", "facing", "travel")]
+    print(f"| {t} | {len(V)} | {np.linalg.norm(V, axis=2).mean():.3f} | " + " | ".join(f"{x:.3f}" for x in cols) + " |")
 
 for path in sys.argv[2:]:
     m = native.Model.load(path, "")
