@@ -1207,6 +1207,11 @@ void run_ffmpeg(const RenderOptions& o, const std::vector<std::string>& args,
     ::close(log_fd);
     throw Error(std::string("render: pipe: ") + std::strerror(errno));
   }
+#ifdef F_SETPIPE_SZ
+  // Room for two frames (the default 64 KiB holds a seventh of one): writer and ffmpeg then wake
+  // each other per frame rather than per 64 KiB. Best effort (capped by fs.pipe-max-size).
+  (void)::fcntl(pipe_fd[1], F_SETPIPE_SZ, 1 << 20);
+#endif
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_adddup2(&fa, pipe_fd[0], 0);
