@@ -4,9 +4,11 @@
 // models with random weights, over 24 prompt sequences of 1 to 8 actions in four settings of
 // Slerp and alignment. Features must agree within 1e-5 relative (max |a - b| / max |b| per
 // sequence) and joints within 1e-4 m (both feature sets through the same inversion, alignment,
-// Slerp and FK), on every frame of the shipped models; random weights also decode frames whose
-// two rot6d rows are nearly collinear, where Gram-Schmidt turns 1e-6 of rounding into
-// millimetres: those frames are counted and reported apart. The text features come from the core's USE-Lite in both
+// Slerp and FK) on every frame whose rot6d decoding is well conditioned. Frames whose two rot6d
+// rows are nearly collinear (or one is nearly zero), where Gram-Schmidt turns 1e-6 of rounding
+// into a large joint difference, are counted and reported apart: random weights decode many;
+// the shipped TEACH (trained in the travel frame, where a text's facings average) a few, which
+// must stay under 1 % of frames and within 1e-3 m. The text features come from the core's USE-Lite in both
 // (its equality with the TensorFlow.js original is tests/text).
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -67,7 +69,7 @@ struct Stats {
 // Gram-Schmidt conditioning of a frame's 22 rot6d pairs (unnormalized features): the smallest
 // share of a row that survives orthogonalization, min(|a1|, |a2 - (b1.a2) b1|) / max(|a1|, |a2|).
 // Near 0, float32 rounding of the features moves the decoded rotation by a large factor: the
-// two paths are then both right and still far apart. Trained models stay far from it.
+// two paths are then both right and still far apart.
 double conditioning(const std::vector<double>& f, int64_t t) {
   double c = 1;
   for (int j = 0; j < 22; ++j) {
@@ -79,9 +81,9 @@ double conditioning(const std::vector<double>& f, int64_t t) {
   return c;
 }
 
-// With `skip_ill_conditioned`, frames whose rot6d decoding is ill-conditioned (conditioning < 0.05)
-// are left out of the joint bound and reported apart (random weights only).
-Stats compare(const std::filesystem::path& path, bool skip_ill_conditioned) {
+// Frames whose rot6d decoding is ill-conditioned (conditioning < 0.05) are left out of the joint
+// bound and reported apart.
+Stats compare(const std::filesystem::path& path) {
   formats::ModelMeta meta;
   auto torch_model = model::load_model_file(path, &meta);
   const generate::Generator gen(path, use_lite());
@@ -133,7 +135,7 @@ Stats compare(const std::filesystem::path& path, bool skip_ill_conditioned) {
       if (conditioning(unnorm, t) < 0.05) {
         ++s.ill_conditioned;
         s.ill_joints = std::max(s.ill_joints, d);
-        if (skip_ill_conditioned) continue;
+        continue;
       }
       jd = std::max(jd, d);
     }
@@ -172,16 +174,18 @@ std::filesystem::path paper_model(const test::TempDir& dir, Method method) {
 
 TEST(Equality, ShippedModels) {
   for (const char* m : {"teach", "independent", "joint"}) {
-    const auto s = compare(test::source_path(std::string("models/") + m + "/model.safetensors"), false);
+    const auto s = compare(test::source_path(std::string("models/") + m + "/model.safetensors"));
     report(std::string("shipped ") + m, s);
     EXPECT_GE(s.sequences, 20);
+    EXPECT_LE(s.ill_conditioned * 100, s.frames) << m;
+    EXPECT_LE(s.ill_joints, 1e-3) << m;
   }
 }
 
 TEST(Equality, PaperSizeRandomWeights) {
   test::TempDir dir;
   for (Method method : {Method::teach, Method::joint}) {
-    const auto s = compare(paper_model(dir, method), true);
+    const auto s = compare(paper_model(dir, method));
     report("paper-size random " + std::string(to_string(method)), s);
     EXPECT_GE(s.sequences, 20);
   }

@@ -75,8 +75,8 @@ nlohmann::json TrainConfig::to_json() const {
 TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw Error("train config: expected a JSON object");
   static const std::vector<std::string> known = {
-      "method",    "model",     "batch_size",       "lr",          "weight_decay", "steps",
-      "log_every", "val_every", "checkpoint_every", "val_batches", "max_frames",   "seed",
+      "method",    "model",     "batch_size",       "lr",          "weight_decay",  "steps",
+      "log_every", "val_every", "checkpoint_every", "val_batches", "max_frames",    "seed",
       "device",    "precision", "comment",          "kl_weight",   "latent_weight", "facing"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
