@@ -117,9 +117,18 @@ TEST(ServeService, OnIdleAlsoFollowsTheLastRequestOfABurst) {
     std::lock_guard g(mu);
     return calls.empty() ? std::chrono::steady_clock::time_point{} : calls.back();
   };
-  for (int k = 0; k < 30 && latest() < last_started; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  auto count = [&] {
+    std::lock_guard g(mu);
+    return calls.size();
+  };
+  // Wait for the deferred call itself: under load the first call's hook can run (and stamp its
+  // time) after the third request started.
+  for (int k = 0; k < 30 && (count() < 2 || latest() < last_started); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_GT(latest(), last_started);
   std::lock_guard g(mu);
   EXPECT_GE(calls.size(), 2u);
-  for (size_t k = 1; k < calls.size(); ++k) EXPECT_GE(calls[k] - calls[k - 1], std::chrono::milliseconds(990));
+  // The service spaces its decisions by a second; the stamps are taken inside the hook, a
+  // scheduling delay after the decision, hence the margin.
+  for (size_t k = 1; k < calls.size(); ++k) EXPECT_GE(calls[k] - calls[k - 1], std::chrono::milliseconds(900));
 }
