@@ -2,9 +2,13 @@
 #   bench_core      the torch-free core: generation by stage, the decoder alone
 #   bench_gemm      GEMM backends on the TEACH shapes (teach's kernels, OpenBLAS, BLIS, oneDNN, Eigen)
 #   bench_libtorch  teach-train's LibTorch modules: forward_seq, a training step, random paper-size models
+#   bench_dataset   datasets at scale (bench/train_memory.sh): a corpus repeated K times, load costs
 add_executable(bench_core bench_core.cpp)
 target_link_libraries(bench_core PRIVATE teach)
 teach_needs_plugins(bench_core)
+add_executable(bench_dataset bench_dataset.cpp)
+target_link_libraries(bench_dataset PRIVATE teach)
+teach_needs_plugins(bench_dataset)
 
 # Debian's dnnl CMake config insists on OpenCL (its GPU runtime): find the CPU library directly.
 find_library(TEACH_DNNL_LIB dnnl)

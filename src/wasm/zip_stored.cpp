@@ -37,11 +37,15 @@ std::vector<ZipMember> read_stored(const std::filesystem::path& path, const std:
   throw Error(path.string() + ": reading zip archives is not available in the WebAssembly build");
 }
 
-void write_stored(const std::filesystem::path& path,
-                  const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members, bool,
-                  const std::string& label) {
+std::unique_ptr<StoredZipMember> open_stored(const std::filesystem::path& path, const std::string&,
+                                             const std::string&) {
+  throw Error(path.string() + ": reading zip archives is not available in the WebAssembly build");
+}
+
+// Every member is stored, even one asked to be deflated (this build has no deflate).
+void write_stored(const std::filesystem::path& path, const std::vector<ZipEntry>& members, const std::string& label) {
   std::string out, central;
-  for (const auto& [name, bytes] : members) {
+  for (const auto& [name, bytes, deflate] : members) {
     if (bytes.size() >= 0xFFFFFFFFu || out.size() >= 0xFFFFFFFFu) throw Error(label + ": too large for a zip archive");
     const uint32_t crc = crc32(bytes.data(), bytes.size()), size = uint32_t(bytes.size()), at = uint32_t(out.size());
     u32(out, 0x04034b50), u16(out, 20), u16(out, 0), u16(out, 0), u16(out, kDosTime), u16(out, kDosDate);
@@ -63,9 +67,9 @@ void write_stored(const std::filesystem::path& path,
   if (!f) throw Error(label + ": cannot write " + path.string());
 }
 
-const ZipBackend kBackend = {&read_stored, &write_stored};
+const ZipBackend kBackend = {&read_stored, &write_stored, &open_stored};
 
 }  // namespace
 }  // namespace teach::data
 
-extern "C" const teach::data::ZipBackend* teach_zip_backend_v1() { return &teach::data::kBackend; }
+extern "C" const teach::data::ZipBackend* teach_zip_backend_v2() { return &teach::data::kBackend; }

@@ -128,7 +128,8 @@ TEST(Trainer, TravelFacingHasItsOwnStatistics) {
   ASSERT_FALSE(samples.empty());
   const auto raw = data::pair_features(ds, ds.pairs[0], features::Facing::travel);
   const double std_x = travel.std()[1];
-  EXPECT_NEAR(samples[0].motion_0[5][1].item<double>(), (raw[5 * 135 + 1] - travel.mean()[1]) / (std_x + 1e-12), 1e-4);
+  EXPECT_NEAR(train::pair_sample_features(ds, samples[0], cfg, travel)[5][1].item<double>(),
+              (raw[5 * 135 + 1] - travel.mean()[1]) / (std_x + 1e-12), 1e-4);
 }
 
 TEST(Trainer, DeterministicAndResumesExactly) {

@@ -1,4 +1,4 @@
-// The teach_zip plugin: read_zip / write_zip of teach/data/zip_archive.h on libzip.
+// The teach_zip plugin: read_zip / write_zip / open_stored_member of teach/data/zip_archive.h on libzip.
 #include <zip.h>
 
 #include <algorithm>
@@ -84,8 +84,55 @@ std::vector<ZipMember> read(const std::filesystem::path& path, const std::functi
   return out;
 }
 
-void write(const std::filesystem::path& tmp, const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members,
-           bool compress, const std::string& label) {
+// A stored member read in place: libzip seeks in stored data (zip_fseek) without decompressing.
+class LibzipStoredMember final : public StoredZipMember {
+ public:
+  LibzipStoredMember(std::unique_ptr<zip_t, ZipDiscard> za, zip_file_t* zf, uint64_t size, std::string label)
+      : za_(std::move(za)), zf_(zf), size_(size), label_(std::move(label)) {}
+  ~LibzipStoredMember() override { zip_fclose(zf_); }
+  uint64_t size() const override { return size_; }
+  void read(uint64_t offset, void* dst, uint64_t n) override {
+    if (offset > size_ || n > size_ - offset)
+      throw Error(label_ + ": read of " + std::to_string(n) + " bytes at " + std::to_string(offset) +
+                  " is past the member's end (" + std::to_string(size_) + " bytes)");
+    if (zip_fseek(zf_, zip_int64_t(offset), SEEK_SET) != 0)
+      throw Error(label_ + ": cannot seek in the zip member: " + zip_file_strerror(zf_));
+    auto* p = static_cast<uint8_t*>(dst);
+    while (n > 0) {
+      const zip_int64_t got = zip_fread(zf_, p, n);
+      if (got <= 0) throw Error(label_ + ": truncated or unreadable zip member: " + zip_file_strerror(zf_));
+      p += got, n -= uint64_t(got);
+    }
+  }
+
+ private:
+  std::unique_ptr<zip_t, ZipDiscard> za_;
+  zip_file_t* zf_;
+  uint64_t size_;
+  std::string label_;
+};
+
+std::unique_ptr<StoredZipMember> open_stored(const std::filesystem::path& path, const std::string& name,
+                                             const std::string& label) {
+  int err = 0;
+  std::unique_ptr<zip_t, ZipDiscard> za(zip_open(path.c_str(), ZIP_RDONLY, &err));
+  if (!za) throw Error(path.string() + ": not a readable .npz (zip) archive: " + error_text(err));
+  const zip_int64_t idx = zip_name_locate(za.get(), name.c_str(), 0);
+  if (idx < 0) return nullptr;
+  zip_stat_t st;
+  if (zip_stat_index(za.get(), zip_uint64_t(idx), 0, &st) != 0)
+    throw Error(label + ": cannot read the zip entry: " + zip_strerror(za.get()));
+  const bool stored = (st.valid & ZIP_STAT_COMP_METHOD) && st.comp_method == ZIP_CM_STORE &&
+                      (!(st.valid & ZIP_STAT_ENCRYPTION_METHOD) || st.encryption_method == ZIP_EM_NONE);
+  if (!stored || !(st.valid & ZIP_STAT_SIZE)) return nullptr;
+  if ((st.valid & ZIP_STAT_COMP_SIZE) && st.comp_size != st.size)
+    throw Error(label + ": stored zip member with a compressed size unlike its size");
+  zip_file_t* zf = zip_fopen_index(za.get(), zip_uint64_t(idx), 0);
+  if (!zf) throw Error(label + ": cannot open zip member: " + zip_strerror(za.get()));
+  return std::make_unique<LibzipStoredMember>(std::move(za), zf, st.size, label);
+}
+
+void write(const std::filesystem::path& tmp, const std::vector<ZipEntry>& members, const std::string& label) {
   if (members.empty()) {
     // libzip deletes archives without entries; numpy writes a bare end-of-central-directory.
     static const char kEmptyZip[22] = {'P', 'K', 5, 6};
@@ -103,7 +150,7 @@ void write(const std::filesystem::path& tmp, const std::vector<std::pair<std::st
     zip_discard(za);
     throw Error(label + ": " + what + ": " + msg);
   };
-  for (const auto& [member, bytes] : members) {
+  for (const auto& [member, bytes, compress] : members) {
     zip_source_t* src = zip_source_buffer(za, bytes.data(), bytes.size(), 0);
     if (!src) fail("cannot add " + member);
     const zip_int64_t idx = zip_file_add(za, member.c_str(), src, ZIP_FL_ENC_UTF_8);
@@ -119,11 +166,11 @@ void write(const std::filesystem::path& tmp, const std::vector<std::pair<std::st
   if (zip_close(za) != 0) fail("cannot write the archive");
 }
 
-constexpr ZipBackend kBackend = {&read, &write};
+constexpr ZipBackend kBackend = {&read, &write, &open_stored};
 
 }  // namespace
 }  // namespace teach::data
 
-extern "C" __attribute__((visibility("default"))) const teach::data::ZipBackend* teach_zip_backend_v1() {
+extern "C" __attribute__((visibility("default"))) const teach::data::ZipBackend* teach_zip_backend_v2() {
   return &teach::data::kBackend;
 }

@@ -1,14 +1,118 @@
 #include "teach/data/dataset.h"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
+#include <mutex>
+#include <set>
 
 #include "teach/core/error.h"
 #include "teach/data/npy.h"
+#include "teach/data/zip_archive.h"
 
 namespace teach::data {
+
+// The stored rot6d and trans members of a dataset file, read in place through libzip: what
+// FrameStorage::in_file keeps instead of the arrays (one open archive; reads are serialized).
+class FrameFile {
+ public:
+  enum Which { rot6d, trans };
+  static constexpr int64_t kWidth[2] = {22 * 6, 3};
+
+  // nullptr when either member is compressed (or absent: parse_dataset's checks then say so).
+  static std::shared_ptr<FrameFile> open(const std::filesystem::path& path, const std::string& file) {
+    auto f = std::make_shared<FrameFile>();
+    for (Which w : {rot6d, trans}) {
+      const std::string name = w == rot6d ? "rot6d" : "trans", label = file + ":" + name;
+      auto zip = open_stored_member(path, name + ".npy", label);
+      if (!zip) return nullptr;
+      std::vector<uint8_t> head(size_t(std::min<uint64_t>(zip->size(), 12)));
+      zip->read(0, head.data(), head.size());
+      head.resize(std::min<uint64_t>(zip->size(), npy_header_size(head, label)));
+      zip->read(0, head.data(), head.size());
+      Member& m = f->m_[w];
+      m.header = read_npy_header(head, label, m.offset);
+      if (m.header.dtype != DType::f4) throw Error("dataset " + file + ": " + name + " must be float32");
+      if (zip->size() - m.offset != m.header.bytes())
+        throw Error(label + ": the member holds " + std::to_string(zip->size() - m.offset) + " data bytes where its shape needs " +
+                    std::to_string(m.header.bytes()));
+      m.zip = std::move(zip);
+    }
+    return f;
+  }
+
+  const std::vector<int64_t>& shape(Which w) const { return m_[w].header.shape; }
+  int64_t frames() const { return m_[trans].header.shape.empty() ? 0 : m_[trans].header.shape[0]; }
+
+  void read(Which w, int64_t first, int64_t n, float* dst) const {
+    static_assert(std::endian::native == std::endian::little, "the members are little-endian float32");
+    const uint64_t row = uint64_t(kWidth[w]) * sizeof(float);
+    std::lock_guard lock(mu_);
+    m_[w].zip->read(m_[w].offset + uint64_t(first) * row, dst, uint64_t(n) * row);
+  }
+
+  // Folds the member's .npy image (as serialize_npy lays it out) into the FNV-1a hash `h`,
+  // checking that every value is finite, in one pass over the file.
+  uint64_t hash_and_check(Which w, uint64_t h, const std::string& file) const {
+    const auto header = serialize_npy_header(m_[w].header);
+    h = fnv1a64(header.data(), header.size(), h);
+    const int64_t total = int64_t(m_[w].header.bytes() / sizeof(float));
+    std::vector<float> buf(size_t(1) << 18);
+    for (int64_t at = 0; at < total; at += int64_t(buf.size())) {
+      const int64_t n = std::min<int64_t>(int64_t(buf.size()), total - at);
+      {
+        std::lock_guard lock(mu_);
+        m_[w].zip->read(m_[w].offset + uint64_t(at) * sizeof(float), buf.data(), uint64_t(n) * sizeof(float));
+      }
+      h = fnv1a64(buf.data(), size_t(n) * sizeof(float), h);
+      for (int64_t i = 0; i < n; ++i)
+        if (!std::isfinite(buf[size_t(i)]))
+          throw Error("dataset " + file + ": " + (w == rot6d ? "rot6d" : "trans") + " holds non-finite values");
+    }
+    return h;
+  }
+
+ private:
+  struct Member {
+    std::unique_ptr<StoredZipMember> zip;
+    NpyArray header;  // dtype and shape, no data
+    size_t offset = 0;
+  };
+  Member m_[2];
+  mutable std::mutex mu_;
+};
+
 namespace {
 
 constexpr int64_t kMaxItems = int64_t(1) << 31;
+// Every member but the frames'.
+const std::vector<std::string> kIndexMembers = {
+    "clip_name",    "clip_text",    "clip_source",  "clip_start",      "clip_frames", "clip_val",
+    "seg_clip",     "seg_begin",    "seg_end",      "seg_text",        "pair_clip",   "pair_a_begin",
+    "pair_t_begin", "pair_b_begin", "pair_b_end",   "pair_transition", "pair_text_a", "pair_text_b",
+    "feat_mean",    "feat_std",     "fps",          "meta"};
+
+// FNV-1a over every member but meta in name order: from `m`, and the frames from `frames` when set.
+uint64_t checksum(const NpyMap& m, const FrameFile* frames, const std::string& file) {
+  std::set<std::string> names;
+  for (const auto& [name, a] : m)
+    if (name != "meta") names.insert(name);
+  if (frames) names.insert({"rot6d", "trans"});
+  uint64_t h = fnv1a64("teach", 5);
+  for (const auto& name : names) {
+    h = fnv1a64(name.data(), name.size(), h);
+    if (frames && (name == "rot6d" || name == "trans")) {
+      h = frames->hash_and_check(name == "rot6d" ? FrameFile::rot6d : FrameFile::trans, h, file);
+    } else {
+      const auto bytes = serialize_npy(m.at(name));
+      h = fnv1a64(bytes.data(), bytes.size(), h);
+    }
+  }
+  return h;
+}
+
+Dataset parse(const NpyMap& m, const std::string& file, std::shared_ptr<const FrameFile> frames);
 
 template <typename T, typename F>
 std::vector<T> column(const std::vector<DatasetPair>& v, F f) {
@@ -42,15 +146,21 @@ uint64_t fnv1a64(const void* data, size_t n, uint64_t h) {
   return h;
 }
 
-uint64_t dataset_checksum(const NpyMap& m) {
-  uint64_t h = fnv1a64("teach", 5);
-  for (const auto& [name, a] : m) {
-    if (name == "meta") continue;
-    h = fnv1a64(name.data(), name.size(), h);
-    const auto bytes = serialize_npy(a);
-    h = fnv1a64(bytes.data(), bytes.size(), h);
+uint64_t dataset_checksum(const NpyMap& m) { return checksum(m, nullptr, ""); }
+
+int64_t Dataset::total_frames() const {
+  return frame_file ? frame_file->frames() : static_cast<int64_t>(trans.size() / 3);
+}
+
+void Dataset::read_frames(int64_t first, int64_t n, float* rot, float* tr) const {
+  if (first < 0 || n < 0 || first + n > total_frames()) throw Error("dataset: frame range out of range");
+  if (frame_file) {
+    frame_file->read(FrameFile::rot6d, first, n, rot);
+    frame_file->read(FrameFile::trans, first, n, tr);
+    return;
   }
-  return h;
+  std::memcpy(rot, rot6d.data() + first * 132, size_t(n * 132) * sizeof(float));
+  std::memcpy(tr, trans.data() + first * 3, size_t(n * 3) * sizeof(float));
 }
 
 bool split_is_val(const std::string& clip_name, int val_percent) {
@@ -58,6 +168,7 @@ bool split_is_val(const std::string& clip_name, int val_percent) {
 }
 
 void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
+  if (ds.frame_file) throw Error("dataset: its frames are in its file; load it into memory to save it");
   const int64_t C = int64_t(ds.clips.size()), F = ds.total_frames();
   if (int64_t(ds.rot6d.size()) != F * 132) throw Error("dataset: rot6d and trans disagree on the frame count");
   if (ds.mean.size() != 135 || ds.std.size() != 135) throw Error("dataset: statistics must have 135 values");
@@ -108,12 +219,24 @@ void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
   meta["checksum"] = std::to_string(dataset_checksum(m));
   const std::vector<std::string> meta_text = {meta.dump()};
   m["meta"] = NpyArray::from_unicode({}, meta_text);
-  write_npz(path, m, true);
+  const std::vector<std::string> stored = {"rot6d", "trans"};
+  write_npz(path, m, true, stored);
 }
 
-Dataset load_dataset(const std::filesystem::path& path) { return parse_dataset(load_npz(path), path.string()); }
+Dataset load_dataset(const std::filesystem::path& path, FrameStorage storage) {
+  const std::string file = path.string();
+  if (storage == FrameStorage::memory) return parse_dataset(load_npz(path), file);
+  auto m = load_npz(path, kIndexMembers);  // first: it checks that the path is a readable file
+  auto frames = FrameFile::open(path, file);
+  if (!frames) m.merge(load_npz(path, std::vector<std::string>{"rot6d", "trans"}));  // deflated: into memory
+  return parse(m, file, std::move(frames));
+}
 
-Dataset parse_dataset(const NpyMap& m, const std::string& file) {
+Dataset parse_dataset(const NpyMap& m, const std::string& file) { return parse(m, file, nullptr); }
+
+namespace {
+
+Dataset parse(const NpyMap& m, const std::string& file, std::shared_ptr<const FrameFile> frame_file) {
   nlohmann::json meta;
   try {
     meta = nlohmann::json::parse(member(m, "meta", file).scalar_string());
@@ -132,9 +255,20 @@ Dataset parse_dataset(const NpyMap& m, const std::string& file) {
   if (version != kDatasetVersion)
     throw Error("dataset " + file + ": version " + std::to_string(version) + " is not supported (this teach reads " +
                 std::to_string(kDatasetVersion) + "); prepare it again");
-  if (text_key("checksum") != std::to_string(dataset_checksum(m)))
+  // With the frames in the file, this pass also checks that they are finite.
+  if (text_key("checksum") != std::to_string(checksum(m, frame_file.get(), file)))
     throw Error("dataset " + file + ": checksum mismatch: the file is corrupted");
 
+  const auto frame_shape = [&](FrameFile::Which w) -> const std::vector<int64_t>& {
+    return frame_file ? frame_file->shape(w) : member(m, w == FrameFile::rot6d ? "rot6d" : "trans", file).shape;
+  };
+  const auto& rot_shape = frame_shape(FrameFile::rot6d);
+  if (rot_shape.size() != 3) throw Error("dataset " + file + ": rot6d must be (frames, 22, 6)");
+  const int64_t F = rot_shape[0];
+  if (F < 0 || F > kMaxItems) throw Error("dataset " + file + ": absurd frame count " + std::to_string(F));
+  if (rot_shape != std::vector<int64_t>{F, 22, 6}) throw Error("dataset " + file + ": rot6d must be (frames, 22, 6)");
+  if (frame_shape(FrameFile::trans) != std::vector<int64_t>{F, 3})
+    throw Error("dataset " + file + ": trans must be (" + std::to_string(F) + ", 3), for rot6d's frames");
   Dataset ds;
   ds.meta = meta;
   ds.fps = member(m, "fps", file).scalar_double();
@@ -147,14 +281,12 @@ Dataset parse_dataset(const NpyMap& m, const std::string& file) {
   const auto val = member(m, "clip_val", file).to_int64s();
   for (const char* k : {"clip_text", "clip_source", "clip_start", "clip_frames", "clip_val"})
     expect_shape(member(m, k, file), {C}, file);
-  const auto& rot = member(m, "rot6d", file);
-  if (rot.shape.size() != 3) throw Error("dataset " + file + ": rot6d must be (frames, 22, 6)");
-  const int64_t F = rot.shape[0];
-  if (F < 0 || F > kMaxItems) throw Error("dataset " + file + ": absurd frame count " + std::to_string(F));
-  expect_shape(rot, {F, 22, 6}, file);
-  expect_shape(member(m, "trans", file), {F, 3}, file);
-  ds.rot6d = rot.to_floats();
-  ds.trans = member(m, "trans", file).to_floats();
+  if (frame_file) {
+    ds.frame_file = std::move(frame_file);
+  } else {
+    ds.rot6d = member(m, "rot6d", file).to_floats();
+    ds.trans = member(m, "trans", file).to_floats();
+  }
   int64_t expect_start = 0;
   for (int64_t i = 0; i < C; ++i) {
     if (starts[i] != expect_start || frames[i] < 1)
@@ -211,4 +343,5 @@ Dataset parse_dataset(const NpyMap& m, const std::string& file) {
   return ds;
 }
 
+}  // namespace
 }  // namespace teach::data

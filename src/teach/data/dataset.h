@@ -2,15 +2,19 @@
 // on the SMPL body for every clip, texts, labelled segments, TEACH pairs, a train/val split by
 // clip and the 135-D normalization statistics of the training pairs.
 //
-// File: an .npz (deflate) with the members below plus `meta`, a JSON string that holds the
-// format name and version, provenance, per-clip quality and a checksum (FNV-1a 64) over every
-// other member's bytes. Reading checks the format, the version, every size against the others
-// and the checksum, so a corrupted or truncated file is refused with one line. Writing is
-// atomic, and the same inputs give byte-identical files.
+// File: an .npz with the members below plus `meta`, a JSON string that holds the format name
+// and version, provenance, per-clip quality and a checksum (FNV-1a 64) over every other
+// member's bytes. The per-frame members (rot6d, trans: nearly all of the bytes) are stored
+// uncompressed so that training can read frames in place (FrameStorage::in_file), the rest
+// deflated; files with every member deflated (written before) read the same. Reading checks
+// the format, the version, every size against the others and the checksum, so a corrupted or
+// truncated file is refused with one line. Writing is atomic, and the same inputs give
+// byte-identical files.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -48,21 +52,35 @@ struct DatasetPair {
   bool from_transition = false;
 };
 
+// Where load_dataset puts the per-frame arrays: in memory, or left in the file and read when
+// asked, so that ranks on one machine share the page cache instead of each holding a copy
+// (the file's frame members must be stored, as save_dataset writes them; a deflated file is
+// read into memory either way).
+enum class FrameStorage { memory, in_file };
+
+class FrameFile;  // a dataset file's frame members, read in place (dataset.cpp)
+
 struct Dataset {
   double fps = 30;
   std::vector<DatasetClip> clips;
+  // In memory (empty when frame_file is set):
   std::vector<float> rot6d;  // total frames x 22 x 6: global root + 21 local rotations, Z-up world
   std::vector<float> trans;  // total frames x 3, metres
+  std::shared_ptr<const FrameFile> frame_file;  // FrameStorage::in_file; shared by copies
   std::vector<DatasetSegment> segments;
   std::vector<DatasetPair> pairs;
   std::vector<double> mean, std;  // 135 each: statistics of the training pairs' features
   nlohmann::json meta;            // provenance and quality (written as given, plus format keys)
 
-  int64_t total_frames() const { return static_cast<int64_t>(trans.size() / 3); }
+  int64_t total_frames() const;
+  // Frames [first, first + n) from memory or the file: n x 132 rotations into `rot6d`, n x 3
+  // translations into `trans`. Safe to call from several threads.
+  void read_frames(int64_t first, int64_t n, float* rot6d, float* trans) const;
 };
 
+// The frames must be in memory.
 void save_dataset(const std::filesystem::path& path, const Dataset& ds);
-Dataset load_dataset(const std::filesystem::path& path);
+Dataset load_dataset(const std::filesystem::path& path, FrameStorage storage = FrameStorage::memory);
 // load_dataset's checks on arrays already read from the npz; `file` labels the errors.
 Dataset parse_dataset(const NpyMap& arrays, const std::string& file);
 // The checksum that `meta` records: FNV-1a 64 over every member but `meta` (name, then the

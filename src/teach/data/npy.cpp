@@ -348,9 +348,8 @@ NpyArray from_strings(DType dtype, std::vector<int64_t> shape, std::span<const s
   return a;
 }
 
-// The .npy image of `a`; `label` names it in errors.
-std::vector<uint8_t> npy_image(const NpyArray& a, const std::string& label) {
-  check_layout(a, label);
+// The .npy header for `a`'s dtype and shape.
+std::vector<uint8_t> npy_header(const NpyArray& a) {
   std::string header = "{'descr': '" + a.descr() + "', 'fortran_order': False, 'shape': " + shape_str(a.shape) + ", }";
   // numpy pads with spaces and a final newline so the data starts on a 64-byte boundary. Our
   // headers (at most 64 dimensions) always fit version 1.0's 16-bit length.
@@ -362,6 +361,13 @@ std::vector<uint8_t> npy_image(const NpyArray& a, const std::string& label) {
   out.push_back(uint8_t(header.size()));
   out.push_back(uint8_t(header.size() >> 8));
   out.insert(out.end(), header.begin(), header.end());
+  return out;
+}
+
+// The .npy image of `a`; `label` names it in errors.
+std::vector<uint8_t> npy_image(const NpyArray& a, const std::string& label) {
+  check_layout(a, label);
+  auto out = npy_header(a);
   out.insert(out.end(), a.data.begin(), a.data.end());
   return out;
 }
@@ -460,7 +466,7 @@ NpyArray NpyArray::from_bytes(std::vector<int64_t> shape, std::span<const std::s
 
 // ---- .npy ----
 
-NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
+std::size_t npy_header_size(std::span<const uint8_t> bytes, const std::string& name) {
   if (bytes.size() < 10) throw Error(name + ": truncated: too short for an .npy header");
   if (std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) != 0)
     throw Error(name + ": not an .npy file (bad magic bytes)");
@@ -477,12 +483,16 @@ NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
     throw Error(name + ": unsupported .npy format version " + std::to_string(major) + "." + std::to_string(minor));
   }
   if (header_len > kMaxHeaderBytes) throw Error(name + ": absurd .npy header length " + std::to_string(header_len));
-  if (start + header_len > bytes.size())
-    throw Error(name + ": truncated .npy header (" + std::to_string(header_len) + " bytes declared, " +
-                std::to_string(bytes.size() - start) + " present)");
-  const std::string_view text(reinterpret_cast<const char*>(bytes.data() + start), header_len);
-  const Header h = HeaderParser(text, name).parse();
+  return start + header_len;
+}
 
+NpyArray read_npy_header(std::span<const uint8_t> bytes, const std::string& name, std::size_t& data_offset) {
+  const std::size_t end = npy_header_size(bytes, name), start = bytes[6] == 1 ? 10 : 12;
+  if (end > bytes.size())
+    throw Error(name + ": truncated .npy header (" + std::to_string(end - start) + " bytes declared, " +
+                std::to_string(bytes.size() - start) + " present)");
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data() + start), end - start);
+  const Header h = HeaderParser(text, name).parse();
   NpyArray a;
   a.name = name;
   apply_descr(a, h.descr);
@@ -492,16 +502,26 @@ NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
   uint64_t need = 0;
   if (count < 0 || __builtin_mul_overflow(uint64_t(count), uint64_t(a.item_size), &need))
     throw Error(name + ": absurd shape " + shape_str(a.shape) + " (size overflows)");
-  const uint64_t have = bytes.size() - start - header_len;
+  data_offset = end;
+  return a;
+}
+
+uint64_t NpyArray::bytes() const { return uint64_t(size()) * item_size; }
+
+NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name) {
+  std::size_t start = 0;
+  NpyArray a = read_npy_header(bytes, name, start);
+  const uint64_t need = a.bytes(), have = bytes.size() - start;
   if (need > have)
     throw Error(name + ": truncated data: shape " + shape_str(a.shape) + " of '" + a.descr() + "' needs " +
                 std::to_string(need) + " bytes, " + std::to_string(have) + " present");
   if (need < have) throw Error(name + ": " + std::to_string(have - need) + " unexpected bytes after the array data");
-  a.data.assign(bytes.begin() + start + header_len, bytes.end());
+  a.data.assign(bytes.begin() + std::ptrdiff_t(start), bytes.end());
   return a;
 }
 
 std::vector<uint8_t> serialize_npy(const NpyArray& a) { return npy_image(a, a.name); }
+std::vector<uint8_t> serialize_npy_header(const NpyArray& a) { return npy_header(a); }
 
 NpyArray load_npy(const fs::path& path) {
   const std::string bytes = read_input(path, InputKind::numpy);
@@ -534,14 +554,15 @@ NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
   return out;
 }
 
-void write_npz(const fs::path& path, const NpyMap& arrays, bool compress) {
+void write_npz(const fs::path& path, const NpyMap& arrays, bool compress, std::span<const std::string> stored) {
   const std::string file = path.string();
-  std::vector<std::pair<std::string, std::vector<uint8_t>>> members;
+  std::vector<ZipEntry> members;
   for (const auto& [key, a] : arrays) {
     if (key.empty()) throw Error(file + ": an array needs a non-empty name");
-    members.emplace_back(key + ".npy", npy_image(a, file + ":" + key));
+    const bool store = std::find(stored.begin(), stored.end(), key) != stored.end();
+    members.push_back({key + ".npy", npy_image(a, file + ":" + key), compress && !store});
   }
-  write_file_atomic_via(path, [&](const fs::path& tmp) { write_zip(tmp, members, compress, file); });
+  write_file_atomic_via(path, [&](const fs::path& tmp) { write_zip(tmp, members, file); });
 }
 
 }  // namespace teach::data

@@ -27,6 +27,7 @@ struct NpyArray {
   std::vector<uint8_t> data;
 
   int64_t size() const;       // number of elements (1 for a 0-d array)
+  uint64_t bytes() const;     // of the data: size() * item_size
   std::string descr() const;  // numpy's dtype string, e.g. "<f8", "<U7", "|S6"
   bool is_string() const { return dtype == DType::unicode || dtype == DType::bytes; }
 
@@ -55,8 +56,15 @@ using NpyMap = std::map<std::string, NpyArray>;
 
 // Parses one .npy image; `name` labels error messages.
 NpyArray read_npy(std::span<const uint8_t> bytes, const std::string& name);
-// The .npy image of `a`, laid out as numpy writes it (format version 1.0).
+// For reading an image in place: the length of its header (magic to padding) from its first
+// 12 bytes (or all of it when shorter), then the header itself from bytes holding at least
+// that much: an array with its dtype and shape and no data, the data starting at `data_offset`.
+std::size_t npy_header_size(std::span<const uint8_t> bytes, const std::string& name);
+NpyArray read_npy_header(std::span<const uint8_t> bytes, const std::string& name, std::size_t& data_offset);
+// The .npy image of `a`, laid out as numpy writes it (format version 1.0), and its header
+// alone (the image's bytes before the data).
 std::vector<uint8_t> serialize_npy(const NpyArray& a);
+std::vector<uint8_t> serialize_npy_header(const NpyArray& a);
 
 NpyArray load_npy(const std::filesystem::path& path);
 // All members of an .npz (stored or deflated), keyed by name without ".npy". With `only`
@@ -66,6 +74,8 @@ NpyArray load_npy(const std::filesystem::path& path);
 NpyMap load_npz(const std::filesystem::path& path, std::span<const std::string> only = {});
 // Writes an .npz like numpy.savez (compress=false) or savez_compressed (compress=true),
 // atomically (teach/core/atomic_file.h: temp file + rename; the old file survives any error).
-void write_npz(const std::filesystem::path& path, const NpyMap& arrays, bool compress);
+// Members named in `stored` are stored uncompressed either way (so they can be read in place).
+void write_npz(const std::filesystem::path& path, const NpyMap& arrays, bool compress,
+               std::span<const std::string> stored = {});
 
 }  // namespace teach::data

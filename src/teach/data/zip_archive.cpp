@@ -8,9 +8,9 @@ namespace {
 const ZipBackend& backend() {
 #if TEACH_PLUGINS
   static const ZipBackend* b = reinterpret_cast<const ZipBackend* (*)()>(
-      plugin_symbol("teach_zip", "teach_zip_backend_v1", ".npz files, needs libzip"))();
+      plugin_symbol("teach_zip", "teach_zip_backend_v2", ".npz files, needs libzip"))();
 #else
-  static const ZipBackend* b = teach_zip_backend_v1();
+  static const ZipBackend* b = teach_zip_backend_v2();
 #endif
   return *b;
 }
@@ -22,10 +22,13 @@ std::vector<ZipMember> read_zip(const std::filesystem::path& path, const std::fu
   return backend().read(path, want, label);
 }
 
-void write_zip(const std::filesystem::path& path,
-               const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members, bool compress,
-               const std::string& label) {
-  backend().write(path, members, compress, label);
+void write_zip(const std::filesystem::path& path, const std::vector<ZipEntry>& members, const std::string& label) {
+  backend().write(path, members, label);
+}
+
+std::unique_ptr<StoredZipMember> open_stored_member(const std::filesystem::path& path, const std::string& name,
+                                                    const std::string& label) {
+  return backend().open_stored(path, name, label);
 }
 
 }  // namespace teach::data

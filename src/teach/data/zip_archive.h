@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,18 +23,36 @@ struct ZipMember {
 // member in errors. One-line teach::Errors.
 std::vector<ZipMember> read_zip(const std::filesystem::path& path, const std::function<bool(const std::string&)>& want,
                                 const std::function<std::string(const std::string&)>& label);
-// Writes `members` (stored, or deflated with `compress`) to `path` with a fixed member time, so
-// that equal content gives equal bytes; an empty list gives numpy's bare end-of-directory.
-void write_zip(const std::filesystem::path& path,
-               const std::vector<std::pair<std::string, std::vector<uint8_t>>>& members, bool compress,
-               const std::string& label);
+struct ZipEntry {
+  std::string name;
+  std::vector<uint8_t> bytes;
+  bool compress = false;  // deflated, else stored
+};
+// Writes `members` to `path` with a fixed member time, so that equal content gives equal
+// bytes; an empty list gives numpy's bare end-of-directory.
+void write_zip(const std::filesystem::path& path, const std::vector<ZipEntry>& members, const std::string& label);
 
-// What the plugin exports (teach_zip_backend_v1).
+// A member stored uncompressed, read in place at any offset without holding it in memory (how
+// training reads a large dataset's frames; libzip seeks in stored data only). Not thread-safe.
+class StoredZipMember {
+ public:
+  virtual ~StoredZipMember() = default;
+  virtual uint64_t size() const = 0;
+  // `n` bytes from `offset` into `dst`; a one-line teach::Error on a failed or short read.
+  virtual void read(uint64_t offset, void* dst, uint64_t n) = 0;
+};
+// The member `name` when it is stored uncompressed and unencrypted; nullptr when it is absent
+// or compressed. `label` names it in errors.
+std::unique_ptr<StoredZipMember> open_stored_member(const std::filesystem::path& path, const std::string& name,
+                                                    const std::string& label);
+
+// What the plugin exports (teach_zip_backend_v2).
 struct ZipBackend {
   decltype(&read_zip) read;
   decltype(&write_zip) write;
+  decltype(&open_stored_member) open_stored;
 };
 
 }  // namespace teach::data
 
-extern "C" const teach::data::ZipBackend* teach_zip_backend_v1();
+extern "C" const teach::data::ZipBackend* teach_zip_backend_v2();

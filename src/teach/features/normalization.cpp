@@ -85,22 +85,29 @@ void Normalizer::save_tsv(const std::filesystem::path& path, const std::string& 
 
 Normalizer Normalizer::compute(const std::vector<std::vector<double>>& clips) {
   if (clips.empty()) throw Error("stats: no clips to compute statistics from");
+  return compute_streaming([&](const ClipVisitor& visit) {
+    for (const auto& c : clips) visit(c);
+  });
+}
+
+Normalizer Normalizer::compute_streaming(const std::function<void(const ClipVisitor&)>& each) {
   int64_t n = 0;
   std::vector<double> sum(kFeatureDim, 0.0);
-  for (const auto& c : clips) {
+  each([&](std::span<const double> c) {
     if (c.size() % kFeatureDim)
       throw Error("stats: each clip must be frames x 135 numbers, got " + std::to_string(c.size()));
     for (size_t i = 0; i < c.size(); ++i) sum[i % kFeatureDim] += c[i];
     n += int64_t(c.size() / kFeatureDim);
-  }
+  });
   if (n < 2) throw Error("stats: need at least 2 frames, got " + std::to_string(n));
   std::vector<double> mean(kFeatureDim), var(kFeatureDim, 0.0);
   for (int d = 0; d < kFeatureDim; ++d) mean[d] = sum[d] / double(n);
-  for (const auto& c : clips)  // two passes: the squares of centred values, not E[x^2] - E[x]^2
+  each([&](std::span<const double> c) {  // two passes: the squares of centred values, not E[x^2] - E[x]^2
     for (size_t i = 0; i < c.size(); ++i) {
       const double x = c[i] - mean[i % kFeatureDim];
       var[i % kFeatureDim] += x * x;
     }
+  });
   for (auto& v : var) v = std::sqrt(v / double(n - 1));
   return Normalizer(std::move(mean), std::move(var));
 }

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -20,6 +21,10 @@ class Normalizer {
 
   // Mean and (unbiased) standard deviation over every frame of every clip (frames x 135 each).
   static Normalizer compute(const std::vector<std::vector<double>>& clips);
+  // The same over clips made on the fly: `each(visit)` must call visit on every clip, in the
+  // same order each time (it is called twice), so the clips need not be held all at once.
+  using ClipVisitor = std::function<void(std::span<const double>)>;
+  static Normalizer compute_streaming(const std::function<void(const ClipVisitor&)>& each);
 
   // In place, on frames x 135 numbers.
   void normalize(std::span<double> f) const;

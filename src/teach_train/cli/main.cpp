@@ -75,7 +75,8 @@ std::function<int()> register_train(CLI::App& app, const std::vector<std::string
     if (world.world_size > 1)
       group = std::make_unique<teach::train::ProcessGroup>(world, cfg.device.kind == teach::train::DeviceKind::cuda,
                                                            timeout);
-    auto ds = teach::data::load_dataset(o->data);
+    // The frames stay in the file: ranks on one machine share its pages instead of each holding a copy.
+    const auto ds = teach::data::load_dataset(o->data, teach::data::FrameStorage::in_file);
     auto text = teach::text::make_default_text_encoder(o->text_model);
     teach::train::Trainer trainer(cfg, ds, text, o->out, group.get());
     trainer.run(o->resume, !o->quiet);

@@ -117,46 +117,42 @@ features::Normalizer training_normalizer(const data::Dataset& ds, const TrainCon
 }
 
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
-  return make_samples(ds, cfg, val, training_normalizer(ds, cfg));
-}
-
-std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val,
-                                 const features::Normalizer& norm) {
   std::vector<Sample> out;
   if (cfg.method == Method::independent) {
     for (const auto& s : ds.segments) {
       if (ds.clips[s.clip].val != val || s.end - s.begin < 16) continue;
       Sample smp;
       smp.text_0 = s.text, smp.clip = s.clip, smp.begin = s.begin, smp.end = s.end;
-      smp.motion = data::clip_motion(ds, s.clip, s.begin, s.end);
       out.push_back(std::move(smp));
     }
     return out;
   }
   const int64_t P = cfg.model.hist_frames;
-  for (const auto& p : ds.pairs) {
+  for (size_t i = 0; i < ds.pairs.size(); ++i) {
+    const auto& p = ds.pairs[i];
     if (ds.clips[p.clip].val != val) continue;
-    auto f = feature_tensor(data::pair_features(ds, p, cfg.facing), norm);
-    const int64_t len0 = p.t_begin - p.a_begin;
+    if (cfg.method == Method::teach && p.t_begin - p.a_begin <= P) continue;
     Sample s;
-    s.clip = p.clip;
-    if (cfg.method == Method::teach) {
-      if (len0 <= P) continue;
+    s.pair = int64_t(i), s.clip = p.clip, s.begin = p.a_begin, s.end = p.b_end;
+    if (cfg.method == Method::teach)
       s.text_0 = p.text_a, s.text_1 = p.text_b;
-      s.motion_0 = f.narrow(0, 0, len0);
-      s.motion_1 = f.narrow(0, len0, f.size(0) - len0);
-    } else {
+    else
       s.text_0 = p.text_a + ", " + p.text_b;
-      s.motion_0 = f;
-    }
     out.push_back(std::move(s));
   }
   return out;
 }
 
+at::Tensor pair_sample_features(const data::Dataset& ds, const Sample& s, const TrainConfig& cfg,
+                                const features::Normalizer& norm) {
+  if (s.pair < 0 || s.pair >= int64_t(ds.pairs.size())) throw Error("train: the sample is not a pair of the dataset");
+  return feature_tensor(data::pair_features(ds, ds.pairs[size_t(s.pair)], cfg.facing), norm);
+}
+
 Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
                  std::filesystem::path out_dir, ProcessGroup* group)
     : cfg_(std::move(cfg)),
+      ds_(ds),
       text_(std::move(text)),
       out_(std::move(out_dir)),
       norm_(training_normalizer(ds, cfg_)),
@@ -172,8 +168,8 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
   if (text_->dim() != cfg_.model.text_dim)
     throw Error("train: the text encoder gives " + std::to_string(text_->dim()) +
                 "-d token features but model.text_dim is " + std::to_string(cfg_.model.text_dim));
-  train_ = make_samples(ds, cfg_, false, norm_);
-  val_ = make_samples(ds, cfg_, true, norm_);
+  train_ = make_samples(ds, cfg_, false);
+  val_ = make_samples(ds, cfg_, true);
   vocabulary_ = data::training_vocabulary(ds);
   if (train_.empty())
     throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
@@ -219,22 +215,31 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     const auto& s = pool[idx[k]];
     std::mt19937_64 rng(mix(crop_seed, uint64_t(first) + k));
     t0.push_back(s.text_0);
-    at::Tensor x = s.motion_0;
+    at::Tensor x, x1;
     if (cfg_.method == Method::independent) {
       // A random crop of at most max_frames, featurized (and canonicalized) on its own.
-      int64_t b0 = 0, n = s.motion.frames();
+      int64_t b0 = 0, n = s.end - s.begin;
       if (n > cfg_.max_frames) {
         std::uniform_int_distribution<int64_t> start(0, n - cfg_.max_frames);
         b0 = start(rng), n = cfg_.max_frames;
       }
-      x = feature_tensor(features::motion_to_features(s.motion.slice(b0, n), cfg_.facing, n), norm_);
+      const auto crop = data::clip_motion(ds_, s.clip, s.begin + b0, s.begin + b0 + n);
+      x = feature_tensor(features::motion_to_features(crop, cfg_.facing, n), norm_);
+    } else {
+      x = pair_sample_features(ds_, s, cfg_, norm_);
+      if (cfg_.method == Method::teach) {
+        const auto& p = ds_.pairs[size_t(s.pair)];
+        const int64_t len0 = p.t_begin - p.a_begin;
+        x1 = x.narrow(0, len0, x.size(0) - len0);
+        x = x.narrow(0, 0, len0);
+      }
     }
     m0.push_back(x);
     b.len_0.push_back(x.size(0));
     if (cfg_.method == Method::teach) {
       t1.push_back(s.text_1);
-      m1.push_back(s.motion_1);
-      b.len_1.push_back(s.motion_1.size(0));
+      m1.push_back(x1);
+      b.len_1.push_back(x1.size(0));
     }
   }
   std::tie(b.text_0, b.mask_0) = text_batch(*text_, t0);

@@ -20,7 +20,6 @@
 #include <nlohmann/json.hpp>
 
 #include <torch/optim/adamw.h>
-#include "teach/body/motion.h"
 #include "teach/data/dataset.h"
 #include "teach/features/normalization.h"
 #include "teach/formats/model_vocabulary.h"
@@ -37,18 +36,19 @@
 
 namespace teach::train {
 
-// The training samples of a dataset for a method, features normalized with the dataset's
-// statistics. Pairs need an action 0 longer than P for TEACH.
+// The training samples of a dataset for a method: texts and where the motion lies. Features
+// are made when a sample's batch is (on the loader thread), so that a large corpus is never
+// held as tensors. Pairs need an action 0 longer than P for TEACH.
 struct Sample {
-  std::string text_0, text_1;
-  at::Tensor motion_0, motion_1;  // [T_i, 135]; motion_1 undefined for the TEMOS methods
-  body::Motion motion;            // independent: the segment's motion, cropped when drawn
-  int32_t clip = 0;
-  int64_t begin = 0, end = 0;
+  std::string text_0, text_1;  // text_1: TEACH's second action
+  int64_t pair = -1;           // in Dataset::pairs (teach, joint)
+  int32_t clip = 0;            // the clip and frames of the pair, or of the segment (independent:
+  int64_t begin = 0, end = 0;  // cropped when drawn)
 };
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val);
-std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val,
-                                 const features::Normalizer& norm);
+// A pair sample's normalized features [T, 135] (TEACH: action 0's frames, then action 1's).
+at::Tensor pair_sample_features(const data::Dataset& ds, const Sample& s, const TrainConfig& cfg,
+                                const features::Normalizer& norm);
 // The statistics training normalizes with (and writes into the model file): the dataset's,
 // or for another canonical frame (TrainConfig::facing) the training pairs' in that frame.
 features::Normalizer training_normalizer(const data::Dataset& ds, const TrainConfig& cfg);
@@ -60,7 +60,8 @@ struct StepLog {
 
 class Trainer {
  public:
-  // Trains on cfg.device; `group`: one of several data-parallel ranks (it outlives the trainer).
+  // Trains on cfg.device; `group`: one of several data-parallel ranks. Both `ds` (read batch
+  // by batch) and `group` must outlive the trainer.
   Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
           std::filesystem::path out_dir, ProcessGroup* group = nullptr);
   // Trains to cfg.steps; with `resume`, from out_dir/checkpoint.pt. Writes out_dir/metrics.jsonl,
@@ -91,6 +92,7 @@ class Trainer {
   uint64_t rank_seed() const;  // of the dropout generator: cfg.seed on rank 0
 
   TrainConfig cfg_;
+  const data::Dataset& ds_;
   std::vector<Sample> train_, val_;
   std::vector<formats::VocabularyEntry> vocabulary_;  // of the training split, for the model file
   std::shared_ptr<text::TextEncoder> text_;
