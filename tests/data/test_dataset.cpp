@@ -1,26 +1,39 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <thread>
 
 #include "dataset_fixture.h"
 #include "teach/core/error.h"
 #include "teach/data/dataset.h"
+#include "teach/data/dataset_motion.h"
 #include "teach/data/npy.h"
+#include "teach/data/zip_archive.h"
 #include "test_util.h"
 
 using namespace teach::data;
 
 namespace {
 
+// Refused the same way whether the frames are read into memory or left in the file.
 void expect_refused(const std::filesystem::path& p, const std::string& needle) {
-  try {
-    load_dataset(p);
-    ADD_FAILURE() << "accepted a bad dataset, expected: " << needle;
-  } catch (const teach::Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(needle), std::string::npos) << msg;
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  for (auto storage : {FrameStorage::memory, FrameStorage::in_file}) {
+    try {
+      load_dataset(p, storage);
+      ADD_FAILURE() << "accepted a bad dataset, expected: " << needle;
+    } catch (const teach::Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(needle), std::string::npos) << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
   }
+}
+
+std::vector<float> all_frames(const Dataset& ds, std::vector<float>* trans) {
+  std::vector<float> rot(size_t(ds.total_frames() * 132));
+  trans->resize(size_t(ds.total_frames() * 3));
+  ds.read_frames(0, ds.total_frames(), rot.data(), trans->data());
+  return rot;
 }
 
 }  // namespace
@@ -47,6 +60,60 @@ TEST(Dataset, RoundTrip) {
   EXPECT_EQ(back.meta["format"], kDatasetFormat);
 }
 
+TEST(Dataset, FramesReadInPlaceEqualTheArrays) {
+  teach::test::TempDir dir;
+  const auto ds = teach::fixtures::tiny_dataset();
+  save_dataset(dir / "d.npz", ds);
+  // The frame members are stored (readable in place), the rest deflated.
+  EXPECT_TRUE(open_stored_member(dir / "d.npz", "rot6d.npy", "rot6d"));
+  EXPECT_TRUE(open_stored_member(dir / "d.npz", "trans.npy", "trans"));
+  EXPECT_FALSE(open_stored_member(dir / "d.npz", "clip_name.npy", "clip_name"));
+  const auto in_file = load_dataset(dir / "d.npz", FrameStorage::in_file);
+  ASSERT_TRUE(in_file.frame_file);
+  EXPECT_TRUE(in_file.rot6d.empty());
+  EXPECT_TRUE(in_file.trans.empty());
+  EXPECT_EQ(in_file.total_frames(), ds.total_frames());
+  EXPECT_EQ(in_file.pairs.size(), ds.pairs.size());
+  std::vector<float> trans;
+  EXPECT_EQ(all_frames(in_file, &trans), ds.rot6d);
+  EXPECT_EQ(trans, ds.trans);
+  // A window in the middle, and whole clips as training reads them.
+  std::vector<float> rot(7 * 132), tr(7 * 3);
+  in_file.read_frames(33, 7, rot.data(), tr.data());
+  EXPECT_EQ(rot, std::vector<float>(ds.rot6d.begin() + 33 * 132, ds.rot6d.begin() + 40 * 132));
+  EXPECT_EQ(tr, std::vector<float>(ds.trans.begin() + 33 * 3, ds.trans.begin() + 40 * 3));
+  for (int32_t c = 0; c < int32_t(ds.clips.size()); ++c) {
+    const auto a = clip_motion(ds, c, 0, ds.clips[c].frames), b = clip_motion(in_file, c, 0, ds.clips[c].frames);
+    ASSERT_EQ(a.frames(), b.frames());
+    for (size_t i = 0; i < a.rots.size(); ++i) ASSERT_EQ(a.rots[i].m, b.rots[i].m) << "clip " << c << " rot " << i;
+    for (size_t t = 0; t < a.trans.size(); ++t) ASSERT_EQ(a.trans[t], b.trans[t]) << "clip " << c << " frame " << t;
+  }
+  // The loader thread and the main thread read at once.
+  std::vector<float> t1, t2, r1, r2;
+  std::thread other([&] {
+    for (int i = 0; i < 50; ++i) r1 = all_frames(in_file, &t1);
+  });
+  for (int i = 0; i < 50; ++i) r2 = all_frames(in_file, &t2);
+  other.join();
+  EXPECT_EQ(r1, ds.rot6d);
+  EXPECT_EQ(r2, ds.rot6d);
+  EXPECT_THROW(in_file.read_frames(85, 6, rot.data(), tr.data()), teach::Error);  // 90 frames
+  EXPECT_THROW(save_dataset(dir / "again.npz", in_file), teach::Error);           // frames not in memory
+}
+
+TEST(Dataset, FilesWithEveryMemberDeflatedStillLoad) {
+  // Written before the frame members were stored: in_file reads their frames into memory.
+  teach::test::TempDir dir;
+  const auto ds = teach::fixtures::tiny_dataset();
+  save_dataset(dir / "d.npz", ds);
+  write_npz(dir / "old.npz", load_npz(dir / "d.npz"), true);
+  EXPECT_FALSE(open_stored_member(dir / "old.npz", "rot6d.npy", "rot6d"));
+  const auto back = load_dataset(dir / "old.npz", FrameStorage::in_file);
+  EXPECT_FALSE(back.frame_file);
+  EXPECT_EQ(back.rot6d, ds.rot6d);
+  EXPECT_EQ(back.trans, ds.trans);
+}
+
 TEST(Dataset, SameInputSameBytes) {
   teach::test::TempDir dir;
   save_dataset(dir / "a.npz", teach::fixtures::tiny_dataset());
@@ -67,6 +134,9 @@ TEST(Dataset, RefusesCorruptedFiles) {
   m["trans"] = NpyArray::from_f4({90, 3}, tr);
   write_npz(dir / "c.npz", m, true);
   expect_refused(dir / "c.npz", "checksum mismatch");
+  const std::vector<std::string> frames = {"rot6d", "trans"};
+  write_npz(dir / "cs.npz", m, true, frames);  // the same with the frames stored, as written
+  expect_refused(dir / "cs.npz", "checksum mismatch");
   // Not a dataset at all.
   NpyMap other;
   const std::vector<double> v = {1, 2};

@@ -8,6 +8,7 @@
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 #include "teach/data/npy.h"
+#include "teach/data/zip_archive.h"
 #include "test_util.h"
 
 namespace teach::data {
@@ -157,6 +158,41 @@ TEST(Npz, RoundTripDeflated) {
   const NpyMap m = sample_arrays();
   write_npz(dir / "a.npz", m, true);
   expect_same(m, load_npz(dir / "a.npz"));
+}
+
+TEST(Npz, StoredMembersAreReadInPlace) {
+  // Members named as stored stay uncompressed in a deflated archive and can be read at any
+  // offset without loading them; numpy reads the mixed archive too.
+  TempDir dir;
+  const NpyMap m = sample_arrays();
+  const std::vector<std::string> stored = {"f8"};
+  write_npz(dir / "m.npz", m, true, stored);
+  expect_same(m, load_npz(dir / "m.npz"));
+  EXPECT_EQ(teach::test::run_python(kNpzCheck, "dump " + (dir / "m.npz").string()), dump(m));
+  auto f8 = open_stored_member(dir / "m.npz", "f8.npy", "m.npz:f8");
+  ASSERT_TRUE(f8);
+  const auto image = serialize_npy(m.at("f8"));
+  ASSERT_EQ(f8->size(), image.size());
+  std::size_t offset = 0;
+  const auto header = read_npy_header(image, "f8", offset);
+  EXPECT_EQ(header.shape, m.at("f8").shape);
+  EXPECT_TRUE(header.data.empty());
+  EXPECT_EQ(serialize_npy_header(header).size(), offset);
+  double x[2];
+  f8->read(offset + 3 * sizeof(double), x, sizeof x);  // elements 3 and 4, after a seek
+  EXPECT_EQ(x[0], M_PI);
+  EXPECT_EQ(x[1], 6.02e23);
+  f8->read(offset, x, sizeof(double));  // and back
+  EXPECT_EQ(x[0], 0.1);
+  try {
+    f8->read(image.size() - 4, x, 8);
+    ADD_FAILURE() << "read past the member's end";
+  } catch (const teach::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("past the member's end"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(open_stored_member(dir / "m.npz", "f4.npy", "m.npz:f4"));  // deflated
+  EXPECT_FALSE(open_stored_member(dir / "m.npz", "nope.npy", "m.npz:nope"));
+  EXPECT_THROW(open_stored_member(dir / "absent.npz", "f8.npy", "absent"), teach::Error);
 }
 
 TEST(Npz, DeflatedIsSmallerForRedundantData) {
