@@ -4,7 +4,8 @@
 # over 127.0.0.1), TEACH small config, a few steps: peak RSS of every rank (GNU time) and the
 # whole run's wall time (start-up included: loading, the travel frame's statistics). The frames
 # stay in the dataset file (shared page cache, not counted in RSS). BASELINE_TRAIN=PATH adds the
-# rows of another teach-train (one that holds the corpus in memory); its 2-rank rows are skipped
+# rows of another teach-train (one that holds the corpus in memory), labelled BASELINE_NAME
+# (default "baseline"); its 2-rank rows are skipped
 # when two of its 1-rank peaks would not fit in 80 % of this machine's memory.
 # Writes the "Training memory" section of bench/RESULTS.md.
 # Usage: bench/train_memory.sh [BUILD_DIR] [DATASET]   (REPEAT=62 STEPS=3)
@@ -22,7 +23,7 @@ args=(train --config configs/teach_small.json --quiet --set steps="$steps" --set
       --set checkpoint_every=100000 --set val_every=100000)
 rows=()
 run() {  # label binary corpus ranks
-  local label=$1 bin=$2 corpus=$3 ranks=$4 out=$work/$1-$3-$4 p t0 t1 r
+  local label=$1 bin=$2 corpus=$3 ranks=$4 out="$work/${1// /_}-$3-$4" p t0 t1 r
   p=$(port) t0=$(date +%s.%N)
   for ((r = 0; r < ranks; r++)); do
     RANK=$r WORLD_SIZE=$ranks LOCAL_RANK=$r MASTER_ADDR=127.0.0.1 MASTER_PORT=$p TEACH_THREADS=1 \
@@ -38,11 +39,12 @@ run() {  # label binary corpus ranks
 for corpus in x1 big; do
   for ranks in 1 2; do run current "$build/teach-train" "$corpus" "$ranks"; done
   if [ -n "${BASELINE_TRAIN:-}" ]; then
-    run baseline "$BASELINE_TRAIN" "$corpus" 1
+    base=${BASELINE_NAME:-baseline}
+    run "$base" "$BASELINE_TRAIN" "$corpus" 1
     if ((last_peak * 2 < mem_kb * 8 / 10)); then
-      run baseline "$BASELINE_TRAIN" "$corpus" 2
+      run "$base" "$BASELINE_TRAIN" "$corpus" 2
     else
-      rows+=("baseline|$corpus|2|skipped|")
+      rows+=("$base|$corpus|2|skipped|")
     fi
   fi
 done
