@@ -46,8 +46,7 @@ int repeat(const std::string& in, int64_t k, const std::string& out) {
 int load(const std::string& path, const std::string& mode) {
   if (mode != "memory" && mode != "in_file") throw Error("bench_dataset load: the mode is memory or in_file");
   const auto t0 = bench::Clock::now();
-  const auto ds =
-      data::load_dataset(path, mode == "memory" ? data::FrameStorage::memory : data::FrameStorage::in_file);
+  const auto ds = data::load_dataset(path, mode == "memory" ? data::FrameStorage::memory : data::FrameStorage::in_file);
   std::cout << nlohmann::json{{"mode", mode},
                               {"frames", ds.total_frames()},
                               {"seconds", bench::seconds_since(t0)},

@@ -43,13 +43,24 @@ try {
   seen.kernels = await page.evaluate(() => window.teachApp.model.info.kernels);
   if (await page.evaluate(() => !!document.getElementById("loading"))) fail("the progress bar stayed after loading");
 
-  // Two actions, typed (the defaults are walk 3 s and dance 2 s).
+  // Two actions, typed (the defaults are walk 3 s and dance 2 s). Leaving a field rebuilds the
+  // blocks, and so does a text's report when it arrives, which under load can detach the next
+  // field between finding and typing into it: type again until the block holds the text.
   for (const [i, text] of [[0, "jump"], [1, "walk"]]) {
-    const input = await page.$(`.block[data-index="${i}"] input.text`);
-    await input.click({ clickCount: 3 });
-    await input.type(text);
-    await page.keyboard.press("Tab");
-    await sleep(400);
+    const field = `.block[data-index="${i}"] input.text`;
+    for (let tries = 0; ; ++tries) {
+      if (tries === 20) fail(`block ${i} did not take the text "${text}" in 20 tries`);
+      try {
+        const input = await page.$(field);
+        await input.click({ clickCount: 3 });
+        await input.type(text);
+        await page.keyboard.press("Tab");
+      } catch {
+        // detached by a rebuild: the check below fails and it is typed again
+      }
+      await sleep(400);
+      if ((await page.$eval(field, (el) => el.value).catch(() => "")) === text) break;
+    }
   }
   seen.blocks = await page.$$eval(".block", (bs) => bs.map((b) => b.querySelector("input.text").value + " " +
                                                               b.querySelector(".seconds").textContent));

@@ -64,8 +64,8 @@ struct Dataset {
   double fps = 30;
   std::vector<DatasetClip> clips;
   // In memory (empty when frame_file is set):
-  std::vector<float> rot6d;  // total frames x 22 x 6: global root + 21 local rotations, Z-up world
-  std::vector<float> trans;  // total frames x 3, metres
+  std::vector<float> rot6d;                     // total frames x 22 x 6: global root + 21 local rotations, Z-up world
+  std::vector<float> trans;                     // total frames x 3, metres
   std::shared_ptr<const FrameFile> frame_file;  // FrameStorage::in_file; shared by copies
   std::vector<DatasetSegment> segments;
   std::vector<DatasetPair> pairs;

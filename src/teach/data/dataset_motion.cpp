@@ -20,7 +20,8 @@ body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t
   m.trans.resize(static_cast<size_t>(T));
   for (int64_t t = 0; t < T; ++t) {
     for (int j = 0; j < body::kNumJoints; ++j)
-      m.rots[size_t(t * body::kNumJoints + j)] = geometry::rot6d_to_matrix(&rot[size_t((t * body::kNumJoints + j) * 6)]);
+      m.rots[size_t(t * body::kNumJoints + j)] =
+          geometry::rot6d_to_matrix(&rot[size_t((t * body::kNumJoints + j) * 6)]);
     const float* tr = &trans[size_t(t * 3)];
     m.trans[size_t(t)] = {tr[0], tr[1], tr[2]};
   }
@@ -32,7 +33,8 @@ std::vector<double> pair_features(const Dataset& ds, const DatasetPair& p, featu
 }
 
 features::Normalizer pair_statistics(const Dataset& ds, features::Facing facing) {
-  const bool any_train = std::any_of(ds.pairs.begin(), ds.pairs.end(), [&](const auto& p) { return !ds.clips[p.clip].val; });
+  const bool any_train =
+      std::any_of(ds.pairs.begin(), ds.pairs.end(), [&](const auto& p) { return !ds.clips[p.clip].val; });
   if (ds.pairs.empty()) throw Error("dataset: no pairs to compute feature statistics from");
   // Featurized pair by pair (twice) rather than held: a large corpus's features outgrow memory.
   return features::Normalizer::compute_streaming([&](const features::Normalizer::ClipVisitor& visit) {
