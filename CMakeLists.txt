@@ -7,7 +7,9 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
-set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1")
+# Line tables (-g1) give backtraces their files and lines at a fraction of -g's compile time.
+set(TEACH_OPT_FLAGS "-O2 -g1" CACHE STRING "Optimization and debug flags of RelWithDebInfo C++ builds")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "${TEACH_OPT_FLAGS}")
 
 option(TEACH_BUILD_TESTS "Build the test suite" ON)
 # Every project target warns (-Wall -Wextra; third-party headers come in as system includes

@@ -14,10 +14,13 @@ SAN="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-poin
 # GCC's manual: sanitizers raise the rate of false -Wmaybe-uninitialized warnings (here: inside
 # libstdc++'s <regex> at -O1), so that one warning is off in this build; -Werror stays on.
 WARN="-Wno-maybe-uninitialized"
+# Compile time (CI's budget): the library at -O1 (the plain build's -O2 under ASan: 36 s for
+# serve/service.cpp, -O1 24 s), the test programs (assertions, little compute) at -O0 (test_npy.cpp:
+# 33 s at -O2, 11 s at -O0), line tables only (-g1: all the reports' stack traces use).
 if [ ! -f build-asan/CMakeCache.txt ]; then
   flock /tmp/teach-build.lock cmake -S . -B build-asan -DTEACH_TORCH=OFF -DTEACH_PYTHON=OFF -DTEACH_WASM=OFF -DTEACH_WERROR=${TEACH_WERROR:-OFF} -DTEACH_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$SAN $WARN" -DCMAKE_C_FLAGS="$SAN $WARN" \
-    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+    -DTEACH_OPT_FLAGS="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$SAN $WARN" -DCMAKE_C_FLAGS="$SAN $WARN" \
+    -DTEACH_TEST_COMPILE_OPTIONS=-O0 -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 fi
 flock /tmp/teach-build.lock cmake --build build-asan -j2
 cd build-asan

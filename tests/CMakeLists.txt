@@ -1,6 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Extra compile options of the test programs: the sanitizer build (scripts/sanitize.sh) builds
+# them at -O0, the library it tests staying at -O1.
+set(TEACH_TEST_COMPILE_OPTIONS "" CACHE STRING "Extra compile options of the test programs")
+add_compile_options(${TEACH_TEST_COMPILE_OPTIONS})
+
 # Paths the tests need: the shared corpus (read in place, never copied) and the
 # system interpreter that owns Debian's python3-numpy / python3-torch.
 set(TEACH_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "shared/ folder beside the repo")
