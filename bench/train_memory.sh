@@ -71,12 +71,5 @@ size() { python3 -c "import os; print(f'{os.path.getsize(\"$1\") / 2**30:.2f}')"
   done
   echo "<!-- train_memory end -->"
 } > "$work/section.md"
-python3 - "$work/section.md" bench/RESULTS.md <<'PY'
-import re, sys
-sec, path = open(sys.argv[1]).read(), sys.argv[2]
-text = open(path).read()
-pat = re.compile(r"<!-- train_memory begin -->.*<!-- train_memory end -->\n", re.S)
-text = pat.sub(lambda m: sec, text) if pat.search(text) else text.rstrip("\n") + "\n\n" + sec
-open(path, "w").write(text)
-PY
+python3 bench/results_section.py train_memory "$work/section.md" bench/RESULTS.md
 cat "$work/section.md"

@@ -52,12 +52,5 @@ done
   done
   echo "<!-- train_ranks end -->"
 } > "$work/section.md"
-python3 - "$work/section.md" bench/RESULTS.md <<'PY'
-import re, sys
-sec, path = open(sys.argv[1]).read(), sys.argv[2]
-text = open(path).read()
-pat = re.compile(r"<!-- train_ranks begin -->.*<!-- train_ranks end -->\n", re.S)
-text = pat.sub(lambda m: sec, text) if pat.search(text) else text.rstrip("\n") + "\n\n" + sec
-open(path, "w").write(text)
-PY
+python3 bench/results_section.py train_ranks "$work/section.md" bench/RESULTS.md
 cat "$work/section.md"
