@@ -46,10 +46,7 @@ class FrameFile {
   int64_t frames() const { return m_[trans].header.shape.empty() ? 0 : m_[trans].header.shape[0]; }
 
   void read(Which w, int64_t first, int64_t n, float* dst) const {
-    static_assert(std::endian::native == std::endian::little, "the members are little-endian float32");
-    const uint64_t row = uint64_t(kWidth[w]) * sizeof(float);
-    std::lock_guard lock(mu_);
-    m_[w].zip->read(m_[w].offset + uint64_t(first) * row, dst, uint64_t(n) * row);
+    read_floats(w, first * kWidth[w], n * kWidth[w], dst);
   }
 
   // Folds the member's .npy image (as serialize_npy lays it out) into the FNV-1a hash `h`,
@@ -61,10 +58,7 @@ class FrameFile {
     std::vector<float> buf(size_t(1) << 18);
     for (int64_t at = 0; at < total; at += int64_t(buf.size())) {
       const int64_t n = std::min<int64_t>(int64_t(buf.size()), total - at);
-      {
-        std::lock_guard lock(mu_);
-        m_[w].zip->read(m_[w].offset + uint64_t(at) * sizeof(float), buf.data(), uint64_t(n) * sizeof(float));
-      }
+      read_floats(w, at, n, buf.data());
       h = fnv1a64(buf.data(), size_t(n) * sizeof(float), h);
       for (int64_t i = 0; i < n; ++i)
         if (!std::isfinite(buf[size_t(i)]))
@@ -74,6 +68,13 @@ class FrameFile {
   }
 
  private:
+  // Floats [first, first + n) of a member's data.
+  void read_floats(Which w, int64_t first, int64_t n, float* dst) const {
+    static_assert(std::endian::native == std::endian::little, "the members are little-endian float32");
+    std::lock_guard lock(mu_);
+    m_[w].zip->read(m_[w].offset + uint64_t(first) * sizeof(float), dst, uint64_t(n) * sizeof(float));
+  }
+
   struct Member {
     std::unique_ptr<StoredZipMember> zip;
     NpyArray header;  // dtype and shape, no data
