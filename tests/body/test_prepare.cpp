@@ -58,7 +58,7 @@ TEST(Prepare, BabelAmassFixturesEndToEnd) {
   for (const auto& p : ds.pairs) got += p.clip == 0;
   EXPECT_EQ(got, expected);
   // Features of a pair: constant root height 0.9, walking 0.01 m per 120 fps frame = 0.04 per 30 fps frame.
-  const auto f = data::pair_features(ds, ds.pairs[0]);
+  const auto f = data::pair_features(ds, ds.pairs[0]).feats;
   constexpr size_t kDim = 135;
   const auto& p0 = ds.pairs[0];
   ASSERT_EQ(f.size(), size_t(p0.b_end - p0.a_begin) * kDim);

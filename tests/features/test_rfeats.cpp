@@ -193,6 +193,60 @@ TEST(Rfeats, TravelFrameTurnsTheFirstActionsTravelOntoMinusX) {
   EXPECT_ALL_NEAR(travel_turn(m, 1).m, canonical_turn(m).m, 1e-12);
 }
 
+TEST(Rfeats, TurnedFeaturesAreTheFeaturesOfTheTurnedFrame) {
+  // turn_features on features in one frame gives the features in the frame turned by the angle:
+  // every number, on a random body (local joints, height and frame 0's zero velocity unchanged).
+  const Motion m = random_motion(40, 7);
+  for (const double a : {0.3, -2.0, kPi}) {
+    for (const double d : {0.0, 1.1, -0.4}) {
+      auto f = motion_to_features(canonicalize(m, teach::geometry::rotation_z(a)), false);
+      turn_features(f, d);
+      EXPECT_ALL_NEAR(f, motion_to_features(canonicalize(m, teach::geometry::rotation_z(a + d)), false), 1e-12);
+    }
+  }
+  std::vector<double> bad(kFeatureDim + 1);
+  EXPECT_THROW(turn_features(bad, 1.0), teach::Error);
+}
+
+TEST(Rfeats, TravelAngleOfASecondAction) {
+  // Frames 0..29 walk +x; frames 30..89 walk +y at 1 m/s: the second action's travel angle puts
+  // +y on -x (pi/2 + pi); the first's puts +x there (pi), as travel_turn does.
+  Motion m = identity_motion(90);
+  const Mat3 facing = axis_angle_to_matrix({0.0, 0.0, 0.7});
+  for (int t = 0; t < 90; ++t) {
+    m.rots[size_t(t * kNumJoints)] = facing;
+    m.trans[size_t(t)] = t < 30 ? Vec3{t / 30.0, 0.0, 0.9} : Vec3{29 / 30.0, (t - 29) / 30.0, 0.9};
+  }
+  EXPECT_NEAR(travel_angle(m, 0, 30), kPi, 1e-12);
+  EXPECT_ALL_NEAR(travel_turn(m, 30).m, teach::geometry::rotation_z(kPi).m, 1e-12);
+  EXPECT_NEAR(travel_angle(m, 30, 90), kPi / 2 + kPi, 1e-12);
+  EXPECT_NEAR(facing_angle(m, Facing::travel, 30), kPi, 1e-12);
+  EXPECT_NEAR(facing_angle(m, Facing::heading, 30), 0.7 + kPi / 2, 1e-12);
+  // A second action that stands: the released heading of the frame before it (frame 29).
+  Motion stand = m;
+  for (int t = 30; t < 90; ++t) stand.trans[size_t(t)] = stand.trans[29];
+  stand.rots[size_t(29 * kNumJoints)] = axis_angle_to_matrix({0.0, 0.0, -0.5});
+  EXPECT_NEAR(travel_angle(stand, 30, 90), -0.5 + kPi / 2, 1e-12);
+  EXPECT_THROW(travel_angle(m, 30, 30), teach::Error);
+  EXPECT_THROW(travel_angle(m, 0, 91), teach::Error);
+}
+
+TEST(Rfeats, NextActionAngleIsWhereTheActionEndsTravelling) {
+  // Features of a walk that goes +x for 1 s, then +y for the last 0.5 s: the next action's frame
+  // puts +y on -x. Standing still at the end: the last frame's released heading.
+  Motion m = identity_motion(45);
+  for (int t = 0; t < 45; ++t) {
+    m.rots[size_t(t * kNumJoints)] = axis_angle_to_matrix({0.0, 0.0, 0.25});
+    m.trans[size_t(t)] = t < 30 ? Vec3{t / 30.0, 0.0, 0.9} : Vec3{29 / 30.0, (t - 29) / 30.0, 0.9};
+  }
+  const auto f = motion_to_features(m, false);
+  EXPECT_NEAR(next_action_angle(f), kPi / 2 + kPi, 1e-9);
+  Motion still = m;
+  for (int t = 30; t < 45; ++t) still.trans[size_t(t)] = still.trans[29];
+  EXPECT_NEAR(next_action_angle(motion_to_features(still, false)), 0.25 + kPi / 2, 1e-9);
+  EXPECT_THROW(next_action_angle(std::vector<double>{}), teach::Error);
+}
+
 TEST(Rfeats, VelocityIntegration) {
   // A root walking a circle: velocities integrate back to the path (from its first point).
   const int T = 90;

@@ -20,6 +20,7 @@
 #include "teach/generate/generator.h"
 #include "teach/geometry/rotation.h"
 #include "teach/geometry/slerp.h"
+#include "teach/infer/teach_net.h"
 #include "test_util.h"
 #include "word_hash_encoder.h"
 
@@ -277,6 +278,60 @@ TEST(Generator, TeachConditionsOnThePast) {
       EXPECT_GT(d, 1e-6);
     else
       EXPECT_EQ(d, 0.0);
+  }
+}
+
+TEST(Generator, TravelFrameTurnsThePastAndTheLaterActions) {
+  // A TEACH model of action_frame travel decodes each later action in the frame of the direction
+  // the previous one ended travelling in (features::next_action_angle): its past is turned into
+  // that frame, and the decoded frames are turned back into the first action's. Built here from
+  // the network's own passes and compared with decode_actions (mean latents, W = 0).
+  test::TempDir d;
+  const auto cfg = test::tiny_config(Method::teach, test::WordHashEncoder::kDim);
+  test::write_random_model(d / "shared.safetensors", cfg, Method::teach, test::WordHashEncoder().id(), 3);
+  test::write_random_model(d / "travel.safetensors", cfg, Method::teach, test::WordHashEncoder().id(), 3,
+                           features::ActionFrame::travel);
+  auto text = std::make_shared<test::WordHashEncoder>();
+  const auto net = std::make_shared<infer::TeachNet>(formats::read_model_file(d / "travel.safetensors"), "travel");
+  EXPECT_EQ(net->meta().action_frame, features::ActionFrame::travel);
+  const generate::Generator travel(net, text), shared(d / "shared.safetensors", text);
+  generate::GenerateOptions opt;
+  opt.mean = true, opt.slerp_window = 0;
+  const std::vector<Action> actions = {{"walk forward", 30}, {"sit down", 25}, {"wave", 20}};
+  const auto got = travel.decode_actions(actions, opt), released = shared.decode_actions(actions, opt);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0], released[0]);  // the first action is decoded as released
+  EXPECT_GT(max_diff(got[1], released[1]), 1e-4);
+
+  const int64_t D = cfg.latent_dim, F = features::kFeatureDim, P = cfg.hist_frames;
+  const features::Normalizer norm(net->meta().feat_mean, net->meta().feat_std);
+  auto turn = [&](std::vector<float> f, double angle) {  // normalized features, turned
+    std::vector<double> u(f.begin(), f.end());
+    norm.unnormalize(u);
+    features::turn_features(u, angle);
+    norm.normalize(u);
+    return std::vector<float>(u.begin(), u.end());
+  };
+  infer::Workspace ws;
+  std::vector<float> mu(static_cast<size_t>(D)), logvar(static_cast<size_t>(D)), past;
+  std::vector<float> prev;
+  for (size_t i = 0; i < actions.size(); ++i) {
+    double angle = 0;
+    if (i > 0) {
+      std::vector<double> u(prev.begin(), prev.end());
+      norm.unnormalize(u);
+      angle = features::next_action_angle(u);
+      past = turn(std::vector<float>(prev.end() - P * F, prev.end()), angle);
+    }
+    const auto tf = text->encode(actions[i].text);
+    net->text_encoder().forward(tf->tokens.data(), tf->length, past.empty() ? nullptr : past.data(), mu.data(),
+                                logvar.data(), ws, 1);
+    std::vector<float> f(size_t(actions[i].frames * F));
+    net->decoder().forward(mu.data(), actions[i].frames, f.data(), ws, 1);
+    if (i > 0) f = turn(f, -angle);
+    ASSERT_EQ(f.size(), got[i].size());
+    EXPECT_LT(max_diff(f, got[i]), 1e-5) << i;
+    prev = f;
   }
 }
 

@@ -76,7 +76,7 @@ formats::ModelMeta random_meta(const model::ModelConfig& c, Method method, const
 }
 
 void write_random_model(const std::filesystem::path& path, const model::ModelConfig& c, Method method,
-                        const formats::TextEncoderId& text, uint64_t seed) {
+                        const formats::TextEncoderId& text, uint64_t seed, features::ActionFrame action_frame) {
   NormalStream noise(seed);
   std::vector<std::vector<float>> values;
   std::vector<formats::TensorData> tensors;
@@ -91,7 +91,9 @@ void write_random_model(const std::filesystem::path& path, const model::ModelCon
     tensors.push_back({name, formats::DType::f32, shape,
                        std::string_view(reinterpret_cast<const char*>(values.back().data()), size_t(n) * 4)});
   }
-  formats::write_model_file(path, random_meta(c, method, text), tensors);
+  auto meta = random_meta(c, method, text);
+  meta.action_frame = action_frame;
+  formats::write_model_file(path, meta, tensors);
 }
 
 }  // namespace teach::test

@@ -23,6 +23,7 @@ model::ModelConfig tiny_config(Method method, int64_t text_dim);
 formats::ModelMeta random_meta(const model::ModelConfig& c, Method method, const formats::TextEncoderId& text);
 
 void write_random_model(const std::filesystem::path& path, const model::ModelConfig& c, Method method,
-                        const formats::TextEncoderId& text, uint64_t seed);
+                        const formats::TextEncoderId& text, uint64_t seed,
+                        features::ActionFrame action_frame = features::ActionFrame::shared);
 
 }  // namespace teach::test

@@ -3,12 +3,14 @@
 
 #include <fstream>
 #include <functional>
+#include <numbers>
 
 #include "teach/core/error.h"
 #include "teach/data/dataset_motion.h"
 #include "teach/features/rfeats.h"
 #include "teach/geometry/rotation.h"
 #include "teach/prepare/prepare.h"
+#include "teach_train/model/losses.h"
 #include "teach_train/model/model_io.h"
 #include "teach_train/train/trainer.h"
 #include "test_util.h"
@@ -106,6 +108,13 @@ TEST(TrainConfig, ParsesAndRejects) {
   train::TrainConfig::apply_set(j, "facing=travel");
   EXPECT_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(j).to_json()).facing, features::Facing::travel);
   EXPECT_THROW(train::TrainConfig::from_json({{"facing", "north"}}), Error);
+  // The second action's frame: shared (released) unless set; TEACH only.
+  EXPECT_EQ(c.action_frame, features::ActionFrame::shared);
+  nlohmann::json t = {{"method", "teach"}, {"action_frame", "travel"}};
+  EXPECT_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(t).to_json()).action_frame,
+            features::ActionFrame::travel);
+  EXPECT_THROW(train::TrainConfig::from_json({{"method", "joint"}, {"action_frame", "travel"}}), Error);
+  EXPECT_THROW(train::TrainConfig::from_json({{"action_frame", "own"}}), Error);
   // The shipped configs parse.
   for (const char* f :
        {"teach_small", "teach_paper", "independent_small", "joint_small", "independent_paper", "joint_paper"})
@@ -126,10 +135,86 @@ TEST(Trainer, TravelFacingHasItsOwnStatistics) {
   EXPECT_NEAR(travel.mean()[2], 0.0, 1e-6);
   const auto samples = train::make_samples(ds, cfg, false);
   ASSERT_FALSE(samples.empty());
-  const auto raw = data::pair_features(ds, ds.pairs[0], features::Facing::travel);
+  const auto raw = data::pair_features(ds, ds.pairs[0], features::Facing::travel).feats;
   const double std_x = travel.std()[1];
-  EXPECT_NEAR(train::pair_sample_features(ds, samples[0], cfg, travel)[5][1].item<double>(),
+  EXPECT_NEAR(train::pair_sample_features(ds, samples[0], cfg, travel).feats[5][1].item<double>(),
               (raw[5 * 135 + 1] - travel.mean()[1]) / (std_x + 1e-12), 1e-4);
+}
+
+TEST(Trainer, SecondActionInItsOwnTravelFrame) {
+  // One clip: 30 frames walking +x, then 30 walking +y (facing +y all along), as one pair. With
+  // action_frame travel, action 1 is featurized in its own travel frame (+y on -x), a quarter
+  // turn from action 0's; action 0's features do not change.
+  data::Dataset ds;
+  const int64_t T = 60;
+  ds.clips.push_back({"clip0", "walk", "synthetic", 0, T, false});
+  const auto facing = geometry::matrix_to_rot6d(geometry::axis_angle_to_matrix({0.0, 0.0, 0.3}));
+  for (int64_t t = 0; t < T; ++t) {
+    for (int j = 0; j < 22; ++j)
+      for (double x : j ? geometry::matrix_to_rot6d(Mat3::identity()) : facing) ds.rot6d.push_back(float(x));
+    const double x = double(std::min<int64_t>(t, 29)) / 30.0, y = double(std::max<int64_t>(t - 29, 0)) / 30.0;
+    ds.trans.insert(ds.trans.end(), {float(x), float(y), 0.9f});
+  }
+  ds.segments.push_back({0, 0, T, "walk"});
+  ds.pairs.push_back({0, 0, 30, 30, T, "walk", "turn left", false});
+  prepare::compute_statistics(ds);
+  const auto& p = ds.pairs[0];
+  const auto shared = data::pair_features(ds, p, features::Facing::travel);
+  const auto own = data::pair_features(ds, p, features::Facing::travel, features::ActionFrame::travel);
+  EXPECT_EQ(shared.turn_1, 0.0);
+  EXPECT_NEAR(own.turn_1, std::numbers::pi / 2, 1e-6);
+  ASSERT_EQ(own.feats.size(), shared.feats.size());
+  for (size_t i = 0; i < 30 * 135; ++i) ASSERT_EQ(own.feats[i], shared.feats[i]) << i;
+  for (int64_t t = 30; t < T; ++t) {  // frame 30's velocity is the first step along +y
+    EXPECT_NEAR(own.feats[size_t(t * 135 + 1)], -1.0 / 30.0, 1e-6) << t;
+    EXPECT_NEAR(own.feats[size_t(t * 135 + 2)], 0.0, 1e-6) << t;
+  }
+  // Its turn is the turn_features of the shared frame's numbers.
+  std::vector<double> b(shared.feats.begin() + 30 * 135, shared.feats.end());
+  features::turn_features(b, own.turn_1);
+  for (size_t i = 0; i < b.size(); ++i) EXPECT_NEAR(own.feats[30 * 135 + i], b[i], 1e-12) << i;
+  // The trainer's samples carry the turn, and its statistics are of these features.
+  auto cfg = tiny("teach");
+  cfg.facing = features::Facing::travel;
+  cfg.action_frame = features::ActionFrame::travel;
+  const auto norm = train::training_normalizer(ds, cfg);
+  EXPECT_NEAR(norm.mean()[1], -1.0 / 30.0 * 59.0 / 60.0, 1e-6);
+  const auto samples = train::make_samples(ds, cfg, false);
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_NEAR(train::pair_sample_features(ds, samples[0], cfg, norm).turn_1, std::numbers::pi / 2, 1e-6);
+}
+
+TEST(Trainer, TurnedPastIsTheTurnOfTheFeatures) {
+  // The differentiable turn of normalized features equals unnormalize, turn_features, normalize
+  // on the root velocity and rows (1..8); the rest passes through untouched (the synthetic root
+  // height has a near-zero spread, whose round trip would lose digits).
+  const auto ds = synthetic_dataset();
+  const features::Normalizer norm(ds.mean, ds.std);
+  auto x = torch::randn({2, 5, 135}, torch::kFloat64);
+  const auto angle = torch::tensor({0.7, -2.5}, torch::kFloat64);
+  auto divisor = ds.std;
+  for (auto& d : divisor) d += features::Normalizer::kStdEps;
+  const auto got = model::turn_normalized_features(x, angle, torch::tensor(ds.mean, torch::kFloat64),
+                                                   torch::tensor(divisor, torch::kFloat64));
+  for (int64_t i = 0; i < 2; ++i) {
+    const auto xi = x[i].contiguous();
+    std::vector<double> f(xi.data_ptr<double>(), xi.data_ptr<double>() + xi.numel());
+    norm.unnormalize(f);
+    features::turn_features(f, angle[i].item<double>());
+    norm.normalize(f);
+    const auto gi = got[i].contiguous();
+    for (size_t k = 0; k < f.size(); ++k) {
+      const size_t d = k % 135;
+      if (d >= 1 && d <= 8)
+        ASSERT_NEAR(gi.data_ptr<double>()[k], f[k], 1e-9) << i << " " << k;
+      else
+        ASSERT_EQ(gi.data_ptr<double>()[k], xi.data_ptr<double>()[k]) << i << " " << k;
+    }
+  }
+  EXPECT_THROW(
+      model::turn_normalized_features(x, torch::zeros({3}, torch::kFloat64), torch::tensor(ds.mean, torch::kFloat64),
+                                      torch::tensor(divisor, torch::kFloat64)),
+      Error);
 }
 
 TEST(Trainer, DeterministicAndResumesExactly) {

@@ -1,6 +1,9 @@
 #include "teach/data/dataset_motion.h"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <span>
 
 #include "teach/core/error.h"
 #include "teach/features/rfeats.h"
@@ -28,18 +31,28 @@ body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t
   return m;
 }
 
-std::vector<double> pair_features(const Dataset& ds, const DatasetPair& p, features::Facing facing) {
-  return features::motion_to_features(clip_motion(ds, p.clip, p.a_begin, p.b_end), facing, p.t_begin - p.a_begin);
+PairFeatures pair_features(const Dataset& ds, const DatasetPair& p, features::Facing facing,
+                           features::ActionFrame frame) {
+  const auto m = clip_motion(ds, p.clip, p.a_begin, p.b_end);
+  const int64_t first = p.t_begin - p.a_begin;
+  const double angle = features::facing_angle(m, facing, first);
+  PairFeatures out{features::motion_to_features(features::canonicalize(m, geometry::rotation_z(angle)), false)};
+  if (frame == features::ActionFrame::travel && first < m.frames()) {
+    out.turn_1 = std::remainder(features::travel_angle(m, first, m.frames()) - angle, 2 * std::numbers::pi);
+    features::turn_features(std::span(out.feats).subspan(size_t(first * features::kFeatureDim)), out.turn_1);
+  }
+  return out;
 }
 
-features::Normalizer pair_statistics(const Dataset& ds, features::Facing facing) {
+features::Normalizer pair_statistics(const Dataset& ds, features::Facing facing, features::ActionFrame frame) {
   const bool any_train =
       std::any_of(ds.pairs.begin(), ds.pairs.end(), [&](const auto& p) { return !ds.clips[p.clip].val; });
   if (ds.pairs.empty()) throw Error("dataset: no pairs to compute feature statistics from");
   // Featurized pair by pair (twice) rather than held: a large corpus's features outgrow memory.
   return features::Normalizer::compute_streaming([&](const features::Normalizer::ClipVisitor& visit) {
     for (const auto& p : ds.pairs)
-      if (!any_train || !ds.clips[p.clip].val) visit(pair_features(ds, p, facing));  // val-only data: stats from it
+      if (!any_train || !ds.clips[p.clip].val)
+        visit(pair_features(ds, p, facing, frame).feats);  // val-only data: stats from it
   });
 }
 

@@ -12,8 +12,6 @@
 namespace teach::features {
 namespace {
 
-constexpr double kStdEps = 1e-12;
-
 double parse_double(const std::string& s, const std::string& where) {
   double v = 0;
   auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);

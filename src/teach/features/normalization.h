@@ -30,6 +30,8 @@ class Normalizer {
   void normalize(std::span<double> f) const;
   void unnormalize(std::span<double> f) const;
 
+  static constexpr double kStdEps = 1e-12;  // normalize divides by std + kStdEps
+
   const std::vector<double>& mean() const { return mean_; }
   const std::vector<double>& std() const { return std_; }
   bool defined() const { return !mean_.empty(); }

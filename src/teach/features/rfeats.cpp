@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 #include "teach/core/error.h"
 #include "teach/geometry/rotation.h"
@@ -25,21 +26,70 @@ void turn_xy(const Mat3& R, double x, double y, double& ox, double& oy) {
   oy = x * R(0, 1) + y * R(1, 1);
 }
 
+constexpr double kMinSpeed = 0.1 / 30.0;  // 0.1 m/s in metres per frame: under it a direction is noise
+
+// The released turn's angle (canonical_turn) for a root orientation.
+double heading_angle(const Mat3& root) { return geometry::axis_angle_heading(root) + std::numbers::pi / 2; }
+
+// The angle that puts a net displacement (dx, dy) over `steps` frame steps on -x, or nullopt
+// under kMinSpeed.
+std::optional<double> displacement_angle(double dx, double dy, int64_t steps) {
+  if (steps < 1 || std::hypot(dx, dy) < kMinSpeed * double(steps)) return std::nullopt;
+  return std::atan2(dy, dx) + std::numbers::pi;
+}
+
 }  // namespace
 
 Mat3 canonical_turn(const Motion& m) {
   check_motion(m);
-  return geometry::rotation_z(geometry::axis_angle_heading(m.rots[0]) + std::numbers::pi / 2);
+  return geometry::rotation_z(heading_angle(m.rots[0]));
+}
+
+double travel_angle(const Motion& m, int64_t begin, int64_t end) {
+  check_motion(m);
+  if (begin < 0 || end > m.frames() || begin >= end) throw Error("travel_angle: frames outside the motion");
+  constexpr int64_t kWindow = 60;  // 2 s at 30 fps
+  const int64_t last = begin + std::min(kWindow, end - begin) - 1;
+  const auto a = displacement_angle(m.trans[size_t(last)].x - m.trans[size_t(begin)].x,
+                                    m.trans[size_t(last)].y - m.trans[size_t(begin)].y, last - begin);
+  return a ? *a : heading_angle(m.rots[size_t(std::max<int64_t>(begin - 1, 0) * kNumJoints)]);
 }
 
 Mat3 travel_turn(const Motion& m, int64_t first_action) {
   check_motion(m);
-  constexpr int64_t kWindow = 60;           // 2 s at 30 fps
-  constexpr double kMinSpeed = 0.1 / 30.0;  // 0.1 m/s in metres per frame
-  const int64_t n = std::clamp<int64_t>(first_action, 1, std::min<int64_t>(kWindow, m.frames()));
-  const double dx = m.trans[size_t(n - 1)].x - m.trans[0].x, dy = m.trans[size_t(n - 1)].y - m.trans[0].y;
-  if (n < 2 || std::hypot(dx, dy) < kMinSpeed * double(n - 1)) return canonical_turn(m);
-  return geometry::rotation_z(std::atan2(dy, dx) + std::numbers::pi);
+  return geometry::rotation_z(travel_angle(m, 0, std::clamp<int64_t>(first_action, 1, m.frames())));
+}
+
+double facing_angle(const Motion& m, Facing facing, int64_t first_action) {
+  check_motion(m);
+  return facing == Facing::travel ? travel_angle(m, 0, std::clamp<int64_t>(first_action, 1, m.frames()))
+                                  : heading_angle(m.rots[0]);
+}
+
+void turn_features(std::span<double> f, double angle) {
+  if (f.size() % kFeatureDim) throw Error("features: expected frames x 135 numbers, got " + std::to_string(f.size()));
+  const double c = std::cos(angle), s = std::sin(angle);
+  // (x, y) -> R2^T (x, y) for the velocity; rows r0, r1 of the root -> rows of Rz(angle)^T [r0; r1].
+  auto turn = [&](double& a, double& b) {
+    const double x = a, y = b;
+    a = c * x + s * y, b = -s * x + c * y;
+  };
+  for (size_t t = 0; t < f.size(); t += kFeatureDim) {
+    double* row = &f[t];
+    turn(row[1], row[2]);
+    for (int k = 0; k < 3; ++k) turn(row[3 + k], row[6 + k]);
+  }
+}
+
+double next_action_angle(std::span<const double> f) {
+  if (f.empty() || f.size() % kFeatureDim)
+    throw Error("features: expected frames x 135 numbers, got " + std::to_string(f.size()));
+  constexpr int64_t kWindow = 15;  // the last 0.5 s: the direction the action ends in
+  const int64_t T = int64_t(f.size() / kFeatureDim), n = std::min(kWindow, T);
+  double dx = 0, dy = 0;
+  for (int64_t t = T - n + 1; t < T; ++t) dx += f[size_t(t * kFeatureDim + 1)], dy += f[size_t(t * kFeatureDim + 2)];
+  if (const auto a = displacement_angle(dx, dy, n - 1)) return *a;
+  return heading_angle(geometry::rot6d_to_matrix(&f[size_t((T - 1) * kFeatureDim + 3)]));
 }
 
 Motion canonicalize(const Motion& m) { return canonicalize(m, canonical_turn(m)); }
@@ -58,8 +108,7 @@ Motion canonicalize(const Motion& m, const Mat3& R) {
 
 std::vector<double> motion_to_features(const Motion& m, Facing facing, int64_t first_action) {
   check_motion(m);
-  return motion_to_features(
-      canonicalize(m, facing == Facing::travel ? travel_turn(m, first_action) : canonical_turn(m)), false);
+  return motion_to_features(canonicalize(m, geometry::rotation_z(facing_angle(m, facing, first_action))), false);
 }
 
 std::vector<double> motion_to_features(const Motion& m_in, bool canon) {

@@ -23,6 +23,13 @@ enum class Facing : uint8_t {
   travel,   // the first action's direction of travel, where it travels (travel_turn)
 };
 
+// The frame of a TEACH pair's second action (and of the past frames it is conditioned on).
+enum class ActionFrame : uint8_t {
+  shared,  // the released code: the first action's frame, the pair featurized as one motion
+  travel,  // its own direction of travel (travel_angle over its frames); at generation, the
+           // direction the previous action ended travelling in (next_action_angle)
+};
+
 // Forward transform (unnormalized). With `canonicalize`, the motion is turned about the
 // vertical so that its first frame faces the canonical heading (see canonical_turn).
 std::vector<double> motion_to_features(const Motion& m, bool canonicalize = true);
@@ -45,6 +52,25 @@ Mat3 canonical_turn(const Motion& m);
 // velocity a decoder regresses to keeps their speed (models/README.md, "Why it
 // under-travels"). Under 0.1 m/s of net travel the direction is noise: canonical_turn.
 Mat3 travel_turn(const Motion& m, int64_t first_action);
+// The angle of travel_turn's rotation for frames [begin, end) (begin < end): the net
+// displacement over the first min(end - begin, 60) of them; under 0.1 m/s the released heading
+// of frame max(begin - 1, 0), the last frame before them. travel_turn(m, n) turns by
+// travel_angle(m, 0, n).
+double travel_angle(const Motion& m, int64_t begin, int64_t end);
+// The angle of the turn `facing` picks for a motion whose first action lasts `first_action`.
+double facing_angle(const Motion& m, Facing facing, int64_t first_action);
+
+// Re-expresses unnormalized features (frames x 135) in the frame turned by `angle` about the
+// vertical from theirs: what canonicalize(m, rotation_z(angle)) does to the root velocity and
+// orientation (height and body joints do not depend on the turn). Rotations about z mix only the
+// first two rows of the root's matrix, so the rot6d turns exactly, without re-orthonormalizing.
+void turn_features(std::span<double> feats, double angle);
+
+// ActionFrame::travel at generation: the angle, in the frame of `feats` (the previous action's
+// unnormalized features, frames x 135), of the frame its next action is decoded in: the
+// direction of its net travel over its last min(frames, 15) frames, where it moves at 0.1 m/s or
+// more, else its last frame's released heading (as travel_angle falls back to).
+double next_action_angle(std::span<const double> feats);
 
 // What features_to_motion(motion_to_features(m)) reproduces: G0 <- R^T G0,
 // trajectory <- R2^T (xy - xy[0]), height unchanged.

@@ -5,6 +5,7 @@
 
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
+#include "teach/formats/model_file.h"
 
 namespace teach::train {
 namespace {
@@ -67,6 +68,7 @@ nlohmann::json TrainConfig::to_json() const {
           {"kl_weight", kl_weight},
           {"latent_weight", latent_weight},
           {"facing", std::string(to_string(facing))},
+          {"action_frame", std::string(formats::to_string(action_frame))},
           {"seed", seed},
           {"device", device.str()},
           {"precision", std::string(to_string(precision))}};
@@ -75,9 +77,9 @@ nlohmann::json TrainConfig::to_json() const {
 TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw Error("train config: expected a JSON object");
   static const std::vector<std::string> known = {
-      "method",    "model",     "batch_size",       "lr",          "weight_decay",  "steps",
-      "log_every", "val_every", "checkpoint_every", "val_batches", "max_frames",    "seed",
-      "device",    "precision", "comment",          "kl_weight",   "latent_weight", "facing"};
+      "method",           "model",       "batch_size",  "lr",   "weight_decay", "steps",     "log_every", "val_every",
+      "checkpoint_every", "val_batches", "max_frames",  "seed", "device",       "precision", "comment",   "kl_weight",
+      "latent_weight",    "facing",      "action_frame"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -106,6 +108,11 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   std::string facing(to_string(c.facing));
   read_key(j, "facing", facing);
   c.facing = parse_facing(facing);
+  std::string action_frame(formats::to_string(c.action_frame));
+  read_key(j, "action_frame", action_frame);
+  c.action_frame = formats::parse_action_frame(action_frame, "train config");
+  if (c.action_frame != features::ActionFrame::shared && c.method != Method::teach)
+    throw Error("train config: action_frame travel is for method teach (the baselines have one action per motion)");
   std::string device = c.device.str(), precision(to_string(c.precision));
   read_key(j, "device", device);
   read_key(j, "precision", precision);

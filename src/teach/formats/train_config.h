@@ -53,6 +53,9 @@ struct TrainConfig {
   // The canonical frame of the training motions (and so of the statistics): "heading"
   // (released) or "travel" (features/rfeats.h). Generation inverts both the same way.
   features::Facing facing = features::Facing::heading;
+  // TEACH: the frame of each pair's second action, "shared" (released) or "travel" (its own
+  // direction of travel; features/rfeats.h ActionFrame). The model file records it for generation.
+  features::ActionFrame action_frame = features::ActionFrame::shared;
   uint64_t seed = 0;
   DeviceSpec device;  // how a run trains, not what: a checkpoint resumes on any device/precision
   Precision precision = Precision::fp32;

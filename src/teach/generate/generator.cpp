@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <span>
 
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
@@ -37,6 +38,16 @@ void align(body::Motion& m, int64_t last, int64_t begin, int64_t stop, bool turn
     m.trans[t].x = x, m.trans[t].y = y;
     if (turn) m.rots[t * kNumJoints] = Rt * m.rots[t * kNumJoints];
   }
+}
+
+// ActionFrame::travel: normalized features (frames x F) re-expressed in the frame turned by
+// `angle` (features::turn_features on the unnormalized numbers).
+void turn_normalized(std::span<float> f, double angle, const features::Normalizer& norm) {
+  std::vector<double> u(f.begin(), f.end());
+  norm.unnormalize(u);
+  features::turn_features(u, angle);
+  norm.normalize(u);
+  std::copy(u.begin(), u.end(), f.begin());
 }
 
 }  // namespace
@@ -145,8 +156,13 @@ std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Acti
     dec.forward(zz.data(), total, out.back().data(), ws, threads);
     return out;
   }
+  // ActionFrame::travel: each later action (and its past) is decoded in the frame of the
+  // direction the previous one ended travelling in, then turned back into the first's frame.
+  const bool turn = cfg.is_teach() && meta().action_frame == features::ActionFrame::travel;
   std::vector<float> past;
+  double angle = 0;
   for (size_t i = 0; i < actions.size(); ++i) {
+    if (turn && i > 0) turn_normalized(past, angle, norm_);
     const auto tf = text_->encode(actions[i].text, threads);
     enc.forward(tf->tokens.data(), tf->length, past.empty() ? nullptr : past.data(), mu.data(), logvar.data(), ws,
                 threads);
@@ -154,7 +170,14 @@ std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Acti
     // The W frames before an action are placeholders that Slerp fills after inversion.
     const int64_t gap = W > 0 && i > 0 ? W : 0, len = actions[i].frames - gap;
     std::vector<float> feats(size_t((gap + len) * F), 0.0f);
-    dec.forward(zz.data(), len, feats.data() + gap * F, ws, threads);
+    const std::span<float> decoded(feats.data() + gap * F, size_t(len * F));
+    dec.forward(zz.data(), len, decoded.data(), ws, threads);
+    if (turn && i > 0) turn_normalized(decoded, -angle, norm_);
+    if (turn) {
+      std::vector<double> u(decoded.begin(), decoded.end());
+      norm_.unnormalize(u);
+      angle = features::next_action_angle(u);
+    }
     // The next action's past: this action's last P frames (as released, placeholders included
     // when the action is shorter than W + P).
     if (cfg.is_teach()) past.assign(feats.end() - P * F, feats.end());

@@ -23,6 +23,22 @@ at::Tensor kl_divergence(const Distribution& q, const Distribution* p) {
   return kl.mean();
 }
 
+at::Tensor turn_normalized_features(const at::Tensor& x, const at::Tensor& angle, const at::Tensor& mean,
+                                    const at::Tensor& std) {
+  if (x.dim() != 3 || x.size(2) != 135 || angle.dim() != 1 || angle.size(0) != x.size(0))
+    throw Error("turn_normalized_features: expected features [B, T, 135] and angles [B]");
+  // Only the root's velocity (1, 2) and its first two rows (3..8) turn; the rest pass through.
+  const auto m = mean.narrow(0, 1, 8), d = std.narrow(0, 1, 8);
+  const auto u = x.narrow(2, 1, 8) * d + m;
+  const auto c = angle.cos().view({-1, 1, 1}), s = angle.sin().view({-1, 1, 1});
+  // Pairs (a, b) = (vel_x, vel_y) and the root's rows 0 and 1: a' = c a + s b, b' = -s a + c b.
+  const auto a = torch::cat({u.narrow(2, 0, 1), u.narrow(2, 2, 3)}, 2);
+  const auto b = torch::cat({u.narrow(2, 1, 1), u.narrow(2, 5, 3)}, 2);
+  const auto ta = c * a + s * b, tb = c * b - s * a;
+  const auto turned = torch::cat({ta.narrow(2, 0, 1), tb.narrow(2, 0, 1), ta.narrow(2, 1, 3), tb.narrow(2, 1, 3)}, 2);
+  return torch::cat({x.narrow(2, 0, 1), (turned - m) / d, x.narrow(2, 9, x.size(2) - 9)}, 2);
+}
+
 std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& b, const NoiseFn& noise,
                                                   const LossWeights& w) {
   const auto& cfg = model->cfg;
@@ -45,7 +61,9 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
         throw Error("training: action 0 of pair " + std::to_string(i) + " is shorter than P = " + std::to_string(P));
       past.push_back(x_text[0][i].narrow(0, b.len_0[i] - P, P));
     }
-    q_text[1] = model->textencoder(b.text_1, b.mask_1, torch::stack(past));
+    auto past_1 = torch::stack(past);
+    if (b.turn_1.defined()) past_1 = turn_normalized_features(past_1, b.turn_1, b.feat_mean, b.feat_std);
+    q_text[1] = model->textencoder(b.text_1, b.mask_1, past_1);
     z_text[1] = q_text[1].sample(noise(B, D));
     x_text[1] = model->motiondecoder(z_text[1], b.len_1);
   }

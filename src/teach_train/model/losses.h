@@ -18,7 +18,19 @@ struct PairBatch {
   at::Tensor text_0, mask_0, text_1, mask_1;  // token features [B, L, text_dim] and masks
   at::Tensor motion_0, motion_1;              // [B, T_i, nfeats], zero padded
   std::vector<int64_t> len_0, len_1;
+  // ActionFrame::travel: action 1's features are in its own direction of travel, turned by
+  // turn_1 [B] (radians) from action 0's; its past (the model's last P frames of action 0) is
+  // turned the same way, which needs the normalization (feat_mean, feat_std [nfeats], as
+  // turn_normalized_features takes them).
+  // Undefined: action 1 shares action 0's frame (released).
+  at::Tensor turn_1, feat_mean, feat_std;
 };
+
+// Normalized features [B, T, 135] re-expressed in frames turned by angle [B] (radians): the
+// differentiable twin of features::turn_features, between unnormalizing and normalizing again
+// (mean and std [135]; std as the divisor, the Normalizer's std + 1e-12).
+at::Tensor turn_normalized_features(const at::Tensor& x, const at::Tensor& angle, const at::Tensor& mean,
+                                    const at::Tensor& std);
 
 // Smooth L1 over the unpadded frames: mean per sequence, then over the batch.
 at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths);

@@ -103,7 +103,8 @@ model::NoiseFn sample_noise(uint64_t seed, int64_t step, int64_t first, c10::Dev
 }
 
 model::PairBatch to_device(model::PairBatch b, c10::Device device) {
-  for (at::Tensor* t : {&b.text_0, &b.mask_0, &b.text_1, &b.mask_1, &b.motion_0, &b.motion_1})
+  for (at::Tensor* t :
+       {&b.text_0, &b.mask_0, &b.text_1, &b.mask_1, &b.motion_0, &b.motion_1, &b.turn_1, &b.feat_mean, &b.feat_std})
     if (t->defined()) *t = t->to(device);
   return b;
 }
@@ -112,8 +113,9 @@ model::PairBatch to_device(model::PairBatch b, c10::Device device) {
 
 features::Normalizer training_normalizer(const data::Dataset& ds, const TrainConfig& cfg) {
   // The dataset's statistics are of the released frame; another frame has its own.
-  if (cfg.facing == features::Facing::heading) return features::Normalizer(ds.mean, ds.std);
-  return data::pair_statistics(ds, cfg.facing);
+  if (cfg.facing == features::Facing::heading && cfg.action_frame == features::ActionFrame::shared)
+    return features::Normalizer(ds.mean, ds.std);
+  return data::pair_statistics(ds, cfg.facing, cfg.action_frame);
 }
 
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
@@ -143,10 +145,11 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
   return out;
 }
 
-at::Tensor pair_sample_features(const data::Dataset& ds, const Sample& s, const TrainConfig& cfg,
-                                const features::Normalizer& norm) {
+SampleFeatures pair_sample_features(const data::Dataset& ds, const Sample& s, const TrainConfig& cfg,
+                                    const features::Normalizer& norm) {
   if (s.pair < 0 || s.pair >= int64_t(ds.pairs.size())) throw Error("train: the sample is not a pair of the dataset");
-  return feature_tensor(data::pair_features(ds, ds.pairs[size_t(s.pair)], cfg.facing), norm);
+  auto f = data::pair_features(ds, ds.pairs[size_t(s.pair)], cfg.facing, cfg.action_frame);
+  return {feature_tensor(std::move(f.feats), norm), f.turn_1};
 }
 
 Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text::TextEncoder> text,
@@ -210,6 +213,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
                                      uint64_t crop_seed, int64_t first) {
   std::vector<std::string> t0, t1;
   std::vector<at::Tensor> m0, m1;
+  std::vector<double> turns;
   model::PairBatch b;
   for (size_t k = 0; k < idx.size(); ++k) {
     const auto& s = pool[idx[k]];
@@ -226,7 +230,9 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
       const auto crop = data::clip_motion(ds_, s.clip, s.begin + b0, s.begin + b0 + n);
       x = feature_tensor(features::motion_to_features(crop, cfg_.facing, n), norm_);
     } else {
-      x = pair_sample_features(ds_, s, cfg_, norm_);
+      auto sf = pair_sample_features(ds_, s, cfg_, norm_);
+      x = std::move(sf.feats);
+      turns.push_back(sf.turn_1);
       if (cfg_.method == Method::teach) {
         const auto& p = ds_.pairs[size_t(s.pair)];
         const int64_t len0 = p.t_begin - p.a_begin;
@@ -247,6 +253,13 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
   if (cfg_.method == Method::teach) {
     std::tie(b.text_1, b.mask_1) = text_batch(*text_, t1);
     b.motion_1 = pad_stack(m1);
+    if (cfg_.action_frame == features::ActionFrame::travel) {
+      b.turn_1 = torch::tensor(turns, torch::kFloat64).to(torch::kFloat32);
+      b.feat_mean = torch::tensor(norm_.mean(), torch::kFloat64).to(torch::kFloat32);
+      auto divisor = norm_.std();
+      for (auto& d : divisor) d += features::Normalizer::kStdEps;
+      b.feat_std = torch::tensor(divisor, torch::kFloat64).to(torch::kFloat32);
+    }
   }
   return b;
 }
@@ -444,6 +457,7 @@ void Trainer::run(bool resume, bool progress) {
   meta.feat_mean = norm_.mean();
   meta.feat_std = norm_.std();
   meta.fps = fps_;
+  meta.action_frame = cfg_.action_frame;
   meta.text_encoder = text_->id();
   meta.train = {{"config", cfg_.to_json()}, {"step", step_}};
   meta.vocabulary = text::embed_vocabulary(vocabulary_, *text_);

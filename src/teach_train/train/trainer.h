@@ -46,9 +46,14 @@ struct Sample {
   int64_t begin = 0, end = 0;  // cropped when drawn)
 };
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val);
-// A pair sample's normalized features [T, 135] (TEACH: action 0's frames, then action 1's).
-at::Tensor pair_sample_features(const data::Dataset& ds, const Sample& s, const TrainConfig& cfg,
-                                const features::Normalizer& norm);
+// A pair sample's normalized features [T, 135] (TEACH: action 0's frames, then action 1's, in
+// its own frame with ActionFrame::travel, turned by turn_1 radians from action 0's).
+struct SampleFeatures {
+  at::Tensor feats;
+  double turn_1 = 0;
+};
+SampleFeatures pair_sample_features(const data::Dataset& ds, const Sample& s, const TrainConfig& cfg,
+                                    const features::Normalizer& norm);
 // The statistics training normalizes with (and writes into the model file): the dataset's,
 // or for another canonical frame (TrainConfig::facing) the training pairs' in that frame.
 features::Normalizer training_normalizer(const data::Dataset& ds, const TrainConfig& cfg);
