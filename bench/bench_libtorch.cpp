@@ -69,8 +69,8 @@ int run_gen(const std::map<std::string, std::string>& a) {
   for (int64_t r = -2; r < runs; ++r) {
     NormalStream stream(uint64_t(r + 2));
     auto t0 = Clock::now();
-    model::forward_seq(m, meta.method, text, actions, 8, false,
-                       [&](size_t, float* eps, int64_t D) { stream.fill(eps, D); });
+    model::forward_seq(
+        m, meta.method, text, actions, 8, false, [&](size_t, float* eps, int64_t D) { stream.fill(eps, D); }, &meta);
     if (r >= 0) t.push_back(seconds_since(t0));
   }
   std::printf("%s\n", nlohmann::json({{"mode", "gen"},

@@ -106,7 +106,7 @@ Stats compare(const std::filesystem::path& path) {
     if (meta.method == Method::joint && total > gen.max_frames()) continue;
     const auto ours = gen.decode_actions(actions, opt, noise_for());
     const auto theirs =
-        model::forward_seq(torch_model, meta.method, *use_lite(), actions, setting.W, false, noise_for());
+        model::forward_seq(torch_model, meta.method, *use_lite(), actions, setting.W, false, noise_for(), &meta);
     EXPECT_EQ(ours.size(), theirs.size());
     double diff = 0, scale = 0;
     std::vector<std::vector<float>> theirs_v;
@@ -165,6 +165,7 @@ std::filesystem::path paper_model(const test::TempDir& dir, Method method) {
   auto meta = formats::read_model_file(test::source_path("models/teach/model.safetensors")).meta;
   meta.method = method;
   meta.config = c;
+  if (method != Method::teach) meta.action_frame = features::ActionFrame::shared;  // a TEACH-only setting
   const auto path = dir / (std::string("paper_") + std::string(to_string(method)) + ".safetensors");
   model::save_model_file(path, m, meta);
   return path;

@@ -41,13 +41,15 @@ void align(body::Motion& m, int64_t last, int64_t begin, int64_t stop, bool turn
 }
 
 // ActionFrame::travel: normalized features (frames x F) re-expressed in the frame turned by
-// `angle` (features::turn_features on the unnormalized numbers).
+// `angle` (features::turn_features on the unnormalized numbers). Only the root's velocity and
+// rows (1..8) take the result: a constant channel's round trip through std + 1e-12 loses digits.
 void turn_normalized(std::span<float> f, double angle, const features::Normalizer& norm) {
   std::vector<double> u(f.begin(), f.end());
   norm.unnormalize(u);
   features::turn_features(u, angle);
   norm.normalize(u);
-  std::copy(u.begin(), u.end(), f.begin());
+  for (size_t t = 0; t < f.size(); t += features::kFeatureDim)
+    for (size_t k = 1; k <= 8; ++k) f[t + k] = float(u[t + k]);
 }
 
 }  // namespace

@@ -2,6 +2,12 @@
 
 #include <torch/torch.h>
 
+#include <span>
+
+#include "teach/features/normalization.h"
+#include "teach/features/rfeats.h"
+#include "teach_train/model/losses.h"
+
 namespace teach::model {
 namespace {
 
@@ -22,7 +28,7 @@ std::pair<at::Tensor, at::Tensor> one_text(text::TextEncoder& enc, const std::st
 
 std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEncoder& text,
                                     const std::vector<generate::Action>& actions, int64_t W, bool mean,
-                                    const generate::NoiseFn& noise) {
+                                    const generate::NoiseFn& noise, const formats::ModelMeta* meta) {
   torch::NoGradGuard no_grad;
   m->eval();
   const int64_t D = m->cfg.latent_dim, P = m->cfg.hist_frames;
@@ -43,12 +49,32 @@ std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEnco
     out.push_back(m->motiondecoder->forward(z, std::vector<int64_t>{total})[0]);
     return out;
   }
+  const bool turn = method == Method::teach && meta && meta->action_frame == features::ActionFrame::travel;
+  at::Tensor mean_t, divisor_t;
+  if (turn) {
+    auto divisor = meta->feat_std;
+    for (auto& d : divisor) d += features::Normalizer::kStdEps;
+    mean_t = torch::tensor(meta->feat_mean, torch::kFloat64);
+    divisor_t = torch::tensor(divisor, torch::kFloat64);
+  }
+  // [1, T, F] normalized features turned by `angle`, in double as the core turns them.
+  auto turned = [&](const at::Tensor& x, double angle) {
+    return turn_normalized_features(x.to(torch::kFloat64), torch::full({1}, angle, torch::kFloat64), mean_t, divisor_t)
+        .to(torch::kFloat32);
+  };
   at::Tensor past;
+  double angle = 0;
   for (size_t i = 0; i < actions.size(); ++i) {
+    if (turn && i > 0) past = turned(past, angle);
     auto [feats, mask] = one_text(text, actions[i].text);
     auto q = method == Method::teach ? m->textencoder(feats, mask, past) : m->textencoder(feats, mask);
     const int64_t gap = W > 0 && i > 0 ? W : 0;
     at::Tensor f = m->motiondecoder->forward(latent(q), std::vector<int64_t>{actions[i].frames - gap})[0];
+    if (turn && i > 0) f = turned(f.unsqueeze(0), -angle)[0];
+    if (turn) {  // where this action ends travelling, from its unnormalized frames
+      const auto u = (f.to(torch::kFloat64) * divisor_t + mean_t).contiguous();
+      angle = features::next_action_angle(std::span<const double>(u.data_ptr<double>(), size_t(u.numel())));
+    }
     if (gap) f = torch::cat({torch::zeros({gap, f.size(1)}, f.options()), f});
     if (method == Method::teach) past = f.narrow(0, f.size(0) - P, P).unsqueeze(0);
     out.push_back(f);
