@@ -192,10 +192,8 @@ TEST(Trainer, TurnedPastIsTheTurnOfTheFeatures) {
   const features::Normalizer norm(ds.mean, ds.std);
   auto x = torch::randn({2, 5, 135}, torch::kFloat64);
   const auto angle = torch::tensor({0.7, -2.5}, torch::kFloat64);
-  auto divisor = ds.std;
-  for (auto& d : divisor) d += features::Normalizer::kStdEps;
-  const auto got = model::turn_normalized_features(x, angle, torch::tensor(ds.mean, torch::kFloat64),
-                                                   torch::tensor(divisor, torch::kFloat64));
+  const auto [mean, divisor] = model::normalization_tensors(norm, torch::kFloat64);
+  const auto got = model::turn_normalized_features(x, angle, mean, divisor);
   for (int64_t i = 0; i < 2; ++i) {
     const auto xi = x[i].contiguous();
     std::vector<double> f(xi.data_ptr<double>(), xi.data_ptr<double>() + xi.numel());
@@ -211,10 +209,7 @@ TEST(Trainer, TurnedPastIsTheTurnOfTheFeatures) {
         ASSERT_EQ(gi.data_ptr<double>()[k], xi.data_ptr<double>()[k]) << i << " " << k;
     }
   }
-  EXPECT_THROW(
-      model::turn_normalized_features(x, torch::zeros({3}, torch::kFloat64), torch::tensor(ds.mean, torch::kFloat64),
-                                      torch::tensor(divisor, torch::kFloat64)),
-      Error);
+  EXPECT_THROW(model::turn_normalized_features(x, torch::zeros({3}, torch::kFloat64), mean, divisor), Error);
 }
 
 TEST(Trainer, DeterministicAndResumesExactly) {

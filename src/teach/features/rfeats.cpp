@@ -56,8 +56,7 @@ double travel_angle(const Motion& m, int64_t begin, int64_t end) {
 }
 
 Mat3 travel_turn(const Motion& m, int64_t first_action) {
-  check_motion(m);
-  return geometry::rotation_z(travel_angle(m, 0, std::clamp<int64_t>(first_action, 1, m.frames())));
+  return geometry::rotation_z(facing_angle(m, Facing::travel, first_action));
 }
 
 double facing_angle(const Motion& m, Facing facing, int64_t first_action) {

@@ -51,12 +51,9 @@ std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEnco
   }
   const bool turn = method == Method::teach && meta && meta->action_frame == features::ActionFrame::travel;
   at::Tensor mean_t, divisor_t;
-  if (turn) {
-    auto divisor = meta->feat_std;
-    for (auto& d : divisor) d += features::Normalizer::kStdEps;
-    mean_t = torch::tensor(meta->feat_mean, torch::kFloat64);
-    divisor_t = torch::tensor(divisor, torch::kFloat64);
-  }
+  if (turn)
+    std::tie(mean_t, divisor_t) =
+        normalization_tensors(features::Normalizer(meta->feat_mean, meta->feat_std), torch::kFloat64);
   // [1, T, F] normalized features turned by `angle`, in double as the core turns them.
   auto turned = [&](const at::Tensor& x, double angle) {
     return turn_normalized_features(x.to(torch::kFloat64), torch::full({1}, angle, torch::kFloat64), mean_t, divisor_t)

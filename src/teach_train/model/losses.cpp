@@ -39,6 +39,12 @@ at::Tensor turn_normalized_features(const at::Tensor& x, const at::Tensor& angle
   return torch::cat({x.narrow(2, 0, 1), (turned - m) / d, x.narrow(2, 9, x.size(2) - 9)}, 2);
 }
 
+std::pair<at::Tensor, at::Tensor> normalization_tensors(const features::Normalizer& norm, at::ScalarType dtype) {
+  auto divisor = norm.std();
+  for (auto& d : divisor) d += features::Normalizer::kStdEps;
+  return {torch::tensor(norm.mean(), torch::kFloat64).to(dtype), torch::tensor(divisor, torch::kFloat64).to(dtype)};
+}
+
 std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& b, const NoiseFn& noise,
                                                   const LossWeights& w) {
   const auto& cfg = model->cfg;

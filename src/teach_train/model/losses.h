@@ -5,8 +5,10 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "teach/features/normalization.h"
 #include "teach_train/model/teach_model.h"
 
 namespace teach::model {
@@ -31,6 +33,8 @@ struct PairBatch {
 // (mean and std [135]; std as the divisor, the Normalizer's std + 1e-12).
 at::Tensor turn_normalized_features(const at::Tensor& x, const at::Tensor& angle, const at::Tensor& mean,
                                     const at::Tensor& std);
+// A Normalizer as turn_normalized_features takes it: {mean, std + 1e-12} [135] of type `dtype`.
+std::pair<at::Tensor, at::Tensor> normalization_tensors(const features::Normalizer& norm, at::ScalarType dtype);
 
 // Smooth L1 over the unpadded frames: mean per sequence, then over the batch.
 at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths);

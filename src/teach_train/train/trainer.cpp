@@ -255,10 +255,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     b.motion_1 = pad_stack(m1);
     if (cfg_.action_frame == features::ActionFrame::travel) {
       b.turn_1 = torch::tensor(turns, torch::kFloat64).to(torch::kFloat32);
-      b.feat_mean = torch::tensor(norm_.mean(), torch::kFloat64).to(torch::kFloat32);
-      auto divisor = norm_.std();
-      for (auto& d : divisor) d += features::Normalizer::kStdEps;
-      b.feat_std = torch::tensor(divisor, torch::kFloat64).to(torch::kFloat32);
+      std::tie(b.feat_mean, b.feat_std) = model::normalization_tensors(norm_, torch::kFloat32);
     }
   }
   return b;
