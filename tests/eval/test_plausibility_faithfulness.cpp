@@ -98,6 +98,20 @@ TEST(Faithfulness, NearestNeighbourPicksTheCloserMotion) {
   EXPECT_THROW(nn.add({1.0, 2.0}, "short"), teach::Error);
 }
 
+TEST(Faithfulness, MotionAmplitudeIsTheMeanStdOfTheLocalPositions) {
+  std::vector<double> f(teach::eval::kPoseFeatureDim, 0.5);  // means, root height, speed: not counted
+  for (int k = 0; k < 63; ++k) f[2 * k + 1] = 0.0;
+  f[1] = 0.06, f[3] = 0.03, f[125] = 0.09;  // the std of joint 1's x and y, of joint 21's z
+  EXPECT_NEAR(teach::eval::motion_amplitude(f), 0.18 / 63, 1e-12);
+  // Arms that swing twice as far: twice the amplitude; a still figure: none.
+  const double a = teach::eval::motion_amplitude(teach::eval::pose_features(figure(60, 0.2, 0.4, 0.0)));
+  const double b = teach::eval::motion_amplitude(teach::eval::pose_features(figure(60, 0.4, 0.4, 0.0)));
+  EXPECT_GT(a, 0.01);
+  EXPECT_NEAR(b, 2 * a, 1e-9);
+  EXPECT_NEAR(teach::eval::motion_amplitude(teach::eval::pose_features(figure(60, 0.0, 0.4, 0.0))), 0.0, 1e-12);
+  EXPECT_THROW(teach::eval::motion_amplitude({1.0}), teach::Error);
+}
+
 TEST(Faithfulness, Windows) {
   using W = std::vector<std::pair<int64_t, int64_t>>;
   EXPECT_EQ(teach::eval::windows_in(10, 100, 60, 30, 30), (W{{10, 70}, {40, 100}}));

@@ -142,6 +142,7 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
   in["cfg/w_recons"] = f8_scalar(w.recons);
   in["cfg/w_kl"] = f8_scalar(w.kl);
   in["cfg/w_latent"] = f8_scalar(w.latent);
+  in["cfg/w_recons_text"] = f8_scalar(w.recons_text);
   std::set<std::string> cpp_names;
   for (const auto& kv : model->named_parameters()) {
     cpp_names.insert(kv.key());
@@ -251,10 +252,10 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
     }
   }
   std::printf(
-      "[reference] %s w=(%g,%g,%g): max rel err  distributions %.2e  decoder %.2e  terms %.2e  total %.2e"
+      "[reference] %s w=(%g,%g,%g,%g): max rel err  distributions %.2e  decoder %.2e  terms %.2e  total %.2e"
       "  gradients %.2e (%s), %zu parameters\n",
-      kind.c_str(), w.recons, w.kl, w.latent, e.dist, e.decoder, e.loss, e.total, e.grad, e.worst_grad.c_str(),
-      cpp_names.size());
+      kind.c_str(), w.recons, w.kl, w.latent, w.recons_text, e.dist, e.decoder, e.loss, e.total, e.grad,
+      e.worst_grad.c_str(), cpp_names.size());
   return e;
 }
 
@@ -279,6 +280,13 @@ TEST(ModelReference, TeachGradientsWithHeavyKlAndLatentWeights) {
 
 TEST(ModelReference, TemosGradientsWithHeavyKlAndLatentWeights) {
   auto e = compare_with_reference("temos", LossWeights{1.0, 0.5, 0.25}, 4);
+  EXPECT_LT(e.grad, 1e-5);
+}
+
+// The text branch's reconstruction weighed down (train config text_recons_weight): the total and
+// every gradient still match, so the weight reaches the text encoder and decoder paths as documented.
+TEST(ModelReference, TeachWithTheTextReconstructionWeighedDown) {
+  auto e = compare_with_reference("teach", LossWeights{1.0, 0.5, 0.25, 0.1}, 5);
   EXPECT_LT(e.grad, 1e-5);
 }
 

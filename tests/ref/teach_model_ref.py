@@ -15,6 +15,8 @@ IN members
   cfg/{nfeats,text_dim,latent_dim,ff_size,num_layers,num_heads,hist_frames}   0-d int64
   cfg/dropout                    0-d float (must be 0: the reference has no randomness)
   cfg/w_{recons,kl,latent}       optional 0-d floats (default DEFINITIONS §5: 1, 1e-5, 1e-5)
+  cfg/w_recons_text              optional 0-d float: the text branch's reconstruction, times
+                                 w_recons (default 1, released; train config text_recons_weight)
   param/<name>                   every parameter, by its released name
   text_0 [B,L0,text_dim], mask_0 [B,L0] (u1/bool, 1 = token), motion_0 [B,T0,nfeats], len_0 [B]
   text_1, mask_1, motion_1, len_1                                   (TEACH only)
@@ -234,7 +236,7 @@ def main():
     model.train()  # dropout 0: identical to eval; keeps torch off its inference fast path
 
     w = {k: float(scalar(z["cfg/w_" + k])) if "cfg/w_" + k in z.files else d
-         for k, d in (("recons", 1.0), ("kl", 1e-5), ("latent", 1e-5))}
+         for k, d in (("recons", 1.0), ("kl", 1e-5), ("latent", 1e-5), ("recons_text", 1.0))}
     f8 = lambda k: torch.from_numpy(z[k].astype(np.float64))
     msk = lambda k: torch.from_numpy(z[k].astype(bool))
     lens = lambda k: [int(v) for v in z[k].reshape(-1)]
@@ -273,6 +275,8 @@ def main():
              f"latent_{i}": F.smooth_l1_loss(z_t, z_m, reduction="mean")}
         for k, v in t.items():
             weight = w["recons"] if k.startswith("recons") else w["kl"] if k.startswith("kl") else w["latent"]
+            if k.startswith("recons_text"):
+                weight *= w["recons_text"]
             total = total + weight * v
         terms.update(t)
     terms["total"] = total

@@ -96,6 +96,10 @@ TEST(TrainConfig, ParsesAndRejects) {
   EXPECT_DOUBLE_EQ(c.kl_weight, 1e-3);
   EXPECT_DOUBLE_EQ(train::TrainConfig::from_json(c.to_json()).kl_weight, 1e-3);
   EXPECT_THROW(train::TrainConfig::from_json({{"kl_weight", -1}}), Error);
+  EXPECT_DOUBLE_EQ(c.text_recons_weight, 1.0);
+  train::TrainConfig::apply_set(j, "text_recons_weight=0.25");
+  EXPECT_DOUBLE_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(j).to_json()).text_recons_weight, 0.25);
+  EXPECT_THROW(train::TrainConfig::from_json({{"text_recons_weight", -0.5}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"latent_weight", "big"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"metod", "teach"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"method", "dance"}}), Error);

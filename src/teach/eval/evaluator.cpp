@@ -244,12 +244,15 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
   const std::set<std::string> wanted(faith_texts.begin(), faith_texts.end());
   NearestNeighbour all, heldout, train_only;
   std::vector<std::pair<std::vector<double>, std::string>> heldout_windows;
+  std::map<std::string, std::pair<double, int64_t>> amplitude;  // text: sum, windows
   for (const auto& seg : c.ds.segments) {
     if (!wanted.count(seg.text)) continue;
     const bool val = c.ds.clips.at(seg.clip).val;
     const int64_t F = c.opt.faith_frames;
     for (auto [b, e] : windows_in(seg.begin, seg.end, F, F / 2, F / 2)) {
       auto f = pose_features(clip_joints(c.ds, seg.clip, b, e), c.ds.fps);
+      auto& [sum, n] = amplitude[seg.text];
+      sum += motion_amplitude(f), ++n;
       all.add(f, seg.text);
       if (val) {
         heldout.add(f, seg.text);
@@ -273,6 +276,10 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
     }
   }
   rep.faith_texts = faith_texts;
+  for (const auto& t : faith_texts) {
+    const auto& [sum, n] = amplitude[t];
+    rep.real_amplitude.push_back(n ? sum / static_cast<double>(n) : 0.0);
+  }
   rep.faith_samples = FS;
   rep.faith_frames = c.opt.faith_frames;
   for (size_t m = 0; m < c.models.size(); ++m) {
@@ -292,18 +299,22 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
     f.label = c.models[m].label;
     f.method = std::string(to_string(c.gens[m]->method()));
     for (int64_t k = 0; k < FT; ++k) {
-      int64_t correct = 0;
+      FaithfulText t;
+      t.text = faith_texts[k];
       for (int64_t s = 0; s < FS; ++s) {
         const auto& q = feats[k * FS + s];
-        correct += all.classify(q) == faith_texts[k];
-        if (heldout_texts.count(faith_texts[k])) {
+        const std::string nearest = all.classify(q);
+        t.correct += nearest == t.text;
+        ++t.taken_for[nearest];
+        t.amplitude += motion_amplitude(q) / static_cast<double>(FS);
+        if (heldout_texts.count(t.text)) {
           ++f.heldout_samples;
-          f.correct_heldout += heldout.classify(q) == faith_texts[k];
+          f.correct_heldout += heldout.classify(q) == t.text;
         }
       }
       f.samples += FS;
-      f.correct_all += correct;
-      f.correct_per_text.emplace_back(faith_texts[k], correct);
+      f.correct_all += t.correct;
+      f.per_text.push_back(std::move(t));
     }
     rep.faithfulness.push_back(f);
   }

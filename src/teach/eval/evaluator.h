@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,12 +59,20 @@ struct RunResult {
   Plausibility plausibility;  // over the generated pairs
 };
 
+// One text's samples in the faithfulness test, against the windows of every clip.
+struct FaithfulText {
+  std::string text;
+  int64_t correct = 0;
+  std::map<std::string, int64_t> taken_for;  // the nearest window's text: how many samples
+  double amplitude = 0;                      // mean motion_amplitude of the samples (m)
+};
+
 // Text faithfulness of one model: top-1 nearest neighbour among real windows.
 struct FaithfulnessResult {
   std::string label, method;
   int64_t samples = 0, correct_all = 0;              // reference: windows of every clip with those texts
   int64_t heldout_samples = 0, correct_heldout = 0;  // texts with held-out windows; reference: held-out windows only
-  std::vector<std::pair<std::string, int64_t>> correct_per_text;  // against every clip
+  std::vector<FaithfulText> per_text;                // in the order of EvalReport::faith_texts
 };
 
 struct EvalReport {
@@ -75,6 +84,7 @@ struct EvalReport {
   Plausibility gt_plausibility;                  // of the real pairs
   std::vector<std::string> faith_texts;          // the texts of the faithfulness test, most frequent first
   std::vector<std::string> faith_heldout_texts;  // those with held-out windows
+  std::vector<double> real_amplitude;            // per faith text: mean motion_amplitude of its real windows
   int64_t faith_samples = 0, faith_frames = 0, real_heldout_windows = 0, real_heldout_correct = 0;
   std::vector<FaithfulnessResult> faithfulness;
   double seconds = 0;

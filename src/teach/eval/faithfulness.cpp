@@ -31,6 +31,16 @@ std::vector<double> pose_features(const JointSeq& j, double fps) {
   return f;
 }
 
+double motion_amplitude(const std::vector<double>& f) {
+  if (f.size() != static_cast<size_t>(kPoseFeatureDim))
+    throw Error("motion amplitude: expected " + std::to_string(kPoseFeatureDim) + " features, got " +
+                std::to_string(f.size()));
+  constexpr int kLocal = (kJoints - 1) * 3;  // the (mean, std) pairs of the local positions come first
+  double a = 0;
+  for (int k = 0; k < kLocal; ++k) a += f[2 * k + 1];
+  return a / kLocal;
+}
+
 std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride,
                                                     int64_t min_len) {
   std::vector<std::pair<int64_t, int64_t>> out;

@@ -22,6 +22,11 @@ inline constexpr int kPoseFeatureDim = 129;
 
 std::vector<double> pose_features(const JointSeq& j, double fps = 30);
 
+// How much a window moves: the mean over non-root joints and axes of the standard deviation
+// over time of the local position (m). A motion regressed to its text's mean moves less than
+// any of the text's real windows, which this shows.
+double motion_amplitude(const std::vector<double>& pose_features);
+
 // Start frames of windows of `len` frames every `stride` frames inside [begin, end); one
 // window of the whole range when it is shorter than `len` but at least `min_len`.
 std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride,

@@ -1,5 +1,6 @@
 // The evaluation report: its JSON form and the markdown tables (the paper's Tables 1-3 and
 // the rest of what evaluate() measured).
+#include <algorithm>
 #include <cstdio>
 #include <set>
 #include <sstream>
@@ -69,15 +70,21 @@ nlohmann::json EvalReport::to_json() const {
   }
   nlohmann::json faith = nlohmann::json::array();
   for (const auto& f : faithfulness) {
-    nlohmann::json per = nlohmann::json::object();
-    for (const auto& [t, c] : f.correct_per_text) per[t] = c;
+    nlohmann::json per = nlohmann::json::object(), taken = nlohmann::json::object(), amp = nlohmann::json::object();
+    for (const auto& t : f.per_text) {
+      per[t.text] = t.correct;
+      taken[t.text] = t.taken_for;
+      amp[t.text] = t.amplitude;
+    }
     faith.push_back({{"label", f.label},
                      {"method", f.method},
                      {"samples", f.samples},
                      {"top1_all", f.samples ? double(f.correct_all) / double(f.samples) : 0.0},
                      {"heldout_samples", f.heldout_samples},
                      {"top1_heldout", f.heldout_samples ? double(f.correct_heldout) / double(f.heldout_samples) : 0.0},
-                     {"correct_per_text", per}});
+                     {"correct_per_text", per},
+                     {"taken_for_per_text", taken},
+                     {"amplitude_per_text", amp}});
   }
   return {
       {"dataset", dataset},
@@ -96,6 +103,7 @@ nlohmann::json EvalReport::to_json() const {
         {"frames", faith_frames},
         {"real_heldout_windows", real_heldout_windows},
         {"real_heldout_top1", real_heldout_windows ? double(real_heldout_correct) / double(real_heldout_windows) : 0.0},
+        {"real_amplitude", real_amplitude},
         {"models", faith}}},
       {"seconds", seconds}};
 }
@@ -199,6 +207,33 @@ std::string EvalReport::markdown() const {
     o << "| real held-out windows vs training clips' windows (classifier ceiling) | | "
       << pct(real_heldout_correct, real_heldout_windows) << " (" << real_heldout_correct << "/" << real_heldout_windows
       << ") |\n";
+    // Per text: what the samples were taken for (vs every clip) and how much they move against
+    // the real windows (motion_amplitude, m), the sign of motion regressed to a text's mean.
+    o << "\nPer text: correct samples, amplitude (generated / real, m), what the samples were taken for\n\n| text | "
+         "real |";
+    for (const auto& f : faithfulness) o << " " << f.label << " |";
+    o << "\n|---|---|";
+    for (size_t m = 0; m < faithfulness.size(); ++m) o << "---|";
+    o << "\n";
+    for (size_t k = 0; k < faith_texts.size(); ++k) {
+      o << "| " << faith_texts[k] << " | " << fmt(k < real_amplitude.size() ? real_amplitude[k] : 0.0) << " |";
+      for (const auto& f : faithfulness) {
+        if (k >= f.per_text.size()) {
+          o << " |";
+          continue;
+        }
+        const auto& t = f.per_text[k];
+        o << " " << t.correct << "/" << faith_samples << ", " << fmt(t.amplitude);
+        std::vector<std::pair<int64_t, std::string>> wrong;
+        for (const auto& [label, n] : t.taken_for)
+          if (label != t.text) wrong.emplace_back(-n, label);
+        std::sort(wrong.begin(), wrong.end());
+        for (size_t w = 0; w < wrong.size(); ++w)
+          o << (w ? "; " : ", as ") << wrong[w].second << " x" << -wrong[w].first;
+        o << " |";
+      }
+      o << "\n";
+    }
   }
   return o.str();
 }

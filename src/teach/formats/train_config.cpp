@@ -67,6 +67,7 @@ nlohmann::json TrainConfig::to_json() const {
           {"max_frames", max_frames},
           {"kl_weight", kl_weight},
           {"latent_weight", latent_weight},
+          {"text_recons_weight", text_recons_weight},
           {"facing", std::string(to_string(facing))},
           {"action_frame", std::string(formats::to_string(action_frame))},
           {"seed", seed},
@@ -77,9 +78,11 @@ nlohmann::json TrainConfig::to_json() const {
 TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw Error("train config: expected a JSON object");
   static const std::vector<std::string> known = {
-      "method",           "model",       "batch_size",  "lr",   "weight_decay", "steps",     "log_every", "val_every",
-      "checkpoint_every", "val_batches", "max_frames",  "seed", "device",       "precision", "comment",   "kl_weight",
-      "latent_weight",    "facing",      "action_frame"};
+      "method",           "model",       "batch_size",   "lr",
+      "weight_decay",     "steps",       "log_every",    "val_every",
+      "checkpoint_every", "val_batches", "max_frames",   "seed",
+      "device",           "precision",   "comment",      "kl_weight",
+      "latent_weight",    "facing",      "action_frame", "text_recons_weight"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -105,6 +108,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   read_key(j, "seed", c.seed);
   read_key(j, "kl_weight", c.kl_weight);
   read_key(j, "latent_weight", c.latent_weight);
+  read_key(j, "text_recons_weight", c.text_recons_weight);
   std::string facing(to_string(c.facing));
   read_key(j, "facing", facing);
   c.facing = parse_facing(facing);
@@ -125,6 +129,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
   if (!(c.kl_weight >= 0 && c.kl_weight <= 1e3) || !(c.latent_weight >= 0 && c.latent_weight <= 1e3))
     throw Error("train config: kl_weight and latent_weight must be in [0, 1000]");
+  if (!(c.text_recons_weight >= 0 && c.text_recons_weight <= 1e3))
+    throw Error("train config: text_recons_weight must be in [0, 1000]");
   return c;
 }
 

@@ -47,9 +47,13 @@ struct TrainConfig {
   int64_t checkpoint_every = 200;
   int64_t val_batches = 8;
   int64_t max_frames = 150;  // independent: crop longer segments to 5 s
-  // Weights of the KL terms and of the latent (text-motion embedding) loss; the reconstruction
-  // terms weigh 1. The released values are 1e-5 each.
+  // Weights of the KL terms and of the latent (text-motion embedding) loss; the motion branch's
+  // reconstruction weighs 1. The released values are 1e-5 each.
   double kl_weight = 1e-5, latent_weight = 1e-5;
+  // Weight of the text branch's reconstruction (released: 1). Below 1 the text distribution is
+  // shaped more by its KL to the motion posteriors than by decoding toward each text's mean
+  // motion, which a motion's phase makes static (models/README.md).
+  double text_recons_weight = 1.0;
   // The canonical frame of the training motions (and so of the statistics): "heading"
   // (released) or "travel" (features/rfeats.h). Generation inverts both the same way.
   features::Facing facing = features::Facing::heading;

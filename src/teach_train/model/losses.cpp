@@ -85,7 +85,7 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
   for (int i = 0; i < n_actions; ++i) {
     const auto s = std::to_string(i);
     out["recons_text_" + s] = masked_smooth_l1(x_text[i], *motions[i], *lens[i]);
-    total = total + w.recons * out["recons_text_" + s];
+    total = total + w.recons * w.recons_text * out["recons_text_" + s];
     out["kl_text_" + s] = kl_divergence(q_text[i]);
     total = total + w.kl * out["kl_text_" + s];
     if (!cfg.motion_branch) continue;

@@ -43,6 +43,7 @@ at::Tensor kl_divergence(const Distribution& q, const Distribution* p = nullptr)
 
 struct LossWeights {
   double recons = 1.0, kl = 1e-5, latent = 1e-5;
+  double recons_text = 1.0;  // the text branch's reconstruction, relative to `recons`
 };
 
 // Every term by name ("recons_text_0", "recons_motion_0", "kl_text_motion_0", ...,
