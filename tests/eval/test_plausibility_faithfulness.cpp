@@ -103,10 +103,11 @@ TEST(Faithfulness, MotionAmplitudeIsTheMeanStdOfTheLocalPositions) {
   for (int k = 0; k < 63; ++k) f[2 * k + 1] = 0.0;
   f[1] = 0.06, f[3] = 0.03, f[125] = 0.09;  // the std of joint 1's x and y, of joint 21's z
   EXPECT_NEAR(teach::eval::motion_amplitude(f), 0.18 / 63, 1e-12);
-  // Arms that swing twice as far: twice the amplitude; a still figure: none.
+  // Four arm joints swing along one axis by 0.2 sin(.) (std 0.2 / sqrt 2 over ~3 periods), the
+  // other 59 of 63 joint axes stand still; twice the swing, twice the amplitude; none, none.
   const double a = teach::eval::motion_amplitude(teach::eval::pose_features(figure(60, 0.2, 0.4, 0.0)));
   const double b = teach::eval::motion_amplitude(teach::eval::pose_features(figure(60, 0.4, 0.4, 0.0)));
-  EXPECT_GT(a, 0.01);
+  EXPECT_NEAR(a, 4 * 0.2 / std::sqrt(2.0) / 63, 2e-4);
   EXPECT_NEAR(b, 2 * a, 1e-9);
   EXPECT_NEAR(teach::eval::motion_amplitude(teach::eval::pose_features(figure(60, 0.0, 0.4, 0.0))), 0.0, 1e-12);
   EXPECT_THROW(teach::eval::motion_amplitude({1.0}), teach::Error);

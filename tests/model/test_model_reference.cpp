@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "teach/core/error.h"
 #include "teach/data/npy.h"
 #include "teach_train/model/losses.h"
 #include "teach_train/model/teach_model.h"
@@ -229,8 +230,12 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
     return eps[eps_names[drawn++]];
   };
   model->zero_grad();
-  auto losses = training_losses(model, batch, noise, w);
+  std::map<std::string, at::Tensor> decoded;
+  auto losses = training_losses(model, batch, noise, w, &decoded);
   EXPECT_EQ(drawn, eps_names.size()) << kind << ": noise draws";
+  // The decoded motions it hands out are the reference's, branch by branch.
+  EXPECT_EQ(decoded.size(), teach ? 4u : 2u) << kind;
+  for (const auto& [name, x] : decoded) check(e.decoder, x.detach(), "out/" + name);
   std::set<std::string> cpp_terms, ref_terms;
   for (const auto& [k, v] : losses) cpp_terms.insert(k);
   for (const auto& [k, v] : ref)
@@ -293,6 +298,21 @@ TEST(ModelReference, TeachWithTheTextReconstructionWeighedDown) {
 // The paper configuration (d 256, ff 1024, 6 layers, 4 heads) has the released shapes for
 // every parameter; text_dim 768 is the released DistilBERT width (ours is 512). The counts
 // printed are those of docs/MODEL_PARAMETERS.md.
+// Joint amplitude by hand: one of the 126 joint-rotation channels alternates +-1 over a
+// sequence's frames (std 1), the root channels move but do not count, padding is ignored.
+TEST(Losses, JointAmplitudeIsTheMeanTemporalStdOfTheJointChannels) {
+  auto x = torch::zeros({2, 6, 135});
+  for (int64_t t = 0; t < 6; ++t) {
+    x[0][t][9] = t % 2 ? 1.0 : -1.0;
+    x[0][t][1] = 5.0 * static_cast<double>(t);           // root velocity: not a joint
+    x[1][t][20] = t < 4 ? (t % 2 ? 2.0 : -2.0) : 100.0;  // std 2 over its 4 frames; the rest is padding
+  }
+  EXPECT_NEAR(masked_joint_amplitude(x, {6, 4}).item<double>(), (1.0 / 126 + 2.0 / 126) / 2, 1e-6);
+  EXPECT_NEAR(masked_joint_amplitude(torch::ones({1, 5, 135}), {5}).item<double>(), 0.0, 1e-7);
+  EXPECT_THROW(masked_joint_amplitude(x, {6}), teach::Error);
+  EXPECT_THROW(masked_joint_amplitude(x, {6, 1}), teach::Error);
+}
+
 TEST(ModelReference, PaperConfigurationShapes) {
   const std::vector<std::pair<std::string, int64_t>> configs{{"teach", 768}, {"temos", 512}};
   for (const auto& [kind, text_dim] : configs) {

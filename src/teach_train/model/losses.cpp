@@ -16,6 +16,17 @@ at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, co
   return per_seq.mean();
 }
 
+at::Tensor masked_joint_amplitude(const at::Tensor& x, const std::vector<int64_t>& lengths) {
+  if (x.dim() != 3 || x.size(2) != 135 || x.size(0) != static_cast<int64_t>(lengths.size()))
+    throw Error("joint amplitude: expected features [B, T, 135] and B lengths");
+  std::vector<at::Tensor> per;
+  for (int64_t i = 0; i < x.size(0); ++i) {
+    if (lengths[i] < 2) throw Error("joint amplitude: a sequence needs at least 2 frames");
+    per.push_back(x[i].narrow(0, 0, lengths[i]).narrow(1, 9, 126).std(0, /*unbiased=*/false).mean());
+  }
+  return torch::stack(per).mean();
+}
+
 at::Tensor kl_divergence(const Distribution& q, const Distribution* p) {
   // KL(N(m1, s1) || N(m2, s2)) = log(s2 / s1) + (s1^2 + (m1 - m2)^2) / (2 s2^2) - 1/2
   if (!p) return (0.5 * (q.logvar.exp() + q.mu.pow(2) - 1.0 - q.logvar)).mean();
@@ -46,7 +57,7 @@ std::pair<at::Tensor, at::Tensor> normalization_tensors(const features::Normaliz
 }
 
 std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& b, const NoiseFn& noise,
-                                                  const LossWeights& w) {
+                                                  const LossWeights& w, std::map<std::string, at::Tensor>* decoded) {
   const auto& cfg = model->cfg;
   const int64_t B = b.motion_0.size(0), D = cfg.latent_dim;
   std::map<std::string, at::Tensor> out;
@@ -84,12 +95,14 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
   at::Tensor total = torch::zeros({}, b.motion_0.options());
   for (int i = 0; i < n_actions; ++i) {
     const auto s = std::to_string(i);
+    if (decoded) (*decoded)["text_" + s] = x_text[i];
     out["recons_text_" + s] = masked_smooth_l1(x_text[i], *motions[i], *lens[i]);
     total = total + w.recons * w.recons_text * out["recons_text_" + s];
     out["kl_text_" + s] = kl_divergence(q_text[i]);
     total = total + w.kl * out["kl_text_" + s];
     if (!cfg.motion_branch) continue;
     auto x_motion = model->motiondecoder(z_motion[i], *lens[i]);
+    if (decoded) (*decoded)["motion_" + s] = x_motion;
     out["recons_motion_" + s] = masked_smooth_l1(x_motion, *motions[i], *lens[i]);
     out["kl_text_motion_" + s] = kl_divergence(q_text[i], &q_motion[i]);
     out["kl_motion_text_" + s] = kl_divergence(q_motion[i], &q_text[i]);

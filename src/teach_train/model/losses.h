@@ -38,6 +38,11 @@ std::pair<at::Tensor, at::Tensor> normalization_tensors(const features::Normaliz
 
 // Smooth L1 over the unpadded frames: mean per sequence, then over the batch.
 at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths);
+// How much the body moves within each sequence: the standard deviation over its unpadded
+// frames of every joint-rotation channel (features 9..134, DEFINITIONS §2), averaged over the
+// channels and the batch. A decoder that regresses a text's motions to their mean over phase
+// moves far less than its targets do.
+at::Tensor masked_joint_amplitude(const at::Tensor& x, const std::vector<int64_t>& lengths);
 // KL(q || p) of diagonal Gaussians, mean over batch and latent dimensions; p undefined = N(0, I).
 at::Tensor kl_divergence(const Distribution& q, const Distribution* p = nullptr);
 
@@ -48,8 +53,10 @@ struct LossWeights {
 
 // Every term by name ("recons_text_0", "recons_motion_0", "kl_text_motion_0", ...,
 // "latent_0", ...) and "total". Draws noise in the order: z_text_0, z_text_1, z_motion_0,
-// z_motion_1 (TEACH) or z_text_0, z_motion_0 (TEMOS).
+// z_motion_1 (TEACH) or z_text_0, z_motion_0 (TEMOS). `decoded`, when given, receives the
+// decoded motions by branch ("text_0", "motion_0", ...).
 std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& batch, const NoiseFn& noise,
-                                                  const LossWeights& w = {});
+                                                  const LossWeights& w = {},
+                                                  std::map<std::string, at::Tensor>* decoded = nullptr);
 
 }  // namespace teach::model

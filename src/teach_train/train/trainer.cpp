@@ -305,9 +305,17 @@ std::map<std::string, double> Trainer::validate() {
     for (int64_t i = 0; i < cfg_.batch_size && size_t(k * cfg_.batch_size + i) < val_.size(); ++i)
       idx.push_back(size_t(k * cfg_.batch_size + i));
     if (idx.empty()) break;
-    auto losses = model::training_losses(model_, to_device(make_batch(idx, val_, uint64_t(k), 0), device_), noise,
-                                         loss_weights());
+    const auto batch = to_device(make_batch(idx, val_, uint64_t(k), 0), device_);
+    std::map<std::string, at::Tensor> decoded;
+    auto losses = model::training_losses(model_, batch, noise, loss_weights(), &decoded);
     for (const auto& [name, v] : losses) sum["val_" + name] += v.item<double>();
+    // How much each branch's decoded motion moves, as a fraction of its target's movement.
+    for (const auto& [name, x] : decoded) {
+      const bool first = name.back() == '0';
+      const auto& len = first ? batch.len_0 : batch.len_1;
+      const auto target = model::masked_joint_amplitude(first ? batch.motion_0 : batch.motion_1, len);
+      sum["val_amplitude_" + name] += (model::masked_joint_amplitude(x, len) / target).item<double>();
+    }
     ++n;
   }
   for (auto& [k, v] : sum) v /= double(n);
