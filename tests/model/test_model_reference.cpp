@@ -230,12 +230,17 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
     return eps[eps_names[drawn++]];
   };
   model->zero_grad();
-  std::map<std::string, at::Tensor> decoded;
-  auto losses = training_losses(model, batch, noise, w, &decoded);
+  BranchOutputs branches;
+  auto losses = training_losses(model, batch, noise, w, &branches);
   EXPECT_EQ(drawn, eps_names.size()) << kind << ": noise draws";
-  // The decoded motions it hands out are the reference's, branch by branch.
-  EXPECT_EQ(decoded.size(), teach ? 4u : 2u) << kind;
-  for (const auto& [name, x] : decoded) check(e.decoder, x.detach(), "out/" + name);
+  // What it hands out per branch is the reference's.
+  EXPECT_EQ(branches.decoded.size(), teach ? 4u : 2u) << kind;
+  EXPECT_EQ(branches.encoded.size(), branches.decoded.size()) << kind;
+  for (const auto& [name, x] : branches.decoded) check(e.decoder, x.detach(), "out/" + name);
+  for (const auto& [name, q] : branches.encoded) {
+    check(e.dist, q.mu.detach(), name + "/mu");
+    check(e.dist, q.logvar.detach(), name + "/logvar");
+  }
   std::set<std::string> cpp_terms, ref_terms;
   for (const auto& [k, v] : losses) cpp_terms.insert(k);
   for (const auto& [k, v] : ref)

@@ -57,7 +57,7 @@ std::pair<at::Tensor, at::Tensor> normalization_tensors(const features::Normaliz
 }
 
 std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& b, const NoiseFn& noise,
-                                                  const LossWeights& w, std::map<std::string, at::Tensor>* decoded) {
+                                                  const LossWeights& w, BranchOutputs* branches) {
   const auto& cfg = model->cfg;
   const int64_t B = b.motion_0.size(0), D = cfg.latent_dim;
   std::map<std::string, at::Tensor> out;
@@ -95,14 +95,20 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
   at::Tensor total = torch::zeros({}, b.motion_0.options());
   for (int i = 0; i < n_actions; ++i) {
     const auto s = std::to_string(i);
-    if (decoded) (*decoded)["text_" + s] = x_text[i];
+    if (branches) {
+      branches->encoded["text_" + s] = q_text[i];
+      branches->decoded["text_" + s] = x_text[i];
+    }
     out["recons_text_" + s] = masked_smooth_l1(x_text[i], *motions[i], *lens[i]);
     total = total + w.recons * w.recons_text * out["recons_text_" + s];
     out["kl_text_" + s] = kl_divergence(q_text[i]);
     total = total + w.kl * out["kl_text_" + s];
     if (!cfg.motion_branch) continue;
     auto x_motion = model->motiondecoder(z_motion[i], *lens[i]);
-    if (decoded) (*decoded)["motion_" + s] = x_motion;
+    if (branches) {
+      branches->encoded["motion_" + s] = q_motion[i];
+      branches->decoded["motion_" + s] = x_motion;
+    }
     out["recons_motion_" + s] = masked_smooth_l1(x_motion, *motions[i], *lens[i]);
     out["kl_text_motion_" + s] = kl_divergence(q_text[i], &q_motion[i]);
     out["kl_motion_text_" + s] = kl_divergence(q_motion[i], &q_text[i]);

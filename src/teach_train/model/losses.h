@@ -53,10 +53,13 @@ struct LossWeights {
 
 // Every term by name ("recons_text_0", "recons_motion_0", "kl_text_motion_0", ...,
 // "latent_0", ...) and "total". Draws noise in the order: z_text_0, z_text_1, z_motion_0,
-// z_motion_1 (TEACH) or z_text_0, z_motion_0 (TEMOS). `decoded`, when given, receives the
-// decoded motions by branch ("text_0", "motion_0", ...).
+// z_motion_1 (TEACH) or z_text_0, z_motion_0 (TEMOS). `branches`, when given, receives what
+// each branch ("text_0", "motion_0", ...) encoded and decoded, for validation to look at.
+struct BranchOutputs {
+  std::map<std::string, Distribution> encoded;
+  std::map<std::string, at::Tensor> decoded;
+};
 std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairBatch& batch, const NoiseFn& noise,
-                                                  const LossWeights& w = {},
-                                                  std::map<std::string, at::Tensor>* decoded = nullptr);
+                                                  const LossWeights& w = {}, BranchOutputs* branches = nullptr);
 
 }  // namespace teach::model

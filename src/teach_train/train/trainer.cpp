@@ -306,11 +306,13 @@ std::map<std::string, double> Trainer::validate() {
       idx.push_back(size_t(k * cfg_.batch_size + i));
     if (idx.empty()) break;
     const auto batch = to_device(make_batch(idx, val_, uint64_t(k), 0), device_);
-    std::map<std::string, at::Tensor> decoded;
-    auto losses = model::training_losses(model_, batch, noise, loss_weights(), &decoded);
+    model::BranchOutputs branches;
+    auto losses = model::training_losses(model_, batch, noise, loss_weights(), &branches);
     for (const auto& [name, v] : losses) sum["val_" + name] += v.item<double>();
-    // How much each branch's decoded motion moves, as a fraction of its target's movement.
-    for (const auto& [name, x] : decoded) {
+    // How much each branch's decoded motion moves, as a fraction of its target's movement, and
+    // the mean standard deviation of its latent (near 1, the prior's: the sample is mostly noise).
+    for (const auto& [name, q] : branches.encoded) sum["val_sigma_" + name] += q.sigma().mean().item<double>();
+    for (const auto& [name, x] : branches.decoded) {
       const bool first = name.back() == '0';
       const auto& len = first ? batch.len_0 : batch.len_1;
       const auto target = model::masked_joint_amplitude(first ? batch.motion_0 : batch.motion_1, len);
