@@ -144,6 +144,7 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
   in["cfg/w_kl"] = f8_scalar(w.kl);
   in["cfg/w_latent"] = f8_scalar(w.latent);
   in["cfg/w_recons_text"] = f8_scalar(w.recons_text);
+  in["cfg/w_velocity"] = f8_scalar(w.velocity);
   std::set<std::string> cpp_names;
   for (const auto& kv : model->named_parameters()) {
     cpp_names.insert(kv.key());
@@ -262,9 +263,9 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
     }
   }
   std::printf(
-      "[reference] %s w=(%g,%g,%g,%g): max rel err  distributions %.2e  decoder %.2e  terms %.2e  total %.2e"
+      "[reference] %s w=(%g,%g,%g,%g,%g): max rel err  distributions %.2e  decoder %.2e  terms %.2e  total %.2e"
       "  gradients %.2e (%s), %zu parameters\n",
-      kind.c_str(), w.recons, w.kl, w.latent, w.recons_text, e.dist, e.decoder, e.loss, e.total, e.grad,
+      kind.c_str(), w.recons, w.kl, w.latent, w.recons_text, w.velocity, e.dist, e.decoder, e.loss, e.total, e.grad,
       e.worst_grad.c_str(), cpp_names.size());
   return e;
 }
@@ -303,6 +304,31 @@ TEST(ModelReference, TeachWithTheTextReconstructionWeighedDown) {
 // The paper configuration (d 256, ff 1024, 6 layers, 4 heads) has the released shapes for
 // every parameter; text_dim 768 is the released DistilBERT width (ours is 512). The counts
 // printed are those of docs/MODEL_PARAMETERS.md.
+// The loss on frame differences (train config velocity_weight): its terms appear, and the total
+// and every gradient match the reference's, for both methods.
+TEST(ModelReference, TeachWithTheVelocityLoss) {
+  auto e = compare_with_reference("teach", LossWeights{1.0, 1e-5, 1e-5, 1.0, 0.5}, 6);
+  EXPECT_LT(e.grad, 1e-5);
+}
+
+TEST(ModelReference, TemosWithTheVelocityLoss) {
+  auto e = compare_with_reference("temos", LossWeights{1.0, 1e-5, 1e-5, 1.0, 0.5}, 7);
+  EXPECT_LT(e.grad, 1e-5);
+}
+
+// Velocity loss by hand: a prediction that holds still against a target moving by 0.5 per frame
+// in one of 135 channels costs smooth L1 (0.5^2 / 2) / 135 per difference; padding is ignored.
+TEST(Losses, VelocityLossComparesFrameDifferences) {
+  auto target = torch::zeros({1, 5, 135});
+  for (int64_t t = 0; t < 4; ++t) target[0][t][3] = 0.5 * static_cast<double>(t);
+  target[0][4][3] = 100.0;  // beyond the length
+  const auto still = torch::full({1, 5, 135}, 7.0);
+  EXPECT_NEAR(masked_velocity_l1(still, target, {4}).item<double>(), 0.125 / 135, 1e-7);
+  EXPECT_NEAR(masked_velocity_l1(target + 3.0, target, {4}).item<double>(), 0.0, 1e-7);  // offsets do not count
+  EXPECT_THROW(masked_velocity_l1(still, target, {1}), teach::Error);
+  EXPECT_THROW(masked_velocity_l1(still, torch::zeros({1, 4, 135}), {4}), teach::Error);
+}
+
 // Joint amplitude by hand: one of the 126 joint-rotation channels alternates +-1 over a
 // sequence's frames (std 1), the root channels move but do not count, padding is ignored.
 TEST(Losses, JointAmplitudeIsTheMeanTemporalStdOfTheJointChannels) {

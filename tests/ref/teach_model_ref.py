@@ -17,6 +17,8 @@ IN members
   cfg/w_{recons,kl,latent}       optional 0-d floats (default DEFINITIONS §5: 1, 1e-5, 1e-5)
   cfg/w_recons_text              optional 0-d float: the text branch's reconstruction, times
                                  w_recons (default 1, released; train config text_recons_weight)
+  cfg/w_velocity                 optional 0-d float: above 0, adds velocity_{text,motion}_i, the
+                                 smooth L1 of the frame differences (train config velocity_weight)
   param/<name>                   every parameter, by its released name
   text_0 [B,L0,text_dim], mask_0 [B,L0] (u1/bool, 1 = token), motion_0 [B,T0,nfeats], len_0 [B]
   text_1, mask_1, motion_1, len_1                                   (TEACH only)
@@ -236,7 +238,7 @@ def main():
     model.train()  # dropout 0: identical to eval; keeps torch off its inference fast path
 
     w = {k: float(scalar(z["cfg/w_" + k])) if "cfg/w_" + k in z.files else d
-         for k, d in (("recons", 1.0), ("kl", 1e-5), ("latent", 1e-5), ("recons_text", 1.0))}
+         for k, d in (("recons", 1.0), ("kl", 1e-5), ("latent", 1e-5), ("recons_text", 1.0), ("velocity", 0.0))}
     f8 = lambda k: torch.from_numpy(z[k].astype(np.float64))
     msk = lambda k: torch.from_numpy(z[k].astype(bool))
     lens = lambda k: [int(v) for v in z[k].reshape(-1)]
@@ -273,8 +275,14 @@ def main():
              f"kl_text_{i}": kl_mean(q_t, ref),
              f"kl_motion_{i}": kl_mean(q_m, ref),
              f"latent_{i}": F.smooth_l1_loss(z_t, z_m, reduction="mean")}
+        if w["velocity"] > 0:
+            d = lambda x: x[:, 1:] - x[:, :-1]
+            steps = [m - 1 for m in n]
+            t[f"velocity_text_{i}"] = recons(d(x_t), d(motion), steps)
+            t[f"velocity_motion_{i}"] = recons(d(x_m), d(motion), steps)
         for k, v in t.items():
-            weight = w["recons"] if k.startswith("recons") else w["kl"] if k.startswith("kl") else w["latent"]
+            weight = (w["recons"] if k.startswith("recons") else w["kl"] if k.startswith("kl") else
+                      w["velocity"] if k.startswith("velocity") else w["latent"])
             if k.startswith("recons_text"):
                 weight *= w["recons_text"]
             total = total + weight * v

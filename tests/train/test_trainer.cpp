@@ -100,6 +100,10 @@ TEST(TrainConfig, ParsesAndRejects) {
   train::TrainConfig::apply_set(j, "text_recons_weight=0.25");
   EXPECT_DOUBLE_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(j).to_json()).text_recons_weight, 0.25);
   EXPECT_THROW(train::TrainConfig::from_json({{"text_recons_weight", -0.5}}), Error);
+  EXPECT_DOUBLE_EQ(c.velocity_weight, 0.0);
+  train::TrainConfig::apply_set(j, "velocity_weight=2");
+  EXPECT_DOUBLE_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(j).to_json()).velocity_weight, 2.0);
+  EXPECT_THROW(train::TrainConfig::from_json({{"velocity_weight", 1e4}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"latent_weight", "big"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"metod", "teach"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"method", "dance"}}), Error);

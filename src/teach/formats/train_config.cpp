@@ -68,6 +68,7 @@ nlohmann::json TrainConfig::to_json() const {
           {"kl_weight", kl_weight},
           {"latent_weight", latent_weight},
           {"text_recons_weight", text_recons_weight},
+          {"velocity_weight", velocity_weight},
           {"facing", std::string(to_string(facing))},
           {"action_frame", std::string(formats::to_string(action_frame))},
           {"seed", seed},
@@ -82,7 +83,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
       "weight_decay",     "steps",       "log_every",    "val_every",
       "checkpoint_every", "val_batches", "max_frames",   "seed",
       "device",           "precision",   "comment",      "kl_weight",
-      "latent_weight",    "facing",      "action_frame", "text_recons_weight"};
+      "latent_weight",    "facing",      "action_frame", "text_recons_weight",
+      "velocity_weight"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -109,6 +111,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   read_key(j, "kl_weight", c.kl_weight);
   read_key(j, "latent_weight", c.latent_weight);
   read_key(j, "text_recons_weight", c.text_recons_weight);
+  read_key(j, "velocity_weight", c.velocity_weight);
   std::string facing(to_string(c.facing));
   read_key(j, "facing", facing);
   c.facing = parse_facing(facing);
@@ -131,6 +134,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
     throw Error("train config: kl_weight and latent_weight must be in [0, 1000]");
   if (!(c.text_recons_weight >= 0 && c.text_recons_weight <= 1e3))
     throw Error("train config: text_recons_weight must be in [0, 1000]");
+  if (!(c.velocity_weight >= 0 && c.velocity_weight <= 1e3))
+    throw Error("train config: velocity_weight must be in [0, 1000]");
   return c;
 }
 

@@ -54,6 +54,10 @@ struct TrainConfig {
   // shaped more by its KL to the motion posteriors than by decoding toward each text's mean
   // motion, which a motion's phase makes static (models/README.md).
   double text_recons_weight = 1.0;
+  // Weight of a loss on the frame-to-frame differences of each decoded motion against its
+  // target's, both branches (released: 0, no such term). The features' movement within a window
+  // is ~6 % of their variance, so the reconstruction alone learns postures first.
+  double velocity_weight = 0.0;
   // The canonical frame of the training motions (and so of the statistics): "heading"
   // (released) or "travel" (features/rfeats.h). Generation inverts both the same way.
   features::Facing facing = features::Facing::heading;

@@ -16,6 +16,19 @@ at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, co
   return per_seq.mean();
 }
 
+at::Tensor masked_velocity_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths) {
+  if (pred.sizes() != target.sizes() || pred.dim() != 3)
+    throw Error("velocity loss: prediction and target shapes differ");
+  std::vector<int64_t> steps;
+  for (auto l : lengths) {
+    if (l < 2) throw Error("velocity loss: a sequence needs at least 2 frames");
+    steps.push_back(l - 1);
+  }
+  const int64_t T = pred.size(1);
+  auto diff = [&](const at::Tensor& x) { return x.narrow(1, 1, T - 1) - x.narrow(1, 0, T - 1); };
+  return masked_smooth_l1(diff(pred), diff(target), steps);
+}
+
 at::Tensor masked_joint_amplitude(const at::Tensor& x, const std::vector<int64_t>& lengths) {
   if (x.dim() != 3 || x.size(2) != 135 || x.size(0) != static_cast<int64_t>(lengths.size()))
     throw Error("joint amplitude: expected features [B, T, 135] and B lengths");
@@ -101,6 +114,10 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
     }
     out["recons_text_" + s] = masked_smooth_l1(x_text[i], *motions[i], *lens[i]);
     total = total + w.recons * w.recons_text * out["recons_text_" + s];
+    if (w.velocity > 0) {
+      out["velocity_text_" + s] = masked_velocity_l1(x_text[i], *motions[i], *lens[i]);
+      total = total + w.velocity * out["velocity_text_" + s];
+    }
     out["kl_text_" + s] = kl_divergence(q_text[i]);
     total = total + w.kl * out["kl_text_" + s];
     if (!cfg.motion_branch) continue;
@@ -110,6 +127,10 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
       branches->decoded["motion_" + s] = x_motion;
     }
     out["recons_motion_" + s] = masked_smooth_l1(x_motion, *motions[i], *lens[i]);
+    if (w.velocity > 0) {
+      out["velocity_motion_" + s] = masked_velocity_l1(x_motion, *motions[i], *lens[i]);
+      total = total + w.velocity * out["velocity_motion_" + s];
+    }
     out["kl_text_motion_" + s] = kl_divergence(q_text[i], &q_motion[i]);
     out["kl_motion_text_" + s] = kl_divergence(q_motion[i], &q_text[i]);
     out["kl_motion_" + s] = kl_divergence(q_motion[i]);

@@ -43,12 +43,15 @@ at::Tensor masked_smooth_l1(const at::Tensor& pred, const at::Tensor& target, co
 // channels and the batch. A decoder that regresses a text's motions to their mean over phase
 // moves far less than its targets do.
 at::Tensor masked_joint_amplitude(const at::Tensor& x, const std::vector<int64_t>& lengths);
+// masked_smooth_l1 of the frame-to-frame differences x[t] - x[t-1] over each sequence's frames.
+at::Tensor masked_velocity_l1(const at::Tensor& pred, const at::Tensor& target, const std::vector<int64_t>& lengths);
 // KL(q || p) of diagonal Gaussians, mean over batch and latent dimensions; p undefined = N(0, I).
 at::Tensor kl_divergence(const Distribution& q, const Distribution* p = nullptr);
 
 struct LossWeights {
   double recons = 1.0, kl = 1e-5, latent = 1e-5;
   double recons_text = 1.0;  // the text branch's reconstruction, relative to `recons`
+  double velocity = 0.0;     // frame differences ("velocity_text_i", "velocity_motion_i"); 0: no such terms
 };
 
 // Every term by name ("recons_text_0", "recons_motion_0", "kl_text_motion_0", ...,

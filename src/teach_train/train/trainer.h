@@ -87,7 +87,9 @@ class Trainer {
   void load_checkpoint(const std::filesystem::path& path);
 
  private:
-  model::LossWeights loss_weights() const { return {1.0, cfg_.kl_weight, cfg_.latent_weight, cfg_.text_recons_weight}; }
+  model::LossWeights loss_weights() const {
+    return {1.0, cfg_.kl_weight, cfg_.latent_weight, cfg_.text_recons_weight, cfg_.velocity_weight};
+  }
   // Samples `idx` of `pool`; `first`: the place of idx[0] in the whole batch (crops are drawn per sample).
   model::PairBatch make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool, uint64_t crop_seed,
                               int64_t first);
