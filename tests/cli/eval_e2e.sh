@@ -16,7 +16,7 @@ common=(--data "$work/ds.npz" --model "teach=$models/teach/model.safetensors" --
 TEACH_THREADS=1 "$teach" eval "${common[@]}" --jobs 2 --json "$work/e2.json" --markdown "$work/e2.md" > "$work/stdout.md" 2>/dev/null
 TEACH_THREADS=1 "$teach" eval "${common[@]}" --jobs 1 --json "$work/e1.json" > /dev/null 2>&1
 cmp -s "$work/stdout.md" "$work/e2.md" || { echo "--markdown differs from stdout"; exit 1; }
-for t in "Table 1" "Table 2" "Jerk around the transition" "Physical plausibility" "Text faithfulness"; do
+for t in "Table 1" "Table 2" "Jerk around the transition" "Physical plausibility" "Text faithfulness" "Per text"; do
   grep -q "^$t" "$work/e2.md" || { echo "missing: $t"; exit 1; }
 done
 /usr/bin/python3 - "$work/e1.json" "$work/e2.json" <<'PY'
@@ -49,6 +49,16 @@ t = {(r["label"], r["slerp_window"], r["align"]): r for r in runs}
 assert t[("teach", 8, "full")]["peak_jerk"] < t[("teach", 0, "full")]["peak_jerk"]
 f = a["faithfulness"]
 assert len(f["texts"]) == 3 and [m["samples"] for m in f["models"]] == [6, 6, 6]
+# Per text: every sample is taken for one of the reference texts, the correct ones for its own;
+# amplitudes are metres of movement, the real windows' well above zero.
+assert len(f["real_amplitude"]) == 3 and all(0.005 < x < 0.5 for x in f["real_amplitude"]), f["real_amplitude"]
+for m in f["models"]:
+    for t in f["texts"]:
+        taken = m["taken_for_per_text"][t]
+        assert sum(taken.values()) == f["samples_per_text"] and set(taken) <= set(f["texts"]), (t, taken)
+        assert taken.get(t, 0) == m["correct_per_text"][t], (t, taken)
+        assert 0 <= m["amplitude_per_text"][t] < 0.5, m["amplitude_per_text"]
+    assert sum(m["correct_per_text"].values()) == round(m["top1_all"] * m["samples"])
 print("eval json ok")
 PY
 
