@@ -209,7 +209,8 @@ std::string EvalReport::markdown() const {
       << ") |\n";
     // Per text: what the samples were taken for (vs every clip) and how much they move against
     // the real windows (motion_amplitude, m), the sign of motion regressed to a text's mean.
-    o << "\nPer text: the real windows' amplitude (motion_amplitude, m); per model: samples taken for the text, the samples' amplitude, what the others were taken for\n\n| text | "
+    o << "\nPer text: the real windows' amplitude (motion_amplitude, m); per model: samples taken for the text, the "
+         "samples' amplitude, what the others were taken for\n\n| text | "
          "real |";
     for (const auto& f : faithfulness) o << " " << f.label << " |";
     o << "\n|---|---|";
