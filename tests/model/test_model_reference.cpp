@@ -301,9 +301,6 @@ TEST(ModelReference, TeachWithTheTextReconstructionWeighedDown) {
   EXPECT_LT(e.grad, 1e-5);
 }
 
-// The paper configuration (d 256, ff 1024, 6 layers, 4 heads) has the released shapes for
-// every parameter; text_dim 768 is the released DistilBERT width (ours is 512). The counts
-// printed are those of docs/MODEL_PARAMETERS.md.
 // The loss on frame differences (train config velocity_weight): its terms appear, and the total
 // and every gradient match the reference's, for both methods.
 TEST(ModelReference, TeachWithTheVelocityLoss) {
@@ -344,6 +341,9 @@ TEST(Losses, JointAmplitudeIsTheMeanTemporalStdOfTheJointChannels) {
   EXPECT_THROW(masked_joint_amplitude(x, {6, 1}), teach::Error);
 }
 
+// The paper configuration (d 256, ff 1024, 6 layers, 4 heads) has the released shapes for
+// every parameter; text_dim 768 is the released DistilBERT width (ours is 512). The counts
+// printed are those of docs/MODEL_PARAMETERS.md.
 TEST(ModelReference, PaperConfigurationShapes) {
   const std::vector<std::pair<std::string, int64_t>> configs{{"teach", 768}, {"temos", 512}};
   for (const auto& [kind, text_dim] : configs) {

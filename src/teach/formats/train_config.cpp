@@ -130,12 +130,11 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)
     throw Error("train config: steps must be >= 0 and the *_every / val_batches values >= 1");
   if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
-  if (!(c.kl_weight >= 0 && c.kl_weight <= 1e3) || !(c.latent_weight >= 0 && c.latent_weight <= 1e3))
-    throw Error("train config: kl_weight and latent_weight must be in [0, 1000]");
-  if (!(c.text_recons_weight >= 0 && c.text_recons_weight <= 1e3))
-    throw Error("train config: text_recons_weight must be in [0, 1000]");
-  if (!(c.velocity_weight >= 0 && c.velocity_weight <= 1e3))
-    throw Error("train config: velocity_weight must be in [0, 1000]");
+  for (const auto& [name, weight] : {std::pair<const char*, double>{"kl_weight", c.kl_weight},
+                                     {"latent_weight", c.latent_weight},
+                                     {"text_recons_weight", c.text_recons_weight},
+                                     {"velocity_weight", c.velocity_weight}})
+    if (!(weight >= 0 && weight <= 1e3)) throw Error(std::string("train config: ") + name + " must be in [0, 1000]");
   return c;
 }
 

@@ -108,29 +108,26 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
   at::Tensor total = torch::zeros({}, b.motion_0.options());
   for (int i = 0; i < n_actions; ++i) {
     const auto s = std::to_string(i);
-    if (branches) {
-      branches->encoded["text_" + s] = q_text[i];
-      branches->decoded["text_" + s] = x_text[i];
-    }
+    // What both branches of action i add alike: the outputs handed out, the frame-difference term.
+    auto branch = [&](const std::string& name, const Distribution& q, const at::Tensor& x) {
+      if (branches) {
+        branches->encoded[name] = q;
+        branches->decoded[name] = x;
+      }
+      if (w.velocity > 0) {
+        out["velocity_" + name] = masked_velocity_l1(x, *motions[i], *lens[i]);
+        total = total + w.velocity * out["velocity_" + name];
+      }
+    };
+    branch("text_" + s, q_text[i], x_text[i]);
     out["recons_text_" + s] = masked_smooth_l1(x_text[i], *motions[i], *lens[i]);
     total = total + w.recons * w.recons_text * out["recons_text_" + s];
-    if (w.velocity > 0) {
-      out["velocity_text_" + s] = masked_velocity_l1(x_text[i], *motions[i], *lens[i]);
-      total = total + w.velocity * out["velocity_text_" + s];
-    }
     out["kl_text_" + s] = kl_divergence(q_text[i]);
     total = total + w.kl * out["kl_text_" + s];
     if (!cfg.motion_branch) continue;
     auto x_motion = model->motiondecoder(z_motion[i], *lens[i]);
-    if (branches) {
-      branches->encoded["motion_" + s] = q_motion[i];
-      branches->decoded["motion_" + s] = x_motion;
-    }
+    branch("motion_" + s, q_motion[i], x_motion);
     out["recons_motion_" + s] = masked_smooth_l1(x_motion, *motions[i], *lens[i]);
-    if (w.velocity > 0) {
-      out["velocity_motion_" + s] = masked_velocity_l1(x_motion, *motions[i], *lens[i]);
-      total = total + w.velocity * out["velocity_motion_" + s];
-    }
     out["kl_text_motion_" + s] = kl_divergence(q_text[i], &q_motion[i]);
     out["kl_motion_text_" + s] = kl_divergence(q_motion[i], &q_text[i]);
     out["kl_motion_" + s] = kl_divergence(q_motion[i]);

@@ -312,11 +312,12 @@ std::map<std::string, double> Trainer::validate() {
     // How much each branch's decoded motion moves, as a fraction of its target's movement, and
     // the mean standard deviation of its latent (near 1, the prior's: the sample is mostly noise).
     for (const auto& [name, q] : branches.encoded) sum["val_sigma_" + name] += q.sigma().mean().item<double>();
+    const std::vector<int64_t>* lens[2] = {&batch.len_0, &batch.len_1};
+    at::Tensor target[2] = {model::masked_joint_amplitude(batch.motion_0, batch.len_0), {}};
+    if (batch.motion_1.defined()) target[1] = model::masked_joint_amplitude(batch.motion_1, batch.len_1);
     for (const auto& [name, x] : branches.decoded) {
-      const bool first = name.back() == '0';
-      const auto& len = first ? batch.len_0 : batch.len_1;
-      const auto target = model::masked_joint_amplitude(first ? batch.motion_0 : batch.motion_1, len);
-      sum["val_amplitude_" + name] += (model::masked_joint_amplitude(x, len) / target).item<double>();
+      const int action = name.back() - '0';  // "text_1", "motion_0", ...
+      sum["val_amplitude_" + name] += (model::masked_joint_amplitude(x, *lens[action]) / target[action]).item<double>();
     }
     ++n;
   }
