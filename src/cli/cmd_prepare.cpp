@@ -44,7 +44,7 @@ Command register_prepare(CLI::App& app) {
   auto* sub = app.add_subcommand("prepare", "Build a dataset file from a BVH corpus or from BABEL + AMASS");
   struct Opts {
     std::vector<std::string> labels;
-    std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip";
+    std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip", window_start = "any";
     int val_percent = 15;
     bool mirror = false, keep_tpose = false, quiet = false;
   };
@@ -62,6 +62,11 @@ Command register_prepare(CLI::App& app) {
                   "BVH corpus: hold out whole clips (clip) or the last --val-percent of every clip (time)")
       ->check(CLI::IsMember({"clip", "time"}))
       ->capture_default_str();
+  sub->add_option("--window-start", o->window_start,
+                  "BVH corpus: training windows start anywhere (any) or at the left foot's strikes where one "
+                  "fits the window lengths (left-foot-strike)")
+      ->check(CLI::IsMember({"any", "left-foot-strike"}))
+      ->capture_default_str();
   sub->add_flag("--keep-tpose", o->keep_tpose, "BVH corpus: keep a clip's leading T-pose frames");
   sub->add_flag("--mirror", o->mirror, "BVH corpus: also add every clip mirrored left/right (text: left <-> right)");
   sub->add_option("--out", o->out, "Dataset file to write (.npz)")->required();
@@ -76,6 +81,8 @@ Command register_prepare(CLI::App& app) {
           opt.labels.assign(o->labels.begin(), o->labels.end());
           opt.split = o->split == "time" ? prepare::SplitBy::time : prepare::SplitBy::clip;
           opt.mirror = o->mirror;
+          opt.window_start = o->window_start == "left-foot-strike" ? prepare::WindowStart::left_foot_strike
+                                                                   : prepare::WindowStart::any;
           opt.trim_tpose = !o->keep_tpose;
           opt.rigs_dir = o->rigs;
           opt.val_percent = o->val_percent;

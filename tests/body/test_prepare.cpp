@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -143,6 +144,32 @@ TEST(Prepare, WindowCutsReachShortClips) {
   }
   // Seeded by the name: the same name gives the same cuts.
   EXPECT_EQ(prepare::window_cuts(700, "x", 30, 90), prepare::window_cuts(700, "x", 30, 90));
+}
+
+TEST(Prepare, WindowCutsStartAtAnchorsWhereOneFits) {
+  // Anchors every 35 frames from frame 10 (a gait's left-foot strikes): every cut but the last
+  // is an anchor, the first is the first anchor.
+  std::vector<int64_t> anchors;
+  for (int64_t a = 10; a < 400; a += 35) anchors.push_back(a);
+  const auto cuts = prepare::window_cuts(400, "gait", 30, 90, anchors);
+  ASSERT_GE(cuts.size(), 4u);
+  EXPECT_EQ(cuts[0], 10);
+  for (size_t k = 0; k + 1 < cuts.size(); ++k)
+    EXPECT_TRUE(std::binary_search(anchors.begin(), anchors.end(), cuts[k])) << "cut " << k << " at " << cuts[k];
+  for (size_t k = 1; k < cuts.size(); ++k) {
+    EXPECT_GE(cuts[k] - cuts[k - 1], 30);
+    EXPECT_LE(cuts[k] - cuts[k - 1], 90);
+  }
+  // Where no anchor ends a window (a gap of 290 frames), lengths are drawn as without anchors.
+  const std::vector<int64_t> sparse = {5, 295};
+  const auto gap = prepare::window_cuts(400, "gap", 30, 90, sparse);
+  EXPECT_EQ(gap[0], 5);
+  for (size_t k = 1; k < gap.size(); ++k) {
+    EXPECT_GE(gap[k] - gap[k - 1], 30);
+    EXPECT_LE(gap[k] - gap[k - 1], 90);
+  }
+  // No anchors: the cuts of the plain draw.
+  EXPECT_EQ(prepare::window_cuts(700, "x", 30, 90, std::vector<int64_t>{}), prepare::window_cuts(700, "x", 30, 90));
 }
 
 namespace {

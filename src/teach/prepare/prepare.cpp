@@ -5,6 +5,8 @@
 #include <random>
 #include <sstream>
 
+#include "teach/body/fk.h"
+#include "teach/body/foot_strikes.h"
 #include "teach/body/mirror.h"
 #include "teach/body/tpose.h"
 #include "teach/core/error.h"
@@ -71,15 +73,28 @@ std::string clip_name_of(const std::string& file) {
 
 }  // namespace
 
-std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, int window_min, int window_max) {
+std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, int window_min, int window_max,
+                                 std::span<const int64_t> anchors) {
   const int64_t hi = std::min<int64_t>(window_max, frames / 2);
   const int64_t lo = std::min<int64_t>(window_min, std::max<int64_t>(kMinActionFrames, 2 * hi / 3));
   std::vector<int64_t> cuts = {0};
   if (hi < kMinActionFrames) return cuts;
   std::mt19937_64 rng(data::fnv1a64(seed_name.data(), seed_name.size()));
   std::uniform_int_distribution<int64_t> len(lo, hi);
+  // The anchors in [from, to], as an index range of the sorted anchors.
+  auto in_range = [&](int64_t from, int64_t to) {
+    const auto b = std::lower_bound(anchors.begin(), anchors.end(), from);
+    return std::pair{b, std::upper_bound(b, anchors.end(), to)};
+  };
+  if (const auto [b, e] = in_range(0, hi - 1); b != e) cuts[0] = *b;
   while (true) {
-    const int64_t next = cuts.back() + len(rng);
+    int64_t next = 0;
+    if (const auto [b, e] = in_range(cuts.back() + lo, cuts.back() + hi); b != e) {
+      std::uniform_int_distribution<int64_t> pick(0, int64_t(e - b) - 1);
+      next = *(b + pick(rng));
+    } else {
+      next = cuts.back() + len(rng);
+    }
     if (next > frames) break;
     cuts.push_back(next);
   }
@@ -130,9 +145,13 @@ void add_clip(data::Dataset& ds, const ClipPart& part, const std::string& text, 
               const body::Motion& motion, const BvhCorpusOptions& opt) {
   const int32_t clip = int32_t(ds.clips.size());
   ds.clips.push_back({part.name, text, source, ds.total_frames(), part.frames, part.val});
-  append_motion(ds, motion.slice(part.begin, part.frames));
+  const auto piece = motion.slice(part.begin, part.frames);
+  append_motion(ds, piece);
   ds.segments.push_back({clip, 0, part.frames, text});
-  const auto cuts = window_cuts(part.frames, part.name, opt.window_min, opt.window_max);
+  std::vector<int64_t> anchors;
+  if (opt.window_start == WindowStart::left_foot_strike)
+    anchors = body::foot_strikes(body::forward_kinematics(piece.rots, piece.trans), body::kLeftFoot, ds.fps);
+  const auto cuts = window_cuts(part.frames, part.name, opt.window_min, opt.window_max, anchors);
   for (size_t k = 0; k + 2 < cuts.size(); ++k)
     ds.pairs.push_back({clip, cuts[k], cuts[k + 1], cuts[k + 1], cuts[k + 2], text, text, false});
 }

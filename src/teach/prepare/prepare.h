@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,11 @@ enum class SplitBy : int {
   time,  // the last val_percent of every clip's frames, so every text has held-out windows
 };
 
+// Where a BVH clip's training windows may start: anywhere (lengths drawn at random), or at the
+// left foot's strikes (body/foot_strikes.h) wherever a strike lies within the length bounds, so
+// that a text's windows begin at the same phase of its gait.
+enum class WindowStart { any, left_foot_strike };
+
 struct BvhCorpusOptions {
   // labels.tsv files (file, rig, text columns; each table's paths relative to its own folder).
   std::vector<std::filesystem::path> labels;
@@ -31,6 +37,7 @@ struct BvhCorpusOptions {
   // lengths drawn (seeded by the clip name) between these bounds, in frames. Clips shorter than
   // three windows get windows down to half their length, never under SPEC's 15 frames.
   int window_min = 30, window_max = 90;
+  WindowStart window_start = WindowStart::any;
   double max_bone_deg = 5, max_root_m = 0.03;  // clips worse than this are reported and skipped
   bool trim_tpose = true;                      // drop a clip's leading T-pose frames (body/tpose.h)
   body::RetargetOptions retarget;
@@ -39,11 +46,14 @@ struct BvhCorpusOptions {
 // The shortest action of a training pair (SPEC §3.7).
 inline constexpr int kMinActionFrames = 15;
 
-// Cut points [0, c1, ..., frames'] of consecutive windows over a clip of `frames` frames:
+// Cut points [c0, c1, ..., frames'] of consecutive windows over a clip of `frames` frames:
 // lengths drawn from [lo, hi] by a generator seeded with `seed_name`, where hi = min(window_max,
 // frames / 2) and lo = min(window_min, max(15, 2 hi / 3)); the last window takes the remainder
-// when it is at least lo long. Fewer than three cuts (no pair) when frames < 30.
-std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, int window_min, int window_max);
+// when it is at least lo long. Fewer than three cuts (no pair) when frames < 30. With anchors
+// (ascending frames), c0 is the first anchor below hi (else 0) and each next cut is drawn among
+// the anchors that end a window of [lo, hi] frames, a random length only where none does.
+std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, int window_min, int window_max,
+                                 std::span<const int64_t> anchors = {});
 
 struct ClipReport {
   std::string name, rig;
