@@ -168,6 +168,11 @@ TEST(Prepare, WindowCutsStartAtAnchorsWhereOneFits) {
     EXPECT_GE(gap[k] - gap[k - 1], 30);
     EXPECT_LE(gap[k] - gap[k - 1], 90);
   }
+  // A 92-frame clip (windows of 30..46) whose only anchor, at 40, leaves room for one window and
+  // a remainder under 30: no pair from the anchor, so the plain cuts (a pair) are kept.
+  const std::vector<int64_t> late = {40};
+  EXPECT_EQ(prepare::window_cuts(92, "short", 30, 90, late), prepare::window_cuts(92, "short", 30, 90));
+  EXPECT_GE(prepare::window_cuts(92, "short", 30, 90).size(), 3u);
   // No anchors: the cuts of the plain draw.
   EXPECT_EQ(prepare::window_cuts(700, "x", 30, 90, std::vector<int64_t>{}), prepare::window_cuts(700, "x", 30, 90));
 }

@@ -99,6 +99,9 @@ std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, i
     cuts.push_back(next);
   }
   if (frames - cuts.back() >= lo) cuts.push_back(frames);
+  // A short clip whose anchored windows hold no pair keeps the plain ones: every text that had
+  // training pairs keeps them.
+  if (cuts.size() < 3 && !anchors.empty()) return window_cuts(frames, seed_name, window_min, window_max);
   return cuts;
 }
 

@@ -51,7 +51,8 @@ inline constexpr int kMinActionFrames = 15;
 // frames / 2) and lo = min(window_min, max(15, 2 hi / 3)); the last window takes the remainder
 // when it is at least lo long. Fewer than three cuts (no pair) when frames < 30. With anchors
 // (ascending frames), c0 is the first anchor below hi (else 0) and each next cut is drawn among
-// the anchors that end a window of [lo, hi] frames, a random length only where none does.
+// the anchors that end a window of [lo, hi] frames, a random length only where none does; when
+// that leaves no pair (fewer than three cuts), the cuts are those without anchors.
 std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, int window_min, int window_max,
                                  std::span<const int64_t> anchors = {});
 
