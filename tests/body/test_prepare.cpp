@@ -5,6 +5,8 @@
 #include <fstream>
 
 #include "babel_fixture.h"
+#include "teach/body/fk.h"
+#include "teach/body/foot_strikes.h"
 #include "teach/data/amass.h"
 #include "teach/data/babel.h"
 #include "teach/data/dataset_motion.h"
@@ -309,4 +311,36 @@ TEST(Prepare, LeadingTPoseIsDropped) {
   // What is left starts where the T-pose ended: the same frame as the untrimmed clip's.
   const size_t f = size_t(trimmed[0].tpose_frames);
   for (int k = 0; k < 132; ++k) EXPECT_FLOAT_EQ(a.rot6d[size_t(k)], b.rot6d[f * 132 + size_t(k)]);
+}
+
+TEST(Prepare, LeftFootStrikeWindowsStartWhereTheLeftFootLands) {
+  // A real walk (DeepMimic's long walk, retargeted): its left foot lands every stride, so every
+  // cut of its windows is a landing of the left foot of the motion the dataset holds.
+  TwoTables t;
+  t.opt.window_start = prepare::WindowStart::left_foot_strike;
+  std::vector<prepare::ClipReport> report;
+  const auto ds = prepare::prepare_bvh_corpus(t.opt, report);
+  int32_t walk = -1;
+  for (size_t c = 0; c < ds.clips.size(); ++c)
+    if (ds.clips[c].name == "humanoid3d_long_walk1") walk = int32_t(c);
+  ASSERT_GE(walk, 0);
+  const auto m = data::clip_motion(ds, walk, 0, ds.clips[size_t(walk)].frames);
+  const auto strikes = body::foot_strikes(body::forward_kinematics(m.rots, m.trans), body::kLeftFoot, ds.fps);
+  ASSERT_GE(strikes.size(), 4u);
+  for (size_t k = 1; k < strikes.size(); ++k) {  // a stride: about a second
+    EXPECT_GE(strikes[k] - strikes[k - 1], 20) << "strike " << k;
+    EXPECT_LE(strikes[k] - strikes[k - 1], 50) << "strike " << k;
+  }
+  auto is_strike = [&](int64_t f) { return std::binary_search(strikes.begin(), strikes.end(), f); };
+  int pairs = 0;
+  for (const auto& p : ds.pairs) {
+    if (p.clip != walk) continue;
+    ++pairs;
+    EXPECT_TRUE(is_strike(p.a_begin)) << p.a_begin;
+    EXPECT_TRUE(is_strike(p.t_begin)) << p.t_begin;
+    EXPECT_TRUE(is_strike(p.b_end) || p.b_end == ds.clips[size_t(walk)].frames) << p.b_end;
+  }
+  EXPECT_GE(pairs, 2);
+  // The run (25 frames) still has no pair, as without anchors; nothing else changes.
+  for (const auto& p : ds.pairs) EXPECT_NE(ds.clips[size_t(p.clip)].text, "run");
 }
