@@ -3,6 +3,8 @@
 // the C++ one, and the one-line errors.
 #include <gtest/gtest.h>
 
+#include <utility>
+
 #include "model_fixture.h"
 #include "teach/api/teach.h"
 #include "teach/api/teach.hpp"
@@ -43,7 +45,7 @@ TEST(Explain, HandCases) {
   EXPECT_EQ(r[0].verdict, Verdict::known);
   EXPECT_EQ(r[0].nearest[0].text, "walk");
   EXPECT_NEAR(r[0].nearest[0].similarity, 1.0, 1e-6);
-  EXPECT_EQ(r[0].nearest[0].pairs, 147);
+  EXPECT_EQ(r[0].nearest[0].pairs, 145);
   EXPECT_NEAR(r[0].nearest[0].seconds, 350.5, 0.05);
   // A paraphrase of a training text: near, that text first.
   EXPECT_EQ(r[1].verdict, Verdict::near);
@@ -61,11 +63,12 @@ TEST(Explain, HandCases) {
 }
 
 TEST(Explain, EveryShippedModelKnowsItsTexts) {
-  for (Method m : {Method::independent, Method::joint}) {
+  // Each with its own training pairs (models/README.md): Independent v3's data, Joint v5's.
+  for (auto [m, pairs] : {std::pair{Method::independent, 115}, std::pair{Method::joint, 107}}) {
     const auto model = Model::load(shipped_model_path(m));
     const auto r = model.explain({"stealthy walk"});
     EXPECT_EQ(r[0].verdict, Verdict::known);
-    EXPECT_EQ(r[0].nearest[0].pairs, 115);
+    EXPECT_EQ(r[0].nearest[0].pairs, pairs);
   }
 }
 

@@ -111,23 +111,30 @@ TEST(ModelFile, OldTorchModelFilesNameTheConversion) {
 }
 
 TEST(ModelFile, ShippedModelsAreCurrent) {
-  for (const char* m : {"teach", "independent", "joint"}) {
-    const auto f = read_model_file(test::source_path(std::string("models/") + m + "/model.safetensors"));
-    EXPECT_EQ(std::string(to_string(f.meta.method)), m);
+  // The card's vocabularies (models/README.md): 73 texts with training pairs. TEACH and Joint
+  // (v5) trained on windows cut at the left foot's landings, 912 pairs; Independent (v3) on
+  // v2's data, 978 (its crops do not use the pairs, but the vocabulary counts them).
+  struct Shipped {
+    const char* method;
+    int64_t walk_pairs, stealthy_pairs, pairs;
+  };
+  for (const auto& m :
+       {Shipped{"teach", 145, 107, 912}, Shipped{"independent", 147, 115, 978}, Shipped{"joint", 145, 107, 912}}) {
+    const auto f = read_model_file(test::source_path(std::string("models/") + m.method + "/model.safetensors"));
+    EXPECT_EQ(std::string(to_string(f.meta.method)), m.method);
     EXPECT_EQ(f.meta.text_encoder.describe(), kUse.describe());
     EXPECT_EQ(f.meta.feat_mean.size(), 135u);
-    // The card's vocabulary (models/README.md, v2): 73 texts with training pairs, 978 pairs in all.
     const auto& v = f.meta.vocabulary;
-    ASSERT_EQ(v.entries.size(), 73u) << m;
+    ASSERT_EQ(v.entries.size(), 73u) << m.method;
     EXPECT_EQ(v.dim, 512);
     EXPECT_EQ(v.entries[0].text, "walk");
-    EXPECT_EQ(v.entries[0].pairs, 147);
+    EXPECT_EQ(v.entries[0].pairs, m.walk_pairs) << m.method;
     EXPECT_NEAR(v.entries[0].seconds, 350.5, 0.05);
     EXPECT_EQ(v.entries[1].text, "stealthy walk");
-    EXPECT_EQ(v.entries[1].pairs, 115);
+    EXPECT_EQ(v.entries[1].pairs, m.stealthy_pairs) << m.method;
     int64_t pairs = 0;
     for (const auto& e : v.entries) pairs += e.pairs;
-    EXPECT_EQ(pairs, 978);
+    EXPECT_EQ(pairs, m.pairs) << m.method;
   }
 }
 

@@ -161,7 +161,7 @@ EXPLAIN = ["walk", "walk forward", "turn around", "sit down", "wave the right ha
 def test_explain_hand_cases(model):
     known, near, far = model.explain(["walk", "dancing", "the stock market crashed"])
     assert known["verdict"] == "known" and known["nearest"][0]["text"] == "walk"
-    assert abs(known["nearest"][0]["similarity"] - 1) < 1e-6 and known["nearest"][0]["pairs"] == 147
+    assert abs(known["nearest"][0]["similarity"] - 1) < 1e-6 and known["nearest"][0]["pairs"] == 145
     assert known["note"] is None
     assert near["verdict"] == "near" and near["nearest"][0]["text"] == "dance"
     assert far["verdict"] == "far" and far["nearest"][0]["similarity"] < 0.5
