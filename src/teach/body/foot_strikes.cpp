@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "teach/body/contact.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
 
@@ -14,17 +15,14 @@ std::vector<int64_t> foot_strikes(std::span<const Vec3> joints, int foot, double
   if (!(fps > 0)) throw Error("foot strikes: fps must be positive");
   const int64_t T = int64_t(joints.size() / kNumJoints);
   auto at = [&](int64_t t) { return joints[size_t(t * kNumJoints + foot)]; };
-  const int64_t W = std::max<int64_t>(1, std::llround(opt.window_seconds * fps));
-  std::vector<char> contact(size_t(T), 0);
+  std::vector<double> speed(static_cast<size_t>(T), 0.0), height(static_cast<size_t>(T), 0.0);
   for (int64_t t = 0; t < T; ++t) {
     // Central differences inside, one-sided at the ends.
     const int64_t a = std::max<int64_t>(0, t - 1), b = std::min<int64_t>(T - 1, t + 1);
-    const double speed = b > a ? norm(at(b) - at(a)) * fps / double(b - a) : 0.0;
-    double low = at(t).z;
-    for (int64_t u = std::max<int64_t>(0, t - W); u <= std::min<int64_t>(T - 1, t + W); ++u)
-      low = std::min(low, at(u).z);
-    contact[size_t(t)] = speed < opt.contact_speed && at(t).z <= low + opt.contact_margin;
+    if (b > a) speed[size_t(t)] = norm(at(b) - at(a)) * fps / double(b - a);
+    height[size_t(t)] = at(t).z;
   }
+  const auto contact = slow_near_floor(speed, height, fps, {opt.contact_speed, opt.contact_margin, opt.window_seconds});
   std::vector<int64_t> out;
   int64_t swing = 0;  // frames out of contact before t; none known before the first frame
   for (int64_t t = 0; t < T; ++t) {

@@ -3,7 +3,8 @@
 // its steps instead of averaging them away (teach prepare --window-start left-foot-strike).
 //
 // A frame is in contact when the foot joint moves slower than contact_speed and is within
-// contact_margin of its lowest height over the surrounding window_seconds on either side. A
+// contact_margin of its lowest height over the surrounding window_seconds on either side
+// (body/contact.h, the test foot grounding applies to the lowest joint). A
 // strike is the first frame of a contact run of at least min_contact_frames that follows at
 // least min_swing_frames frames out of contact: a foot resting from the first frame has no
 // strike, nor one that only shuffles.

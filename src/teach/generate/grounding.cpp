@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
+#include "teach/body/contact.h"
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
 
@@ -23,22 +25,16 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
       if (at(t, j).z < at(t, best).z) best = j;
     low[t] = best, height[t] = at(t, best).z;
   }
-  // Slow frames of the lowest joint (central differences of that same joint).
-  std::vector<char> slow(static_cast<size_t>(T), 0);
+  // The lowest joint's speed (central differences of that same joint; a lone frame has none, so
+  // it is never slow). Slow frames near the local floor are contact candidates.
+  std::vector<double> speed(static_cast<size_t>(T), std::numeric_limits<double>::infinity());
   for (int64_t t = 0; t < T && T > 1; ++t) {
     const int64_t a = std::max<int64_t>(0, t - 1), b = std::min<int64_t>(T - 1, t + 1);
     const Vec3 d = at(b, low[t]) - at(a, low[t]);
-    const double speed = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) * fps / double(b - a);
-    slow[t] = speed < opt.contact_speed;
+    speed[t] = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) * fps / double(b - a);
   }
-  // Near the local floor: within the margin of the lowest height of the surrounding window.
-  const int64_t W = std::max<int64_t>(1, int64_t(std::lround(opt.window_seconds * fps)));
-  for (int64_t t = 0; t < T; ++t) {
-    double local = height[t];
-    for (int64_t s = std::max<int64_t>(0, t - W); s <= std::min<int64_t>(T - 1, t + W); ++s)
-      local = std::min(local, height[s]);
-    if (height[t] - local > opt.contact_margin) slow[t] = 0;
-  }
+  const auto slow =
+      body::slow_near_floor(speed, height, fps, {opt.contact_speed, opt.contact_margin, opt.window_seconds});
   std::vector<char> contact(static_cast<size_t>(T), 0);
   for (int64_t t = 0; t < T;) {
     int64_t e = t;
