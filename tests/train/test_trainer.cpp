@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <fstream>
 #include <functional>
 #include <numbers>
@@ -127,6 +128,61 @@ TEST(TrainConfig, ParsesAndRejects) {
   for (const char* f :
        {"teach_small", "teach_paper", "independent_small", "joint_small", "independent_paper", "joint_paper"})
     EXPECT_NO_THROW(train::load_train_config(test::source_path(std::string("configs/") + f + ".json"))) << f;
+}
+
+// The learning-rate schedule by hand: constant is `lr` at every step; cosine is lr at step 0,
+// lr/2 halfway, lr (1 + cos(pi/4)) / 2 a quarter in, and 0 at `steps`.
+TEST(TrainConfig, LearningRateSchedule) {
+  auto c = train::TrainConfig::from_json({{"lr", 4e-4}, {"steps", 100}});
+  EXPECT_EQ(c.lr_schedule, train::LrSchedule::constant);
+  EXPECT_DOUBLE_EQ(c.lr_at(0), 4e-4);
+  EXPECT_DOUBLE_EQ(c.lr_at(77), 4e-4);
+  c = train::TrainConfig::from_json({{"lr", 4e-4}, {"steps", 100}, {"lr_schedule", "cosine"}});
+  EXPECT_EQ(c.lr_schedule, train::LrSchedule::cosine);
+  EXPECT_DOUBLE_EQ(c.lr_at(0), 4e-4);
+  EXPECT_NEAR(c.lr_at(25), 4e-4 * (1 + std::sqrt(0.5)) / 2, 1e-18);
+  EXPECT_NEAR(c.lr_at(50), 2e-4, 1e-18);
+  EXPECT_NEAR(c.lr_at(100), 0.0, 1e-18);
+  EXPECT_LT(c.lr_at(99), c.lr_at(98));
+  EXPECT_EQ(train::TrainConfig::from_json(c.to_json()).lr_schedule, train::LrSchedule::cosine);
+  EXPECT_THROW(train::TrainConfig::from_json({{"lr_schedule", "linear"}}), Error);
+  EXPECT_THROW(train::TrainConfig::from_json({{"lr_schedule", 1}}), Error);
+}
+
+// The schedule reaches the optimizer: every logged step carries the rate lr_at gives, and a
+// cosine run resumes only to the length it decays over.
+TEST(Trainer, CosineScheduleDrivesTheOptimizerAndPinsTheLength) {
+  const auto ds = synthetic_dataset();
+  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<test::WordHashEncoder>());
+  test::TempDir dir;
+  auto cfg = tiny("teach");
+  cfg.lr_schedule = train::LrSchedule::cosine;
+  {
+    train::Trainer t(cfg, ds, text, dir / "a");
+    for (int64_t s = 0; s < 3; ++s) EXPECT_DOUBLE_EQ(t.train_step(s).lr, cfg.lr_at(s));
+  }
+  // Against the same run held at lr: equal through step 0's update (both at lr), apart after
+  // step 1's (cosine has decayed), so the rate the schedule gives is the one applied.
+  train::Trainer cos(cfg, ds, text, dir / "b");
+  auto held = cfg;
+  held.lr_schedule = train::LrSchedule::constant;
+  train::Trainer flat(held, ds, text, dir / "c");
+  std::vector<double> a, b;
+  torch::manual_seed(1);
+  for (int64_t s = 0; s < 3; ++s) a.push_back(cos.train_step(s).losses["total"]);
+  torch::manual_seed(1);
+  for (int64_t s = 0; s < 3; ++s) b.push_back(flat.train_step(s).losses["total"]);
+  EXPECT_EQ(a[1], b[1]);
+  EXPECT_NE(a[2], b[2]);
+  { train::Trainer(cfg, ds, text, dir / "run").run(false, false); }
+  auto longer = cfg;
+  longer.steps = 24;
+  try {
+    train::Trainer(longer, ds, text, dir / "run").run(true, false);
+    ADD_FAILURE() << "a cosine run resumed to another length";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("resumes only with steps=12"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Trainer, TravelFacingHasItsOwnStatistics) {

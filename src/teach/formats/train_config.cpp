@@ -1,6 +1,8 @@
 #include "teach/formats/train_config.h"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <sstream>
 
 #include "teach/core/error.h"
@@ -45,6 +47,20 @@ Precision parse_precision(const std::string& s) {
   throw Error("unknown precision '" + printable(s) + "' (known: fp32, bf16)");
 }
 
+std::string_view to_string(LrSchedule s) { return s == LrSchedule::cosine ? "cosine" : "constant"; }
+
+LrSchedule parse_lr_schedule(const std::string& s) {
+  if (s == "constant") return LrSchedule::constant;
+  if (s == "cosine") return LrSchedule::cosine;
+  throw Error("train config: lr_schedule must be constant or cosine, got '" + printable(s) + "'");
+}
+
+double TrainConfig::lr_at(int64_t step) const {
+  if (lr_schedule == LrSchedule::constant || steps <= 0) return lr;
+  const double done = std::clamp(static_cast<double>(step) / static_cast<double>(steps), 0.0, 1.0);
+  return lr * 0.5 * (1.0 + std::cos(std::numbers::pi * done));
+}
+
 std::string_view to_string(features::Facing f) { return f == features::Facing::travel ? "travel" : "heading"; }
 
 features::Facing parse_facing(const std::string& s) {
@@ -58,6 +74,7 @@ nlohmann::json TrainConfig::to_json() const {
           {"model", model.to_json()},
           {"batch_size", batch_size},
           {"lr", lr},
+          {"lr_schedule", std::string(to_string(lr_schedule))},
           {"weight_decay", weight_decay},
           {"steps", steps},
           {"log_every", log_every},
@@ -84,7 +101,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
       "checkpoint_every", "val_batches", "max_frames",   "seed",
       "device",           "precision",   "comment",      "kl_weight",
       "latent_weight",    "facing",      "action_frame", "text_recons_weight",
-      "velocity_weight"};
+      "velocity_weight",  "lr_schedule"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -100,6 +117,9 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   c.model = model::ModelConfig::from_json(m);
   read_key(j, "batch_size", c.batch_size);
   read_key(j, "lr", c.lr);
+  std::string lr_schedule(to_string(c.lr_schedule));
+  read_key(j, "lr_schedule", lr_schedule);
+  c.lr_schedule = parse_lr_schedule(lr_schedule);
   read_key(j, "weight_decay", c.weight_decay);
   read_key(j, "steps", c.steps);
   read_key(j, "log_every", c.log_every);

@@ -32,6 +32,12 @@ enum class Precision { fp32, bf16 };
 std::string_view to_string(Precision p);
 Precision parse_precision(const std::string& s);
 
+// How the learning rate moves over a run: held at `lr` (released), or a half cosine from `lr`
+// at step 0 to 0 at `steps`, which lets the last steps settle instead of hopping at full size.
+enum class LrSchedule { constant, cosine };
+std::string_view to_string(LrSchedule s);
+LrSchedule parse_lr_schedule(const std::string& s);
+
 std::string_view to_string(features::Facing f);
 features::Facing parse_facing(const std::string& s);
 
@@ -40,6 +46,7 @@ struct TrainConfig {
   model::ModelConfig model;
   int64_t batch_size = 8;
   double lr = 7e-5;  // released config (the paper says 1e-4)
+  LrSchedule lr_schedule = LrSchedule::constant;
   double weight_decay = 0.01;
   int64_t steps = 1000;
   int64_t log_every = 10;
@@ -67,6 +74,9 @@ struct TrainConfig {
   uint64_t seed = 0;
   DeviceSpec device;  // how a run trains, not what: a checkpoint resumes on any device/precision
   Precision precision = Precision::fp32;
+
+  // The learning rate of optimizer step `step` (0-based) under lr_schedule.
+  double lr_at(int64_t step) const;
 
   nlohmann::json to_json() const;
   static TrainConfig from_json(const nlohmann::json& j);

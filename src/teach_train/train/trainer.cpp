@@ -273,6 +273,8 @@ StepLog Trainer::train_step(int64_t step) {
   opt_->zero_grad();
   losses["total"].backward();
   if (buckets_) buckets_->finish();
+  const double lr = cfg_.lr_at(step);
+  for (auto& g : opt_->param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
   opt_->step();
   std::vector<double> values;
   for (const auto& [k, v] : losses) values.push_back(v.item<double>());
@@ -286,6 +288,7 @@ StepLog Trainer::train_step(int64_t step) {
   StepLog log{step, {}};
   size_t i = 0;
   for (const auto& [k, v] : losses) log.losses[k] = values[i++];
+  log.lr = lr;
   return log;
 }
 
@@ -357,7 +360,11 @@ void Trainer::load_checkpoint(const std::filesystem::path& path) {
   if (ar.try_read("config", v) && v.isString()) config = v.toStringRef();
   const auto saved = checkpoint_config(config, path.string());
   auto cmp_now = cfg_.to_json(), cmp_saved = saved.to_json();
-  // A resumed run may train longer, and on another device or precision.
+  // A resumed run may train longer, and on another device or precision; not under a cosine
+  // schedule, whose rate at each step depends on the length of the run.
+  if (cfg_.lr_schedule == LrSchedule::cosine && saved.lr_schedule == LrSchedule::cosine && saved.steps != cfg_.steps)
+    throw Error("checkpoint " + path.string() + ": lr_schedule cosine decays over its " + std::to_string(saved.steps) +
+                " steps, so it resumes only with steps=" + std::to_string(saved.steps));
   for (const char* key : {"steps", "device", "precision"}) cmp_now.erase(key), cmp_saved.erase(key);
   if (cmp_now != cmp_saved)
     throw Error("checkpoint " + path.string() + ": its config differs from this run's (" + cmp_saved.dump() + ")");
@@ -436,6 +443,7 @@ void Trainer::run(bool resume, bool progress) {
     if (step_ % cfg_.log_every == 0 && writer()) {
       nlohmann::json j = {{"step", step_}};
       for (const auto& [k, v] : s.losses) j[k] = v;
+      j["lr"] = s.lr;
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       j["seconds"] = secs;
       log << j.dump() << "\n" << std::flush;

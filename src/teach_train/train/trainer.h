@@ -61,6 +61,7 @@ features::Normalizer training_normalizer(const data::Dataset& ds, const TrainCon
 struct StepLog {
   int64_t step = 0;
   std::map<std::string, double> losses;
+  double lr = 0;  // the learning rate of this step (TrainConfig::lr_schedule)
 };
 
 class Trainer {
