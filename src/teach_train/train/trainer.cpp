@@ -274,7 +274,7 @@ StepLog Trainer::train_step(int64_t step) {
   losses["total"].backward();
   if (buckets_) buckets_->finish();
   const double lr = cfg_.lr_at(step);
-  for (auto& g : opt_->param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+  for (auto& g : opt_->param_groups()) g.options().set_lr(lr);
   opt_->step();
   std::vector<double> values;
   for (const auto& [k, v] : losses) values.push_back(v.item<double>());
