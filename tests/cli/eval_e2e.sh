@@ -20,7 +20,7 @@ for t in "Table 1" "Table 2" "Jerk around the transition" "Physical plausibility
   grep -q "^$t" "$work/e2.md" || { echo "missing: $t"; exit 1; }
 done
 /usr/bin/python3 - "$work/e1.json" "$work/e2.json" <<'PY'
-import json, math, sys
+import json, math, statistics, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
 for d in (a, b):
     d.pop("seconds")
@@ -59,6 +59,13 @@ for m in f["models"]:
         assert taken.get(t, 0) == m["correct_per_text"][t], (t, taken)
         assert 0 <= m["amplitude_per_text"][t] < 0.5, m["amplitude_per_text"]
     assert sum(m["correct_per_text"].values()) == round(m["top1_all"] * m["samples"])
+    held = m["correct_heldout_per_text"]
+    assert set(held) <= set(f["texts"]) and sum(held.values()) == round(m["top1_heldout"] * m["heldout_samples"])
+    # the standard errors take the texts as the unit (sample std of the per-text rates / sqrt(texts))
+    for rates, se in (([m["correct_per_text"][t] / f["samples_per_text"] for t in f["texts"]], m["top1_all_se"]),
+                      ([c / f["samples_per_text"] for c in held.values()], m["top1_heldout_se"])):
+        want = statistics.stdev(rates) / math.sqrt(len(rates)) if len(rates) > 1 else 0.0
+        assert abs(se - want) < 1e-9, (rates, se, want)
 print("eval json ok")
 PY
 

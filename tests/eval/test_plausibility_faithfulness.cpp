@@ -113,6 +113,17 @@ TEST(Faithfulness, MotionAmplitudeIsTheMeanStdOfTheLocalPositions) {
   EXPECT_THROW(teach::eval::motion_amplitude({1.0}), teach::Error);
 }
 
+TEST(Faithfulness, StandardErrorTakesTheTextsAsTheUnit) {
+  using teach::eval::standard_error_over_texts;
+  // One text of four always right: mean 1/4, sample variance (9/16 + 3/16) / 3 = 1/4, over 4 texts.
+  EXPECT_NEAR(standard_error_over_texts({1, 0, 0, 0}), std::sqrt(0.25 / 4), 1e-12);
+  EXPECT_NEAR(standard_error_over_texts({1, 0}), 0.5, 1e-12);
+  // The same rate for every text: no spread between texts, whatever the rate.
+  EXPECT_NEAR(standard_error_over_texts({0.4, 0.4, 0.4}), 0.0, 1e-12);
+  EXPECT_EQ(standard_error_over_texts({0.6}), 0.0);
+  EXPECT_EQ(standard_error_over_texts({}), 0.0);
+}
+
 TEST(Faithfulness, Windows) {
   using W = std::vector<std::pair<int64_t, int64_t>>;
   EXPECT_EQ(teach::eval::windows_in(10, 100, 60, 30, 30), (W{{10, 70}, {40, 100}}));

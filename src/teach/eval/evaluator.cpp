@@ -307,15 +307,21 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
         t.correct += nearest == t.text;
         ++t.taken_for[nearest];
         t.amplitude += motion_amplitude(q) / static_cast<double>(FS);
-        if (heldout_texts.count(t.text)) {
-          ++f.heldout_samples;
-          f.correct_heldout += heldout.classify(q) == t.text;
-        }
+        if (heldout_texts.count(t.text)) t.correct_heldout += heldout.classify(q) == t.text;
       }
+      t.heldout = heldout_texts.count(t.text) > 0;
       f.samples += FS;
       f.correct_all += t.correct;
+      if (t.heldout) f.heldout_samples += FS, f.correct_heldout += t.correct_heldout;
       f.per_text.push_back(std::move(t));
     }
+    std::vector<double> rate_all, rate_heldout;
+    for (const auto& t : f.per_text) {
+      rate_all.push_back(static_cast<double>(t.correct) / static_cast<double>(FS));
+      if (t.heldout) rate_heldout.push_back(static_cast<double>(t.correct_heldout) / static_cast<double>(FS));
+    }
+    f.se_all = standard_error_over_texts(rate_all);
+    f.se_heldout = standard_error_over_texts(rate_heldout);
     rep.faithfulness.push_back(f);
   }
 }

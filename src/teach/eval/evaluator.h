@@ -63,6 +63,8 @@ struct RunResult {
 struct FaithfulText {
   std::string text;
   int64_t correct = 0;
+  bool heldout = false;                      // the text has held-out windows
+  int64_t correct_heldout = 0;               // of its samples, against the held-out windows only
   std::map<std::string, int64_t> taken_for;  // the nearest window's text: how many samples
   double amplitude = 0;                      // mean motion_amplitude of the samples (m)
 };
@@ -73,6 +75,7 @@ struct FaithfulnessResult {
   int64_t samples = 0, correct_all = 0;              // reference: windows of every clip with those texts
   int64_t heldout_samples = 0, correct_heldout = 0;  // texts with held-out windows; reference: held-out windows only
   std::vector<FaithfulText> per_text;                // in the order of EvalReport::faith_texts
+  double se_all = 0, se_heldout = 0;                 // standard_error_over_texts of the two top-1 rates
 };
 
 struct EvalReport {

@@ -41,6 +41,16 @@ double motion_amplitude(const std::vector<double>& f) {
   return a / kLocal;
 }
 
+double standard_error_over_texts(const std::vector<double>& per_text) {
+  const auto n = static_cast<double>(per_text.size());
+  if (per_text.size() < 2) return 0;
+  double m = 0, v = 0;
+  for (double x : per_text) m += x;
+  m /= n;
+  for (double x : per_text) v += (x - m) * (x - m);
+  return std::sqrt(v / (n - 1) / n);
+}
+
 std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride,
                                                     int64_t min_len) {
   std::vector<std::pair<int64_t, int64_t>> out;

@@ -27,6 +27,12 @@ std::vector<double> pose_features(const JointSeq& j, double fps = 30);
 // any of the text's real windows, which this shows.
 double motion_amplitude(const std::vector<double>& pose_features);
 
+// The standard error of a top-1 rate with the texts, not the samples, as the unit: a model draws
+// much the same motion for a text every time, so its samples of one text are not independent
+// draws. `per_text` holds each text's share of correct samples; the sample standard deviation
+// over the texts divided by the square root of their count (0 for fewer than two texts).
+double standard_error_over_texts(const std::vector<double>& per_text);
+
 // Start frames of windows of `len` frames every `stride` frames inside [begin, end); one
 // window of the whole range when it is shorter than `len` but at least `min_len`.
 std::vector<std::pair<int64_t, int64_t>> windows_in(int64_t begin, int64_t end, int64_t len, int64_t stride,

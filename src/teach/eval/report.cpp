@@ -70,9 +70,11 @@ nlohmann::json EvalReport::to_json() const {
   }
   nlohmann::json faith = nlohmann::json::array();
   for (const auto& f : faithfulness) {
-    nlohmann::json per = nlohmann::json::object(), taken = nlohmann::json::object(), amp = nlohmann::json::object();
+    nlohmann::json per = nlohmann::json::object(), per_heldout = nlohmann::json::object(),
+                   taken = nlohmann::json::object(), amp = nlohmann::json::object();
     for (const auto& t : f.per_text) {
       per[t.text] = t.correct;
+      if (t.heldout) per_heldout[t.text] = t.correct_heldout;
       taken[t.text] = t.taken_for;
       amp[t.text] = t.amplitude;
     }
@@ -82,7 +84,10 @@ nlohmann::json EvalReport::to_json() const {
                      {"top1_all", f.samples ? double(f.correct_all) / double(f.samples) : 0.0},
                      {"heldout_samples", f.heldout_samples},
                      {"top1_heldout", f.heldout_samples ? double(f.correct_heldout) / double(f.heldout_samples) : 0.0},
+                     {"top1_all_se", f.se_all},
+                     {"top1_heldout_se", f.se_heldout},
                      {"correct_per_text", per},
+                     {"correct_heldout_per_text", per_heldout},
                      {"taken_for_per_text", taken},
                      {"amplitude_per_text", amp}});
   }
@@ -194,16 +199,20 @@ std::string EvalReport::markdown() const {
 
   if (!faithfulness.empty()) {
     const size_t K = faith_heldout_texts.size();
+    auto rate = [](int64_t correct, int64_t samples, double se) {
+      return pct(correct, samples) + (samples ? " ± " + fmt(100 * se, 1) : "") + " (" + std::to_string(correct) + "/" +
+             std::to_string(samples) + ")";
+    };
     o << "\nText faithfulness (top-1 nearest real window in pose-feature space; " << faith_texts.size()
-      << " most frequent training texts x " << faith_samples << " samples of " << faith_frames << " frames)\n\n"
+      << " most frequent training texts x " << faith_samples << " samples of " << faith_frames
+      << " frames; ± one standard error in points, over the texts, since a text's samples are much alike)\n\n"
       << "| Model | vs windows of every clip (" << faith_texts.size() << " texts, chance "
       << fmt(100.0 / double(faith_texts.size()), 1) << " %) | vs held-out windows only (" << K
       << " texts with held-out clips, chance " << (K ? fmt(100.0 / double(K), 1) + " %" : "n/a")
       << ") |\n|---|---|---|\n";
     for (const auto& f : faithfulness)
-      o << "| " << f.label << " | " << pct(f.correct_all, f.samples) << " (" << f.correct_all << "/" << f.samples
-        << ") | " << pct(f.correct_heldout, f.heldout_samples) << " (" << f.correct_heldout << "/" << f.heldout_samples
-        << ") |\n";
+      o << "| " << f.label << " | " << rate(f.correct_all, f.samples, f.se_all) << " | "
+        << rate(f.correct_heldout, f.heldout_samples, f.se_heldout) << " |\n";
     o << "| real held-out windows vs training clips' windows (classifier ceiling) | | "
       << pct(real_heldout_correct, real_heldout_windows) << " (" << real_heldout_correct << "/" << real_heldout_windows
       << ") |\n";
