@@ -301,18 +301,21 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
     for (int64_t k = 0; k < FT; ++k) {
       FaithfulText t;
       t.text = faith_texts[k];
+      t.heldout = heldout_texts.count(t.text) > 0;
       for (int64_t s = 0; s < FS; ++s) {
         const auto& q = feats[k * FS + s];
         const std::string nearest = all.classify(q);
         t.correct += nearest == t.text;
         ++t.taken_for[nearest];
         t.amplitude += motion_amplitude(q) / static_cast<double>(FS);
-        if (heldout_texts.count(t.text)) t.correct_heldout += heldout.classify(q) == t.text;
+        if (t.heldout) t.correct_heldout += heldout.classify(q) == t.text;
       }
-      t.heldout = heldout_texts.count(t.text) > 0;
       f.samples += FS;
       f.correct_all += t.correct;
-      if (t.heldout) f.heldout_samples += FS, f.correct_heldout += t.correct_heldout;
+      if (t.heldout) {
+        f.heldout_samples += FS;
+        f.correct_heldout += t.correct_heldout;
+      }
       f.per_text.push_back(std::move(t));
     }
     std::vector<double> rate_all, rate_heldout;
