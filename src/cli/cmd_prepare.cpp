@@ -46,6 +46,7 @@ Command register_prepare(CLI::App& app) {
     std::vector<std::string> labels;
     std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip", window_start = "any";
     int val_percent = 15;
+    std::vector<double> speeds;
     bool mirror = false, keep_tpose = false, quiet = false;
   };
   auto o = std::make_shared<Opts>();
@@ -69,6 +70,10 @@ Command register_prepare(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--keep-tpose", o->keep_tpose, "BVH corpus: keep a clip's leading T-pose frames");
   sub->add_flag("--mirror", o->mirror, "BVH corpus: also add every clip mirrored left/right (text: left <-> right)");
+  sub->add_option("--speed", o->speeds,
+                  "BVH corpus: also add every clip's training motion played at this speed (1.1: 10 % faster; "
+                  "held-out parts stay at 1); repeatable")
+      ->check(CLI::Range(0.25, 4.0));
   sub->add_option("--out", o->out, "Dataset file to write (.npz)")->required();
   sub->add_flag("--quiet", o->quiet, "Only the per-rig and total summary");
   return {
@@ -81,6 +86,7 @@ Command register_prepare(CLI::App& app) {
           opt.labels.assign(o->labels.begin(), o->labels.end());
           opt.split = o->split == "time" ? prepare::SplitBy::time : prepare::SplitBy::clip;
           opt.mirror = o->mirror;
+          opt.speeds = o->speeds;
           opt.window_start = o->window_start == "left-foot-strike" ? prepare::WindowStart::left_foot_strike
                                                                    : prepare::WindowStart::any;
           opt.trim_tpose = !o->keep_tpose;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <tuple>
 
 #include "babel_fixture.h"
 #include "teach/body/fk.h"
@@ -277,6 +278,49 @@ TEST(Prepare, TimeSplitHoldsOutEveryClipsTail) {
   EXPECT_FALSE(run->val);
   EXPECT_EQ(t.clip(ds, "humanoid3d_run#heldout"), nullptr);
   EXPECT_EQ(ds.meta["split"], "time");
+}
+
+TEST(Prepare, SpeedAugmentationAddsRetimedTrainingParts) {
+  TwoTables t;
+  t.opt.split = prepare::SplitBy::time;
+  t.opt.val_percent = 20;
+  t.opt.mirror = true;
+  t.opt.speeds = {0.9, 1.1};
+  std::vector<prepare::ClipReport> report;
+  const auto ds = prepare::prepare_bvh_corpus(t.opt, report);
+  for (const std::string name : {"clips/131_01", "clips/131_01~mirrored"}) {
+    const auto* head = t.clip(ds, name);
+    ASSERT_TRUE(head) << name;
+    for (const auto& [speed, tenths, tag] : {std::tuple{0.9, 9, "~x0.9"}, std::tuple{1.1, 11, "~x1.1"}}) {
+      // The training head played at `speed`: same text, trained on, and no held-out twin.
+      const auto* fast = t.clip(ds, name + tag);
+      ASSERT_TRUE(fast) << name << tag;
+      EXPECT_EQ(t.clip(ds, name + tag + "#heldout"), nullptr);
+      EXPECT_FALSE(fast->val);
+      EXPECT_EQ(fast->text, head->text);
+      EXPECT_EQ(fast->frames, 10 * (head->frames - 1) / tenths + 1);  // floor((F - 1) / speed) + 1, exactly
+      // Its frame k is the head's frame k * speed: the root positions agree (to the linear
+      // interpolation between frames: under a millimetre at 30 fps).
+      for (int64_t k : {int64_t(0), fast->frames / 3, fast->frames - 1}) {
+        const double src = double(k) * speed;
+        const int64_t f0 = int64_t(src), f1 = std::min(f0 + 1, head->frames - 1);
+        for (int a = 0; a < 3; ++a) {
+          const double lerp = ds.trans[size_t((head->start + f0) * 3 + a)] +
+                              (src - double(f0)) * (ds.trans[size_t((head->start + f1) * 3 + a)] -
+                                                    ds.trans[size_t((head->start + f0) * 3 + a)]);
+          EXPECT_NEAR(ds.trans[size_t((fast->start + k) * 3 + a)], lerp, 1e-5) << name << tag << " frame " << k;
+        }
+      }
+      int64_t pairs = 0;
+      for (const auto& p : ds.pairs) pairs += &ds.clips[p.clip] == fast;
+      EXPECT_GT(pairs, 0) << name << tag;
+    }
+  }
+  // The held-out parts are only the real ones: a tail per clip long enough, mirrors included.
+  int64_t val = 0;
+  for (const auto& c : ds.clips) val += c.val;
+  EXPECT_EQ(val, 5);  // the walk, its mirror file, 131_01, and the mirrored twins of the walk and 131_01
+  EXPECT_EQ(ds.meta["speeds"], nlohmann::json({0.9, 1.1}));
 }
 
 TEST(Prepare, DuplicateClipNamesAcrossTablesAreRefused) {

@@ -312,6 +312,60 @@ TEST(Trainer, DeterministicAndResumesExactly) {
   }
 }
 
+// The moving average of the weights (ema_decay): by hand from the parameters after each step,
+// carried through a checkpoint, and what validation and the model file use.
+TEST(Trainer, MovingAverageOfTheWeights) {
+  const auto ds = synthetic_dataset();
+  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<test::WordHashEncoder>());
+  test::TempDir dir;
+  auto cfg = tiny("teach");
+  cfg.ema_decay = 0.5;
+  train::Trainer t(cfg, ds, text, dir / "a");
+  torch::manual_seed(cfg.seed);
+  std::vector<at::Tensor> expect;
+  for (const auto& p : t.model()->parameters()) expect.push_back(p.detach().clone());
+  for (int64_t s = 0; s < 3; ++s) {
+    t.train_step(s);
+    const double d = std::min(0.5, double(1 + s) / double(10 + s));  // 0.1, 2/11, 0.25
+    const auto params = t.model()->parameters();
+    for (size_t i = 0; i < params.size(); ++i) expect[i] = d * expect[i] + (1 - d) * params[i].detach();
+  }
+  ASSERT_EQ(t.ema().size(), expect.size());
+  for (size_t i = 0; i < expect.size(); ++i) EXPECT_TRUE(torch::allclose(t.ema()[i], expect[i], 1e-6, 1e-7)) << i;
+  EXPECT_FALSE(torch::equal(t.ema()[0], t.model()->parameters()[0]));
+  // Validation swaps the average in and the parameters back.
+  const auto before = t.model()->parameters()[0].detach().clone();
+  const auto with_ema = t.validate();
+  EXPECT_TRUE(torch::equal(before, t.model()->parameters()[0]));
+  auto plain_cfg = cfg;
+  plain_cfg.ema_decay = 0;
+  train::Trainer plain(plain_cfg, ds, text, dir / "p");
+  {
+    torch::NoGradGuard g;
+    const auto params = plain.model()->parameters();
+    for (size_t i = 0; i < params.size(); ++i) params[i].copy_(t.ema()[i]);
+  }
+  EXPECT_EQ(with_ema.at("val_total"), plain.validate().at("val_total"));
+  EXPECT_TRUE(plain.ema().empty());
+  // A checkpoint carries it.
+  std::filesystem::create_directories(dir / "a");
+  t.save_checkpoint(dir / "a" / "checkpoint.pt");
+  train::Trainer r(cfg, ds, text, dir / "a");
+  r.load_checkpoint(dir / "a" / "checkpoint.pt");
+  for (size_t i = 0; i < expect.size(); ++i) EXPECT_TRUE(torch::equal(r.ema()[i], t.ema()[i])) << i;
+  // The model file holds the average.
+  cfg.steps = 4;
+  { train::Trainer(cfg, ds, text, dir / "run").run(false, false); }
+  auto m = model::load_model_file(dir / "run" / "model.safetensors");
+  const auto saved = m->parameters();
+  train::Trainer again(cfg, ds, text, dir / "again");
+  torch::manual_seed(cfg.seed);
+  for (int64_t s = 0; s < 4; ++s) again.train_step(s);
+  ASSERT_EQ(saved.size(), again.ema().size());
+  for (size_t i = 0; i < saved.size(); ++i) EXPECT_TRUE(torch::equal(saved[i], again.ema()[i])) << i;
+  EXPECT_THROW(train::TrainConfig::from_json({{"ema_decay", 1.0}}), Error);
+}
+
 TEST(Trainer, RunWritesLogCheckpointAndModelAndResumes) {
   const auto ds = synthetic_dataset();
   auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<test::WordHashEncoder>());

@@ -86,6 +86,7 @@ nlohmann::json TrainConfig::to_json() const {
           {"latent_weight", latent_weight},
           {"text_recons_weight", text_recons_weight},
           {"velocity_weight", velocity_weight},
+          {"ema_decay", ema_decay},
           {"facing", std::string(to_string(facing))},
           {"action_frame", std::string(formats::to_string(action_frame))},
           {"seed", seed},
@@ -101,7 +102,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
       "checkpoint_every", "val_batches", "max_frames",   "seed",
       "device",           "precision",   "comment",      "kl_weight",
       "latent_weight",    "facing",      "action_frame", "text_recons_weight",
-      "velocity_weight",  "lr_schedule"};
+      "velocity_weight",  "lr_schedule", "ema_decay"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -132,6 +133,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   read_key(j, "latent_weight", c.latent_weight);
   read_key(j, "text_recons_weight", c.text_recons_weight);
   read_key(j, "velocity_weight", c.velocity_weight);
+  read_key(j, "ema_decay", c.ema_decay);
   std::string facing(to_string(c.facing));
   read_key(j, "facing", facing);
   c.facing = parse_facing(facing);
@@ -149,6 +151,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (!(c.lr > 0 && c.lr < 1)) throw Error("train config: lr must be in (0, 1)");
   if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)
     throw Error("train config: steps must be >= 0 and the *_every / val_batches values >= 1");
+  if (!(c.ema_decay >= 0 && c.ema_decay < 1)) throw Error("train config: ema_decay must be in [0, 1)");
   if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
   for (const auto& [name, weight] : {std::pair<const char*, double>{"kl_weight", c.kl_weight},
                                      {"latent_weight", c.latent_weight},

@@ -65,6 +65,10 @@ struct TrainConfig {
   // target's, both branches (released: 0, no such term). The features' movement within a window
   // is ~6 % of their variance, so the reconstruction alone learns postures first.
   double velocity_weight = 0.0;
+  // Decay of an exponential moving average of the weights (0: none, released). With d > 0,
+  // validation and the model file use the average, updated after every optimizer step with
+  // min(d, (1 + s) / (10 + s)) at step s: the weights of one step at a large rate are noisy.
+  double ema_decay = 0.0;
   // The canonical frame of the training motions (and so of the statistics): "heading"
   // (released) or "travel" (features/rfeats.h). Generation inverts both the same way.
   features::Facing facing = features::Facing::heading;

@@ -1,6 +1,7 @@
 #include "teach/prepare/prepare.h"
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <random>
 #include <sstream>
@@ -8,6 +9,7 @@
 #include "teach/body/fk.h"
 #include "teach/body/foot_strikes.h"
 #include "teach/body/mirror.h"
+#include "teach/body/retime.h"
 #include "teach/body/tpose.h"
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
@@ -159,6 +161,26 @@ void add_clip(data::Dataset& ds, const ClipPart& part, const std::string& text, 
     ds.pairs.push_back({clip, cuts[k], cuts[k + 1], cuts[k + 1], cuts[k + 2], text, text, false});
 }
 
+// The parts of a clip named `base` (split_parts), renamed to `name` + their suffix, then their
+// training parts at each of opt.speeds, named "<name>~x<speed>".
+void add_versions(data::Dataset& ds, const std::string& base, const std::string& name,
+                  const std::vector<ClipPart>& parts, const std::string& text, const std::string& source,
+                  const body::Motion& motion, const BvhCorpusOptions& opt) {
+  for (auto part : parts) {
+    part.name = name + part.name.substr(base.size());
+    add_clip(ds, part, text, source, motion, opt);
+  }
+  for (const double speed : opt.speeds) {
+    char tag[32];
+    std::snprintf(tag, sizeof tag, "~x%g", speed);
+    for (const auto& part : parts) {
+      if (part.val) continue;
+      const auto retimed = body::retime_motion(motion.slice(part.begin, part.frames), speed);
+      add_clip(ds, {name + tag, 0, retimed.frames(), false}, text, source, retimed, opt);
+    }
+  }
+}
+
 }  // namespace
 
 data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipReport>& report) {
@@ -218,16 +240,11 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
       rep.kept = true;
       const auto id = identity_of(rep.name, row.count("text") ? row.at("text") : "");
       const auto parts = split_parts(rep.name, id.split_key, rep.frames, opt);
-      for (const auto& part : parts) add_clip(ds, part, id.text, rep.rig, r.motion, opt);
+      add_versions(ds, rep.name, rep.name, parts, id.text, rep.rig, r.motion, opt);
       // A clip that is a mirror already has its mirror (the base clip) in the corpus.
-      if (opt.mirror && !id.is_mirror) {
-        const auto mirrored = body::mirror_motion(r.motion);
-        const auto mirrored_text = text::mirror_text(id.text);
-        for (auto part : parts) {
-          part.name = rep.name + "~mirrored" + part.name.substr(rep.name.size());
-          add_clip(ds, part, mirrored_text, rep.rig, mirrored, opt);
-        }
-      }
+      if (opt.mirror && !id.is_mirror)
+        add_versions(ds, rep.name, rep.name + "~mirrored", parts, text::mirror_text(id.text), rep.rig,
+                     body::mirror_motion(r.motion), opt);
     } catch (const Error& e) {
       rep.reason = e.what();
     }
@@ -237,6 +254,7 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
   if (ds.clips.empty()) throw Error("prepare: no clip of the labels tables could be used");
   ds.meta["split"] = opt.split == SplitBy::time ? "time" : "clip";
   ds.meta["mirrored"] = opt.mirror;
+  if (!opt.speeds.empty()) ds.meta["speeds"] = opt.speeds;
   compute_statistics(ds);
   return ds;
 }

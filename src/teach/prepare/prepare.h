@@ -33,6 +33,10 @@ struct BvhCorpusOptions {
   SplitBy split = SplitBy::clip;
   // Also add every clip mirrored left/right (body::mirror_motion, "left" <-> "right" in its text).
   bool mirror = false;
+  // Also add every clip's (and mirror's) training motion played at each of these speeds
+  // (body::retime_motion: 1.1 is 10 % faster), same text; not its held-out part, so that the
+  // held-out windows stay real.
+  std::vector<double> speeds;
   // A BVH clip has one text: its pairs are consecutive windows of the clip, with window
   // lengths drawn (seeded by the clip name) between these bounds, in frames. Clips shorter than
   // three windows get windows down to half their length, never under SPEC's 15 frames.

@@ -187,6 +187,37 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
   }
   opt_ = std::make_unique<torch::optim::AdamW>(model_->parameters(),
                                                torch::optim::AdamWOptions(cfg_.lr).weight_decay(cfg_.weight_decay));
+  if (cfg_.ema_decay > 0)
+    for (const auto& p : model_->parameters()) ema_.push_back(p.detach().clone());
+}
+
+void Trainer::update_ema(int64_t step) {
+  if (ema_.empty()) return;
+  // The warm-up keeps the first steps' average from leaning on the initial weights.
+  const double d = std::min(cfg_.ema_decay, double(1 + step) / double(10 + step));
+  torch::NoGradGuard guard;
+  const auto params = model_->parameters();
+  for (size_t i = 0; i < params.size(); ++i) ema_[i].mul_(d).add_(params[i].detach(), 1.0 - d);
+}
+
+void Trainer::with_ema_weights(const std::function<void()>& f) {
+  if (ema_.empty()) return f();
+  torch::NoGradGuard guard;
+  auto params = model_->parameters();
+  std::vector<at::Tensor> saved;
+  for (size_t i = 0; i < params.size(); ++i) {
+    saved.push_back(params[i].detach().clone());
+    params[i].copy_(ema_[i]);
+  }
+  struct Restore {
+    std::vector<at::Tensor>& params;
+    const std::vector<at::Tensor>& saved;
+    ~Restore() {
+      torch::NoGradGuard guard;
+      for (size_t i = 0; i < params.size(); ++i) params[i].copy_(saved[i]);
+    }
+  } restore{params, saved};
+  f();
 }
 
 std::vector<size_t> Trainer::batch_indices(int64_t step) const {
@@ -276,6 +307,7 @@ StepLog Trainer::train_step(int64_t step) {
   const double lr = cfg_.lr_at(step);
   for (auto& g : opt_->param_groups()) g.options().set_lr(lr);
   opt_->step();
+  update_ema(step);
   std::vector<double> values;
   for (const auto& [k, v] : losses) values.push_back(v.item<double>());
   if (group_) {
@@ -295,6 +327,12 @@ StepLog Trainer::train_step(int64_t step) {
 std::map<std::string, double> Trainer::validate() {
   std::map<std::string, double> sum;
   if (val_.empty()) return sum;
+  with_ema_weights([&] { sum = validate_current(); });
+  return sum;
+}
+
+std::map<std::string, double> Trainer::validate_current() {
+  std::map<std::string, double> sum;
   prefetch_.idle();  // the text encoder is needed here
   torch::NoGradGuard guard;
   PrecisionScope precision(device_, cfg_.precision);
@@ -350,6 +388,11 @@ void Trainer::save_checkpoint(const std::filesystem::path& path) const {
   opt_->save(o);
   ar.write("model", m);
   ar.write("optimizer", o);
+  if (!ema_.empty()) {
+    torch::serialize::OutputArchive e;
+    for (size_t i = 0; i < ema_.size(); ++i) e.write(std::to_string(i), ema_[i]);
+    ar.write("ema", e);
+  }
   write_file_atomic_via(path, [&](const std::filesystem::path& tmp) { ar.save_to(tmp.string()); });
 }
 
@@ -380,6 +423,18 @@ void Trainer::load_checkpoint(const std::filesystem::path& path) {
     ar.read("optimizer", o);
     model_->load(m);
     opt_->load(o);
+    if (!ema_.empty()) {
+      // The configs match, so a run with an average wrote one.
+      torch::serialize::InputArchive e;
+      ar.read("ema", e);
+      for (size_t i = 0; i < ema_.size(); ++i) {
+        at::Tensor t;
+        e.read(std::to_string(i), t);
+        if (!t.sizes().equals(ema_[i].sizes()))
+          throw Error("checkpoint " + path.string() + ": its moving average does not match this model");
+        ema_[i].copy_(t);
+      }
+    }
     const int64_t saved_world = rng.size(0);
     if (saved_world != world_ && writer())
       std::cerr << "train: warning: the checkpoint was written by " << saved_world << " ranks and this run has "
@@ -477,7 +532,7 @@ void Trainer::run(bool resume, bool progress) {
   meta.text_encoder = text_->id();
   meta.train = {{"config", cfg_.to_json()}, {"step", step_}};
   meta.vocabulary = text::embed_vocabulary(vocabulary_, *text_);
-  model::save_model_file(out_ / "model.safetensors", model_, meta);
+  with_ema_weights([&] { model::save_model_file(out_ / "model.safetensors", model_, meta); });
 }
 
 }  // namespace teach::train

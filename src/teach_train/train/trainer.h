@@ -13,6 +13,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -78,9 +79,13 @@ class Trainer {
 
   // One optimizer step on the batch of `step`; returns the loss terms.
   StepLog train_step(int64_t step);
+  // Validation losses of the weights the model file gets (the moving average, if any).
   std::map<std::string, double> validate();
 
   model::TeachModel& model() { return model_; }
+  // The moving average of the parameters (TrainConfig::ema_decay), in model_->parameters()
+  // order; empty when ema_decay is 0.
+  const std::vector<at::Tensor>& ema() const { return ema_; }
   const TrainConfig& config() const { return cfg_; }
   int64_t step() const { return step_; }
 
@@ -98,6 +103,12 @@ class Trainer {
   model::PairBatch rank_batch(int64_t step);  // this rank's slice of the batch of `step`, on the device
   bool writer() const { return rank_ == 0; }
   uint64_t rank_seed() const;  // of the dropout generator: cfg.seed on rank 0
+  // Validation losses of the parameters now in the model.
+  std::map<std::string, double> validate_current();
+  void update_ema(int64_t step);
+  // Runs f with the moving average in place of the parameters (the parameters themselves
+  // without one), then puts the parameters back.
+  void with_ema_weights(const std::function<void()>& f);
 
   TrainConfig cfg_;
   const data::Dataset& ds_;
@@ -112,6 +123,7 @@ class Trainer {
   int rank_ = 0, world_ = 1;
   model::TeachModel model_{nullptr};
   std::unique_ptr<torch::optim::AdamW> opt_;
+  std::vector<at::Tensor> ema_;
   std::unique_ptr<GradientBuckets> buckets_;
   BatchPrefetch prefetch_;
   int64_t step_ = 0;
