@@ -66,6 +66,13 @@ for m in f["models"]:
                       ([c / f["samples_per_text"] for c in held.values()], m["top1_heldout_se"])):
         want = statistics.stdev(rates) / math.sqrt(len(rates)) if len(rates) > 1 else 0.0
         assert abs(se - want) < 1e-9, (rates, se, want)
+# The held-out column's ceiling: one share per held-out text, their mean and standard error.
+c = f["real_training_vs_heldout"]
+assert len(c["per_text"]) == len(f["heldout_texts"]) and all(0 <= x <= 1 for x in c["per_text"]), c
+if c["per_text"]:
+    assert abs(c["top1"] - statistics.mean(c["per_text"])) < 1e-12, c
+    want = statistics.stdev(c["per_text"]) / math.sqrt(len(c["per_text"])) if len(c["per_text"]) > 1 else 0.0
+    assert abs(c["top1_se"] - want) < 1e-9, c
 print("eval json ok")
 PY
 

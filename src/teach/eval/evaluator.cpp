@@ -6,6 +6,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <numeric>
 #include <set>
 #include <thread>
 
@@ -243,7 +244,7 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
   if (FT == 0) return;
   const std::set<std::string> wanted(faith_texts.begin(), faith_texts.end());
   NearestNeighbour all, heldout, train_only;
-  std::vector<std::pair<std::vector<double>, std::string>> heldout_windows;
+  std::vector<std::pair<std::vector<double>, std::string>> heldout_windows, train_windows;
   std::map<std::string, std::pair<double, int64_t>> amplitude;  // text: sum, windows
   for (const auto& seg : c.ds.segments) {
     if (!wanted.count(seg.text)) continue;
@@ -258,6 +259,7 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
         heldout.add(f, seg.text);
         heldout_windows.emplace_back(f, seg.text);
       } else {
+        train_windows.emplace_back(f, seg.text);
         train_only.add(std::move(f), seg.text);
       }
     }
@@ -274,6 +276,23 @@ void faithfulness(EvalContext& c, EvalReport& rep) {
       ++rep.real_heldout_windows;
       rep.real_heldout_correct += train_only.classify(f) == t;
     }
+  }
+  // And the held-out column's: the training windows of each held-out text against the held-out
+  // windows, as a model that reproduced them would be scored.
+  if (!rep.faith_heldout_texts.empty()) {
+    std::map<std::string, std::pair<int64_t, int64_t>> hits;  // text: correct, windows
+    for (const auto& [f, t] : train_windows) {
+      if (!heldout_texts.count(t)) continue;
+      auto& [correct, n] = hits[t];
+      correct += heldout.classify(f) == t, ++n;
+    }
+    for (const auto& t : rep.faith_heldout_texts) {
+      const auto [correct, n] = hits[t];
+      rep.real_train_vs_heldout_per_text.push_back(n ? double(correct) / double(n) : 0.0);
+    }
+    const auto& r = rep.real_train_vs_heldout_per_text;
+    rep.real_train_vs_heldout = std::accumulate(r.begin(), r.end(), 0.0) / double(r.size());
+    rep.real_train_vs_heldout_se = standard_error_over_texts(r);
   }
   rep.faith_texts = faith_texts;
   for (const auto& t : faith_texts) {

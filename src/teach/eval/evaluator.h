@@ -89,6 +89,11 @@ struct EvalReport {
   std::vector<std::string> faith_heldout_texts;  // those with held-out windows
   std::vector<double> real_amplitude;            // per faith text: mean motion_amplitude of its real windows
   int64_t faith_samples = 0, faith_frames = 0, real_heldout_windows = 0, real_heldout_correct = 0;
+  // The held-out column's ceiling for a model that reproduces its training windows exactly: per
+  // held-out text (faith_heldout_texts order), the share of its training windows whose nearest
+  // held-out window carries it; their mean and standard error over the texts, as a model's.
+  std::vector<double> real_train_vs_heldout_per_text;
+  double real_train_vs_heldout = 0, real_train_vs_heldout_se = 0;
   std::vector<FaithfulnessResult> faithfulness;
   double seconds = 0;
 

@@ -108,6 +108,10 @@ nlohmann::json EvalReport::to_json() const {
         {"frames", faith_frames},
         {"real_heldout_windows", real_heldout_windows},
         {"real_heldout_top1", real_heldout_windows ? double(real_heldout_correct) / double(real_heldout_windows) : 0.0},
+        {"real_training_vs_heldout",
+         {{"top1", real_train_vs_heldout},
+          {"top1_se", real_train_vs_heldout_se},
+          {"per_text", real_train_vs_heldout_per_text}}},
         {"real_amplitude", real_amplitude},
         {"models", faith}}},
       {"seconds", seconds}};
@@ -216,6 +220,10 @@ std::string EvalReport::markdown() const {
     o << "| real held-out windows vs training clips' windows (classifier ceiling) | | "
       << pct(real_heldout_correct, real_heldout_windows) << " (" << real_heldout_correct << "/" << real_heldout_windows
       << ") |\n";
+    if (!faith_heldout_texts.empty())
+      o << "| real training windows vs held-out windows (a model that reproduced its training windows; texts "
+           "weighted equally) | | "
+        << fmt(100 * real_train_vs_heldout, 1) << " % ± " << fmt(100 * real_train_vs_heldout_se, 1) << " |\n";
     // Per text: what the samples were taken for (vs every clip) and how much they move against
     // the real windows (motion_amplitude, m), the sign of motion regressed to a text's mean.
     o << "\nPer text: the real windows' amplitude (motion_amplitude, m); per model: samples taken for the text, the "
