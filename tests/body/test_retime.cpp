@@ -66,28 +66,20 @@ TEST(Retime, SpeedOneIsTheMotionItself) {
   for (size_t i = 0; i < m.rots.size(); ++i) EXPECT_EQ(max_diff(r.rots[i], m.rots[i]), 0.0) << i;
 }
 
-TEST(Retime, FasterTakesEverySpeedthFrame) {
-  // 11 frames at speed 2: source frames 0, 2, ..., 10; at 1.5: times 0, 1.5, ..., 9 (7 frames,
-  // half of them between two source frames).
-  const auto m = turning_walk(11, 0.1);
-  const auto twice = retime_motion(m, 2.0);
-  ASSERT_EQ(twice.frames(), 6);
-  expect_retimed(twice, 2.0, 0.1);
-  const auto faster = retime_motion(m, 1.5);
-  ASSERT_EQ(faster.frames(), 7);
-  expect_retimed(faster, 1.5, 0.1);
-}
-
-TEST(Retime, SlowerInterpolatesBetweenFrames) {
-  // 11 frames at speed 0.5: 21 frames, every other one halfway between two source frames; at
-  // 0.9 (the augmentation's kind of factor): floor(10 / 0.9) + 1 = 12 frames.
-  const auto m = turning_walk(11, 0.2);
-  const auto half = retime_motion(m, 0.5);
-  ASSERT_EQ(half.frames(), 21);
-  expect_retimed(half, 0.5, 0.2);
-  const auto slower = retime_motion(m, 0.9);
-  ASSERT_EQ(slower.frames(), 12);
-  expect_retimed(slower, 0.9, 0.2);
+TEST(Retime, FrameKIsTheSourceAtKTimesTheSpeed) {
+  // 11 source frames. At 2: frames 0, 2, ..., 10; at 1.5: times 0, 1.5, ..., 9 (half of them
+  // between two source frames); at 0.5: every other frame halfway; at 0.9 (the augmentation's
+  // kind of factor): floor(10 / 0.9) + 1 = 12 frames.
+  struct Case {
+    double speed, rate;
+    int64_t frames;
+  };
+  for (const auto& c : {Case{2.0, 0.1, 6}, Case{1.5, 0.1, 7}, Case{0.5, 0.2, 21}, Case{0.9, 0.2, 12}}) {
+    SCOPED_TRACE(c.speed);
+    const auto r = retime_motion(turning_walk(11, c.rate), c.speed);
+    ASSERT_EQ(r.frames(), c.frames);
+    expect_retimed(r, c.speed, c.rate);
+  }
 }
 
 TEST(Retime, RefusesBadSpeedsAndMotions) {
