@@ -321,6 +321,11 @@ TEST(Prepare, SpeedAugmentationAddsRetimedTrainingParts) {
   for (const auto& c : ds.clips) val += c.val;
   EXPECT_EQ(val, 5);  // the walk, its mirror file, 131_01, and the mirrored twins of the walk and 131_01
   EXPECT_EQ(ds.meta["speeds"], nlohmann::json({0.9, 1.1}));
+  // A speed given twice, or 1, would add the same motion twice.
+  for (const auto& speeds : {std::vector<double>{1.1, 1.1}, std::vector<double>{1.0}, std::vector<double>{5.0}}) {
+    t.opt.speeds = speeds;
+    EXPECT_THROW(prepare::prepare_bvh_corpus(t.opt, report), Error) << speeds[0];
+  }
 }
 
 TEST(Prepare, DuplicateClipNamesAcrossTablesAreRefused) {
