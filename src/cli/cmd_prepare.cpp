@@ -5,6 +5,7 @@
 #include <set>
 
 #include "cli/commands.h"
+#include "teach/body/retime.h"
 #include "teach/core/error.h"
 #include "teach/prepare/prepare.h"
 
@@ -73,7 +74,7 @@ Command register_prepare(CLI::App& app) {
   sub->add_option("--speed", o->speeds,
                   "BVH corpus: also add every clip's training motion played at this speed (1.1: 10 % faster; "
                   "held-out parts stay at 1); repeatable")
-      ->check(CLI::Range(0.25, 4.0));
+      ->check(CLI::Range(body::kMinRetimeSpeed, body::kMaxRetimeSpeed));
   sub->add_option("--out", o->out, "Dataset file to write (.npz)")->required();
   sub->add_flag("--quiet", o->quiet, "Only the per-rig and total summary");
   return {

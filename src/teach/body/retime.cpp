@@ -8,8 +8,14 @@
 
 namespace teach::body {
 
+void check_retime_speed(double speed, std::string_view what) {
+  static_assert(kMinRetimeSpeed == 0.25 && kMaxRetimeSpeed == 4, "the message below names the bounds");
+  if (!(speed >= kMinRetimeSpeed && speed <= kMaxRetimeSpeed))
+    throw Error(std::string(what) + ": speed must be in [0.25, 4], got " + std::to_string(speed));
+}
+
 Motion retime_motion(const Motion& m, double speed) {
-  if (!(speed >= 0.25 && speed <= 4)) throw Error("retime: speed must be in [0.25, 4], got " + std::to_string(speed));
+  check_retime_speed(speed, "retime");
   const int64_t F = m.frames();
   if (F == 0 || int64_t(m.rots.size()) != F * kNumJoints)
     throw Error("retime: the motion needs at least one frame and 22 rotations per frame");

@@ -186,13 +186,14 @@ void add_versions(data::Dataset& ds, const std::string& base, const std::string&
 
 data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipReport>& report) {
   if (opt.labels.empty()) throw Error("prepare: no labels table given");
-  // Each speed names its clips "~x<speed>": a repeated speed, or 1 (the clip itself), would
-  // add the same motion twice.
+  // Before any clip is read (retime_motion's own refusal would only skip every clip). Each speed
+  // names its clips "~x<speed>": a repeated speed, or 1 (the clip itself), would add the same
+  // motion twice.
   for (size_t i = 0; i < opt.speeds.size(); ++i) {
     const double v = opt.speeds[i];
-    if (!(v >= 0.25 && v <= 4) || v == 1 ||
-        std::find(opt.speeds.begin(), opt.speeds.begin() + i, v) != opt.speeds.begin() + i)
-      throw Error("prepare: each --speed must be in [0.25, 4], other than 1 and given once, got " + std::to_string(v));
+    body::check_retime_speed(v, "prepare: --speed");
+    if (v == 1 || std::find(opt.speeds.begin(), opt.speeds.begin() + i, v) != opt.speeds.begin() + i)
+      throw Error("prepare: each --speed must be other than 1 and given once, got " + std::to_string(v));
   }
   struct Entry {
     Row row;
