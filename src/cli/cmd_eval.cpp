@@ -8,6 +8,7 @@
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 #include "teach/data/dataset.h"
+#include "teach/eval/behaviour.h"
 #include "teach/eval/evaluator.h"
 
 namespace teach::cli {
@@ -24,10 +25,23 @@ Command register_eval(CLI::App& app) {
     int64_t samples = 1, slerp = 8, max_pairs = 0, faith_labels = 20, faith_samples = 5;
     double faith_seconds = 2;
     int jobs = 0;
-    bool no_ground = false;
+    bool no_ground = false, behaviour = false;
+    std::string paraphrases = TEACH_DATA_DIR "/labels/paraphrases.tsv";
+    int64_t behaviour_seeds = 5;
   };
   auto o = std::make_shared<Opts>();
-  sub->add_option("--data,-d", o->data, "Dataset from teach prepare")->required();
+  sub->add_option("--data,-d", o->data,
+                  "Dataset from teach prepare (with --behaviour: its labelled segments give the real pass rates)")
+      ->required();
+  sub->add_flag("--behaviour", o->behaviour,
+                "Run the behaviour suite (docs/BEHAVIOUR.md) instead of the paper's tables: fixed prompts and "
+                "compositions scored by kinematic checks, models side by side");
+  sub->add_option("--behaviour-seeds", o->behaviour_seeds, "Samples per case of the behaviour suite")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  sub->add_option("--paraphrases", o->paraphrases,
+                  "With --behaviour: the paraphrase table whose held-out rows give the held-out column")
+      ->capture_default_str();
   sub->add_option("--model,-m", o->models, "LABEL=MODEL_FILE (repeatable; the method is read from the file)")
       ->required();
   sub->add_option("--split", o->split, "Pairs to score: val, train or all")
@@ -72,6 +86,25 @@ Command register_eval(CLI::App& app) {
               check_input_file(models.back().path, InputKind::model);  // before the long dataset load
             }
             const auto ds = data::load_dataset(o->data);
+            if (o->behaviour) {
+              auto text = text::make_default_text_encoder(o->text_model);
+              eval::BehaviourOptions bo;
+              bo.seeds = o->behaviour_seeds;
+              bo.ground = !o->no_ground;
+              bo.paraphrases = o->paraphrases;
+              std::vector<eval::BehaviourReport> reps;
+              nlohmann::json all = nlohmann::json::array();
+              for (const auto& m : models) {
+                const generate::Generator gen(m.path, text);
+                reps.push_back(eval::evaluate_behaviour(m.label, gen, &ds, bo));
+                all.push_back(reps.back().to_json());
+              }
+              const std::string md = eval::behaviour_markdown(reps);
+              std::cout << md << std::flush;
+              if (!o->json.empty()) write_file_atomic(o->json, all.dump(2) + "\n");
+              if (!o->markdown.empty()) write_file_atomic(o->markdown, md);
+              return 0;
+            }
             eval::EvalOptions opt;
             opt.split = o->split;
             opt.samples = o->samples;

@@ -45,7 +45,10 @@ Command register_prepare(CLI::App& app) {
   auto* sub = app.add_subcommand("prepare", "Build a dataset file from a BVH corpus or from BABEL + AMASS");
   struct Opts {
     std::vector<std::string> labels;
-    std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip", window_start = "any";
+    std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip", window_start = "any",
+                segments, paraphrases;
+    int64_t event_frames = 45;
+    double stand_max_share = 0.15, min_share = 0.03;
     int val_percent = 15;
     std::vector<double> speeds;
     bool mirror = false, keep_tpose = false, quiet = false;
@@ -75,6 +78,25 @@ Command register_prepare(CLI::App& app) {
                   "BVH corpus: also add every clip's training motion played at this speed (1.1: 10 % faster; "
                   "held-out parts stay at 1); repeatable")
       ->check(CLI::Range(body::kMinRetimeSpeed, body::kMaxRetimeSpeed));
+  sub->add_option("--segments", o->segments,
+                  "BVH corpus: frame-level labels (teach label's table): segments and pairs of consecutive "
+                  "different actions for the clips it lists, pairs weighted by --stand-max-share / --min-share");
+  sub->add_option("--event-frames", o->event_frames,
+                  "With --segments: widen shorter turns, jumps, squats, raised arms, waves and kicks to this many "
+                  "frames with their lead-in and settle")
+      ->check(CLI::Range(15, 300))
+      ->capture_default_str();
+  sub->add_option("--stand-max-share", o->stand_max_share,
+                  "With --segments: the most of the training draws whose second action is standing")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--min-share", o->min_share,
+                  "With --segments: the least of the training draws of each primitive action (rare ones drawn more often)")
+      ->check(CLI::Range(0.0, 0.2))
+      ->capture_default_str();
+  sub->add_option("--paraphrases", o->paraphrases,
+                  "Paraphrase table (label, paraphrase, use): its training rows go into the dataset for the trainer's "
+                  "text augmentation (paraphrase_share)");
   sub->add_option("--out", o->out, "Dataset file to write (.npz)")->required();
   sub->add_flag("--quiet", o->quiet, "Only the per-rig and total summary");
   return {
@@ -93,6 +115,10 @@ Command register_prepare(CLI::App& app) {
           opt.trim_tpose = !o->keep_tpose;
           opt.rigs_dir = o->rigs;
           opt.val_percent = o->val_percent;
+          opt.segments = o->segments;
+          opt.event_frames = o->event_frames;
+          opt.balance = {o->stand_max_share, o->min_share};
+          opt.paraphrases = o->paraphrases;
           std::vector<prepare::ClipReport> report;
           ds = prepare::prepare_bvh_corpus(opt, report);
           std::map<std::string, Sum> per_rig;
@@ -130,8 +156,9 @@ Command register_prepare(CLI::App& app) {
         // the texts the validation split tests.)
         std::map<std::string, int64_t> train_pairs;
         std::set<std::string> tested;
-        for (const auto& c : ds.clips)
-          if (!c.text.empty()) train_pairs.emplace(c.text, 0);
+        // Labelled clips (--segments) carry their labels' texts in the segments, others their own.
+        for (const auto& g : ds.segments)
+          if (!g.text.empty()) train_pairs.emplace(g.text, 0);
         for (const auto& p : ds.pairs)
           if (!ds.clips[p.clip].val)
             ++train_pairs[p.text_b];
@@ -145,6 +172,18 @@ Command register_prepare(CLI::App& app) {
                       train_pairs.size() - without.size());
           for (size_t i = 0; i < without.size(); ++i)
             std::printf("%s'%s'", i ? ", " : "; without: ", without[i].c_str());
+          std::printf("\n");
+        }
+        if (ds.meta.contains("balance")) {
+          int64_t windows = 0, changes = 0;
+          for (const auto& p : ds.pairs)
+            if (!ds.clips[p.clip].val) (p.source == data::PairSource::window ? windows : changes) += 1;
+          std::printf("training pairs: %lld windows of one action, %lld of two consecutive different actions\n",
+                      (long long)windows, (long long)changes);
+          std::printf("draws by the second action's primitive (share, pairs):");
+          for (const auto& [g, v] : ds.meta["balance"]["by_second_action"].items())
+            std::printf(" %s %.1f %% (%lld);", g.c_str(), 100.0 * v["share"].get<double>(),
+                        (long long)v["pairs"].get<int64_t>());
           std::printf("\n");
         }
         data::save_dataset(o->out, ds);

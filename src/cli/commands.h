@@ -25,6 +25,7 @@ Command register_stats(CLI::App& app);
 Command register_retarget(CLI::App& app);
 Command register_babel_pairs(CLI::App& app);
 Command register_prepare(CLI::App& app);
+Command register_label(CLI::App& app);
 Command register_train(CLI::App& app);
 Command register_generate(CLI::App& app);
 Command register_render(CLI::App& app);

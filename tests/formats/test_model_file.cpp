@@ -142,7 +142,7 @@ namespace {
 
 Vocabulary tiny_vocabulary() {
   Vocabulary v;
-  v.entries = {{"walk", 3, 4.5}, {"dance", 1, 2.0}};
+  v.entries = {{"walk", 3, 4.5, ""}, {"dance", 1, 2.0, ""}};
   v.dim = 4;
   v.embeddings = {1, 0, 0, 0, 0.5f, 0.5f, 0, 0};
   return v;
@@ -200,7 +200,7 @@ TEST(ModelFile, VocabularyChecks) {
   Vocabulary none;
   expect_error([&] { read_vocabulary_embeddings(st, none, "m"); },
                "m: tensor vocabulary.sentence_embeddings without a vocabulary in the metadata");
-  Vocabulary three{{{"a", 1, 1}, {"b", 1, 1}, {"c", 1, 1}}, {}, 0};
+  Vocabulary three{{{"a", 1, 1, ""}, {"b", 1, 1, ""}, {"c", 1, 1, ""}}, {}, 0};
   expect_error([&] { read_vocabulary_embeddings(st, three, "m"); }, "vocabulary.sentence_embeddings");
   const auto plain = SafeTensors::open(dir / "plain.safetensors");
   expect_error([&] { read_vocabulary_embeddings(plain, three, "m"); },

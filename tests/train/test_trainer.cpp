@@ -50,7 +50,7 @@ data::Dataset synthetic_dataset() {
     }
     ds.segments.push_back({ci, 0, T, clips[c].first});
     for (int64_t a = 0; a + 60 <= T; a += 20)
-      ds.pairs.push_back({ci, a, a + 30, a + 30, a + 60, clips[c].first, "turn around", false});
+      ds.pairs.push_back({ci, a, a + 30, a + 30, a + 60, clips[c].first, "turn around", false, data::PairSource::window, 1});
   }
   prepare::compute_statistics(ds);
   return ds;
@@ -220,7 +220,7 @@ TEST(Trainer, SecondActionInItsOwnTravelFrame) {
     ds.trans.insert(ds.trans.end(), {float(x), float(y), 0.9f});
   }
   ds.segments.push_back({0, 0, T, "walk"});
-  ds.pairs.push_back({0, 0, 30, 30, T, "walk", "turn left", false});
+  ds.pairs.push_back({0, 0, 30, 30, T, "walk", "turn left", false, data::PairSource::window, 1});
   prepare::compute_statistics(ds);
   const auto& p = ds.pairs[0];
   const auto shared = data::pair_features(ds, p, features::Facing::travel);

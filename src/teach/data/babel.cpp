@@ -221,9 +221,15 @@ bool is_pose_label(const std::string& text) {
 }
 
 std::vector<BabelPair> sequence_pairs(const BabelSequence& seq, int64_t seqlen) {
-  // Steps 1-2, and identical ranges merged (they are sorted next to each other).
+  return segment_pairs(seq.sid, frame_segments(seq, seqlen));
+}
+
+std::vector<BabelPair> segment_pairs(const std::string& sid, std::vector<BabelSegment> segments) {
+  std::stable_sort(segments.begin(), segments.end(),
+                   [](const auto& a, const auto& b) { return std::pair{a.start, a.end} < std::pair{b.start, b.end}; });
+  // Step 2, and identical ranges merged (they are sorted next to each other).
   std::vector<Node> nodes;
-  for (BabelSegment& s : frame_segments(seq, seqlen)) {
+  for (BabelSegment& s : segments) {
     if (is_pose_label(s.text)) continue;
     if (!nodes.empty() && nodes.back().l == s.start && nodes.back().r == s.end)
       nodes.back().text = std::move(s.text);
@@ -240,12 +246,12 @@ std::vector<BabelPair> sequence_pairs(const BabelSequence& seq, int64_t seqlen) 
   auto add = [&](size_t ia, size_t it, size_t ib) {
     if (!seen.insert({ia, it, ib}).second) return;
     if (pairs.size() >= kMaxPairsPerSequence)
-      throw Error("babel: sequence " + printable(seq.sid) + ": more than " + std::to_string(kMaxPairsPerSequence) +
+      throw Error("babel: sequence " + printable(sid) + ": more than " + std::to_string(kMaxPairsPerSequence) +
                   " pairs");
     const Node& a = nodes[ia];
     const Node& b = nodes[ib];
     BabelPair p;
-    p.sid = seq.sid;
+    p.sid = sid;
     p.text_a = a.text;
     p.text_b = b.text;
     p.from_transition = it != kNone;

@@ -98,6 +98,10 @@ struct BabelPair {
 // on their frame ranges. Segments with identical ranges count as one, labelled with the
 // last of them in (start, end, file order) order, as the released code's dict does.
 std::vector<BabelPair> sequence_pairs(const BabelSequence& seq, int64_t seqlen);
+// Steps 2-6 on segments already in frames (step 1 done: any order; stably sorted by (start,
+// end) here), e.g. the frame-level labels of a BVH corpus (teach label); `sid` names the
+// sequence in errors and in the pairs.
+std::vector<BabelPair> segment_pairs(const std::string& sid, std::vector<BabelSegment> segments);
 
 // Step 7: both sides (A, and B with its transition) must have min..max frames, inclusive.
 struct LengthLimits {

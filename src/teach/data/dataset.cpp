@@ -91,8 +91,8 @@ constexpr int64_t kMaxItems = int64_t(1) << 31;
 const std::vector<std::string> kIndexMembers = {
     "clip_name",  "clip_text",       "clip_source", "clip_start",  "clip_frames",  "clip_val",     "seg_clip",
     "seg_begin",  "seg_end",         "seg_text",    "pair_clip",   "pair_a_begin", "pair_t_begin", "pair_b_begin",
-    "pair_b_end", "pair_transition", "pair_text_a", "pair_text_b", "feat_mean",    "feat_std",     "fps",
-    "meta"};
+    "pair_b_end", "pair_transition", "pair_text_a", "pair_text_b", "pair_source",  "pair_weight",  "feat_mean",
+    "feat_std",   "fps",             "meta"};
 
 // FNV-1a over every member but meta in name order: from `m`, and the frames from `frames` when set.
 uint64_t checksum(const NpyMap& m, const FrameFile* frames, const std::string& file) {
@@ -168,6 +168,14 @@ bool split_is_val(const std::string& clip_name, int val_percent) {
   return int(fnv1a64(clip_name.data(), clip_name.size()) % 100) < val_percent;
 }
 
+std::string_view to_string(PairSource s) { return s == PairSource::window ? "window" : "action change"; }
+
+PairSource parse_pair_source(std::string_view s) {
+  if (s == "window") return PairSource::window;
+  if (s == "action change") return PairSource::action_change;
+  throw Error("unknown pair source '" + printable(s) + "' (known: window, action change)");
+}
+
 void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
   if (ds.frame_file) throw Error("dataset: its frames are in its file; load it into memory to save it");
   const int64_t C = int64_t(ds.clips.size()), F = ds.total_frames();
@@ -209,6 +217,10 @@ void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
   for (const auto& p : ds.pairs) ta.push_back(p.text_a), tb.push_back(p.text_b);
   m["pair_text_a"] = NpyArray::from_unicode({P}, ta);
   m["pair_text_b"] = NpyArray::from_unicode({P}, tb);
+  std::vector<std::string> psrc;
+  for (const auto& p : ds.pairs) psrc.emplace_back(to_string(p.source));
+  m["pair_source"] = NpyArray::from_unicode({P}, psrc);
+  m["pair_weight"] = NpyArray::from_f8({P}, column<double>(ds.pairs, [](auto& p) { return p.weight; }));
   m["feat_mean"] = NpyArray::from_f8({135}, ds.mean);
   m["feat_std"] = NpyArray::from_f8({135}, ds.std);
   const std::vector<double> fps = {ds.fps};
@@ -322,12 +334,34 @@ Dataset parse(const NpyMap& m, const std::string& file, std::shared_ptr<const Fr
              pb = member(m, "pair_b_begin", file).to_int64s(), pe = member(m, "pair_b_end", file).to_int64s(),
              ptr = member(m, "pair_transition", file).to_int64s();
   const auto ta = member(m, "pair_text_a", file).to_strings(), tb = member(m, "pair_text_b", file).to_strings();
+  // Written since teach 0.3 (files before: every pair a window, drawn uniformly).
+  std::vector<std::string> psrc(size_t(P), std::string(to_string(PairSource::window)));
+  std::vector<double> pw(size_t(P), 1.0);
+  if (m.count("pair_source")) {
+    expect_shape(m.at("pair_source"), {P}, file);
+    psrc = m.at("pair_source").to_strings();
+  }
+  if (m.count("pair_weight")) {
+    expect_shape(m.at("pair_weight"), {P}, file);
+    pw = m.at("pair_weight").to_doubles();
+  }
+  double total_weight = 0;
   for (int64_t i = 0; i < P; ++i) {
     if (!(0 <= pa[i] && pa[i] < pt[i] && pt[i] <= pb[i] && pb[i] < pe[i]))
       throw Error("dataset " + file + ": pair " + std::to_string(i) + " has a bad frame range");
     clip_ok(pc[i], pe[i], "pair " + std::to_string(i));
-    ds.pairs.push_back({int32_t(pc[i]), pa[i], pt[i], pb[i], pe[i], ta[i], tb[i], ptr[i] != 0});
+    if (!(std::isfinite(pw[size_t(i)]) && pw[size_t(i)] >= 0))
+      throw Error("dataset " + file + ": pair " + std::to_string(i) + " has a weight that is not a finite number >= 0");
+    PairSource src;
+    try {
+      src = parse_pair_source(psrc[size_t(i)]);
+    } catch (const Error& e) {
+      throw Error("dataset " + file + ": pair " + std::to_string(i) + ": " + e.what());
+    }
+    total_weight += pw[size_t(i)];
+    ds.pairs.push_back({int32_t(pc[i]), pa[i], pt[i], pb[i], pe[i], ta[i], tb[i], ptr[i] != 0, src, pw[size_t(i)]});
   }
+  if (P > 0 && !(total_weight > 0)) throw Error("dataset " + file + ": every pair has weight 0");
   const auto& mean = member(m, "feat_mean", file);
   const auto& sd = member(m, "feat_std", file);
   expect_shape(mean, {135}, file);

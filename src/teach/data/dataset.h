@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -42,15 +43,26 @@ struct DatasetSegment {
   std::string text;
 };
 
+// Where a pair comes from: two consecutive windows of one text (a BVH clip's or a labelled
+// segment's), or two consecutive, differently labelled segments (BABEL's pairs, and a BVH
+// corpus with frame-level labels, DEFINITIONS §3).
+enum class PairSource { window, action_change };
+
 // A TEACH pair inside one clip: action A = [a_begin, t_begin), the transition
 // [t_begin, b_begin) (empty unless explicit), action B = [b_begin, b_end). The transition
-// belongs to the second action (DEFINITIONS §3.7).
+// belongs to the second action (DEFINITIONS §3.7). `weight` is the pair's share of the
+// training draws relative to the others (1 for every pair of a dataset written without
+// weights: uniform draws).
 struct DatasetPair {
   int32_t clip = 0;
   int64_t a_begin = 0, t_begin = 0, b_begin = 0, b_end = 0;
   std::string text_a, text_b;
   bool from_transition = false;
+  PairSource source = PairSource::window;
+  double weight = 1;
 };
+std::string_view to_string(PairSource s);
+PairSource parse_pair_source(std::string_view s);
 
 // Where load_dataset puts the per-frame arrays: in memory, or left in the file and read when
 // asked, so that ranks on one machine share the page cache instead of each holding a copy

@@ -11,7 +11,11 @@ namespace teach::formats {
 
 std::string vocabulary_json(const std::vector<VocabularyEntry>& entries) {
   auto j = nlohmann::json::array();
-  for (const auto& e : entries) j.push_back({{"text", e.text}, {"pairs", e.pairs}, {"seconds", e.seconds}});
+  for (const auto& e : entries) {
+    nlohmann::json o = {{"text", e.text}, {"pairs", e.pairs}, {"seconds", e.seconds}};
+    if (!e.paraphrase_of.empty()) o["paraphrase_of"] = e.paraphrase_of;
+    j.push_back(std::move(o));
+  }
   return j.dump();
 }
 
@@ -29,7 +33,13 @@ std::vector<VocabularyEntry> parse_vocabulary(const std::string& json, const std
     if (!e.is_object() || !e.contains("text") || !e["text"].is_string() || !e.contains("pairs") ||
         !e["pairs"].is_number_integer() || !e.contains("seconds") || !e["seconds"].is_number())
       throw Error(what + " must be an array of {\"text\", \"pairs\", \"seconds\"}");
-    out.push_back({e["text"].get<std::string>(), e["pairs"].get<int64_t>(), e["seconds"].get<double>()});
+    std::string of;
+    if (e.contains("paraphrase_of")) {
+      if (!e["paraphrase_of"].is_string() || e["paraphrase_of"].get<std::string>().empty())
+        throw Error(what + ": paraphrase_of must be a non-empty text");
+      of = e["paraphrase_of"].get<std::string>();
+    }
+    out.push_back({e["text"].get<std::string>(), e["pairs"].get<int64_t>(), e["seconds"].get<double>(), of});
   }
   return out;
 }

@@ -19,6 +19,9 @@ struct VocabularyEntry {
   std::string text;
   int64_t pairs = 0;   // training pairs with the text as one of their two actions
   double seconds = 0;  // of training motion labelled with the text
+  // Set for a paraphrase the model trained on in place of this label (TrainConfig::
+  // paraphrase_share): pairs and seconds are the label's.
+  std::string paraphrase_of;
   bool operator==(const VocabularyEntry&) const = default;
 };
 
@@ -29,7 +32,7 @@ struct Vocabulary {
   bool empty() const { return entries.empty(); }
 };
 
-// The `vocabulary` metadata value: [{"text", "pairs", "seconds"}, ...].
+// The `vocabulary` metadata value: [{"text", "pairs", "seconds"[, "paraphrase_of"]}, ...].
 std::string vocabulary_json(const std::vector<VocabularyEntry>& entries);
 std::vector<VocabularyEntry> parse_vocabulary(const std::string& json, const std::string& where);
 // The embeddings tensor of a file whose metadata lists `v.entries`; checks its shape and values.

@@ -87,6 +87,7 @@ nlohmann::json TrainConfig::to_json() const {
           {"text_recons_weight", text_recons_weight},
           {"velocity_weight", velocity_weight},
           {"ema_decay", ema_decay},
+          {"paraphrase_share", paraphrase_share},
           {"facing", std::string(to_string(facing))},
           {"action_frame", std::string(formats::to_string(action_frame))},
           {"seed", seed},
@@ -102,7 +103,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
       "checkpoint_every", "val_batches", "max_frames",   "seed",
       "device",           "precision",   "comment",      "kl_weight",
       "latent_weight",    "facing",      "action_frame", "text_recons_weight",
-      "velocity_weight",  "lr_schedule", "ema_decay"};
+      "velocity_weight",  "lr_schedule", "ema_decay",    "paraphrase_share"};
   for (const auto& [k, v] : j.items())
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
@@ -134,6 +135,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   read_key(j, "text_recons_weight", c.text_recons_weight);
   read_key(j, "velocity_weight", c.velocity_weight);
   read_key(j, "ema_decay", c.ema_decay);
+  read_key(j, "paraphrase_share", c.paraphrase_share);
   std::string facing(to_string(c.facing));
   read_key(j, "facing", facing);
   c.facing = parse_facing(facing);
@@ -152,6 +154,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   if (c.steps < 0 || c.log_every < 1 || c.val_every < 1 || c.checkpoint_every < 1 || c.val_batches < 1)
     throw Error("train config: steps must be >= 0 and the *_every / val_batches values >= 1");
   if (!(c.ema_decay >= 0 && c.ema_decay < 1)) throw Error("train config: ema_decay must be in [0, 1)");
+  if (!(c.paraphrase_share >= 0 && c.paraphrase_share <= 1))
+    throw Error("train config: paraphrase_share must be in [0, 1]");
   if (c.max_frames < 16) throw Error("train config: max_frames must be at least 16");
   for (const auto& [name, weight] : {std::pair<const char*, double>{"kl_weight", c.kl_weight},
                                      {"latent_weight", c.latent_weight},

@@ -69,6 +69,10 @@ struct TrainConfig {
   // validation and the model file use the average, updated after every optimizer step with
   // min(d, (1 + s) / (10 + s)) at step s: the weights of one step at a large rate are noisy.
   double ema_decay = 0.0;
+  // Share of the training draws whose text is replaced by one of its paraphrases (a random
+  // choice per sample and step, from the dataset's paraphrase table, meta "paraphrases"; 0:
+  // the dataset's texts only). The paraphrases held out for evaluation are never in that table.
+  double paraphrase_share = 0.0;
   // The canonical frame of the training motions (and so of the statistics): "heading"
   // (released) or "travel" (features/rfeats.h). Generation inverts both the same way.
   features::Facing facing = features::Facing::heading;

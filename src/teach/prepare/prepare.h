@@ -5,6 +5,9 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <initializer_list>
+#include <map>
 #include <span>
 #include <string>
 #include <vector>
@@ -42,6 +45,21 @@ struct BvhCorpusOptions {
   // three windows get windows down to half their length, never under SPEC's 15 frames.
   int window_min = 30, window_max = 90;
   WindowStart window_start = WindowStart::any;
+  // Frame-level labels (teach label's segment table, docs/LABELS.md): a clip the table lists
+  // gets a segment and window pairs per labelled range, and pairs of consecutive, differently
+  // labelled ranges by BABEL's rules (SPEC §3), each side cut to window_min..window_max frames;
+  // others keep their one text. Training pairs are then weighted by `balance`.
+  std::filesystem::path segments;
+  // Short events (turns, jumps, squats, raised arms, waves, kicks) are widened to at least this
+  // many frames with their lead-in and settle, so that windows of the lengths users ask for exist.
+  int64_t event_frames = 45;
+  struct Balance {
+    double stand_max_share = 0.15;  // of the draws whose second action is standing
+    double min_share = 0.03;        // every primitive at least this (rare ones drawn more often)
+  } balance;
+  // Paraphrases (prepare/paraphrases.h) of the texts of the training pairs, into meta
+  // "paraphrases" for the trainer's text augmentation; the held-out ones never.
+  std::filesystem::path paraphrases;
   double max_bone_deg = 5, max_root_m = 0.03;  // clips worse than this are reported and skipped
   bool trim_tpose = true;                      // drop a clip's leading T-pose frames (body/tpose.h)
   body::RetargetOptions retarget;
@@ -68,6 +86,56 @@ struct ClipReport {
   std::string reason;        // why it was skipped
   int64_t tpose_frames = 0;  // leading T-pose frames dropped (at the clip's frame rate after resampling)
 };
+
+// A labelled range of frames, half-open.
+struct LabelledRange {
+  int64_t begin = 0, end = 0;
+  std::string label;
+  bool operator==(const LabelledRange&) const = default;
+};
+
+// Widens every event (label.h primitives turn, turn around, jump, squat, raise arms, wave, kick)
+// shorter than min_frames to min_frames, half before and half after where it can, taking the
+// frames from the neighbours that are not events (each keeps at least one frame); the ranges
+// stay tiled.
+std::vector<LabelledRange> widen_events(std::vector<LabelledRange> ranges, int64_t min_frames);
+
+// A TSV table with a header row ('#' lines and empty lines skipped): its rows by column name.
+// Refuses a table without one of the `required` columns, or a row with one of the `nonempty`
+// empty, with a one-line error that starts with `what` and names the file and line.
+using TsvRow = std::map<std::string, std::string>;
+std::vector<TsvRow> read_tsv_rows(const std::filesystem::path& path, std::initializer_list<const char*> required,
+                                  std::initializer_list<const char*> nonempty, const std::string& what);
+
+// The clip name of a labels table's file: the path without a leading "bvh/" and ".bvh".
+std::string clip_name_of(const std::string& file);
+
+// A clip that is the mirror of another in the corpus (the DeepMimic long walks: file
+// "<base>_mirror", text "<text> (mirrored)") keeps its base text (mirrored as the motion is) and
+// is split with its base.
+struct ClipIdentity {
+  std::string text, split_key;
+  bool is_mirror = false;
+};
+ClipIdentity identity_of(const std::string& name, const std::string& text);
+
+// One clip of a BVH corpus as `teach prepare` and `teach label` read it: retargeted, resampled to
+// 30 fps, its leading T-pose dropped.
+struct CorpusClip {
+  std::string name;                  // the file's path without "bvh/" and ".bvh"
+  std::string file;                  // as the labels table gives it
+  std::filesystem::path table_dir;   // the labels table's folder
+  std::string rig, text;
+  double fps = 30, source_fps = 0;   // the motion's, the file's
+  int64_t first_frame = 0;           // of the resampled file: the T-pose frames dropped before it
+  body::Motion motion;
+  std::vector<Vec3> joints;          // frames x 22, FK of the motion
+};
+
+// Every row of the labels tables, retargeted and checked; `use` sees the clips that are kept,
+// `report` gets every clip with its quality (and why it was dropped).
+void for_each_corpus_clip(const BvhCorpusOptions& opt, std::vector<ClipReport>& report,
+                          const std::function<void(const CorpusClip&)>& use);
 
 data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipReport>& report);
 

@@ -17,6 +17,7 @@
 #include "teach/data/vocabulary.h"
 #include "teach/features/normalization.h"
 #include "teach/features/rfeats.h"
+#include "teach/text/paraphrases.h"
 #include "teach/text/vocabulary.h"
 #include "teach_train/model/model_io.h"
 #include "teach_train/train/checkpoint_header.h"
@@ -174,6 +175,29 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
   train_ = make_samples(ds, cfg_, false);
   val_ = make_samples(ds, cfg_, true);
   vocabulary_ = data::training_vocabulary(ds);
+  if (cfg_.method != Method::independent) {
+    bool weighted = false;
+    double sum = 0;
+    for (const auto& smp : train_) {
+      const double w = ds.pairs[size_t(smp.pair)].weight;
+      weighted = weighted || w != 1.0;
+      cum_weight_.push_back(sum += w);
+    }
+    if (!weighted) cum_weight_.clear();  // uniform: the seeded permutation per epoch, as before
+    else if (!(sum > 0)) throw Error("train: every training pair has weight 0");
+  }
+  paraphrases_ = text::dataset_paraphrases(ds, "train: the dataset");
+  if (cfg_.paraphrase_share > 0 && paraphrases_.empty())
+    throw Error("train: paraphrase_share is set but the dataset has no paraphrases (teach prepare --paraphrases)");
+  // A paraphrase is known to the model as well as its label (teach explain).
+  if (cfg_.paraphrase_share > 0) {
+    const auto base = vocabulary_;
+    for (const auto& e : base)
+      if (const auto it = paraphrases_.find(e.text); it != paraphrases_.end())
+        for (const auto& p : it->second)
+          if (std::none_of(vocabulary_.begin(), vocabulary_.end(), [&](const auto& v) { return v.text == p; }))
+            vocabulary_.push_back({p, e.pairs, e.seconds, e.text});
+  }
   if (train_.empty())
     throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
   torch::manual_seed(cfg_.seed);
@@ -222,6 +246,17 @@ void Trainer::with_ema_weights(const std::function<void()>& f) {
 
 std::vector<size_t> Trainer::batch_indices(int64_t step) const {
   const int64_t n = int64_t(train_.size());
+  if (!cum_weight_.empty()) {
+    // Weighted draws (the dataset's pair weights), with replacement, seeded by (seed, step).
+    std::mt19937_64 rng(mix(cfg_.seed ^ 0xD4A3ull, uint64_t(step)));
+    std::vector<size_t> idx;
+    for (int64_t i = 0; i < cfg_.batch_size; ++i) {
+      const double u = double(rng() >> 11) * 0x1.0p-53 * cum_weight_.back();
+      idx.push_back(size_t(std::upper_bound(cum_weight_.begin(), cum_weight_.end(), u) - cum_weight_.begin()));
+      idx.back() = std::min(idx.back(), size_t(n - 1));
+    }
+    return idx;
+  }
   const int64_t per_epoch = std::max<int64_t>(1, n / cfg_.batch_size);
   const int64_t epoch = step / per_epoch, k = step % per_epoch;
   std::vector<size_t> perm(static_cast<size_t>(n));
@@ -246,10 +281,20 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
   std::vector<at::Tensor> m0, m1;
   std::vector<double> turns;
   model::PairBatch b;
+  // Training draws may take a paraphrase of a text (TrainConfig::paraphrase_share); never validation.
+  const bool augment = &pool == &train_ && cfg_.paraphrase_share > 0;
   for (size_t k = 0; k < idx.size(); ++k) {
     const auto& s = pool[idx[k]];
     std::mt19937_64 rng(mix(crop_seed, uint64_t(first) + k));
-    t0.push_back(s.text_0);
+    std::mt19937_64 words(mix(crop_seed ^ 0x9A7A9ull, uint64_t(first) + k));
+    auto say = [&](const std::string& t) -> std::string {
+      if (!augment) return t;
+      const double u = double(words() >> 11) * 0x1.0p-53;
+      const auto it = paraphrases_.find(t);
+      if (it == paraphrases_.end() || u >= cfg_.paraphrase_share) return t;
+      return it->second[size_t(words() % it->second.size())];
+    };
+    t0.push_back(say(s.text_0));
     at::Tensor x, x1;
     if (cfg_.method == Method::independent) {
       // A random crop of at most max_frames, featurized (and canonicalized) on its own.
@@ -274,7 +319,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     m0.push_back(x);
     b.len_0.push_back(x.size(0));
     if (cfg_.method == Method::teach) {
-      t1.push_back(s.text_1);
+      t1.push_back(say(s.text_1));
       m1.push_back(x1);
       b.len_1.push_back(x1.size(0));
     }

@@ -2,7 +2,8 @@
 //
 // Methods: "teach" (past-conditioned, trained on pairs with two decoder passes), "independent"
 // (TEMOS on single segments, random 5 s crops) and "joint" (TEMOS on whole pairs with the two
-// texts joined by ", "). Batches are drawn from a seeded permutation per epoch, so a run is a
+// texts joined by ", "). Batches are drawn from a seeded permutation per epoch (or, where the
+// dataset weighs its pairs, by weighted draws seeded per step), so a run is a
 // pure function of (config, seed, dataset), the noise of each sample a function of (seed,
 // step, its place in the batch); checkpoints carry the model, the optimizer, every rank's
 // torch generators and the step, so --resume continues exactly where a killed run stood.
@@ -114,6 +115,8 @@ class Trainer {
   const data::Dataset& ds_;
   std::vector<Sample> train_, val_;
   std::vector<formats::VocabularyEntry> vocabulary_;  // of the training split, for the model file
+  std::vector<double> cum_weight_;  // running sum of the training samples' pair weights; empty: uniform
+  std::map<std::string, std::vector<std::string>> paraphrases_;  // label -> training paraphrases
   std::shared_ptr<text::TextEncoder> text_;
   std::filesystem::path out_;
   features::Normalizer norm_;
