@@ -80,9 +80,8 @@ Command register_label(CLI::App& app) {
             }
             md += "\n";
             for (const auto& [path, a] : res.agreement) {
-              std::snprintf(buf, sizeof buf,
-                            "\n### Agreement with %s (%lld clips)\n\nThe segmenter alone:\n\n", path.c_str(),
-                            (long long)a.clips);
+              std::snprintf(buf, sizeof buf, "\n### Agreement with %s (%lld clips)\n\nThe segmenter alone:\n\n",
+                            path.c_str(), (long long)a.clips);
               md += buf;
               md += prepare::agreement_markdown(res.agreement_segmenter.at(path));
               if (!a.frames.empty()) {

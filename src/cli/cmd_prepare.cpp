@@ -90,8 +90,9 @@ Command register_prepare(CLI::App& app) {
                   "With --segments: the most of the training draws whose second action is standing")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  sub->add_option("--min-share", o->min_share,
-                  "With --segments: the least of the training draws of each primitive action (rare ones drawn more often)")
+  sub->add_option(
+         "--min-share", o->min_share,
+         "With --segments: the least of the training draws of each primitive action (rare ones drawn more often)")
       ->check(CLI::Range(0.0, 0.2))
       ->capture_default_str();
   sub->add_option("--paraphrases", o->paraphrases,

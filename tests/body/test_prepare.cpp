@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <set>
 #include <tuple>
 
 #include "babel_fixture.h"
@@ -12,6 +14,8 @@
 #include "teach/data/babel.h"
 #include "teach/data/dataset_motion.h"
 #include "teach/features/rfeats.h"
+#include "teach/prepare/label.h"
+#include "teach/prepare/label_corpus.h"
 #include "teach/prepare/prepare.h"
 #include "test_util.h"
 
@@ -392,4 +396,86 @@ TEST(Prepare, LeftFootStrikeWindowsStartWhereTheLeftFootLands) {
   EXPECT_GE(pairs, 2);
   // The run (25 frames) still has no pair, as without anchors; nothing else changes.
   for (const auto& p : ds.pairs) EXPECT_NE(ds.clips[size_t(p.clip)].text, "run");
+}
+
+TEST(Prepare, FrameLevelLabelsGivePairsOfDifferentActions) {
+  // A real clip (Start Walk Stop, 131_01) with a segment table of our own: stand, walk, a short
+  // turn, walk, stand. Its pairs follow the labels; mirrored, the turn turns the other way.
+  test::TempDir dir;
+  const auto mocap = test::shared_path("data/mocap");
+  const std::string file = (mocap / "bvh/cmu_cgspeed_max/131_01.bvh").string();
+  std::ofstream(dir / "labels.tsv") << "file\trig\ttext\n" << file << "\tcmu_max\tStart Walk Stop\n";
+  const std::string clip = prepare::clip_name_of(file);
+  std::vector<prepare::CorpusSegment> table = {
+      {clip, file, 0, 40, "stand", prepare::LabelSource::segmenter},
+      {clip, file, 40, 130, "walk", prepare::LabelSource::segmenter},
+      {clip, file, 130, 145, "turn left while walking", prepare::LabelSource::segmenter},
+      {clip, file, 145, 200, "walk", prepare::LabelSource::segmenter},
+      {clip, file, 200, 248, "stand", prepare::LabelSource::segmenter}};
+  prepare::write_segment_table(dir / "segments.tsv", table);
+  test::write_text(dir / "para.tsv", "label\tparaphrase\tuse\nstand\tstand still\ttrain\nwalk\tstroll\theldout\n");
+  prepare::BvhCorpusOptions opt;
+  opt.labels = {dir / "labels.tsv"};
+  opt.rigs_dir = test::source_path("data/rigs");
+  opt.segments = dir / "segments.tsv";
+  opt.paraphrases = dir / "para.tsv";
+  opt.mirror = true;
+  opt.val_percent = 0;
+  std::vector<prepare::ClipReport> report;
+  const auto ds = prepare::prepare_bvh_corpus(opt, report);
+  ASSERT_EQ(ds.clips.size(), 2u);
+  ASSERT_TRUE(report[0].kept) << report[0].reason;
+  const int64_t first = report[0].tpose_frames;
+  // Segments: the labels, the turn widened to 45 frames with its lead-in and settle.
+  std::vector<std::string> texts;
+  for (const auto& s : ds.segments)
+    if (s.clip == 0) texts.push_back(s.text);
+  EXPECT_EQ(texts, (std::vector<std::string>{"stand", "walk", "turn left while walking", "walk", "stand"}));
+  for (const auto& s : ds.segments)
+    if (s.clip == 0 && s.text == "turn left while walking") {
+      EXPECT_EQ(s.end - s.begin, 45);  // widened
+      EXPECT_EQ(s.begin, 130 - 15 - first);
+    }
+  for (const auto& s : ds.segments)
+    if (s.clip == 1 && s.begin == ds.segments[2].begin) {
+      EXPECT_EQ(s.text, "turn right while walking");
+    }
+  // Pairs of different actions in both orders of every boundary, each side 15..90 frames.
+  std::set<std::pair<std::string, std::string>> changes;
+  int windows = 0;
+  for (const auto& p : ds.pairs) {
+    EXPECT_GE(p.t_begin - p.a_begin, 15);
+    EXPECT_LE(p.t_begin - p.a_begin, 90);
+    EXPECT_LE(p.b_end - p.t_begin, 90);
+    if (p.source == data::PairSource::action_change) {
+      if (p.clip == 0) changes.insert({p.text_a, p.text_b});
+      EXPECT_NE(p.text_a, p.text_b);
+    } else {
+      ++windows;
+      EXPECT_EQ(p.text_a, p.text_b);
+    }
+  }
+  EXPECT_EQ(changes, (std::set<std::pair<std::string, std::string>>{{"stand", "walk"},
+                                                                    {"walk", "turn left while walking"},
+                                                                    {"turn left while walking", "walk"},
+                                                                    {"walk", "stand"}}));
+  EXPECT_GT(windows, 0);
+  // Weights: standing at most 15 % of the draws, every other primitive at least 3 %.
+  std::map<std::string, double> share;
+  double total = 0;
+  for (const auto& p : ds.pairs)
+    share[std::string(prepare::to_string(prepare::primitive_of(p.text_b)))] += p.weight, total += p.weight;
+  EXPECT_LE(share["stand"] / total, 0.15 + 1e-9);
+  EXPECT_GE(share["turn"] / total, 0.03 - 1e-9);
+  EXPECT_TRUE(ds.meta.contains("balance"));
+  // The training paraphrases of trained labels only; the held-out one never.
+  EXPECT_EQ(ds.meta["paraphrases"], (nlohmann::json{{"stand", {"stand still"}}}));
+  // A clip the table does not list keeps its text and window pairs.
+  std::ofstream(dir / "labels2.tsv") << "file\trig\ttext\n"
+                                     << (mocap / "bvh/deepmimic/humanoid3d_walk.bvh").string()
+                                     << "\tdeepmimic_humanoid3d\twalk\n";
+  opt.labels = {dir / "labels2.tsv"};
+  report.clear();
+  const auto plain = prepare::prepare_bvh_corpus(opt, report);
+  for (const auto& p : plain.pairs) EXPECT_EQ(p.source, data::PairSource::window);
 }

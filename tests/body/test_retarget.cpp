@@ -544,9 +544,11 @@ TEST(RetargetCorpus, ReferenceClipPerRig) {
     if (e.path().extension() == ".json") map_files.insert(e.path().stem().string());
   std::set<std::string> ref_rigs;
   for (const auto& [rig, file] : refs) ref_rigs.insert(rig);
-  // The rigs of ../mocap_extra have no rigs.md section (test_retarget_rigs.cpp tests them).
-  for (const char* extra : {"keijiro_unity_neo", "animdrawings_fair1", "animdrawings_cmu1"}) ref_rigs.insert(extra);
-  EXPECT_EQ(ref_rigs, map_files) << "every rig of rigs.md and mocap_extra has a map in data/rigs and no other";
+  // The rigs of ../mocap_extra and ../mocap_more have no section here (test_retarget_rigs.cpp tests them).
+  for (const char* extra :
+       {"keijiro_unity_neo", "animdrawings_fair1", "animdrawings_cmu1", "cmu_asf_m", "cmu_c2s", "reactidle_blender"})
+    ref_rigs.insert(extra);
+  EXPECT_EQ(ref_rigs, map_files) << "every rig of the three corpora has a map in data/rigs and no other";
   ASSERT_EQ(refs.size(), 8u);
 
   for (const auto& [rig, file] : refs) {

@@ -468,11 +468,12 @@ TEST(RetargetNewRigs, AnimDrawingsCmu1Fixture) {
   expect_plausible_body(r, "animdrawings_cmu1");
 }
 
-TEST(RetargetNewRigs, ExtraCorpusClips) {
-  // Every clip of ../shared/data/mocap_extra/labels.tsv with data/rigs/<rig>.json: within
-  // prepare's limits (bone mean < 5 deg, root < 0.03 m), at the clip's rate resampled to 30 fps,
-  // and mostly upright and facing along its toes (breakdance spends some time upside down).
-  std::istringstream in(test::read_text(test::shared_path("data/mocap_extra/labels.tsv")));
+// Every clip of ../shared/data/<folder>/labels.tsv with data/rigs/<rig>.json: within prepare's
+// limits (bone mean < 5 deg, root < 0.03 m), at the clip's rate resampled to 30 fps, and mostly
+// upright and facing along its toes (breakdance spends some time upside down).
+void expect_corpus_retargets(const std::string& folder, int expected_clips,
+                             const std::set<std::string>& expected_rigs) {
+  std::istringstream in(test::read_text(test::shared_path("data/" + folder + "/labels.tsv")));
   std::string line;
   std::getline(in, line);
   auto split = [](const std::string& s) {
@@ -496,7 +497,7 @@ TEST(RetargetNewRigs, ExtraCorpusClips) {
     SCOPED_TRACE(v[cf]);
     ++clips;
     rigs.insert(v[cr]);
-    const auto bvh = data::load_bvh(test::shared_path("data/mocap_extra/" + v[cf]));
+    const auto bvh = data::load_bvh(test::shared_path("data/" + folder + "/" + v[cf]));
     ASSERT_EQ(bvh.frames, std::stoll(v[cn]));
     const auto r = retarget_bvh(bvh, rig(v[cr]));
     const auto& q = r.quality;
@@ -508,24 +509,39 @@ TEST(RetargetNewRigs, ExtraCorpusClips) {
       forward += dot(J(r.joints, f, kLeftFoot) - J(r.joints, f, kLeftAnkle), ahead) > 0;
     }
     std::printf(
-        "[extra] %-20s %-40s %5lld frames  bone %.3g deg  torso %.2f deg  root %.4f m  foot %.4f m  "
+        "[%s] %-20s %-40s %5lld frames  bone %.3g deg  torso %.2f deg  root %.4f m  foot %.4f m  "
         "scale %.3f  upright %.0f%%  toes forward %.0f%%\n",
-        v[cr].c_str(), v[cf].c_str(), static_cast<long long>(T), q.bone_mean_deg, q.torso_mean_deg, q.root_error_m,
-        q.foot_height_error_m, q.scale, 100.0 * upright / double(T), 100.0 * forward / double(T));
+        folder.c_str(), v[cr].c_str(), v[cf].c_str(), static_cast<long long>(T), q.bone_mean_deg, q.torso_mean_deg,
+        q.root_error_m, q.foot_height_error_m, q.scale, 100.0 * upright / double(T), 100.0 * forward / double(T));
     const double fps = 1 / bvh.frame_time;
     EXPECT_NEAR(fps, std::stod(v[cfps]), 0.01);
     if (std::abs(fps - 30) < 0.01)
       EXPECT_GE(T, bvh.frames - 1);
-    else
-      EXPECT_EQ(T, static_cast<int64_t>(data::resample_indices(bvh.frames, fps, 30).size()));
+    else if (fps < 30)  // ReActIdle's 24 fps is interpolated up to 30
+      EXPECT_NEAR(double(T), double(bvh.frames - 1) * 30 / fps + 1, 2.0);
+    else  // within a frame: a frame time written rounded (0.008333 s) moves the last sample
+      EXPECT_NEAR(double(T), double(data::resample_indices(bvh.frames, fps, 30).size()), 1.0);
     EXPECT_LT(q.bone_mean_deg, 5.0);
     EXPECT_LT(q.root_error_m, 0.03);
     EXPECT_LT(q.foot_height_error_m, 0.05);
     EXPECT_GT(q.scale, 0.5);
     EXPECT_LT(q.scale, 2.0);
     EXPECT_GT(upright, 0.8 * double(T));
-    EXPECT_GT(forward, 0.8 * double(T));
+    // A running foot swings back with its toes pointing down and behind for a third of a stride.
+    const bool running = v[col("text")].find("run") != std::string::npos;
+    EXPECT_GT(forward, (running ? 0.5 : 0.8) * double(T));
   }
-  EXPECT_EQ(clips, 11);
-  EXPECT_EQ(rigs, (std::set<std::string>{"keijiro_unity_neo", "animdrawings_fair1", "animdrawings_cmu1"}));
+  EXPECT_EQ(clips, expected_clips);
+  EXPECT_EQ(rigs, expected_rigs);
+}
+
+TEST(RetargetNewRigs, ExtraCorpusClips) {
+  expect_corpus_retargets("mocap_extra", 11, {"keijiro_unity_neo", "animdrawings_fair1", "animdrawings_cmu1"});
+}
+
+// The three rigs of ../mocap_more (its rigs.md): CMU's ASF/AMC originals in metres, the action-class
+// clips with cgspeed names in metres, and ReActIdle's Blender rig whose wrists and toes are End
+// Sites.
+TEST(RetargetNewRigs, MoreCorpusClips) {
+  expect_corpus_retargets("mocap_more", 182, {"cmu_asf_m", "cmu_c2s", "reactidle_blender"});
 }

@@ -183,3 +183,46 @@ TEST(Dataset, SplitIsDeterministic) {
   EXPECT_FALSE(split_is_val("anything", 0));
   EXPECT_TRUE(split_is_val("anything", 100));
 }
+
+TEST(Dataset, PairSourcesAndWeights) {
+  teach::test::TempDir dir;
+  auto ds = teach::fixtures::tiny_dataset();
+  ds.pairs[0].weight = 2.5;
+  save_dataset(dir / "d.npz", ds);
+  const auto back = load_dataset(dir / "d.npz");
+  EXPECT_EQ(back.pairs[0].source, PairSource::action_change);
+  EXPECT_EQ(back.pairs[0].weight, 2.5);
+  EXPECT_EQ(back.pairs[1].source, PairSource::window);
+  EXPECT_EQ(back.pairs[1].weight, 1.0);
+  // A file written before these members (its checksum over what it has): every pair a window of
+  // weight 1.
+  auto m = load_npz(dir / "d.npz");
+  m.erase("pair_source");
+  m.erase("pair_weight");
+  auto meta = nlohmann::json::parse(m["meta"].scalar_string());
+  meta["checksum"] = std::to_string(dataset_checksum(m));
+  const std::vector<std::string> mt = {meta.dump()};
+  m["meta"] = NpyArray::from_unicode({}, mt);
+  write_npz(dir / "old.npz", m, true);
+  const auto old = load_dataset(dir / "old.npz");
+  for (const auto& p : old.pairs) {
+    EXPECT_EQ(p.source, PairSource::window);
+    EXPECT_EQ(p.weight, 1.0);
+  }
+  // Bad weights and sources are refused.
+  ds.pairs[0].weight = -1;
+  save_dataset(dir / "w.npz", ds);
+  expect_refused(dir / "w.npz", "weight that is not a finite number >= 0");
+  ds.pairs[0].weight = 0, ds.pairs[1].weight = 0;
+  save_dataset(dir / "z.npz", ds);
+  expect_refused(dir / "z.npz", "every pair has weight 0");
+  auto m2 = load_npz(dir / "d.npz");
+  const std::vector<std::string> src = {"window", "guess"};
+  m2["pair_source"] = NpyArray::from_unicode({2}, src);
+  auto meta2 = nlohmann::json::parse(m2["meta"].scalar_string());
+  meta2["checksum"] = std::to_string(dataset_checksum(m2));
+  const std::vector<std::string> mt2 = {meta2.dump()};
+  m2["meta"] = NpyArray::from_unicode({}, mt2);
+  write_npz(dir / "s.npz", m2, true);
+  expect_refused(dir / "s.npz", "unknown pair source 'guess'");
+}

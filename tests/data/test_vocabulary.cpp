@@ -19,7 +19,7 @@ TEST(TrainingVocabulary, CountsTheTrainingSplit) {
               {1, 0, 20, 20, 40, "jump", "jump", false},
               {2, 0, 20, 20, 40, "walk", "walk", false}};  // validation clip: not counted
   const auto v = data::training_vocabulary(ds);
-  ASSERT_EQ(v.size(), 2u);                                      // "run" has no pair
+  ASSERT_EQ(v.size(), 2u);                                          // "run" has no pair
   EXPECT_EQ(v[0], (formats::VocabularyEntry{"jump", 2, 9.0, ""}));  // 40 + 50 frames of training clips
   EXPECT_EQ(v[1], (formats::VocabularyEntry{"walk", 2, 6.0, ""}));  // the validation clip's 4 s left out
 }

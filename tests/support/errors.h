@@ -22,4 +22,10 @@ inline std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
+// The call throws a one-line teach::Error that contains `needle`.
+inline void expect_error_with(const std::function<void()>& f, const std::string& needle) {
+  const std::string m = error_of(f);
+  EXPECT_NE(m.find(needle), std::string::npos) << m;
+}
+
 }  // namespace teach::test

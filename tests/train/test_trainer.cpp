@@ -50,7 +50,8 @@ data::Dataset synthetic_dataset() {
     }
     ds.segments.push_back({ci, 0, T, clips[c].first});
     for (int64_t a = 0; a + 60 <= T; a += 20)
-      ds.pairs.push_back({ci, a, a + 30, a + 30, a + 60, clips[c].first, "turn around", false, data::PairSource::window, 1});
+      ds.pairs.push_back(
+          {ci, a, a + 30, a + 30, a + 60, clips[c].first, "turn around", false, data::PairSource::window, 1});
   }
   prepare::compute_statistics(ds);
   return ds;
@@ -421,4 +422,51 @@ TEST(Trainer, RefusesBadCheckpoints) {
   }
   EXPECT_THROW(model::load_model_file(dir / "ok.pt"), Error);  // a checkpoint is not a model file
   EXPECT_THROW(t.run(true, false), Error);                     // --resume without a checkpoint in the folder
+}
+
+// Pair weights (teach prepare --segments) make the draws weighted, seeded per step; paraphrases
+// (paraphrase_share) replace a drawn text by one of its training paraphrases, never in
+// validation, and enter the model's vocabulary.
+TEST(Trainer, WeightedDrawsAndParaphrases) {
+  auto ds = synthetic_dataset();
+  auto text = std::make_shared<text::CachedTextEncoder>(std::make_shared<test::WordHashEncoder>());
+  test::TempDir dir;
+  auto cfg = tiny("teach");
+  cfg.batch_size = 64;
+  // Weights of 1 everywhere keep the seeded permutation per epoch: each epoch draws every pair once.
+  {
+    train::Trainer t(cfg, ds, text, dir / "u");
+    std::map<std::string, int> n;
+    for (const auto& x : t.batch_texts(0)) ++n[x];
+    EXPECT_EQ(n["turn around"], 64);  // every pair's second text, one per sample
+  }
+  // Only the "sit down" pairs drawn: every sample's first text is that clip's.
+  for (auto& p : ds.pairs) p.weight = ds.clips[size_t(p.clip)].text == "sit down" ? 1.0 : 0.0;
+  ds.meta["paraphrases"] = {{"sit down", {"take a seat"}}, {"turn around", {"turn back"}}};
+  cfg.paraphrase_share = 0.5;
+  std::map<std::string, int> seen;
+  {
+    train::Trainer t(cfg, ds, text, dir / "w");
+    for (int64_t s = 0; s < 3; ++s) {
+      const auto batch = t.batch_texts(s);
+      for (const auto& x : batch) ++seen[x];
+      EXPECT_EQ(batch, t.batch_texts(s));  // a pure function of the step
+    }
+    const auto vocab = t.vocabulary();
+    EXPECT_TRUE(std::any_of(vocab.begin(), vocab.end(),
+                            [](const auto& e) { return e.text == "take a seat" && e.paraphrase_of == "sit down"; }));
+  }
+  EXPECT_EQ(seen.count("walk forward"), 0u);
+  EXPECT_GT(seen["sit down"], 20);
+  EXPECT_GT(seen["take a seat"], 20);
+  EXPECT_GT(seen["turn back"], 20);
+  EXPECT_GT(seen["turn around"], 20);
+  // paraphrase_share without paraphrases in the dataset is refused.
+  ds.meta.erase("paraphrases");
+  try {
+    train::Trainer t(cfg, ds, text, dir / "x");
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no paraphrases"), std::string::npos) << e.what();
+  }
 }

@@ -225,8 +225,9 @@ std::vector<BabelPair> sequence_pairs(const BabelSequence& seq, int64_t seqlen) 
 }
 
 std::vector<BabelPair> segment_pairs(const std::string& sid, std::vector<BabelSegment> segments) {
-  std::stable_sort(segments.begin(), segments.end(),
-                   [](const auto& a, const auto& b) { return std::pair{a.start, a.end} < std::pair{b.start, b.end}; });
+  std::stable_sort(segments.begin(), segments.end(), [](const auto& a, const auto& b) {
+    return std::pair{a.start, a.end} < std::pair{b.start, b.end};
+  });
   // Step 2, and identical ranges merged (they are sorted next to each other).
   std::vector<Node> nodes;
   for (BabelSegment& s : segments) {

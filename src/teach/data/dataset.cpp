@@ -89,10 +89,10 @@ namespace {
 constexpr int64_t kMaxItems = int64_t(1) << 31;
 // Every member but the frames'.
 const std::vector<std::string> kIndexMembers = {
-    "clip_name",  "clip_text",       "clip_source", "clip_start",  "clip_frames",  "clip_val",     "seg_clip",
-    "seg_begin",  "seg_end",         "seg_text",    "pair_clip",   "pair_a_begin", "pair_t_begin", "pair_b_begin",
-    "pair_b_end", "pair_transition", "pair_text_a", "pair_text_b", "pair_source",  "pair_weight",  "feat_mean",
-    "feat_std",   "fps",             "meta"};
+    "clip_name",    "clip_text",    "clip_source", "clip_start",      "clip_frames", "clip_val",
+    "seg_clip",     "seg_begin",    "seg_end",     "seg_text",        "pair_clip",   "pair_a_begin",
+    "pair_t_begin", "pair_b_begin", "pair_b_end",  "pair_transition", "pair_text_a", "pair_text_b",
+    "pair_source",  "pair_weight",  "feat_mean",   "feat_std",        "fps",         "meta"};
 
 // FNV-1a over every member but meta in name order: from `m`, and the frames from `frames` when set.
 uint64_t checksum(const NpyMap& m, const FrameFile* frames, const std::string& file) {

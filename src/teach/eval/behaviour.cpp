@@ -114,27 +114,53 @@ const std::vector<BehaviourCase>& behaviour_suite() {
       {"walk", {a("walk", 3)}, Check::walks, {{"walk"}}, "walk"},
       {"run", {a("run", 2)}, Check::runs, {{"run"}}, "run"},
       {"walk backwards", {a("walk backwards", 3)}, Check::walks_backwards, {{"walk backwards"}}, "walk backwards"},
-      {"turn around", {a("turn around", 3)}, Check::turns_around,
-       {{"turn around in place", "turn around while walking"}}, "turn around in place"},
-      {"turn left", {a("turn left", 3)}, Check::turns_left, {{"turn left while walking", "turn left in place"}},
+      {"turn around",
+       {a("turn around", 3)},
+       Check::turns_around,
+       {{"turn around in place", "turn around while walking"}},
+       "turn around in place"},
+      {"turn left",
+       {a("turn left", 3)},
+       Check::turns_left,
+       {{"turn left while walking", "turn left in place"}},
        "turn left while walking"},
-      {"turn right", {a("turn right", 3)}, Check::turns_right, {{"turn right while walking", "turn right in place"}},
+      {"turn right",
+       {a("turn right", 3)},
+       Check::turns_right,
+       {{"turn right while walking", "turn right in place"}},
        "turn right while walking"},
       {"jump", {a("jump", 2)}, Check::jumps, {{"jump", "jump forward"}}, "jump"},
       {"kick", {a("kick", 2)}, Check::kicks, {{"kick"}}, "kick"},
       {"squat", {a("squat", 3)}, Check::squats, {{"squat"}}, "squat"},
-      {"raise both arms", {a("raise both arms", 2)}, Check::raises_both_arms, {{"raise both arms"}},
-       "raise both arms"},
-      {"raise the right arm", {a("raise the right arm", 2)}, Check::raises_right_arm, {{"raise the right arm"}},
+      {"raise both arms", {a("raise both arms", 2)}, Check::raises_both_arms, {{"raise both arms"}}, "raise both arms"},
+      {"raise the right arm",
+       {a("raise the right arm", 2)},
+       Check::raises_right_arm,
+       {{"raise the right arm"}},
        "raise the right arm"},
-      {"wave the right hand", {a("wave the right hand", 3)}, Check::waves_right, {{"wave the right hand"}},
+      {"wave the right hand",
+       {a("wave the right hand", 3)},
+       Check::waves_right,
+       {{"wave the right hand"}},
        "wave the right hand"},
-      {"walk, then stand still", {a("walk", 3), a("stand still", 3)}, Check::slows_down, {{"walk"}, {"stand"}},
-       "stand", 1},
-      {"walk, turn around, walk", {a("walk", 3), a("turn around", 2), a("walk", 3)}, Check::comes_back,
-       {{"walk"}, {"turn around in place", "turn around while walking"}, {"walk"}}, "turn around in place", 1},
-      {"stand still, then jump", {a("stand still", 2), a("jump", 2)}, Check::stands_then_jumps,
-       {{"stand"}, {"jump", "jump forward"}}, "jump", 1},
+      {"walk, then stand still",
+       {a("walk", 3), a("stand still", 3)},
+       Check::slows_down,
+       {{"walk"}, {"stand"}},
+       "stand",
+       1},
+      {"walk, turn around, walk",
+       {a("walk", 3), a("turn around", 2), a("walk", 3)},
+       Check::comes_back,
+       {{"walk"}, {"turn around in place", "turn around while walking"}, {"walk"}},
+       "turn around in place",
+       1},
+      {"stand still, then jump",
+       {a("stand still", 2), a("jump", 2)},
+       Check::stands_then_jumps,
+       {{"stand"}, {"jump", "jump forward"}},
+       "jump",
+       1},
   };
   return suite;
 }
@@ -325,8 +351,8 @@ std::vector<RealInstance> real_instances(const data::Dataset& ds, const Behaviou
 
 }  // namespace
 
-BehaviourReport evaluate_behaviour(const std::string& label, const generate::Generator& gen,
-                                   const data::Dataset* real, const BehaviourOptions& opt) {
+BehaviourReport evaluate_behaviour(const std::string& label, const generate::Generator& gen, const data::Dataset* real,
+                                   const BehaviourOptions& opt) {
   BehaviourReport rep;
   rep.label = label;
   text::ParaphraseTable table;
@@ -474,7 +500,8 @@ std::string behaviour_markdown(const std::vector<BehaviourReport>& reports) {
       met_heldout += c.heldout_seeds > 0 && c.heldout_passed >= 3 * c.heldout_seeds / 5;
     }
     for (size_t ci = 0; ci < r.cases.size(); ++ci)
-      if (r.cases[ci].amplitude_ratio > 0) amp.push_back(r.cases[ci].amplitude_ratio), jerk.push_back(r.cases[ci].jerk_ratio);
+      if (r.cases[ci].amplitude_ratio > 0)
+        amp.push_back(r.cases[ci].amplitude_ratio), jerk.push_back(r.cases[ci].jerk_ratio);
     std::snprintf(buf, sizeof buf,
                   "%s: %lld of the %lld cases whose real segments mostly pass pass for >= 3 of 5 seeds (%lld with the "
                   "held-out paraphrase); movement median %.0f %% of real, jerk median %.2fx real\n",

@@ -40,7 +40,7 @@ enum class Check {
 };
 
 struct BehaviourCase {
-  std::string name;                // what the row is called
+  std::string name;                       // what the row is called
   std::vector<generate::Action> actions;  // the prompts, frames at 30 fps
   Check check;
   // The labels of the real segments this checks against (label.h texts),
@@ -61,15 +61,15 @@ struct CheckValue {
 CheckValue run_check(Check c, const std::vector<double>& joints_zup, const std::vector<int64_t>& lengths);
 
 struct BehaviourOptions {
-  int64_t seeds = 5;         // samples per case (seed 2,000,000 + 100 case + s)
-  bool ground = true;        // as teach generate
+  int64_t seeds = 5;                  // samples per case (seed 2,000,000 + 100 case + s)
+  bool ground = true;                 // as teach generate
   std::filesystem::path paraphrases;  // the table with the held-out paraphrases ("" : no column)
 };
 
 struct CaseResult {
   std::string name, prompt, heldout_prompt;
-  int64_t passed = 0, seeds = 0;               // sampled
-  bool mean_passed = false;                    // the decoded mean (--mean)
+  int64_t passed = 0, seeds = 0;  // sampled
+  bool mean_passed = false;       // the decoded mean (--mean)
   int64_t heldout_passed = 0, heldout_seeds = 0;
   int64_t real_passed = 0, real_count = 0;     // the real segments (ceiling)
   double value = 0, real_value = 0;            // median over samples / over real segments
@@ -82,8 +82,8 @@ struct BehaviourReport {
   nlohmann::json to_json() const;
 };
 
-BehaviourReport evaluate_behaviour(const std::string& label, const generate::Generator& gen,
-                                   const data::Dataset* real, const BehaviourOptions& opt);
+BehaviourReport evaluate_behaviour(const std::string& label, const generate::Generator& gen, const data::Dataset* real,
+                                   const BehaviourOptions& opt);
 
 // The suite's table for several models side by side, and a summary per model: cases passed by
 // at least 3 of 5 seeds among those whose real segments pass, the median movement and jerk.

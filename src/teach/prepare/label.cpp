@@ -15,29 +15,46 @@ namespace teach::prepare {
 
 std::string_view to_string(Primitive p) {
   switch (p) {
-    case Primitive::stand: return "stand";
-    case Primitive::walk: return "walk";
-    case Primitive::walk_backwards: return "walk backwards";
-    case Primitive::sidestep: return "sidestep";
-    case Primitive::run: return "run";
-    case Primitive::turn: return "turn";
-    case Primitive::turn_around: return "turn around";
-    case Primitive::jump: return "jump";
-    case Primitive::squat: return "squat";
-    case Primitive::raise_arms: return "raise arms";
-    case Primitive::wave: return "wave";
-    case Primitive::kick: return "kick";
-    case Primitive::transition: return "transition";
-    case Primitive::other: return "other";
+    case Primitive::stand:
+      return "stand";
+    case Primitive::walk:
+      return "walk";
+    case Primitive::walk_backwards:
+      return "walk backwards";
+    case Primitive::sidestep:
+      return "sidestep";
+    case Primitive::run:
+      return "run";
+    case Primitive::turn:
+      return "turn";
+    case Primitive::turn_around:
+      return "turn around";
+    case Primitive::jump:
+      return "jump";
+    case Primitive::squat:
+      return "squat";
+    case Primitive::raise_arms:
+      return "raise arms";
+    case Primitive::wave:
+      return "wave";
+    case Primitive::kick:
+      return "kick";
+    case Primitive::transition:
+      return "transition";
+    case Primitive::other:
+      return "other";
   }
   return "?";
 }
 
 std::string_view to_string(LabelSource s) {
   switch (s) {
-    case LabelSource::segmenter: return "segmenter";
-    case LabelSource::clip_text: return "clip text";
-    case LabelSource::human: return "human";
+    case LabelSource::segmenter:
+      return "segmenter";
+    case LabelSource::clip_text:
+      return "clip text";
+    case LabelSource::human:
+      return "human";
   }
   return "?";
 }
@@ -106,8 +123,8 @@ struct FrameLabel {
 };
 
 bool is_locomotion(Primitive p) {
-  return p == Primitive::stand || p == Primitive::walk || p == Primitive::walk_backwards ||
-         p == Primitive::sidestep || p == Primitive::run;
+  return p == Primitive::stand || p == Primitive::walk || p == Primitive::walk_backwards || p == Primitive::sidestep ||
+         p == Primitive::run;
 }
 
 std::string lower(std::string s) {
@@ -239,10 +256,11 @@ std::vector<LabelSegment> segment_motion(std::span<const Vec3> joints, double fp
       mean_speed /= double(r.end - r.begin);
       const bool around = std::abs(total) >= th.turn_around_deg;
       const std::string how = mean_speed < th.turn_in_place_speed ? " in place"
-                              : mean_speed >= th.run_speed       ? " while running"
-                                                                 : " while walking";
-      const FrameLabel fl = around ? FrameLabel{Primitive::turn_around, "turn around" + how}
-                                   : FrameLabel{Primitive::turn, std::string(total > 0 ? "turn left" : "turn right") + how};
+                              : mean_speed >= th.run_speed        ? " while running"
+                                                                  : " while walking";
+      const FrameLabel fl =
+          around ? FrameLabel{Primitive::turn_around, "turn around" + how}
+                 : FrameLabel{Primitive::turn, std::string(total > 0 ? "turn left" : "turn right") + how};
       for (int64_t t = r.begin; t < r.end; ++t) lab[size_t(t)] = fl;
     }
   }
@@ -272,9 +290,8 @@ std::vector<LabelSegment> segment_motion(std::span<const Vec3> joints, double fp
       side[size_t(t)] = (-f.y * rel.x + f.x * rel.y) / fn;
     }
     const auto vside = derivative(side, d, fps);
-    const auto raised = runs_where(T, [&](int64_t t) {
-      return J(t)[wrist].z - J(t)[shoulder].z > th.wave_over_shoulder_m;
-    });
+    const auto raised =
+        runs_where(T, [&](int64_t t) { return J(t)[wrist].z - J(t)[shoulder].z > th.wave_over_shoulder_m; });
     for (const auto& r : raised) {
       int swings = 0, last = 0;
       for (int64_t t = r.begin; t < r.end; ++t) {
@@ -376,13 +393,13 @@ namespace {
 // words that say nothing about the motion; a text made of these alone is a list of actions.
 const std::set<std::string>& action_words() {
   static const std::set<std::string> words = {
-      "walk",  "walking", "walks",  "slow",     "fast",     "run",       "running",   "runs",      "jog",
-      "jogging", "stride", "stop",  "stops",    "sudden",   "start",     "starts",    "turn",      "turns",
-      "turning", "veer",  "left",   "right",    "around",   "90-degree", "180-degree", "stand",    "standing",
-      "idle",   "still",  "jump",   "jumps",    "jumping",  "forward",   "forwards",  "backward",  "backwards",
-      "sideways", "up",   "down",   "hop",      "hops",     "leap",      "high",      "and",       "on",
-      "one",    "foot",   "in",     "place",    "navigate", "playground", "then",     "kick",      "kicks",
-      "squat",  "squats"};
+      "walk",       "walking",  "walks",      "slow",      "fast",     "run",    "running", "runs",
+      "jog",        "jogging",  "stride",     "stop",      "stops",    "sudden", "start",   "starts",
+      "turn",       "turns",    "turning",    "veer",      "left",     "right",  "around",  "90-degree",
+      "180-degree", "stand",    "standing",   "idle",      "still",    "jump",   "jumps",   "jumping",
+      "forward",    "forwards", "backward",   "backwards", "sideways", "up",     "down",    "hop",
+      "hops",       "leap",     "high",       "and",       "on",       "one",    "foot",    "in",
+      "place",      "navigate", "playground", "then",      "kick",     "kicks",  "squat",   "squats"};
   return words;
 }
 
@@ -450,23 +467,40 @@ std::vector<MergedSegment> merge_with_clip_text(const std::vector<LabelSegment>&
 Primitive primitive_of(const std::string& label) {
   // The segmenter's own labels, and the spellings human labels use for the same actions.
   static const std::map<std::string, Primitive> exact = {
-      {"stand", Primitive::stand},          {"standing", Primitive::stand},
-      {"stand still", Primitive::stand},    {"stand idle", Primitive::stand},
-      {"walk", Primitive::walk},            {"walk forward", Primitive::walk},
-      {"walking", Primitive::walk},         {"walk backwards", Primitive::walk_backwards},
-      {"walk backward", Primitive::walk_backwards}, {"sidestep left", Primitive::sidestep},
-      {"sidestep right", Primitive::sidestep}, {"side step", Primitive::sidestep},
-      {"run", Primitive::run},              {"jog", Primitive::run},
-      {"running", Primitive::run},          {"jogging", Primitive::run},
-      {"jump", Primitive::jump},            {"jump forward", Primitive::jump},
-      {"hop", Primitive::jump},             {"squat", Primitive::squat},
-      {"squats", Primitive::squat},         {"crouch", Primitive::squat},
-      {"raise both arms", Primitive::raise_arms}, {"raise the left arm", Primitive::raise_arms},
-      {"raise the right arm", Primitive::raise_arms}, {"raise arms", Primitive::raise_arms},
-      {"wave the left hand", Primitive::wave}, {"wave the right hand", Primitive::wave},
-      {"wave", Primitive::wave},            {"kick", Primitive::kick},
-      {"transition", Primitive::transition}, {"turn", Primitive::turn},
-      {"semi turn right", Primitive::turn}, {"semi turn left", Primitive::turn},
+      {"stand", Primitive::stand},
+      {"standing", Primitive::stand},
+      {"stand still", Primitive::stand},
+      {"stand idle", Primitive::stand},
+      {"walk", Primitive::walk},
+      {"walk forward", Primitive::walk},
+      {"walking", Primitive::walk},
+      {"walk backwards", Primitive::walk_backwards},
+      {"walk backward", Primitive::walk_backwards},
+      {"sidestep left", Primitive::sidestep},
+      {"sidestep right", Primitive::sidestep},
+      {"side step", Primitive::sidestep},
+      {"run", Primitive::run},
+      {"jog", Primitive::run},
+      {"running", Primitive::run},
+      {"jogging", Primitive::run},
+      {"jump", Primitive::jump},
+      {"jump forward", Primitive::jump},
+      {"hop", Primitive::jump},
+      {"squat", Primitive::squat},
+      {"squats", Primitive::squat},
+      {"crouch", Primitive::squat},
+      {"raise both arms", Primitive::raise_arms},
+      {"raise the left arm", Primitive::raise_arms},
+      {"raise the right arm", Primitive::raise_arms},
+      {"raise arms", Primitive::raise_arms},
+      {"wave the left hand", Primitive::wave},
+      {"wave the right hand", Primitive::wave},
+      {"wave", Primitive::wave},
+      {"kick", Primitive::kick},
+      {"transition", Primitive::transition},
+      {"turn", Primitive::turn},
+      {"semi turn right", Primitive::turn},
+      {"semi turn left", Primitive::turn},
       {"turn around", Primitive::turn_around},
   };
   const std::string l = lower(label);

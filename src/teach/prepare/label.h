@@ -38,32 +38,32 @@ std::string_view to_string(Primitive p);
 
 // The segmenter's thresholds (docs/LABELS.md: what each is and where it comes from).
 struct LabelThresholds {
-  double smooth_seconds = 0.33;        // box filter over the root path and the heading
-  double stand_speed = 0.3;            // m/s: slower is standing (when nothing else happens)
-  double run_speed = 2.0;              // m/s: faster is running
-  double backwards_deg = 135;          // travel this far from the facing is walking backwards
-  double sideways_deg = 50;            // ... between this and backwards_deg, a sidestep
-  double turn_rate_deg = 45;           // deg/s: a turn is a stretch turning at least this fast
-  double turn_min_deg = 60;            // ... and turning this much in all
-  double turn_around_deg = 135;        // ... this much or more is a turn around
-  double turn_hold_seconds = 0.5;      // ... measured between the facing held this long before and after
-  double turn_in_place_speed = 0.5;    // m/s: a turn slower than this is in place
-  double airborne_m = 0.06;            // both feet this far above their contact height: in the air
-  double jump_min_seconds = 0.2;       // in the air this long is a jump (a running stride is ~0.1 s)
-  double jump_rise_m = 0.05;           // ... with the pelvis this far above standing height
-  double jump_forward_m = 0.3;         // horizontal travel in the air that makes it a jump forward
-  double event_margin_seconds = 0.3;   // a jump, kick or squat segment reaches this far either side
-  double squat_drop_m = 0.25;          // pelvis this far under standing height: a squat
-  double squat_edge_m = 0.12;          // ... whose segment spans the frames under this drop
-  double kick_height_m = 0.4;          // a foot's lowest point this high above the floor: a kick
-  double kick_shin_drop_m = 0.15;      // ... with its ankle at most this far under its knee
-  double arm_over_head_m = 0.0;        // a wrist this far above the head is a raised arm
-  double wave_over_shoulder_m = 0.1;   // a wrist this far above its shoulder may wave
-  int wave_min_swings = 3;             // ... when its sideways velocity changes sign this often
-  double wave_min_speed = 0.3;         // ... at this speed (m/s) on either side
-  double min_action_seconds = 0.5;     // shorter runs of stand / walk / run become transition
-  double min_event_seconds = 0.2;      // shorter runs of the other primitives become transition
-  double gap_fill_seconds = 0.33;      // a shorter transition between two equal labels joins them
+  double smooth_seconds = 0.33;       // box filter over the root path and the heading
+  double stand_speed = 0.3;           // m/s: slower is standing (when nothing else happens)
+  double run_speed = 2.0;             // m/s: faster is running
+  double backwards_deg = 135;         // travel this far from the facing is walking backwards
+  double sideways_deg = 50;           // ... between this and backwards_deg, a sidestep
+  double turn_rate_deg = 45;          // deg/s: a turn is a stretch turning at least this fast
+  double turn_min_deg = 60;           // ... and turning this much in all
+  double turn_around_deg = 135;       // ... this much or more is a turn around
+  double turn_hold_seconds = 0.5;     // ... measured between the facing held this long before and after
+  double turn_in_place_speed = 0.5;   // m/s: a turn slower than this is in place
+  double airborne_m = 0.06;           // both feet this far above their contact height: in the air
+  double jump_min_seconds = 0.2;      // in the air this long is a jump (a running stride is ~0.1 s)
+  double jump_rise_m = 0.05;          // ... with the pelvis this far above standing height
+  double jump_forward_m = 0.3;        // horizontal travel in the air that makes it a jump forward
+  double event_margin_seconds = 0.3;  // a jump, kick or squat segment reaches this far either side
+  double squat_drop_m = 0.25;         // pelvis this far under standing height: a squat
+  double squat_edge_m = 0.12;         // ... whose segment spans the frames under this drop
+  double kick_height_m = 0.4;         // a foot's lowest point this high above the floor: a kick
+  double kick_shin_drop_m = 0.15;     // ... with its ankle at most this far under its knee
+  double arm_over_head_m = 0.0;       // a wrist this far above the head is a raised arm
+  double wave_over_shoulder_m = 0.1;  // a wrist this far above its shoulder may wave
+  int wave_min_swings = 3;            // ... when its sideways velocity changes sign this often
+  double wave_min_speed = 0.3;        // ... at this speed (m/s) on either side
+  double min_action_seconds = 0.5;    // shorter runs of stand / walk / run become transition
+  double min_event_seconds = 0.2;     // shorter runs of the other primitives become transition
+  double gap_fill_seconds = 0.33;     // a shorter transition between two equal labels joins them
 };
 inline constexpr LabelThresholds kLabelThresholds{};
 
@@ -77,12 +77,12 @@ struct LabelSegment {
 
 // Per-frame signals the segmenter reads (exposed for tests and `teach label --signals`).
 struct MotionSignals {
-  std::vector<double> speed;        // m/s, horizontal root speed (smoothed path)
-  std::vector<double> heading_deg;  // facing, unwrapped (counter-clockwise from above is positive)
-  std::vector<double> turn_rate;    // deg/s
-  std::vector<double> travel_deg;   // direction of travel relative to the facing (0 forward, +90 left)
-  std::vector<double> pelvis_drop;  // m under the clip's standing pelvis height (negative: above)
-  std::vector<double> foot_height;  // m, the lower foot's lowest point above its contact height
+  std::vector<double> speed;                  // m/s, horizontal root speed (smoothed path)
+  std::vector<double> heading_deg;            // facing, unwrapped (counter-clockwise from above is positive)
+  std::vector<double> turn_rate;              // deg/s
+  std::vector<double> travel_deg;             // direction of travel relative to the facing (0 forward, +90 left)
+  std::vector<double> pelvis_drop;            // m under the clip's standing pelvis height (negative: above)
+  std::vector<double> foot_height;            // m, the lower foot's lowest point above its contact height
   std::vector<double> left_foot, right_foot;  // m, each foot's lowest point above the floor
   std::vector<double> left_wrist_over_head, right_wrist_over_head;  // m
   double floor = 0, stand_pelvis = 0, contact_height = 0;

@@ -54,9 +54,9 @@ void add_agreement(Agreement& a, const Ranges& human, const Ranges& ours, int64_
 }
 
 constexpr Primitive kAllPrimitives[] = {
-    Primitive::stand,      Primitive::walk, Primitive::walk_backwards, Primitive::sidestep, Primitive::run,
-    Primitive::turn,       Primitive::turn_around, Primitive::jump, Primitive::squat,   Primitive::raise_arms,
-    Primitive::wave,       Primitive::kick, Primitive::transition,     Primitive::other};
+    Primitive::stand, Primitive::walk,        Primitive::walk_backwards, Primitive::sidestep, Primitive::run,
+    Primitive::turn,  Primitive::turn_around, Primitive::jump,           Primitive::squat,    Primitive::raise_arms,
+    Primitive::wave,  Primitive::kick,        Primitive::transition,     Primitive::other};
 
 double quantile_of(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -70,7 +70,8 @@ ClipSignalSummary summarize(const CorpusClip& clip, const MotionSignals& s) {
   r.clip = clip.name, r.text = clip.text;
   const size_t T = s.speed.size();
   r.seconds = double(T) / clip.fps;
-  r.speed_p10 = quantile_of(s.speed, 0.1), r.speed_p50 = quantile_of(s.speed, 0.5), r.speed_p90 = quantile_of(s.speed, 0.9);
+  r.speed_p10 = quantile_of(s.speed, 0.1), r.speed_p50 = quantile_of(s.speed, 0.5),
+  r.speed_p90 = quantile_of(s.speed, 0.9);
   std::vector<double> rate;
   for (const double w : s.turn_rate) rate.push_back(std::abs(w));
   r.turn_rate_p99 = quantile_of(rate, 0.99);
@@ -119,7 +120,8 @@ std::map<std::string, std::vector<HumanRow>> read_human_labels(const std::filesy
       seq[h.clip].push_back(h);
       continue;
     }
-    if (!level.empty() && level != "frame") throw Error(where + ": level must be frame or seq, got '" + printable(level) + "'");
+    if (!level.empty() && level != "frame")
+      throw Error(where + ": level must be frame or seq, got '" + printable(level) + "'");
     h.start_frame = parse_frame(column(r, {"start_frame"}), where);
     h.end_frame = parse_frame(column(r, {"end_frame"}), where);
     if (h.end_frame <= h.start_frame) throw Error(where + ": end_frame must be after start_frame");
@@ -162,7 +164,8 @@ LabelCorpusResult label_corpus(const LabelCorpusOptions& opt) {
       std::vector<CorpusSegment> hs;
       for (const auto& h : it->second) {
         const int64_t b = int64_t(std::llround(double(h.start_frame) * to30));
-        const int64_t e = h.end_frame < 0 ? file_frames : std::min<int64_t>(file_frames, std::llround(double(h.end_frame) * to30));
+        const int64_t e =
+            h.end_frame < 0 ? file_frames : std::min<int64_t>(file_frames, std::llround(double(h.end_frame) * to30));
         if (e <= b) continue;
         human.push_back({primitive_of(h.label), {b, e}});
         hs.push_back({clip.name, clip.file, b, e, h.label, LabelSource::human});
@@ -180,8 +183,7 @@ LabelCorpusResult label_corpus(const LabelCorpusOptions& opt) {
     if (!replacement.empty()) {
       // Human segments over the part of the clip that is left after the T-pose; what they leave
       // uncovered is transition.
-      std::sort(replacement.begin(), replacement.end(),
-                [](const auto& x, const auto& y) { return x.begin < y.begin; });
+      std::sort(replacement.begin(), replacement.end(), [](const auto& x, const auto& y) { return x.begin < y.begin; });
       std::vector<CorpusSegment> tiled;
       int64_t at = first;
       for (auto h : replacement) {

@@ -57,21 +57,21 @@ struct ClipSignalSummary {
   std::string clip, text;
   double seconds = 0;
   double speed_p10 = 0, speed_p50 = 0, speed_p90 = 0;  // m/s
-  double turn_rate_p99 = 0;                             // deg/s, absolute
-  double pelvis_rise_max = 0, pelvis_drop_max = 0;      // m against standing height
-  double airborne_max_seconds = 0;                      // longest stretch with both feet up
-  double foot_max = 0;                                  // m, a foot's lowest point over the floor
-  double wrist_over_head_max = 0;                       // m
+  double turn_rate_p99 = 0;                            // deg/s, absolute
+  double pelvis_rise_max = 0, pelvis_drop_max = 0;     // m against standing height
+  double airborne_max_seconds = 0;                     // longest stretch with both feet up
+  double foot_max = 0;                                 // m, a foot's lowest point over the floor
+  double wrist_over_head_max = 0;                      // m
 };
 
 struct LabelCorpusResult {
-  std::vector<ClipSignalSummary> signals;      // every kept clip
-  std::vector<CorpusSegment> segments;         // every kept clip, in table order
-  std::vector<ClipReport> report;              // every clip, as teach prepare reports it
+  std::vector<ClipSignalSummary> signals;  // every kept clip
+  std::vector<CorpusSegment> segments;     // every kept clip, in table order
+  std::vector<ClipReport> report;          // every clip, as teach prepare reports it
   // Per table given (human and checks), by its path: of the merged labels (what trains) and of
   // the segmenter alone (before the clip texts and human labels take over).
   std::map<std::string, Agreement> agreement, agreement_segmenter;
-  std::map<std::string, ClipTextKind> kinds;   // per clip
+  std::map<std::string, ClipTextKind> kinds;  // per clip
 };
 
 LabelCorpusResult label_corpus(const LabelCorpusOptions& opt);

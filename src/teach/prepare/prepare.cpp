@@ -25,8 +25,8 @@
 #include "teach/geometry/rotation.h"
 #include "teach/prepare/label.h"
 #include "teach/prepare/label_corpus.h"
-#include "teach/text/paraphrases.h"
 #include "teach/text/mirror_text.h"
+#include "teach/text/paraphrases.h"
 
 namespace teach::prepare {
 namespace {
@@ -37,7 +37,6 @@ void append_motion(data::Dataset& ds, const body::Motion& m) {
     for (int k = 0; k < 6; ++k) ds.rot6d.push_back(float(R.m[k]));
   for (const auto& t : m.trans) ds.trans.insert(ds.trans.end(), {float(t.x), float(t.y), float(t.z)});
 }
-
 
 }  // namespace
 
@@ -202,7 +201,8 @@ void add_clip(data::Dataset& ds, const ClipPart& part, const std::string& text, 
 std::vector<LabelledRange> part_labels(const std::vector<LabelledRange>& labels, const ClipPart& part) {
   std::vector<LabelledRange> out;
   for (const auto& r : labels) {
-    const int64_t b = std::max(r.begin, part.begin) - part.begin, e = std::min(r.end, part.begin + part.frames) - part.begin;
+    const int64_t b = std::max(r.begin, part.begin) - part.begin,
+                  e = std::min(r.end, part.begin + part.frames) - part.begin;
     if (e > b) out.push_back({b, e, r.label});
   }
   return out;
@@ -286,8 +286,10 @@ std::vector<LabelledRange> widen_events(std::vector<LabelledRange> r, int64_t mi
       case Primitive::squat:
       case Primitive::raise_arms:
       case Primitive::wave:
-      case Primitive::kick: return true;
-      default: return false;
+      case Primitive::kick:
+        return true;
+      default:
+        return false;
     }
   };
   for (size_t i = 0; i < r.size(); ++i) {
@@ -316,7 +318,8 @@ void for_each_corpus_clip(const BvhCorpusOptions& opt, std::vector<ClipReport>& 
   };
   std::vector<Entry> entries;
   for (const auto& table : opt.labels)
-    for (auto& row : read_tsv_rows(table, {"file", "rig", "text"}, {"file"}, "labels")) entries.push_back({std::move(row), table.parent_path()});
+    for (auto& row : read_tsv_rows(table, {"file", "rig", "text"}, {"file"}, "labels"))
+      entries.push_back({std::move(row), table.parent_path()});
   std::map<std::string, body::RigMap> maps;
   std::map<std::string, std::string> seen;  // clip name -> its row's file
   Progress bar("prepare", int64_t(entries.size()));
@@ -421,11 +424,12 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
     }
   });
   if (!opt.segments.empty()) {
-    ds.meta["segments"] = {{"table", opt.segments.filename().string()}, {"clips", clips_labelled},
-                           {"event_frames", opt.event_frames}};
+    ds.meta["segments"] = {
+        {"table", opt.segments.filename().string()}, {"clips", clips_labelled}, {"event_frames", opt.event_frames}};
     balance_pairs(ds, opt);
   }
-  if (!opt.paraphrases.empty()) ds.meta["paraphrases"] = text::training_paraphrases(text::load_paraphrases(opt.paraphrases), ds);
+  if (!opt.paraphrases.empty())
+    ds.meta["paraphrases"] = text::training_paraphrases(text::load_paraphrases(opt.paraphrases), ds);
   if (ds.clips.empty()) throw Error("prepare: no clip of the labels tables could be used");
   ds.meta["split"] = opt.split == SplitBy::time ? "time" : "clip";
   ds.meta["mirrored"] = opt.mirror;

@@ -122,14 +122,14 @@ ClipIdentity identity_of(const std::string& name, const std::string& text);
 // One clip of a BVH corpus as `teach prepare` and `teach label` read it: retargeted, resampled to
 // 30 fps, its leading T-pose dropped.
 struct CorpusClip {
-  std::string name;                  // the file's path without "bvh/" and ".bvh"
-  std::string file;                  // as the labels table gives it
-  std::filesystem::path table_dir;   // the labels table's folder
+  std::string name;                 // the file's path without "bvh/" and ".bvh"
+  std::string file;                 // as the labels table gives it
+  std::filesystem::path table_dir;  // the labels table's folder
   std::string rig, text;
-  double fps = 30, source_fps = 0;   // the motion's, the file's
-  int64_t first_frame = 0;           // of the resampled file: the T-pose frames dropped before it
+  double fps = 30, source_fps = 0;  // the motion's, the file's
+  int64_t first_frame = 0;          // of the resampled file: the T-pose frames dropped before it
   body::Motion motion;
-  std::vector<Vec3> joints;          // frames x 22, FK of the motion
+  std::vector<Vec3> joints;  // frames x 22, FK of the motion
 };
 
 // Every row of the labels tables, retargeted and checked; `use` sees the clips that are kept,

@@ -33,7 +33,8 @@ ParaphraseTable load_paraphrases(const std::filesystem::path& path) {
       continue;
     }
     if (cols.size() != 3 || cols[0].empty() || cols[1].empty()) fail("expected a label, a paraphrase and a use");
-    if (cols[2] != "train" && cols[2] != "heldout") fail("use must be train or heldout, got '" + printable(cols[2]) + "'");
+    if (cols[2] != "train" && cols[2] != "heldout")
+      fail("use must be train or heldout, got '" + printable(cols[2]) + "'");
     auto& side = cols[2] == "train" ? t.train : t.heldout;
     auto& v = side[cols[0]];
     if (std::find(v.begin(), v.end(), cols[1]) == v.end()) v.push_back(cols[1]);
@@ -57,11 +58,13 @@ ParaphraseTable load_paraphrases(const std::filesystem::path& path) {
   for (const auto& [label, v] : t.heldout)
     for (const auto& p : v)
       if (train.count(p))
-        throw Error("paraphrases: " + path.string() + ": '" + printable(p) + "' is both a training and a held-out paraphrase");
+        throw Error("paraphrases: " + path.string() + ": '" + printable(p) +
+                    "' is both a training and a held-out paraphrase");
   for (const auto* side : {&t.train, &t.heldout})
     for (const auto& [label, v] : *side)
       for (const auto& p : v)
-        if (labels.count(p)) throw Error("paraphrases: " + path.string() + ": '" + printable(p) + "' is itself a label");
+        if (labels.count(p))
+          throw Error("paraphrases: " + path.string() + ": '" + printable(p) + "' is itself a label");
   return t;
 }
 

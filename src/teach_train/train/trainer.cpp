@@ -183,8 +183,10 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
       weighted = weighted || w != 1.0;
       cum_weight_.push_back(sum += w);
     }
-    if (!weighted) cum_weight_.clear();  // uniform: the seeded permutation per epoch, as before
-    else if (!(sum > 0)) throw Error("train: every training pair has weight 0");
+    if (!weighted)
+      cum_weight_.clear();  // uniform: the seeded permutation per epoch, as before
+    else if (!(sum > 0))
+      throw Error("train: every training pair has weight 0");
   }
   paraphrases_ = text::dataset_paraphrases(ds, "train: the dataset");
   if (cfg_.paraphrase_share > 0 && paraphrases_.empty())
@@ -275,26 +277,45 @@ model::PairBatch Trainer::rank_batch(int64_t step) {
   return to_device(make_batch(mine, train_, mix(cfg_.seed ^ 0xC0FFEE, uint64_t(step)), first), device_);
 }
 
+std::pair<std::string, std::string> Trainer::sample_texts(const Sample& s, uint64_t crop_seed, int64_t place,
+                                                          bool augment) const {
+  // Training draws may take a paraphrase of a text (TrainConfig::paraphrase_share); never validation.
+  if (!augment || cfg_.paraphrase_share <= 0) return {s.text_0, s.text_1};
+  std::mt19937_64 words(mix(crop_seed ^ 0x9A7A9ull, uint64_t(place)));
+  auto say = [&](const std::string& t) -> std::string {
+    const double u = double(words() >> 11) * 0x1.0p-53;
+    const auto it = paraphrases_.find(t);
+    if (it == paraphrases_.end() || u >= cfg_.paraphrase_share) return t;
+    return it->second[size_t(words() % it->second.size())];
+  };
+  auto a = say(s.text_0);
+  return {std::move(a), say(s.text_1)};
+}
+
+std::vector<std::string> Trainer::batch_texts(int64_t step) const {
+  std::vector<std::string> out;
+  const auto idx = batch_indices(step);
+  const uint64_t crop_seed = mix(cfg_.seed ^ 0xC0FFEE, uint64_t(step));
+  for (size_t k = 0; k < idx.size(); ++k) {
+    auto [a, b] = sample_texts(train_[idx[k]], crop_seed, int64_t(k), true);
+    out.push_back(std::move(a));
+    if (cfg_.method == Method::teach) out.push_back(std::move(b));
+  }
+  return out;
+}
+
 model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool,
                                      uint64_t crop_seed, int64_t first) {
   std::vector<std::string> t0, t1;
   std::vector<at::Tensor> m0, m1;
   std::vector<double> turns;
   model::PairBatch b;
-  // Training draws may take a paraphrase of a text (TrainConfig::paraphrase_share); never validation.
-  const bool augment = &pool == &train_ && cfg_.paraphrase_share > 0;
+  const bool augment = &pool == &train_;
   for (size_t k = 0; k < idx.size(); ++k) {
     const auto& s = pool[idx[k]];
     std::mt19937_64 rng(mix(crop_seed, uint64_t(first) + k));
-    std::mt19937_64 words(mix(crop_seed ^ 0x9A7A9ull, uint64_t(first) + k));
-    auto say = [&](const std::string& t) -> std::string {
-      if (!augment) return t;
-      const double u = double(words() >> 11) * 0x1.0p-53;
-      const auto it = paraphrases_.find(t);
-      if (it == paraphrases_.end() || u >= cfg_.paraphrase_share) return t;
-      return it->second[size_t(words() % it->second.size())];
-    };
-    t0.push_back(say(s.text_0));
+    const auto said = sample_texts(s, crop_seed, first + int64_t(k), augment);
+    t0.push_back(said.first);
     at::Tensor x, x1;
     if (cfg_.method == Method::independent) {
       // A random crop of at most max_frames, featurized (and canonicalized) on its own.
@@ -319,7 +340,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     m0.push_back(x);
     b.len_0.push_back(x.size(0));
     if (cfg_.method == Method::teach) {
-      t1.push_back(say(s.text_1));
+      t1.push_back(said.second);
       m1.push_back(x1);
       b.len_1.push_back(x1.size(0));
     }

@@ -84,6 +84,11 @@ class Trainer {
   std::map<std::string, double> validate();
 
   model::TeachModel& model() { return model_; }
+  // The texts the batch of `step` says (each sample's, and TEACH's second action's after it),
+  // paraphrases drawn in: what the text encoder sees in that step.
+  std::vector<std::string> batch_texts(int64_t step) const;
+  // The vocabulary the model file gets (texts with training pairs, then their paraphrases).
+  const std::vector<formats::VocabularyEntry>& vocabulary() const { return vocabulary_; }
   // The moving average of the parameters (TrainConfig::ema_decay), in model_->parameters()
   // order; empty when ema_decay is 0.
   const std::vector<at::Tensor>& ema() const { return ema_; }
@@ -101,6 +106,10 @@ class Trainer {
   model::PairBatch make_batch(const std::vector<size_t>& idx, const std::vector<Sample>& pool, uint64_t crop_seed,
                               int64_t first);
   std::vector<size_t> batch_indices(int64_t step) const;
+  // A sample's two texts, each replaced by a training paraphrase with paraphrase_share's chance
+  // when `augment` (a function of crop_seed and the sample's place in the whole batch).
+  std::pair<std::string, std::string> sample_texts(const Sample& s, uint64_t crop_seed, int64_t place,
+                                                   bool augment) const;
   model::PairBatch rank_batch(int64_t step);  // this rank's slice of the batch of `step`, on the device
   bool writer() const { return rank_ == 0; }
   uint64_t rank_seed() const;  // of the dropout generator: cfg.seed on rank 0
