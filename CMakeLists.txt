@@ -44,7 +44,6 @@ endif()
 set(TEACH_KERNEL_OBJECTS "")
 foreach(isa ${TEACH_KERNEL_ISAS})
   add_library(teach_kernels_${isa} OBJECT src/teach/infer/kernels_isa.cpp)
-  target_include_directories(teach_kernels_${isa} PRIVATE src)
   target_compile_definitions(teach_kernels_${isa} PRIVATE TEACH_ISA_NAME=${isa})
   target_compile_options(teach_kernels_${isa} PRIVATE -O3 ${TEACH_KERNEL_FLAGS_${isa}})
   set_target_properties(teach_kernels_${isa} PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -52,12 +51,12 @@ foreach(isa ${TEACH_KERNEL_ISAS})
 endforeach()
 
 # ---- teach: the inference core and everything else that needs no LibTorch (data, geometry,
-# body, features, text encoders, inference, generation, evaluation, exports, render).
-file(GLOB_RECURSE TEACH_SOURCES CONFIGURE_DEPENDS src/teach/*.cpp)
-list(FILTER TEACH_SOURCES EXCLUDE REGEX "src/teach/infer/kernels_isa\\.cpp$")
+# body, features, text encoders, inference, generation, evaluation, exports, render), one layer
+# per folder of src/teach (cmake/layers.cmake: a layer sees only the headers of those below it).
+set(TEACH_SOURCE_ROOT ${CMAKE_SOURCE_DIR})
+include(cmake/layers.cmake)
 # Text assets compiled in from their own files (cmake/embed_text.cmake): the HTML viewer's CSS
 # and JavaScript, and teach serve's web app and OpenAPI document.
-set(TEACH_EMBEDDED "")
 foreach(asset io/viewer/viewer.css:kViewerCss:io:teach/io/viewer_assets.h
               io/viewer/viewer.js:kViewerJs:io:teach/io/viewer_assets.h
               serve/app/app.html:kAppHtml:serve:teach/serve/web_app.h
@@ -76,11 +75,37 @@ foreach(asset io/viewer/viewer.css:kViewerCss:io:teach/io/viewer_assets.h
                      COMMAND ${CMAKE_COMMAND} -DINPUT=${in} -DOUTPUT=${out} -DNAME=${name} -DNAMESPACE=teach::${ns}
                              -DHEADER=${header} -P ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake
                      DEPENDS ${in} ${CMAKE_SOURCE_DIR}/cmake/embed_text.cmake)
-  list(APPEND TEACH_EMBEDDED ${out})
+  list(APPEND TEACH_EMBEDDED_${ns} ${out})
 endforeach()
-add_library(teach STATIC ${TEACH_SOURCES} ${TEACH_EMBEDDED} ${TEACH_KERNEL_OBJECTS})
-target_include_directories(teach PUBLIC src)
+foreach(layer ${TEACH_LAYER_ORDER})
+  if(layer STREQUAL "infer")
+    teach_layer(infer EXCLUDE "kernels_isa\\.cpp$")
+  else()
+    teach_layer(${layer} SOURCES ${TEACH_EMBEDDED_${layer}})
+  endif()
+endforeach()
+target_link_libraries(teach_layer_core PUBLIC nlohmann_json::nlohmann_json)
+target_compile_definitions(teach_layer_core PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
+target_link_libraries(teach_layer_text PRIVATE ICU::uc)
+target_link_libraries(teach_layer_infer PUBLIC OpenMP::OpenMP_CXX)
+foreach(isa ${TEACH_KERNEL_ISAS})
+  string(TOUPPER ${isa} ISA)
+  target_compile_definitions(teach_layer_infer PRIVATE TEACH_KERNELS_${ISA}=1)
+  target_include_directories(teach_kernels_${isa} PRIVATE ${CMAKE_BINARY_DIR}/layers/infer)
+endforeach()
+target_compile_definitions(teach_layer_api PRIVATE TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
+# Programs above the library see every layer's headers (build/layers/all).
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/layers/all/teach)
+foreach(layer ${TEACH_LAYER_ORDER})
+  if(NOT EXISTS ${CMAKE_BINARY_DIR}/layers/all/teach/${layer})
+    file(CREATE_LINK ${CMAKE_SOURCE_DIR}/src/teach/${layer} ${CMAKE_BINARY_DIR}/layers/all/teach/${layer} SYMBOLIC)
+  endif()
+endforeach()
+teach_layer_objects(TEACH_OBJECTS)
+add_library(teach STATIC ${TEACH_OBJECTS} ${TEACH_KERNEL_OBJECTS})
+target_include_directories(teach PUBLIC ${CMAKE_BINARY_DIR}/layers/all)
 target_link_libraries(teach PUBLIC nlohmann_json::nlohmann_json PRIVATE ICU::uc OpenMP::OpenMP_CXX dl)
+target_compile_definitions(teach PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
 
 # ---- Plugins (teach/core/plugin.h): the parts that need libzip, cairo, tinygltf or cpp-httplib, loaded on
 # first use so that commands that do not need them start without them; built next to the
@@ -108,7 +133,8 @@ foreach(p zip media gltf serve)
   endif()
 endforeach()
 if(TEACH_PLUGINS)
-  target_compile_definitions(teach PRIVATE TEACH_PLUGINS=1 TEACH_PLUGIN_BUILD_DIR="${CMAKE_BINARY_DIR}")
+  # Every layer that loads a plugin (zip, media, gltf, serve) reads it: PUBLIC reaches the layers above core.
+  target_compile_definitions(teach_layer_core PUBLIC TEACH_PLUGINS=1 PRIVATE TEACH_PLUGIN_BUILD_DIR="${CMAKE_BINARY_DIR}")
 endif()
 # Programs that link teach build its plugins too (a plugin links teach, so teach cannot depend on them).
 add_custom_target(teach_plugins)
@@ -118,12 +144,6 @@ endif()
 function(teach_needs_plugins target)
   add_dependencies(${target} teach_plugins)
 endfunction()
-target_compile_definitions(teach PUBLIC TEACH_VERSION="${PROJECT_VERSION}")
-foreach(isa ${TEACH_KERNEL_ISAS})
-  string(TOUPPER ${isa} ISA)
-  target_compile_definitions(teach PRIVATE TEACH_KERNELS_${ISA}=1)
-endforeach()
-target_compile_definitions(teach PRIVATE TEACH_MODELS_DIR="${CMAKE_SOURCE_DIR}/models")
 set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB TEACH_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
@@ -163,6 +183,7 @@ endif()
 # fuzz target and the sanitizer build check them too.
 add_library(teach_checkpoint_header STATIC src/teach_train/train/checkpoint_header.cpp)
 target_link_libraries(teach_checkpoint_header PUBLIC teach)
+target_include_directories(teach_checkpoint_header PUBLIC src)  # teach-train sits above every layer
 set_target_properties(teach_checkpoint_header PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The C API's example program (examples/c), built and run by the test suite.

@@ -13,7 +13,7 @@
 
 #include "bench_util.h"
 #include "teach/core/random.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
 #include "teach/runtime/runtime.h"
 #include "teach_train/model/forward_seq.h"
 #include "teach_train/model/losses.h"
@@ -45,14 +45,14 @@ int run_init(const std::map<std::string, std::string>& a) {
 
 int run_dump(const std::map<std::string, std::string>& a) {
   auto m = model::load_model_file(a.at("model"));
-  data::NpyMap out;
+  formats::NpyMap out;
   for (const auto& kv : m->named_parameters()) {
     auto t = kv.value().detach().to(torch::kFloat32).contiguous();
-    out["param/" + kv.key()] = data::NpyArray::from_f4(std::vector<int64_t>(t.sizes().begin(), t.sizes().end()),
-                                                       {t.data_ptr<float>(), static_cast<size_t>(t.numel())});
+    out["param/" + kv.key()] = formats::NpyArray::from_f4(std::vector<int64_t>(t.sizes().begin(), t.sizes().end()),
+                                                          {t.data_ptr<float>(), static_cast<size_t>(t.numel())});
   }
-  out["cfg"] = data::NpyArray::from_unicode({}, std::vector<std::string>{m->cfg.to_json().dump()});
-  data::write_npz(a.at("out"), out, false);
+  out["cfg"] = formats::NpyArray::from_unicode({}, std::vector<std::string>{m->cfg.to_json().dump()});
+  formats::write_npz(a.at("out"), out, false);
   std::printf("%s\n", nlohmann::json({{"mode", "dump"}, {"weights", a.at("out")}}).dump().c_str());
   return 0;
 }

@@ -3,7 +3,9 @@
 // lets the fuzzer reach the structural checks behind it.
 #include "fuzz_util.h"
 #include "teach/data/dataset.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
+
+using namespace teach::formats;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace teach::data;

@@ -1,7 +1,9 @@
 // .npz reader: load_npz (libzip, stored and deflated members) on an arbitrary file, whole and
 // with a member filter.
 #include "fuzz_util.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
+
+using namespace teach::formats;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace teach::data;

@@ -11,10 +11,12 @@
 #include "babel_fixture.h"
 #include "dataset_fixture.h"
 #include "teach/core/atomic_file.h"
-#include "teach/data/bvh.h"
 #include "teach/data/dataset.h"
-#include "teach/data/npy.h"
+#include "teach/formats/bvh.h"
 #include "teach/formats/model_file.h"
+#include "teach/formats/npy.h"
+
+using namespace teach::formats;
 
 namespace fs = std::filesystem;
 using namespace teach::data;

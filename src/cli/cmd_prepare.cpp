@@ -11,7 +11,7 @@
 
 namespace teach::cli {
 
-void print_retarget_quality(const std::string& label, const body::RetargetQuality& q);
+void print_retarget_quality(const std::string& label, const prepare::RetargetQuality& q);
 
 namespace {
 

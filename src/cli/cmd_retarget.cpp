@@ -4,14 +4,14 @@
 #include <iostream>
 
 #include "cli/commands.h"
-#include "teach/body/retarget.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 #include "teach/generate/generator.h"
 #include "teach/io/result_npz.h"
+#include "teach/prepare/retarget.h"
 
 namespace teach::cli {
 
-void print_retarget_quality(const std::string& label, const body::RetargetQuality& q) {
+void print_retarget_quality(const std::string& label, const prepare::RetargetQuality& q) {
   std::printf(
       "%-40s bone %5.2f deg (max %6.2f)  torso %5.2f deg  root %5.3f m  foot-height %5.3f m  floor shift %+6.3f m  "
       "joints %5.3f m  glitch frames %d\n",
@@ -31,9 +31,9 @@ Command register_retarget(CLI::App& app) {
   sub->add_option("--out", o->out, "Write an AMASS-style .npz (30 fps, axis-angle poses)");
   sub->add_flag("--bones", o->bones, "Print the error of every mapped bone");
   return {sub, [o] {
-            auto map = body::load_rig_map(o->rig);
-            auto bvh = data::load_bvh(o->bvh);
-            auto r = body::retarget_bvh(bvh, map);
+            auto map = prepare::load_rig_map(o->rig);
+            auto bvh = formats::load_bvh(o->bvh);
+            auto r = prepare::retarget_bvh(bvh, map);
             print_retarget_quality(o->bvh, r.quality);
             std::printf("frames %lld at %.0f fps, unit %.6g m, up %c, leg scale %.3f\n",
                         static_cast<long long>(r.motion.frames()), r.fps, r.quality.unit_scale, r.quality.up_axis,

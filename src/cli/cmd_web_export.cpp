@@ -33,7 +33,7 @@ Command register_web_export(CLI::App& app) {
             opt.model = model->empty() ? default_model_path() : std::filesystem::path(*model);
             opt.text_encoder = *text_dir;
             opt.wasm_dir = *wasm_dir;
-            opt.precision = web::parse_precision(*precision);
+            opt.precision = formats::parse_precision(*precision);
             uint64_t total = 0;
             for (const auto& f : web::write_site(*dir, opt)) {
               std::printf("%10llu  %s\n", static_cast<unsigned long long>(f.bytes), f.path.c_str());

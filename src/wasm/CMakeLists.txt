@@ -41,8 +41,8 @@ foreach(f core/atomic_file core/input_file core/mapped_file
           text/tokenizer text/use_lite text/tfjs_weights text/text_encoder text/vocabulary
           formats/safetensors formats/model_file formats/model_config formats/model_vocabulary
           formats/tfjs_manifest formats/prompts
-          runtime/runtime io/bvh_export io/gltf_export io/html_viewer io/motion_result io/result_npz
-          data/bvh data/npy data/zip_archive serve/request web/web_weights)
+          runtime/runtime io/bvh_export io/gltf_export io/html_viewer io/result_npz
+          formats/bvh formats/npy formats/zip_archive formats/request formats/web_weights)
   list(APPEND sources ${S}/teach/${f}.cpp)
 endforeach()
 # The inference path, generation and the motion math whole (as they grow, so does this build).

@@ -18,18 +18,18 @@
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 #include "teach/formats/model_file.h"
+#include "teach/formats/request.h"
+#include "teach/formats/web_weights.h"
 #include "teach/generate/generator.h"
 #include "teach/infer/kernels.h"
 #include "teach/io/bvh_export.h"
 #include "teach/io/gltf_export.h"
 #include "teach/io/html_viewer.h"
 #include "teach/io/result_npz.h"
-#include "teach/serve/request.h"
 #include "teach/text/use_lite.h"
 #include "teach/text/vocabulary.h"
-#include "teach/web/web_weights.h"
 
 namespace fs = std::filesystem;
 using namespace teach;
@@ -40,11 +40,11 @@ struct State {
   std::shared_ptr<text::TextEncoder> text;
   std::shared_ptr<text::UseLiteEncoder> use;  // the same encoder, for its tokenizer
   std::unique_ptr<generate::Generator> gen;
-  io::MotionResult motion;
+  body::MotionResult motion;
   bool has_motion = false;
   std::string error, out;
   std::vector<float> floats;
-  serve::Limits limits;
+  formats::Limits limits;
 };
 State& st() {
   static State s;
@@ -77,12 +77,12 @@ void write_bytes(const fs::path& p, std::string_view b) {
   if (n != ssize_t(b.size())) throw Error("cannot write " + p.string());
 }
 
-// Runs f; a teach::Error or serve::ApiError becomes the error JSON and `fail` is returned.
+// Runs f; a teach::Error or formats::ApiError becomes the error JSON and `fail` is returned.
 template <class F, class R>
 R guarded(F&& f, R fail) {
   try {
     return f();
-  } catch (const serve::ApiError& e) {
+  } catch (const formats::ApiError& e) {
     set_error(e.code, e.message, e.action ? *e.action : -1);
   } catch (const std::exception& e) {
     set_error("error", e.what());
@@ -109,11 +109,11 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_load(const char* dir_c) {
       [&] {
         const fs::path dir = dir_c, out = "/teach-f32";
         write_bytes(out / "model.safetensors",
-                    web::unpack_model(read_bytes(dir / "teach.safetensors"), (dir / "teach.safetensors").string()));
+                    formats::unpack_model(read_bytes(dir / "teach.safetensors"), (dir / "teach.safetensors").string()));
         fs::remove(dir / "teach.safetensors");
         const auto use =
-            web::unpack_tfjs(read_bytes(dir / "use" / "model.json"), read_bytes(dir / "use" / "weights.bin"),
-                             (dir / "use" / "model.json").string());
+            formats::unpack_tfjs(read_bytes(dir / "use" / "model.json"), read_bytes(dir / "use" / "weights.bin"),
+                                 (dir / "use" / "model.json").string());
         fs::remove(dir / "use" / "weights.bin");
         write_bytes(out / "use" / "dist" / "model.json", use.model_json);
         write_bytes(out / "use" / "dist" / "weights.f32.bin", use.weights);
@@ -159,13 +159,13 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_generate(const char* body) {
   return guarded(
       [&] {
         const auto& g = gen();
-        const serve::GenerateRequest r = serve::parse_generate_request(body, st().limits);
+        const formats::GenerateRequest r = formats::parse_generate_request(body, st().limits);
         std::vector<generate::Action> actions;
         for (size_t i = 0; i < r.actions.size(); ++i) {
           try {
             actions.push_back({r.actions[i].first, generate::seconds_to_frames(r.actions[i].second, "", g.meta().fps)});
           } catch (const Error& e) {
-            throw serve::ApiError{422, "invalid_action", "actions[" + std::to_string(i) + "]: " + e.what(), int(i)};
+            throw formats::ApiError{422, "invalid_action", "actions[" + std::to_string(i) + "]: " + e.what(), int(i)};
           }
         }
         generate::GenerateOptions opt;
@@ -178,7 +178,7 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_generate(const char* body) {
         try {
           g.validate(actions, opt);
         } catch (const Error& e) {
-          throw serve::ApiError{422, "invalid_actions", e.what()};
+          throw formats::ApiError{422, "invalid_actions", e.what()};
         }
         st().motion = g.generate(actions, opt);
         st().has_motion = true;
@@ -204,7 +204,7 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_export(const char* format) {
         const std::string f = format;
         const auto& m = st().motion;
         if (f == "bvh") {
-          st().out = data::format_bvh(io::smpl_bvh(m));
+          st().out = formats::format_bvh(io::smpl_bvh(m));
         } else if (f == "glb") {
           st().out = io::glb_bytes(m);
         } else if (f == "npz") {
@@ -235,7 +235,7 @@ EMSCRIPTEN_KEEPALIVE const char* teach_wasm_explain(const char* body) {
   return guarded(
       [&]() -> const char* {
         const auto& g = gen();
-        const auto prompts = serve::parse_explain_request(body, st().limits);
+        const auto prompts = formats::parse_explain_request(body, st().limits);
         nlohmann::json out = nlohmann::json::array();
         for (const auto& r : text::explain_prompts(prompts, g.meta().vocabulary, g.text_encoder(), "teach", 1))
           out.push_back(text::to_json(r));

@@ -6,9 +6,9 @@
 #include <fstream>
 
 #include "teach/core/error.h"
-#include "teach/data/zip_archive.h"
+#include "teach/formats/zip_archive.h"
 
-namespace teach::data {
+namespace teach::formats {
 namespace {
 
 uint32_t crc32(const uint8_t* p, size_t n) {
@@ -70,6 +70,6 @@ void write_stored(const std::filesystem::path& path, const std::vector<ZipEntry>
 const ZipBackend kBackend = {&read_stored, &write_stored, &open_stored};
 
 }  // namespace
-}  // namespace teach::data
+}  // namespace teach::formats
 
-extern "C" const teach::data::ZipBackend* teach_zip_backend_v2() { return &teach::data::kBackend; }
+extern "C" const teach::formats::ZipBackend* teach_zip_backend_v2() { return &teach::formats::kBackend; }

@@ -18,17 +18,19 @@
 
 #include "arrays.h"
 #include "teach/body/fk.h"
-#include "teach/body/retarget.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
 #include "teach/core/mat3.h"
 #include "teach/data/amass.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 #include "teach/geometry/rotation.h"
+#include "teach/prepare/retarget.h"
 #include "test_util.h"
 
 using namespace teach;
 using namespace teach::body;
+using namespace teach::prepare;
+using namespace teach::formats;
 
 namespace {
 
@@ -154,17 +156,17 @@ struct BvhOptions {
 
 // The SMPL skeleton as a Y-up BVH playing `m`. The root has no OFFSET; its position channels
 // hold the pelvis (trans + offset[0]) turned into the Y-up world.
-data::Bvh smpl_bvh(const Motion& m, const BvhOptions& opt) {
-  using C = data::BvhChannel;
+formats::Bvh smpl_bvh(const Motion& m, const BvhOptions& opt) {
+  using C = formats::BvhChannel;
   const auto order = dfs_order();
   std::array<int, kNumJoints> file_index{};
   for (int i = 0; i < kNumJoints; ++i) file_index[order[i]] = i;
-  data::Bvh bvh;
+  formats::Bvh bvh;
   bvh.source = "smpl-test";
   bvh.frame_time = opt.frame_time > 0 ? opt.frame_time : 1.0 / opt.fps;
   bvh.frames = m.frames();
   for (int j : order) {
-    data::BvhJoint bj;
+    formats::BvhJoint bj;
     bj.name = std::string(kJointNames[j]);
     bj.parent = kParents[j] < 0 ? -1 : file_index[kParents[j]];
     if (j != 0) {
@@ -266,7 +268,7 @@ RoundTrip round_trip(int64_t frames, double fps, const std::string& up, const st
   BvhOptions bo;
   bo.fps = fps;
   bo.frame_time = frame_time;
-  const auto bvh = data::parse_bvh(data::format_bvh(smpl_bvh(rt.motion, bo)), "smpl.bvh");
+  const auto bvh = formats::parse_bvh(formats::format_bvh(smpl_bvh(rt.motion, bo)), "smpl.bvh");
   const auto map = parse_rig_map(identity_map_json(up, unit), "smpl.json");
   rt.result = retarget_bvh(bvh, map);
   const auto J = fk(rt.motion);
@@ -341,7 +343,7 @@ TEST(RetargetRoundTrip, RoundedFrameTimeKeepsEveryFrame) {
   auto motion = motion_at_fps(39, 30);
   BvhOptions bo;
   bo.frame_time = 0.033333333;
-  const auto bvh = data::parse_bvh(data::format_bvh(smpl_bvh(motion, bo)), "smpl.bvh");
+  const auto bvh = formats::parse_bvh(formats::format_bvh(smpl_bvh(motion, bo)), "smpl.bvh");
   const auto r = retarget_bvh(bvh, parse_rig_map(identity_map_json(), "smpl.json"));
   ASSERT_EQ(num_frames(r.joints), 39);
   EXPECT_LT(max_abs_diff(r.joints, fk(motion)), 1e-6);
@@ -406,7 +408,7 @@ TEST(RetargetGlitch, OneFrameSpikesAreRepaired) {
   bvh.motion[spikes[0] * nch + column("pelvis", 1)] += 100;      // Yposition: up, in cm
   bvh.motion[spikes[1] * nch + column("left_knee", 0)] += 100;   // Xposition: sideways
   bvh.motion[spikes[2] * nch + column("left_wrist", 1)] += 100;  // Yposition: across the forearm
-  bvh = data::parse_bvh(data::format_bvh(bvh), "spike.bvh");
+  bvh = formats::parse_bvh(formats::format_bvh(bvh), "spike.bvh");
   const auto map = parse_rig_map(identity_map_json("\"Y\"", "0.01"), "smpl.json");
   const auto want = fk(motion);
   const auto ref = retarget_bvh(clean, map);
@@ -459,7 +461,7 @@ TEST(RetargetUpsample, SixteenFpsGivesThirtyWithInterpolatedFrames) {
   auto motion = motion_at_fps(F, 16);
   BvhOptions bo;
   bo.fps = 16;
-  const auto bvh = data::parse_bvh(data::format_bvh(smpl_bvh(motion, bo)), "slow.bvh");
+  const auto bvh = formats::parse_bvh(formats::format_bvh(smpl_bvh(motion, bo)), "slow.bvh");
   const auto map = parse_rig_map(identity_map_json(), "smpl.json");
   const auto r = retarget_bvh(bvh, map);
   ASSERT_EQ(num_frames(r.joints), 61);
@@ -558,7 +560,7 @@ TEST(RetargetCorpus, ReferenceClipPerRig) {
     const auto& lab = labels.at(file);
     EXPECT_EQ(lab.rig, rig);
     const auto map = load_rig_map(test::source_path("data/rigs/" + lab.rig + ".json"));
-    const auto bvh = data::load_bvh(test::shared_path("data/mocap/" + file));
+    const auto bvh = formats::load_bvh(test::shared_path("data/mocap/" + file));
     ASSERT_EQ(bvh.frames, lab.frames);
     const auto r = retarget_bvh(bvh, map);
     const auto& q = r.quality;
@@ -663,7 +665,7 @@ TEST(RetargetRigMap, MapAgainstTheBvh) {
   const auto r =
       retarget_bvh(bvh, parse_rig_map(identity_map_json("\"Y\"", "0.01", {{"head", "\"End Site of head\""}}), "m"));
   EXPECT_EQ(num_frames(r.joints), 20);
-  data::Bvh empty = bvh;
+  formats::Bvh empty = bvh;
   empty.frames = 0;
   empty.motion.clear();
   expect_error([&] { retarget_bvh(empty, parse_rig_map(identity_map_json(), "m")); }, "the BVH has no frames");

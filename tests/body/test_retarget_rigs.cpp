@@ -21,16 +21,18 @@
 
 #include "arrays.h"
 #include "teach/body/fk.h"
-#include "teach/body/retarget.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
 #include "teach/core/mat3.h"
 #include "teach/data/amass.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
+#include "teach/prepare/retarget.h"
 #include "test_util.h"
 
 using namespace teach;
 using namespace teach::body;
+using namespace teach::prepare;
+using namespace teach::formats;
 
 namespace {
 
@@ -136,8 +138,8 @@ const std::vector<FixtureJoint> kCmu1 = {
     {"RThumb", "RightWrist", {0, 0, 0}, Vec3{0, -0.6, 0.6}, "Zr Xr Yr"},
 };
 
-std::vector<data::BvhChannel> parse_channels(const std::string& s) {
-  using C = data::BvhChannel;
+std::vector<formats::BvhChannel> parse_channels(const std::string& s) {
+  using C = formats::BvhChannel;
   std::vector<C> out;
   std::istringstream in(s);
   std::string t;
@@ -160,14 +162,14 @@ struct FixtureMotion {
 
 // The rig's hierarchy playing smooth motion: each rotation channel a sinusoid of up to
 // max_deg degrees at 0.3..1.2 Hz (random, fixed seed), the root translating steadily.
-data::Bvh rig_fixture(const std::vector<FixtureJoint>& rig, const FixtureMotion& fm) {
-  data::Bvh bvh;
+formats::Bvh rig_fixture(const std::vector<FixtureJoint>& rig, const FixtureMotion& fm) {
+  formats::Bvh bvh;
   bvh.source = "fixture";
   bvh.frame_time = 1.0 / fm.fps;
   bvh.frames = fm.frames;
   std::map<std::string, int> index;
   for (const auto& j : rig) {
-    data::BvhJoint bj;
+    formats::BvhJoint bj;
     bj.name = j.name;
     bj.parent = std::string(j.parent).empty() ? -1 : index.at(j.parent);
     bj.offset = j.offset;
@@ -187,11 +189,11 @@ data::Bvh rig_fixture(const std::vector<FixtureJoint>& rig, const FixtureMotion&
     for (const auto& j : bvh.joints) {
       for (auto ch : j.channels) {
         double v;
-        if (data::is_rotation(ch)) {
+        if (formats::is_rotation(ch)) {
           const auto& w = wave[static_cast<size_t>(c)];
           v = w[0] * std::sin(kTwoPi * w[1] * t + w[2]);
         } else {
-          const int a = data::channel_axis(ch);
+          const int a = formats::channel_axis(ch);
           v = j.parent < 0 ? fm.root_start[a] + fm.root_velocity[a] * t : (fm.blender_positions ? j.offset[a] : 0.0);
         }
         bvh.motion.push_back(v);
@@ -200,7 +202,7 @@ data::Bvh rig_fixture(const std::vector<FixtureJoint>& rig, const FixtureMotion&
     }
   }
   // Through the text, as a file would be read.
-  return data::parse_bvh(data::format_bvh(bvh), "fixture.bvh");
+  return formats::parse_bvh(formats::format_bvh(bvh), "fixture.bvh");
 }
 
 // Euler angles (degrees) with R = Rx(x) Ry(y) Rz(z), the channel order "Xrotation Yrotation
@@ -218,7 +220,7 @@ std::array<double, 3> xyz_degrees(const Mat3& R) {
 // rotations R'_j = B_parent^T R_j B_j, OFFSETs o'_j = B_parent^T o_j, End Sites B_j^T e_j;
 // every joint's position channels hold its new OFFSET, the root's its world position. Every
 // joint's world position is unchanged. Needs 6 channels "Xp Yp Zp Xr Yr Zr" on every joint.
-data::Bvh with_rest_pose_changed(const data::Bvh& in, uint64_t seed) {
+formats::Bvh with_rest_pose_changed(const formats::Bvh& in, uint64_t seed) {
   std::mt19937_64 rng(seed);
   auto uniform = [&] { return double(rng() >> 11) * 0x1.0p-53; };
   const size_t n = in.joints.size();
@@ -234,7 +236,7 @@ data::Bvh with_rest_pose_changed(const data::Bvh& in, uint64_t seed) {
       R.m[i] = (i % 4 == 0 ? 1.0 : 0.0) + std::sin(angle) * K.m[i] + (1 - std::cos(angle)) * K2.m[i];
     b = R;
   }
-  data::Bvh out = in;
+  formats::Bvh out = in;
   auto parent_B = [&](size_t j) { return in.joints[j].parent < 0 ? Mat3{} : B[size_t(in.joints[j].parent)]; };
   for (size_t j = 0; j < n; ++j) {
     out.joints[j].offset = parent_B(j).transpose() * in.joints[j].offset;
@@ -255,7 +257,7 @@ data::Bvh with_rest_pose_changed(const data::Bvh& in, uint64_t seed) {
       d[0] = t.x, d[1] = t.y, d[2] = t.z, d[3] = e[0], d[4] = e[1], d[5] = e[2];
     }
   }
-  return data::parse_bvh(data::format_bvh(out), "rest-changed.bvh");
+  return formats::parse_bvh(formats::format_bvh(out), "rest-changed.bvh");
 }
 
 const Vec3& J(const std::vector<Vec3>& joints, int64_t f, int j) { return joints[size_t(f * kNumJoints + j)]; }
@@ -317,31 +319,31 @@ double smpl_leg() {
 
 TEST(BvhPositionChannels, ReplaceReadsTheChannelsAsTheWholeTranslation) {
   // Two joints; the child has position channels holding its OFFSET, as Blender writes them.
-  const auto bvh = data::parse_bvh(
+  const auto bvh = formats::parse_bvh(
       "HIERARCHY\nROOT A\n{\n  OFFSET 1 2 3\n  CHANNELS 6 Xposition Yposition Zposition Xrotation Yrotation Zrotation\n"
       "  JOINT B\n  {\n    OFFSET 0 10 0\n    CHANNELS 4 Xposition Yposition Zposition Zrotation\n"
       "    End Site\n    {\n      OFFSET 0 5 0\n    }\n  }\n}\nMOTION\nFrames: 1\nFrame Time: 0.5\n"
       "4 5 6 0 0 0 0 10 0 90\n",
       "two.bvh");
-  using P = data::BvhPositionChannels;
-  const auto add = data::bvh_global_positions(bvh, 0);
+  using P = formats::BvhPositionChannels;
+  const auto add = formats::bvh_global_positions(bvh, 0);
   EXPECT_EQ(add.positions[0], (Vec3{5, 7, 9}));   // OFFSET + channels
   EXPECT_EQ(add.positions[1], (Vec3{5, 27, 9}));  // counted twice: 20 up
-  const auto rep = data::bvh_global_positions(bvh, 0, P::replace_offset);
+  const auto rep = formats::bvh_global_positions(bvh, 0, P::replace_offset);
   EXPECT_EQ(rep.positions[0], (Vec3{4, 5, 6}));   // the channels: the root's world position
   EXPECT_EQ(rep.positions[1], (Vec3{4, 15, 6}));  // 10 up
-  const auto all = data::bvh_global_positions(bvh, P::replace_offset);
+  const auto all = formats::bvh_global_positions(bvh, P::replace_offset);
   EXPECT_EQ(all.at(0).positions[1], rep.positions[1]);
   // Zrotation 90 turns B's End Site (0, 5, 0) to (-5, 0, 0).
   EXPECT_NEAR(rep.end_sites[1].x, -1, 1e-12);
   EXPECT_NEAR(rep.end_sites[1].y, 15, 1e-12);
   // Axes without a channel keep the OFFSET.
-  const auto partial = data::parse_bvh(
+  const auto partial = formats::parse_bvh(
       "HIERARCHY\nROOT A\n{\n  OFFSET 1 2 3\n  CHANNELS 1 Yposition\n  End Site\n  {\n    OFFSET 0 1 0\n  }\n}\n"
       "MOTION\nFrames: 1\nFrame Time: 0.5\n7\n",
       "partial.bvh");
-  EXPECT_EQ(data::bvh_global_positions(partial, 0, P::replace_offset).positions[0], (Vec3{1, 7, 3}));
-  EXPECT_EQ(data::bvh_global_positions(partial, 0).positions[0], (Vec3{1, 9, 3}));
+  EXPECT_EQ(formats::bvh_global_positions(partial, 0, P::replace_offset).positions[0], (Vec3{1, 7, 3}));
+  EXPECT_EQ(formats::bvh_global_positions(partial, 0).positions[0], (Vec3{1, 9, 3}));
 }
 
 TEST(RetargetRigMap, PositionChannelsKey) {
@@ -350,7 +352,7 @@ TEST(RetargetRigMap, PositionChannelsKey) {
       "left_knee": "a", "right_knee": "a", "left_ankle": "a", "right_ankle": "a", "spine3": "a", "left_foot": "a",
       "right_foot": "a", "neck": "a", "head": "a", "left_shoulder": "a", "right_shoulder": "a", "left_elbow": "a",
       "right_elbow": "a", "left_wrist": "a", "right_wrist": "a"})";
-  using P = data::BvhPositionChannels;
+  using P = formats::BvhPositionChannels;
   EXPECT_EQ(parse_rig_map(base + "}", "m").position_channels, P::add_to_offset);
   EXPECT_EQ(parse_rig_map(base + R"(, "position_channels": "add"})", "m").position_channels, P::add_to_offset);
   EXPECT_EQ(parse_rig_map(base + R"(, "position_channels": "replace"})", "m").position_channels, P::replace_offset);
@@ -370,7 +372,7 @@ TEST(RetargetNewRigs, KeijiroUnityNeoFixture) {
   const auto map = rig("keijiro_unity_neo");
   EXPECT_EQ(map.up_axis, 'Y');
   EXPECT_EQ(map.unit_scale, 0.01);
-  EXPECT_EQ(map.position_channels, data::BvhPositionChannels::replace_offset);
+  EXPECT_EQ(map.position_channels, formats::BvhPositionChannels::replace_offset);
   FixtureMotion fm;
   fm.root_start = {-2.25, 92.0, 85.4};  // 85_03's frame 0: hips 92 cm up
   fm.root_velocity = {0, 0, -60};       // walking forward (-Z) at 0.6 m/s
@@ -392,7 +394,7 @@ TEST(RetargetNewRigs, KeijiroUnityNeoFixture) {
 
   // Read as OFFSET + channels, every bone would count twice: legs twice as long, the scale half.
   auto add = map;
-  add.position_channels = data::BvhPositionChannels::add_to_offset;
+  add.position_channels = formats::BvhPositionChannels::add_to_offset;
   EXPECT_NEAR(retarget_bvh(bvh, add).quality.scale / r.quality.scale, 0.5, 1e-9);
 }
 
@@ -408,9 +410,9 @@ TEST(RetargetNewRigs, KeijiroRestPoseDoesNotMatter) {
   const auto upright = rig_fixture(kNeo, fm);
   const auto lying = with_rest_pose_changed(upright, 5);
   // The changed rest pose really is not upright: its rest head is not above its rest ankles.
-  auto rest_pose = [](data::Bvh b) {  // every channel zero: the OFFSETs
+  auto rest_pose = [](formats::Bvh b) {  // every channel zero: the OFFSETs
     std::fill(b.motion.begin(), b.motion.end(), 0.0);
-    return data::bvh_global_positions(b, 0);
+    return formats::bvh_global_positions(b, 0);
   };
   const auto rest_up = rest_pose(upright), rest = rest_pose(lying);
   const Vec3 head_over_ankle =
@@ -430,7 +432,7 @@ TEST(RetargetNewRigs, AnimDrawingsFair1Fixture) {
   const auto map = rig("animdrawings_fair1");
   EXPECT_EQ(map.up_axis, 'Z');
   EXPECT_EQ(map.unit_scale, 0.0254);
-  EXPECT_EQ(map.position_channels, data::BvhPositionChannels::add_to_offset);
+  EXPECT_EQ(map.position_channels, formats::BvhPositionChannels::add_to_offset);
   FixtureMotion fm;
   fm.fps = 119.875;  // jumping.bvh's rate: resampled to 30
   fm.frames = 96;
@@ -497,7 +499,7 @@ void expect_corpus_retargets(const std::string& folder, int expected_clips,
     SCOPED_TRACE(v[cf]);
     ++clips;
     rigs.insert(v[cr]);
-    const auto bvh = data::load_bvh(test::shared_path("data/" + folder + "/" + v[cf]));
+    const auto bvh = formats::load_bvh(test::shared_path("data/" + folder + "/" + v[cf]));
     ASSERT_EQ(bvh.frames, std::stoll(v[cn]));
     const auto r = retarget_bvh(bvh, rig(v[cr]));
     const auto& q = r.quality;

@@ -22,7 +22,7 @@
 
 #include "teach/api/teach.hpp"
 #include "teach/body/skeleton.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 
 namespace {
 
@@ -43,8 +43,8 @@ int check_bvh(const char* bvh_file, const char* sequences, double tol) {
   opt.seed = s.value("seed", uint64_t(0));
   opt.threads = 1;
   const auto m = model.generate(actions_of(s, model.fps()), opt);
-  const auto bvh = teach::data::load_bvh(bvh_file);
-  const auto poses = teach::data::bvh_global_positions(bvh);
+  const auto bvh = teach::formats::load_bvh(bvh_file);
+  const auto poses = teach::formats::bvh_global_positions(bvh);
   if (bvh.frames != m.frames) {
     std::printf("bvh: %lld frames, native %lld\n", (long long)bvh.frames, (long long)m.frames);
     return 1;

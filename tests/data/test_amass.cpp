@@ -6,8 +6,10 @@
 
 #include "teach/core/error.h"
 #include "teach/data/amass.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
 #include "test_util.h"
+
+using namespace teach::formats;
 
 namespace teach::data {
 namespace {

@@ -7,8 +7,10 @@
 #include <sstream>
 
 #include "teach/core/error.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 #include "test_util.h"
+
+using namespace teach::formats;
 
 namespace teach::data {
 namespace {

@@ -7,11 +7,12 @@
 #include "teach/core/error.h"
 #include "teach/data/dataset.h"
 #include "teach/data/dataset_motion.h"
-#include "teach/data/npy.h"
-#include "teach/data/zip_archive.h"
+#include "teach/formats/npy.h"
+#include "teach/formats/zip_archive.h"
 #include "test_util.h"
 
 using namespace teach::data;
+using namespace teach::formats;
 
 namespace {
 

@@ -8,13 +8,14 @@
 
 #include "teach/core/error.h"
 #include "teach/data/dataset.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
 #include "teach/formats/prompts.h"
 #include "teach/formats/tfjs_manifest.h"
 #include "teach_train/train/checkpoint_header.h"
 #include "test_util.h"
 
 using namespace teach::data;
+using namespace teach::formats;
 
 namespace {
 

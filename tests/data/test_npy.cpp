@@ -7,9 +7,11 @@
 
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
-#include "teach/data/npy.h"
-#include "teach/data/zip_archive.h"
+#include "teach/formats/npy.h"
+#include "teach/formats/zip_archive.h"
 #include "test_util.h"
+
+using namespace teach::formats;
 
 namespace teach::data {
 namespace {
@@ -38,7 +40,7 @@ std::string dump(const NpyMap& m) {
     std::vector<std::string> vals;
     if (a.is_string()) {
       for (const auto& s : a.to_strings()) vals.push_back(hex(s));
-    } else if (a.dtype == DType::f8 || a.dtype == DType::f4) {
+    } else if (a.dtype == formats::NpyType::f8 || a.dtype == formats::NpyType::f4) {
       for (std::size_t i = 0; i < a.data.size(); i += a.item_size) {
         uint64_t bits = 0;
         std::memcpy(&bits, &a.data[i], a.item_size);
@@ -259,7 +261,7 @@ TEST(Npy, LoadsFormatVersions1To3FromNumpy) {
   teach::test::run_python(kNpzCheck, "npy " + dir.path().string());
   for (const char* v : {"v1.npy", "v2.npy", "v3.npy"}) {
     const NpyArray a = load_npy(dir / v);
-    EXPECT_EQ(a.dtype, DType::f4) << v;
+    EXPECT_EQ(a.dtype, formats::NpyType::f4) << v;
     EXPECT_EQ(a.shape, (std::vector<int64_t>{3, 2})) << v;
     EXPECT_EQ(a.to_doubles(), (std::vector<double>{-2.5, -1.5, -0.5, 0.5, 1.5, 2.5})) << v;
   }

@@ -165,7 +165,7 @@ std::filesystem::path paper_model(const test::TempDir& dir, Method method) {
   auto meta = formats::read_model_file(test::source_path("models/teach/model.safetensors")).meta;
   meta.method = method;
   meta.config = c;
-  if (method != Method::teach) meta.action_frame = features::ActionFrame::shared;  // a TEACH-only setting
+  if (method != Method::teach) meta.action_frame = ActionFrame::shared;  // a TEACH-only setting
   const auto path = dir / (std::string("paper_") + std::string(to_string(method)) + ".safetensors");
   model::save_model_file(path, m, meta);
   return path;

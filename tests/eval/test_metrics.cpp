@@ -8,8 +8,8 @@
 
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
-#include "teach/data/npy.h"
 #include "teach/eval/metrics.h"
+#include "teach/formats/npy.h"
 #include "test_util.h"
 
 namespace {
@@ -51,7 +51,7 @@ void expect_near_rel(double got, double want, const std::string& what) {
 
 TEST(EvalMetrics, MatchesNumpyReference) {
   std::mt19937 rng(20221213);
-  teach::data::NpyMap npz;
+  teach::formats::NpyMap npz;
   std::vector<JointSeq> gens, gts;
   std::vector<std::vector<int64_t>> bounds;
   for (int i = 0; i < 5; ++i) {
@@ -60,12 +60,12 @@ TEST(EvalMetrics, MatchesNumpyReference) {
     gts.push_back(random_motion(rng, len0 + len1 + (i % 2 ? 4 : 0)));  // longer ground truth: cut
     bounds.push_back({len0});
     const std::string k = std::to_string(i);
-    npz["gen_" + k] = teach::data::NpyArray::from_f8({gens[i].frames, kJoints, 3}, gens[i].xyz);
-    npz["gt_" + k] = teach::data::NpyArray::from_f8({gts[i].frames, kJoints, 3}, gts[i].xyz);
-    npz["bounds_" + k] = teach::data::NpyArray::from_i8({1}, bounds[i]);
+    npz["gen_" + k] = teach::formats::NpyArray::from_f8({gens[i].frames, kJoints, 3}, gens[i].xyz);
+    npz["gt_" + k] = teach::formats::NpyArray::from_f8({gts[i].frames, kJoints, 3}, gts[i].xyz);
+    npz["bounds_" + k] = teach::formats::NpyArray::from_i8({1}, bounds[i]);
   }
   teach::test::TempDir dir;
-  teach::data::write_npz(dir / "in.npz", npz, false);
+  teach::formats::write_npz(dir / "in.npz", npz, false);
   const auto ref =
       nlohmann::json::parse(teach::test::run_python("tests/ref/eval_metrics_ref.py", (dir / "in.npz").string()));
 

@@ -21,6 +21,8 @@
 #include "test_util.h"
 
 using namespace teach::features;
+using teach::ActionFrame;
+using teach::Facing;
 using teach::Mat3;
 using teach::Vec3;
 using teach::body::kNumJoints;

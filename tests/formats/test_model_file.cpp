@@ -70,11 +70,11 @@ TEST(ModelFile, MetadataChecks) {
   expect_error([&] { parse_model_meta(with("text_encoder", "[]"), "m"); }, "text_encoder must be");
   // The later actions' frame: absent (older files) = shared; written only when not shared.
   EXPECT_FALSE(strings.contains("action_frame"));
-  EXPECT_EQ(parse_model_meta(strings, "m").action_frame, features::ActionFrame::shared);
+  EXPECT_EQ(parse_model_meta(strings, "m").action_frame, ActionFrame::shared);
   auto travel = meta;
-  travel.action_frame = features::ActionFrame::travel;
+  travel.action_frame = ActionFrame::travel;
   EXPECT_EQ(model_meta_strings(travel).at("action_frame"), "travel");
-  EXPECT_EQ(parse_model_meta(model_meta_strings(travel), "m").action_frame, features::ActionFrame::travel);
+  EXPECT_EQ(parse_model_meta(model_meta_strings(travel), "m").action_frame, ActionFrame::travel);
   expect_error([&] { parse_model_meta(with("action_frame", "north"), "m"); },
                "m: action_frame must be shared or travel, got 'north'");
   auto joint = test::random_meta(test::tiny_config(Method::joint, 512), Method::joint, kUse);

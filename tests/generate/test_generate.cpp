@@ -290,10 +290,10 @@ TEST(Generator, TravelFrameTurnsThePastAndTheLaterActions) {
   const auto cfg = test::tiny_config(Method::teach, test::WordHashEncoder::kDim);
   test::write_random_model(d / "shared.safetensors", cfg, Method::teach, test::WordHashEncoder().id(), 3);
   test::write_random_model(d / "travel.safetensors", cfg, Method::teach, test::WordHashEncoder().id(), 3,
-                           features::ActionFrame::travel);
+                           ActionFrame::travel);
   auto text = std::make_shared<test::WordHashEncoder>();
   const auto net = std::make_shared<infer::TeachNet>(formats::read_model_file(d / "travel.safetensors"), "travel");
-  EXPECT_EQ(net->meta().action_frame, features::ActionFrame::travel);
+  EXPECT_EQ(net->meta().action_frame, ActionFrame::travel);
   const generate::Generator travel(net, text), shared(d / "shared.safetensors", text);
   generate::GenerateOptions opt;
   opt.mean = true, opt.slerp_window = 0;
@@ -373,7 +373,7 @@ TEST(Generator, ConcurrentCallsAgree) {
   generate::GenerateOptions opt;
   opt.seed = 5;
   const auto want = tiny.gen.generate(actions, opt);
-  std::vector<io::MotionResult> got(4);
+  std::vector<body::MotionResult> got(4);
   std::vector<std::thread> pool;
   for (size_t i = 0; i < got.size(); ++i) pool.emplace_back([&, i] { got[i] = tiny.gen.generate(actions, opt); });
   for (auto& t : pool) t.join();

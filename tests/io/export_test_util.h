@@ -10,26 +10,26 @@
 #include <functional>
 #include <string>
 
+#include "teach/body/motion_result.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
 #include "teach/core/mat3.h"
-#include "teach/io/motion_result.h"
 
 namespace teach::test {
 
-inline Mat3 motion_rot(const io::MotionResult& m, int64_t t, int j) {
+inline Mat3 motion_rot(const body::MotionResult& m, int64_t t, int j) {
   Mat3 r;
   for (int k = 0; k < 9; ++k) r.m[size_t(k)] = m.rots[size_t((t * 22 + j) * 9 + k)];
   return r;
 }
 
-inline void set_motion_rot(io::MotionResult& m, int64_t t, int j, const Mat3& r) {
+inline void set_motion_rot(body::MotionResult& m, int64_t t, int j, const Mat3& r) {
   for (int k = 0; k < 9; ++k) m.rots[size_t((t * 22 + j) * 9 + k)] = r.m[size_t(k)];
 }
 
 // Recomputes m.joints from m.rots and m.transl (DEFINITIONS §1: G0 = R0, p0 = trans + offset0;
 // Gi = Gparent Ri, pi = pparent + Gparent offseti).
-inline void recompute_joints(io::MotionResult& m) {
+inline void recompute_joints(body::MotionResult& m) {
   for (int64_t t = 0; t < m.frames; ++t) {
     std::array<Mat3, 22> G;
     std::array<Vec3, 22> p;
@@ -52,7 +52,7 @@ inline void recompute_joints(io::MotionResult& m) {
 }
 
 // C * joints[t][j] with C = body::kZupToYup: (x, y, z) -> (x, z, -y).
-inline Vec3 yup_joint(const io::MotionResult& m, int64_t t, int j) {
+inline Vec3 yup_joint(const body::MotionResult& m, int64_t t, int j) {
   const auto p = m.joint(t, j);
   return {p[0], p[2], -p[1]};
 }

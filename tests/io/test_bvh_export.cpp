@@ -12,7 +12,7 @@
 #include "motion_fixture.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/error.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 #include "teach/io/bvh_export.h"
 #include "test_util.h"
 
@@ -33,8 +33,8 @@ double max_abs_diff(const Mat3& a, const Mat3& b) {
 }
 
 // Largest distance between the BVH's FK (file units) and C * joints * scale over all frames.
-double max_fk_error(const data::Bvh& bvh, const MotionResult& m, double scale) {
-  const auto poses = data::bvh_global_positions(bvh);
+double max_fk_error(const formats::Bvh& bvh, const body::MotionResult& m, double scale) {
+  const auto poses = formats::bvh_global_positions(bvh);
   double worst = 0;
   for (int64_t t = 0; t < m.frames; ++t)
     for (int j = 0; j < 22; ++j) {
@@ -49,9 +49,9 @@ double max_fk_error(const data::Bvh& bvh, const MotionResult& m, double scale) {
 
 TEST(SmplBvhExport, RoundTripFkMatchesJointsInMetres) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(90, 30);
+  const body::MotionResult m = fixtures::fixture_motion(90, 30);
   write_smpl_bvh(dir / "m.bvh", m, 1.0);
-  const data::Bvh bvh = data::load_bvh(dir / "m.bvh");
+  const formats::Bvh bvh = formats::load_bvh(dir / "m.bvh");
   ASSERT_EQ(bvh.frames, 90);
   EXPECT_NEAR(bvh.frame_time, 1.0 / 30, 1e-15);
   const double err = max_fk_error(bvh, m, 1.0);
@@ -63,9 +63,9 @@ TEST(SmplBvhExport, RoundTripFkMatchesJointsInMetres) {
 
 TEST(SmplBvhExport, RoundTripFkMatchesJointsInCentimetres) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(60, 20);
+  const body::MotionResult m = fixtures::fixture_motion(60, 20);
   write_smpl_bvh(dir / "m.bvh", m, 100.0);
-  const data::Bvh bvh = data::load_bvh(dir / "m.bvh");
+  const formats::Bvh bvh = formats::load_bvh(dir / "m.bvh");
   ASSERT_EQ(bvh.frames, 60);
   EXPECT_NEAR(bvh.frame_time, 1.0 / 20, 1e-15);
   // Offsets are in centimetres: the left knee's is 100x DEFINITIONS §1's.
@@ -75,7 +75,7 @@ TEST(SmplBvhExport, RoundTripFkMatchesJointsInCentimetres) {
 }
 
 TEST(SmplBvhExport, HierarchyIsTheSmplSkeleton) {
-  const data::Bvh bvh = smpl_bvh(fixtures::fixture_motion(4, 30));
+  const formats::Bvh bvh = smpl_bvh(fixtures::fixture_motion(4, 30));
   ASSERT_EQ(bvh.joints.size(), 22u);
   std::set<std::string> leaves;
   for (const auto& bj : bvh.joints) {
@@ -85,7 +85,7 @@ TEST(SmplBvhExport, HierarchyIsTheSmplSkeleton) {
     if (par < 0) {
       EXPECT_EQ(bj.parent, -1);
       EXPECT_EQ(bj.offset, Vec3{});
-      using C = data::BvhChannel;
+      using C = formats::BvhChannel;
       EXPECT_EQ(bj.channels,
                 (std::vector<C>{C::Xposition, C::Yposition, C::Zposition, C::Zrotation, C::Xrotation, C::Yrotation}));
     } else {
@@ -93,19 +93,19 @@ TEST(SmplBvhExport, HierarchyIsTheSmplSkeleton) {
       EXPECT_EQ(bvh.joints[size_t(bj.parent)].name, body::kJointNames[size_t(par)]) << bj.name;
       const auto& o = body::kRestOffsets[size_t(j)];
       EXPECT_EQ(bj.offset, (Vec3{o[0], o[1], o[2]})) << bj.name;
-      using C = data::BvhChannel;
+      using C = formats::BvhChannel;
       EXPECT_EQ(bj.channels, (std::vector<C>{C::Zrotation, C::Xrotation, C::Yrotation})) << bj.name;
     }
     if (bj.end_site) leaves.insert(bj.name);
   }
   EXPECT_EQ(leaves, (std::set<std::string>{"head", "left_foot", "right_foot", "left_wrist", "right_wrist"}));
   // The rest pose stands upright in Y-up: the head above the pelvis, the feet below.
-  const data::Bvh rest = [&] {
-    data::Bvh b = bvh;
+  const formats::Bvh rest = [&] {
+    formats::Bvh b = bvh;
     std::fill(b.motion.begin(), b.motion.end(), 0.0);
     return b;
   }();
-  const auto pose = data::bvh_global_positions(rest, 0);
+  const auto pose = formats::bvh_global_positions(rest, 0);
   EXPECT_GT(pose.positions[size_t(rest.find_joint("head"))].y, 0.5);
   EXPECT_LT(pose.positions[size_t(rest.find_joint("left_foot"))].y, -0.8);
   EXPECT_GT(pose.positions[size_t(rest.find_joint("left_wrist"))].x, 0.5);  // +X: the subject's left
@@ -147,7 +147,7 @@ TEST(SmplBvhExport, EulerZxyHandlesGimbalLock) {
 
 TEST(SmplBvhExport, GimbalPosesRoundTripThroughTheFile) {
   // Elbows bent exactly to the ZXY lock (x = +-90 deg) and the root turned to it in Y-up.
-  MotionResult m = fixtures::fixture_motion(12, 30);
+  body::MotionResult m = fixtures::fixture_motion(12, 30);
   const Mat3 Cinv = [] {
     Mat3 c;
     for (int r = 0; r < 3; ++r)
@@ -163,13 +163,13 @@ TEST(SmplBvhExport, GimbalPosesRoundTripThroughTheFile) {
   test::recompute_joints(m);
   TempDir dir;
   write_smpl_bvh(dir / "g.bvh", m);
-  EXPECT_LT(max_fk_error(data::load_bvh(dir / "g.bvh"), m, 1.0), 1e-4);
+  EXPECT_LT(max_fk_error(formats::load_bvh(dir / "g.bvh"), m, 1.0), 1e-4);
 }
 
 TEST(SmplBvhExport, AnglesAreContinuousAcrossTheHalfTurn) {
   // The root turns steadily through +-180 deg about Y: the written Zrotation/Yrotation angles
   // never jump by more than the motion (no 360 deg wraps between frames).
-  MotionResult m = fixtures::fixture_motion(80, 30);
+  body::MotionResult m = fixtures::fixture_motion(80, 30);
   const Mat3 Cinv = [] {
     Mat3 c;
     for (int r = 0; r < 3; ++r)
@@ -178,7 +178,7 @@ TEST(SmplBvhExport, AnglesAreContinuousAcrossTheHalfTurn) {
   }();
   for (int64_t t = 0; t < m.frames; ++t) test::set_motion_rot(m, t, 0, Cinv * axis_rotation(1, 2.5 + 0.05 * double(t)));
   test::recompute_joints(m);
-  const data::Bvh bvh = smpl_bvh(m);
+  const formats::Bvh bvh = smpl_bvh(m);
   const int nc = bvh.num_channels();
   for (int64_t t = 1; t < bvh.frames; ++t)
     for (int c = 0; c < nc; ++c)
@@ -187,7 +187,8 @@ TEST(SmplBvhExport, AnglesAreContinuousAcrossTheHalfTurn) {
   EXPECT_LT(max_fk_error(bvh, m, 1.0), 1e-9);
 }
 
-void expect_write_error(const fs::path& path, const MotionResult& m, const std::string& needle, double scale = 1.0) {
+void expect_write_error(const fs::path& path, const body::MotionResult& m, const std::string& needle,
+                        double scale = 1.0) {
   teach::test::expect_write_error(
       path, [&] { write_smpl_bvh(path, m, scale); }, needle);
 }
@@ -197,8 +198,8 @@ using teach::test::entries;
 TEST(SmplBvhExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
   TempDir dir;
   const fs::path out = dir / "bad.bvh";
-  const MotionResult good = fixtures::fixture_motion(10, 30);
-  MotionResult m = good;
+  const body::MotionResult good = fixtures::fixture_motion(10, 30);
+  body::MotionResult m = good;
   m.frames = 0;
   m.rots.clear();
   m.transl.clear();
@@ -223,7 +224,7 @@ TEST(SmplBvhExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
 
 TEST(SmplBvhExport, FailedWritesLeaveNoPartialFile) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(10, 30);
+  const body::MotionResult m = fixtures::fixture_motion(10, 30);
   // A missing directory.
   EXPECT_THROW(write_smpl_bvh(dir / "no" / "such" / "m.bvh", m), teach::Error);
   EXPECT_FALSE(fs::exists(dir / "no"));
@@ -233,14 +234,14 @@ TEST(SmplBvhExport, FailedWritesLeaveNoPartialFile) {
   EXPECT_EQ(entries(dir.path()), 1u);
   // A previous file survives a failed export untouched.
   test::write_text(dir / "old.bvh", "previous contents");
-  MotionResult bad = m;
+  body::MotionResult bad = m;
   bad.transl.push_back(0);
   EXPECT_THROW(write_smpl_bvh(dir / "old.bvh", bad), teach::Error);
   EXPECT_EQ(test::read_text(dir / "old.bvh"), "previous contents");
   EXPECT_EQ(entries(dir.path()), 2u);
   // And is replaced whole by a good one.
   write_smpl_bvh(dir / "old.bvh", m);
-  EXPECT_EQ(data::load_bvh(dir / "old.bvh").frames, 10);
+  EXPECT_EQ(formats::load_bvh(dir / "old.bvh").frames, 10);
   EXPECT_EQ(entries(dir.path()), 2u);
 }
 

@@ -86,7 +86,7 @@ json run_blender(const std::string& args) {
 // Largest distance between the bone heads Blender reports at `frame` and the motion's joints
 // at `row` (times `scale`), in Blender's world: Z-up, which is teach's world again (the
 // importers map a Y-up (x, y, z) to (x, -z, y), undoing kZupToYup).
-double max_position_error(const json& positions, int frame, const MotionResult& m, int64_t row, double scale) {
+double max_position_error(const json& positions, int frame, const body::MotionResult& m, int64_t row, double scale) {
   const json& at = positions.at(std::to_string(frame));
   double worst = 0;
   for (int j = 0; j < 22; ++j) {
@@ -118,7 +118,7 @@ constexpr double kBlenderTol = 1e-4;
 
 TEST(ExportClients, BlenderImportsBvhAndGlb) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(90, 30);
+  const body::MotionResult m = fixtures::fixture_motion(90, 30);
   write_smpl_bvh(dir / "m.bvh", m, 1.0);
   write_glb(dir / "m.glb", m);
   // Rows 0, 45 and 89. BVH: Blender frame f shows data row f - 1 (import frame_start 1); glTF:
@@ -163,7 +163,7 @@ TEST(ExportClients, BlenderImportsBvhAndGlb) {
 
 TEST(ExportClients, BlenderImportsCentimetreBvh) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(30, 30);
+  const body::MotionResult m = fixtures::fixture_motion(30, 30);
   write_smpl_bvh(dir / "cm.bvh", m, 100.0);
   // Imported with global_scale 0.01, the centimetre file lands in metres.
   const json r = run_blender("--bvh " + quote(dir / "cm.bvh") + " --bvh-frames 1,30 --bvh-scale 0.01");

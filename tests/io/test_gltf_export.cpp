@@ -130,7 +130,7 @@ std::vector<M4> world_at_key(const tinygltf::Model& model, size_t t) {
 
 TEST(GltfExport, NodeHierarchyFkMatchesJoints) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(90, 30);
+  const body::MotionResult m = fixtures::fixture_motion(90, 30);
   write_glb(dir / "m.glb", m);
   const auto model = load(dir / "m.glb");
   ASSERT_GE(model.nodes.size(), 22u);
@@ -155,7 +155,7 @@ TEST(GltfExport, NodeHierarchyFkMatchesJoints) {
 
 TEST(GltfExport, SkinMovesEachBoneBoxWithItsJoints) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(40, 30);
+  const body::MotionResult m = fixtures::fixture_motion(40, 30);
   write_glb(dir / "m.glb", m);
   const auto model = load(dir / "m.glb");
   ASSERT_EQ(model.skins.size(), 1u);
@@ -208,7 +208,7 @@ TEST(GltfExport, SkinMovesEachBoneBoxWithItsJoints) {
 
 TEST(GltfExport, AnimationKeysAndExtras) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(45, 25);
+  const body::MotionResult m = fixtures::fixture_motion(45, 25);
   write_glb(dir / "m.glb", m);
   const auto model = load(dir / "m.glb");
   EXPECT_EQ(model.asset.version, "2.0");
@@ -277,7 +277,7 @@ TEST(GltfExport, AnimationKeysAndExtras) {
 }
 
 TEST(GltfExport, OneFrameAndNoTexts) {
-  MotionResult m = fixtures::fixture_motion(1, 30);
+  body::MotionResult m = fixtures::fixture_motion(1, 30);
   m.texts.clear();
   m.lengths.clear();
   TempDir dir;
@@ -289,7 +289,7 @@ TEST(GltfExport, OneFrameAndNoTexts) {
 }
 
 TEST(GltfExport, TextsAreStoredVerbatim) {
-  MotionResult m = fixtures::fixture_motion(20, 30);
+  body::MotionResult m = fixtures::fixture_motion(20, 30);
   m.texts = {"say \"hi\", then wave \\ bow", "sit down — slowly\tüber"};
   TempDir dir;
   write_glb(dir / "t.glb", m);
@@ -299,7 +299,7 @@ TEST(GltfExport, TextsAreStoredVerbatim) {
   EXPECT_EQ(actions.Get(1).Get("text").Get<std::string>(), m.texts[1]);
 }
 
-void expect_write_error(const fs::path& path, const MotionResult& m, const std::string& needle) {
+void expect_write_error(const fs::path& path, const body::MotionResult& m, const std::string& needle) {
   teach::test::expect_write_error(
       path, [&] { write_glb(path, m); }, needle);
 }
@@ -309,8 +309,8 @@ using teach::test::entries;
 TEST(GltfExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
   TempDir dir;
   const fs::path out = dir / "bad.glb";
-  const MotionResult good = fixtures::fixture_motion(10, 30);
-  MotionResult m = good;
+  const body::MotionResult good = fixtures::fixture_motion(10, 30);
+  body::MotionResult m = good;
   m.frames = 0;
   m.rots.clear();
   m.transl.clear();
@@ -337,14 +337,14 @@ TEST(GltfExport, BadMotionsAreOneLineErrorsAndWriteNothing) {
 
 TEST(GltfExport, FailedWritesLeaveNoPartialFile) {
   TempDir dir;
-  const MotionResult m = fixtures::fixture_motion(10, 30);
+  const body::MotionResult m = fixtures::fixture_motion(10, 30);
   EXPECT_THROW(write_glb(dir / "missing" / "m.glb", m), teach::Error);
   EXPECT_FALSE(fs::exists(dir / "missing"));
   fs::create_directory(dir / "taken.glb");
   EXPECT_THROW(write_glb(dir / "taken.glb", m), teach::Error);
   EXPECT_EQ(entries(dir.path()), 1u);
   test::write_text(dir / "old.glb", "previous contents");
-  MotionResult bad = m;
+  body::MotionResult bad = m;
   bad.fps = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(write_glb(dir / "old.glb", bad), teach::Error);
   EXPECT_EQ(test::read_text(dir / "old.glb"), "previous contents");

@@ -13,13 +13,15 @@
 #include <vector>
 
 #include "teach/core/error.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
 #include "teach_train/model/losses.h"
 #include "teach_train/model/teach_model.h"
 #include "test_util.h"
 
-using teach::data::NpyArray;
-using teach::data::NpyMap;
+using namespace teach::formats;
+
+using teach::formats::NpyArray;
+using teach::formats::NpyMap;
 using namespace teach::model;
 
 namespace {
@@ -163,10 +165,10 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
   for (const auto& [n, e] : eps) in["eps/" + n] = f8(e);
 
   teach::test::TempDir tmp;
-  teach::data::write_npz(tmp / "in.npz", in, false);
+  teach::formats::write_npz(tmp / "in.npz", in, false);
   teach::test::run_python("tests/ref/teach_model_ref.py",
                           "run " + (tmp / "in.npz").string() + " " + (tmp / "out.npz").string());
-  const NpyMap ref = teach::data::load_npz(tmp / "out.npz");
+  const NpyMap ref = teach::formats::load_npz(tmp / "out.npz");
 
   Errors e;
   // 1. The name mapping: the same parameter set on both sides, the same shapes.
@@ -355,10 +357,10 @@ TEST(ModelReference, PaperConfigurationShapes) {
       NpyMap in;
       put_config(in, cfg);
       teach::test::TempDir tmp;
-      teach::data::write_npz(tmp / "cfg.npz", in, false);
+      teach::formats::write_npz(tmp / "cfg.npz", in, false);
       teach::test::run_python("tests/ref/teach_model_ref.py",
                               "shapes " + (tmp / "cfg.npz").string() + " " + (tmp / "shapes.npz").string());
-      const NpyMap ref = teach::data::load_npz(tmp / "shapes.npz");
+      const NpyMap ref = teach::formats::load_npz(tmp / "shapes.npz");
       auto names = ref.at("param_names").to_strings();
       std::set<std::string> ref_names(names.begin(), names.end()), cpp_names;
       int64_t count = 0;

@@ -1,5 +1,5 @@
 #include "teach/api/teach.hpp"
-#include "teach/serve/request.h"
+#include "teach/formats/request.h"
 #include "teach/serve/service.h"
 
 #include <gtest/gtest.h>
@@ -9,11 +9,11 @@
 #include <thread>
 #include <vector>
 
-using teach::serve::ApiError;
-using teach::serve::format_from_accept;
-using teach::serve::Limits;
-using teach::serve::parse_generate_request;
-using teach::serve::ResponseFormat;
+using teach::formats::ApiError;
+using teach::formats::format_from_accept;
+using teach::formats::Limits;
+using teach::formats::parse_generate_request;
+using teach::formats::ResponseFormat;
 
 namespace {
 

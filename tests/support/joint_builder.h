@@ -80,7 +80,7 @@ inline std::vector<Vec3> with(const std::vector<Vec3>& pose, const std::function
   return p;
 }
 
-// The joints as frames x 22 x 3 doubles (what io::MotionResult::joints holds).
+// The joints as frames x 22 x 3 doubles (what body::MotionResult::joints holds).
 inline std::vector<double> flat_joints(const std::vector<Vec3>& joints) {
   std::vector<double> out;
   for (const auto& p : joints) out.insert(out.end(), {p.x, p.y, p.z});

@@ -76,7 +76,7 @@ formats::ModelMeta random_meta(const model::ModelConfig& c, Method method, const
 }
 
 void write_random_model(const std::filesystem::path& path, const model::ModelConfig& c, Method method,
-                        const formats::TextEncoderId& text, uint64_t seed, features::ActionFrame action_frame) {
+                        const formats::TextEncoderId& text, uint64_t seed, ActionFrame action_frame) {
   NormalStream noise(seed);
   std::vector<std::vector<float>> values;
   std::vector<formats::TensorData> tensors;

@@ -24,6 +24,6 @@ formats::ModelMeta random_meta(const model::ModelConfig& c, Method method, const
 
 void write_random_model(const std::filesystem::path& path, const model::ModelConfig& c, Method method,
                         const formats::TextEncoderId& text, uint64_t seed,
-                        features::ActionFrame action_frame = features::ActionFrame::shared);
+                        ActionFrame action_frame = ActionFrame::shared);
 
 }  // namespace teach::test

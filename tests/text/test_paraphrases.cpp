@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "errors.h"
+#include "teach/data/vocabulary.h"
 #include "teach/text/paraphrases.h"
 #include "test_util.h"
 
@@ -43,10 +44,10 @@ TEST(Paraphrases, OnlyTrainedLabelsGoIntoTheDataset) {
   ds.clips = {{"a", "", "x", 0, 100, false}, {"b", "", "x", 100, 100, true}};
   ds.pairs.push_back({0, 0, 30, 30, 60, "walk", "stand", false, data::PairSource::action_change, 1});
   ds.pairs.push_back({1, 0, 30, 30, 60, "kick", "kick", false, data::PairSource::window, 1});  // held out
-  const auto j = text::training_paraphrases(text::load_paraphrases(dir / "p.tsv"), ds);
+  const auto j = data::training_paraphrases(text::load_paraphrases(dir / "p.tsv"), ds);
   EXPECT_EQ(j, (nlohmann::json{{"stand", {"stand still"}}}));
   ds.meta["paraphrases"] = j;
-  EXPECT_EQ(text::dataset_paraphrases(ds, "ds").at("stand"), std::vector<std::string>{"stand still"});
+  EXPECT_EQ(data::dataset_paraphrases(ds, "ds").at("stand"), std::vector<std::string>{"stand still"});
   ds.meta["paraphrases"] = {{"stand", "stand still"}};
-  test::expect_error_with([&] { text::dataset_paraphrases(ds, "ds"); }, "must be a list");
+  test::expect_error_with([&] { data::dataset_paraphrases(ds, "ds"); }, "must be a list");
 }

@@ -114,15 +114,15 @@ TEST(TrainConfig, ParsesAndRejects) {
   EXPECT_THROW(train::TrainConfig::from_json({{"batch_size", "eight"}}), Error);
   EXPECT_THROW(train::TrainConfig::apply_set(j, "no_equals_sign"), Error);
   // The canonical frame: the released heading unless set.
-  EXPECT_EQ(c.facing, features::Facing::heading);
+  EXPECT_EQ(c.facing, Facing::heading);
   train::TrainConfig::apply_set(j, "facing=travel");
-  EXPECT_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(j).to_json()).facing, features::Facing::travel);
+  EXPECT_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(j).to_json()).facing, Facing::travel);
   EXPECT_THROW(train::TrainConfig::from_json({{"facing", "north"}}), Error);
   // The second action's frame: shared (released) unless set; TEACH only.
-  EXPECT_EQ(c.action_frame, features::ActionFrame::shared);
+  EXPECT_EQ(c.action_frame, ActionFrame::shared);
   nlohmann::json t = {{"method", "teach"}, {"action_frame", "travel"}};
   EXPECT_EQ(train::TrainConfig::from_json(train::TrainConfig::from_json(t).to_json()).action_frame,
-            features::ActionFrame::travel);
+            ActionFrame::travel);
   EXPECT_THROW(train::TrainConfig::from_json({{"method", "joint"}, {"action_frame", "travel"}}), Error);
   EXPECT_THROW(train::TrainConfig::from_json({{"action_frame", "own"}}), Error);
   // The shipped configs parse.
@@ -194,13 +194,13 @@ TEST(Trainer, TravelFacingHasItsOwnStatistics) {
   auto cfg = tiny("teach");
   const auto heading = train::training_normalizer(ds, cfg);
   EXPECT_EQ(heading.mean(), ds.mean);
-  cfg.facing = features::Facing::travel;
+  cfg.facing = Facing::travel;
   const auto travel = train::training_normalizer(ds, cfg);
   EXPECT_NEAR(travel.mean()[1], -0.01 * 59.0 / 60.0, 1e-6);
   EXPECT_NEAR(travel.mean()[2], 0.0, 1e-6);
   const auto samples = train::make_samples(ds, cfg, false);
   ASSERT_FALSE(samples.empty());
-  const auto raw = data::pair_features(ds, ds.pairs[0], features::Facing::travel).feats;
+  const auto raw = data::pair_features(ds, ds.pairs[0], Facing::travel).feats;
   const double std_x = travel.std()[1];
   EXPECT_NEAR(train::pair_sample_features(ds, samples[0], cfg, travel).feats[5][1].item<double>(),
               (raw[5 * 135 + 1] - travel.mean()[1]) / (std_x + 1e-12), 1e-4);
@@ -224,8 +224,8 @@ TEST(Trainer, SecondActionInItsOwnTravelFrame) {
   ds.pairs.push_back({0, 0, 30, 30, T, "walk", "turn left", false, data::PairSource::window, 1});
   prepare::compute_statistics(ds);
   const auto& p = ds.pairs[0];
-  const auto shared = data::pair_features(ds, p, features::Facing::travel);
-  const auto own = data::pair_features(ds, p, features::Facing::travel, features::ActionFrame::travel);
+  const auto shared = data::pair_features(ds, p, Facing::travel);
+  const auto own = data::pair_features(ds, p, Facing::travel, ActionFrame::travel);
   EXPECT_EQ(shared.turn_1, 0.0);
   EXPECT_NEAR(own.turn_1, std::numbers::pi / 2, 1e-6);
   ASSERT_EQ(own.feats.size(), shared.feats.size());
@@ -240,8 +240,8 @@ TEST(Trainer, SecondActionInItsOwnTravelFrame) {
   for (size_t i = 0; i < b.size(); ++i) EXPECT_NEAR(own.feats[30 * 135 + i], b[i], 1e-12) << i;
   // The trainer's samples carry the turn, and its statistics are of these features.
   auto cfg = tiny("teach");
-  cfg.facing = features::Facing::travel;
-  cfg.action_frame = features::ActionFrame::travel;
+  cfg.facing = Facing::travel;
+  cfg.action_frame = ActionFrame::travel;
   const auto norm = train::training_normalizer(ds, cfg);
   EXPECT_NEAR(norm.mean()[1], -1.0 / 30.0 * 59.0 / 60.0, 1e-6);
   const auto samples = train::make_samples(ds, cfg, false);

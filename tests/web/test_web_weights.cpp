@@ -1,4 +1,4 @@
-// teach/web/web_weights.h: float16 and float24 conversions, and the web weights' round trips
+// teach/formats/web_weights.h: float16 and float24 conversions, and the web weights' round trips
 // (the shipped model and USE-Lite packed and unpacked in each precision, against the originals).
 #include <gtest/gtest.h>
 
@@ -10,12 +10,12 @@
 #include "teach/core/error.h"
 #include "teach/formats/model_file.h"
 #include "teach/formats/safetensors.h"
+#include "teach/formats/web_weights.h"
 #include "teach/text/tfjs_weights.h"
 #include "teach/text/use_lite.h"
-#include "teach/web/web_weights.h"
 #include "test_util.h"
 
-namespace teach::web {
+namespace teach::formats {
 namespace {
 
 TEST(WebWeights, HalfConversionRoundsToNearestEven) {
@@ -58,7 +58,7 @@ TEST(WebWeights, Float24KeepsFifteenMantissaBits) {
 }
 
 TEST(WebWeights, PrecisionNames) {
-  EXPECT_EQ(parse_precision("compact"), Precision::compact);
+  EXPECT_EQ(parse_precision("compact"), WebPrecision::compact);
   EXPECT_STREQ(to_string(parse_precision("f16")), "f16");
   EXPECT_THROW(parse_precision("f8"), Error);
 }
@@ -66,7 +66,7 @@ TEST(WebWeights, PrecisionNames) {
 TEST(WebWeights, ModelRoundTrips) {
   const auto path = default_model_path();
   const auto orig = formats::SafeTensors::open(path);
-  for (Precision p : {Precision::f32, Precision::compact, Precision::f16}) {
+  for (WebPrecision p : {WebPrecision::f32, WebPrecision::compact, WebPrecision::f16}) {
     const std::string packed = pack_model(path, p);
     const std::string bytes = unpack_model(packed, "packed");
     const auto back = formats::SafeTensors::parse(bytes, "unpacked");
@@ -85,7 +85,7 @@ TEST(WebWeights, ModelRoundTrips) {
       const float* a = static_cast<const float*>(t.data);
       const float* b = static_cast<const float*>(u.data);
       for (int64_t i = 0; i < t.numel(); ++i)
-        ASSERT_LE(std::abs(a[i] - b[i]), p == Precision::f16 ? std::abs(a[i]) * 4.9e-4f + 6e-8f : 0.0f) << name;
+        ASSERT_LE(std::abs(a[i] - b[i]), p == WebPrecision::f16 ? std::abs(a[i]) * 4.9e-4f + 6e-8f : 0.0f) << name;
     }
     EXPECT_EQ(back.tensors().size(), kept);
   }
@@ -96,7 +96,7 @@ TEST(WebWeights, UseLiteRoundTrips) {
   ASSERT_TRUE(std::filesystem::exists(dir / "model.json")) << dir << " is missing: run scripts/setup.sh";
   const auto orig = text::TfjsWeights::load(dir / "model.json");
   const test::TempDir tmp;
-  for (Precision p : {Precision::f32, Precision::compact, Precision::f16}) {
+  for (WebPrecision p : {WebPrecision::f32, WebPrecision::compact, WebPrecision::f16}) {
     const auto packed = pack_tfjs(dir / "model.json", p);
     const auto back = unpack_tfjs(packed.model_json, packed.weights, "packed");
     test::write_text(tmp / "model.json", back.model_json);
@@ -107,12 +107,12 @@ TEST(WebWeights, UseLiteRoundTrips) {
     const float* e1 = w.f32("module/Embeddings_en", {8002, 256});
     double worst = 0;
     for (int64_t i = 0; i < 8002 * 256; ++i) worst = std::max(worst, double(std::abs(e0[i] - e1[i])));
-    if (p == Precision::f32) {
+    if (p == WebPrecision::f32) {
       EXPECT_EQ(worst, 0.0);
     } else {
       EXPECT_GT(worst, 0.0);
     }
-    if (p == Precision::compact) {
+    if (p == WebPrecision::compact) {
       EXPECT_LT(worst, 1e-4);  // half a step of a row's 65535
     }
     const std::string ffn =
@@ -121,13 +121,13 @@ TEST(WebWeights, UseLiteRoundTrips) {
     const float* f0 = orig.f32(ffn, {512, 1536});
     const float* f1 = w.f32(ffn, {512, 1536});
     for (int64_t i = 0; i < 512 * 1536; ++i)
-      ASSERT_LE(std::abs(f0[i] - f1[i]), std::abs(f0[i]) * (p == Precision::f16 ? 4.9e-4f : 1.53e-5f) + 6e-8f);
+      ASSERT_LE(std::abs(f0[i] - f1[i]), std::abs(f0[i]) * (p == WebPrecision::f16 ? 4.9e-4f : 1.53e-5f) + 6e-8f);
   }
   // A truncated or overlong weights.bin is refused in one line.
-  const auto packed = pack_tfjs(dir / "model.json", Precision::compact);
+  const auto packed = pack_tfjs(dir / "model.json", WebPrecision::compact);
   EXPECT_THROW(unpack_tfjs(packed.model_json, std::string_view(packed.weights).substr(0, 1000), "x"), Error);
   EXPECT_THROW(unpack_tfjs(packed.model_json, packed.weights + "x", "x"), Error);
 }
 
 }  // namespace
-}  // namespace teach::web
+}  // namespace teach::formats

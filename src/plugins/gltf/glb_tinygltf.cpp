@@ -2,7 +2,7 @@
 #include "teach/io/gltf_export.h"
 
 namespace teach::io {
-std::string glb_bytes_tinygltf(const MotionResult& m);
+std::string glb_bytes_tinygltf(const body::MotionResult& m);
 }
 
 #include <tiny_gltf.h>
@@ -173,7 +173,7 @@ void add_box(MeshData& mesh, const Vec3& a, const Vec3& b, double half_width, in
   }
 }
 
-tinygltf::Value actions_extras(const MotionResult& m) {
+tinygltf::Value actions_extras(const body::MotionResult& m) {
   tinygltf::Value::Array actions;
   int64_t start = 0;
   for (size_t i = 0; i < m.texts.size(); ++i) {
@@ -194,8 +194,8 @@ tinygltf::Value actions_extras(const MotionResult& m) {
   return tinygltf::Value(std::move(o));
 }
 
-tinygltf::Model build_model(const MotionResult& m) {
-  validate(m);
+tinygltf::Model build_model(const body::MotionResult& m) {
+  body::validate(m);
   for (auto l : m.lengths)
     if (l < 0) throw Error("motion: action lengths must not be negative");
   if (m.frames > (int64_t(1) << 30)) throw Error("glb: too many frames (" + std::to_string(m.frames) + ")");
@@ -345,7 +345,7 @@ tinygltf::Model build_model(const MotionResult& m) {
 
 }  // namespace
 
-std::string glb_bytes_tinygltf(const MotionResult& m) {  // exported below
+std::string glb_bytes_tinygltf(const body::MotionResult& m) {  // exported below
   const tinygltf::Model model = build_model(m);
   std::ostringstream out;
   tinygltf::TinyGLTF gltf;

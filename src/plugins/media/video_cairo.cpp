@@ -88,7 +88,7 @@ constexpr double kNear = 0.15;
 
 // Everything about the motion that does not change from frame to frame.
 struct Scene {
-  const io::MotionResult& m;
+  const body::MotionResult& m;
   int W, H;
   double s;                // UI scale: 1 at 480 rows
   std::vector<V3> follow;  // smoothed camera target per frame
@@ -96,7 +96,7 @@ struct Scene {
   double azimuth = 0;  // horizontal direction from the target to the camera
   std::vector<int64_t> starts;
 
-  Scene(const io::MotionResult& motion, int w, int h) : m(motion), W(w), H(h), s(h / 480.0) {
+  Scene(const body::MotionResult& motion, int w, int h) : m(motion), W(w), H(h), s(h / 480.0) {
     const int64_t T = m.frames;
     double mean_z = 0;
     for (int64_t t = 0; t < T; ++t) mean_z += m.joint(t, 0)[2] / double(T);
@@ -1278,8 +1278,8 @@ void run_ffmpeg(const RenderOptions& o, const std::vector<std::string>& args,
   }
 }
 
-std::vector<uint8_t> render_frame_cairo(const io::MotionResult& m, int64_t frame, const RenderOptions& opts) {
-  io::validate(m);
+std::vector<uint8_t> render_frame_cairo(const body::MotionResult& m, int64_t frame, const RenderOptions& opts) {
+  body::validate(m);
   check_options(opts);
   if (frame < 0 || frame >= m.frames)
     throw Error("render: frame " + std::to_string(frame) + " is outside 0.." + std::to_string(m.frames - 1));
@@ -1287,9 +1287,9 @@ std::vector<uint8_t> render_frame_cairo(const io::MotionResult& m, int64_t frame
   return reference_frame(sc, frame);
 }
 
-void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
+void write_frame_png_cairo(const std::filesystem::path& out, const body::MotionResult& m, int64_t frame,
                            const RenderOptions& opts) {
-  io::validate(m);
+  body::validate(m);
   check_options(opts);
   if (frame < 0 || frame >= m.frames)
     throw Error("render: frame " + std::to_string(frame) + " is outside 0.." + std::to_string(m.frames - 1));
@@ -1320,10 +1320,10 @@ void write_frame_png_cairo(const std::filesystem::path& out, const io::MotionRes
 constexpr std::array<const char*, 6> kX264 = {"-preset", "superfast",    "-crf",
                                               "18",      "-x264-params", "rc-lookahead=10:mbtree=1"};
 
-void render_video_cairo(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts) {
+void render_video_cairo(const std::filesystem::path& out, const body::MotionResult& m, const RenderOptions& opts) {
   const std::string ext = lower_ext(out);
   if (ext != ".mp4" && ext != ".gif") throw Error("render: " + out.string() + ": the output must end in .mp4 or .gif");
-  io::validate(m);
+  body::validate(m);
   check_options(opts);
   const Scene sc(m, opts.width, opts.height);
   const Prepared pre = prepare(sc);

@@ -6,9 +6,9 @@
 #include <memory>
 
 #include "teach/core/error.h"
-#include "teach/data/zip_archive.h"
+#include "teach/formats/zip_archive.h"
 
-namespace teach::data {
+namespace teach::formats {
 namespace {
 
 constexpr uint64_t kMaxBytes = uint64_t{1} << 32;  // one zip member
@@ -169,8 +169,8 @@ void write(const std::filesystem::path& tmp, const std::vector<ZipEntry>& member
 constexpr ZipBackend kBackend = {&read, &write, &open_stored};
 
 }  // namespace
-}  // namespace teach::data
+}  // namespace teach::formats
 
-extern "C" __attribute__((visibility("default"))) const teach::data::ZipBackend* teach_zip_backend_v2() {
-  return &teach::data::kBackend;
+extern "C" __attribute__((visibility("default"))) const teach::formats::ZipBackend* teach_zip_backend_v2() {
+  return &teach::formats::kBackend;
 }

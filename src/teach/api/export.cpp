@@ -6,7 +6,7 @@
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 #include "teach/io/bvh_export.h"
 #include "teach/io/gltf_export.h"
 #include "teach/io/html_viewer.h"
@@ -56,8 +56,8 @@ void check_bvh_scale(const ExportOptions& opt) {
 
 }  // namespace
 
-void save_motion(const std::filesystem::path& path, const MotionResult& m, Format f, const ExportOptions& opt) {
-  validate(m);  // every format, so that a motion edited by a caller (bindings) fails in one line
+void save_motion(const std::filesystem::path& path, const body::MotionResult& m, Format f, const ExportOptions& opt) {
+  body::validate(m);  // every format, so that a motion edited by a caller (bindings) fails in one line
   switch (f) {
     case Format::npz:
       return save_result_npz(path, m);
@@ -80,12 +80,12 @@ void save_motion(const std::filesystem::path& path, const MotionResult& m, Forma
   }
 }
 
-std::string motion_bytes(const MotionResult& m, Format f, const ExportOptions& opt) {
-  validate(m);
+std::string motion_bytes(const body::MotionResult& m, Format f, const ExportOptions& opt) {
+  body::validate(m);
   switch (f) {
     case Format::bvh:
       check_bvh_scale(opt);
-      return data::format_bvh(smpl_bvh(m, opt.bvh_scale));
+      return formats::format_bvh(smpl_bvh(m, opt.bvh_scale));
     case Format::glb:
       return glb_bytes(m);
     case Format::html:
@@ -110,7 +110,7 @@ std::string motion_bytes(const MotionResult& m, Format f, const ExportOptions& o
   throw Error(std::string(to_string(f)) + " is written to files only");
 }
 
-std::vector<std::filesystem::path> write_exports(const MotionResult& m, const std::filesystem::path& base,
+std::vector<std::filesystem::path> write_exports(const body::MotionResult& m, const std::filesystem::path& base,
                                                  const std::set<Format>& formats, const ExportOptions& opt) {
   std::vector<std::filesystem::path> written;
   for (Format f : formats) {

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "teach/body/motion_result.h"
 #include "teach/core/enums.h"
-#include "teach/io/motion_result.h"
 
 namespace teach::io {
 
@@ -25,12 +25,13 @@ Format format_of_path(const std::filesystem::path& path);
 std::set<Format> parse_formats(const std::vector<std::string>& lists);
 
 // Writes one file, atomically. Errors are one-line teach::Errors naming the path.
-void save_motion(const std::filesystem::path& path, const MotionResult& m, Format f, const ExportOptions& opt = {});
+void save_motion(const std::filesystem::path& path, const body::MotionResult& m, Format f,
+                 const ExportOptions& opt = {});
 // The bytes save_motion writes, for the formats that are not videos (teach serve's responses);
 // npz and amass pass through a temp file of this process, since libzip writes to a path.
-std::string motion_bytes(const MotionResult& m, Format f, const ExportOptions& opt = {});
+std::string motion_bytes(const body::MotionResult& m, Format f, const ExportOptions& opt = {});
 // export_path(base, f) for each format, in the order of teach::Format; returns the paths.
-std::vector<std::filesystem::path> write_exports(const MotionResult& m, const std::filesystem::path& base,
+std::vector<std::filesystem::path> write_exports(const body::MotionResult& m, const std::filesystem::path& base,
                                                  const std::set<Format>& formats, const ExportOptions& opt = {});
 
 }  // namespace teach::io

@@ -1,7 +1,11 @@
 #include "teach/api/teach.hpp"
 
+#include <sstream>
+#include <thread>
+
 #include "teach/formats/model_file.h"
 #include "teach/generate/generator.h"
+#include "teach/infer/kernels.h"
 #include "teach/io/result_npz.h"
 #include "teach/runtime/runtime.h"
 #include "teach/text/use_lite.h"
@@ -118,5 +122,13 @@ void save(const Motion& m, const std::filesystem::path& path, const ExportOption
 Motion load_motion(const std::filesystem::path& path) { return io::load_result_npz(path); }
 
 int configure_process() { return configure_runtime(); }
+
+std::string runtime_report() {
+  std::ostringstream o;
+  o << "teach " << TEACH_VERSION << "\n"
+    << "kernels: " << infer::kernels().name << " (own GEMM micro-kernels; no LibTorch, no BLAS)\n"
+    << "threads: " << default_threads() << " (hardware " << std::thread::hardware_concurrency() << ")\n";
+  return o.str();
+}
 
 }  // namespace teach

@@ -15,17 +15,17 @@
 #include <string>
 #include <vector>
 
-#include "teach/api/export.h"        // save, write_exports, ExportOptions, formats
-#include "teach/core/enums.h"        // Method, Align, Format
-#include "teach/core/error.h"        // Error
-#include "teach/formats/prompts.h"   // Action, actions_from_args, actions_from_file
-#include "teach/io/motion_result.h"  // MotionResult
-#include "teach/text/vocabulary.h"   // PromptReport, NearText, the verdict thresholds
+#include "teach/api/export.h"          // save, write_exports, ExportOptions, formats
+#include "teach/body/motion_result.h"  // MotionResult
+#include "teach/core/enums.h"          // Method, Align, Format
+#include "teach/core/error.h"          // Error
+#include "teach/formats/prompts.h"     // Action, actions_from_args, actions_from_file
+#include "teach/text/vocabulary.h"     // PromptReport, NearText, the verdict thresholds
 
 namespace teach {
 
 using Action = generate::Action;
-using Motion = io::MotionResult;
+using Motion = body::MotionResult;
 using formats::VocabularyEntry;
 using generate::actions_from_args;
 using generate::actions_from_file;

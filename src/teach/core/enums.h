@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -17,6 +18,19 @@ enum class Method { teach, independent, joint };
 enum class Align { full, translation, none };
 enum class Format { npz, amass, bvh, glb, html, mp4, gif };
 enum class Verdict { known, near, far };
+
+// Which turn about the vertical a motion is featurized in (its canonical frame; features/rfeats.h).
+enum class Facing : uint8_t {
+  heading,  // DEFINITIONS §2.3, the released code: the first frame's axis-angle heading
+  travel,   // the first action's direction of travel, where it travels (travel_turn)
+};
+
+// The frame of a TEACH pair's second action (and of the past frames it is conditioned on).
+enum class ActionFrame : uint8_t {
+  shared,  // the released code: the first action's frame, the pair featurized as one motion
+  travel,  // its own direction of travel (travel_angle over its frames); at generation, the
+           // direction the previous action ended travelling in (next_action_angle)
+};
 
 namespace detail {
 template <class E, size_t N>

@@ -5,18 +5,18 @@
 #include <string_view>
 
 #include "teach/core/error.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
 
 namespace teach::data {
 namespace {
 
-const NpyArray& require(const NpyMap& m, const std::string& key, const std::string& file) {
+const formats::NpyArray& require(const formats::NpyMap& m, const std::string& key, const std::string& file) {
   auto it = m.find(key);
   if (it == m.end()) throw Error(file + ": missing key '" + key + "'");
   return it->second;
 }
 
-std::vector<double> finite_values(const NpyArray& a) {
+std::vector<double> finite_values(const formats::NpyArray& a) {
   std::vector<double> v = a.to_doubles();
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i])) throw Error(a.name + ": non-finite value at element " + std::to_string(i));
@@ -35,10 +35,10 @@ AmassClip load_amass(const std::filesystem::path& path) {
   const std::string file = path.string();
   static const std::vector<std::string> kKeys = {"poses", "trans", "mocap_framerate", "mocap_frame_rate",
                                                  "betas", "gender"};
-  const NpyMap m = load_npz(path, kKeys);
+  const formats::NpyMap m = formats::load_npz(path, kKeys);
   AmassClip c;
 
-  const NpyArray& poses = require(m, "poses", file);
+  const formats::NpyArray& poses = require(m, "poses", file);
   if (poses.shape.size() != 2 || poses.shape[0] < 1 || poses.shape[1] < kBodyPoseDim || poses.shape[1] % 3 != 0)
     throw Error(poses.name + ": expected frames x D poses with D >= 66 and a multiple of 3, got " +
                 shape_text(poses.shape));
@@ -46,7 +46,7 @@ AmassClip load_amass(const std::filesystem::path& path) {
   c.pose_dim = int(poses.shape[1]);
   c.poses = finite_values(poses);
 
-  const NpyArray& trans = require(m, "trans", file);
+  const formats::NpyArray& trans = require(m, "trans", file);
   if (trans.shape != std::vector<int64_t>{c.frames, 3})
     throw Error(trans.name + ": expected " + std::to_string(c.frames) + " x 3 (one row per pose), got " +
                 shape_text(trans.shape));
@@ -56,7 +56,7 @@ AmassClip load_amass(const std::filesystem::path& path) {
   const bool old_key = m.count("mocap_framerate") != 0;
   if (!old_key && !m.count("mocap_frame_rate"))
     throw Error(file + ": missing key 'mocap_framerate' (or 'mocap_frame_rate')");
-  const NpyArray& rate = m.at(old_key ? "mocap_framerate" : "mocap_frame_rate");
+  const formats::NpyArray& rate = m.at(old_key ? "mocap_framerate" : "mocap_frame_rate");
   const std::vector<double> rate_values = finite_values(rate);
   if (rate_values.size() != 1) throw Error(rate.name + ": expected a single number, got " + shape_text(rate.shape));
   c.fps = rate_values[0];
@@ -65,7 +65,7 @@ AmassClip load_amass(const std::filesystem::path& path) {
   if (file.find("BMLhandball") != std::string::npos) c.fps = 240;
   if (file.find("20160930_50032") != std::string::npos || file.find("20161014_50033") != std::string::npos) c.fps = 59;
 
-  const NpyArray& betas = require(m, "betas", file);
+  const formats::NpyArray& betas = require(m, "betas", file);
   if (betas.shape.size() != 1) throw Error(betas.name + ": expected a 1-D array, got " + shape_text(betas.shape));
   c.betas = finite_values(betas);
 
@@ -140,14 +140,14 @@ void write_amass_fixture(const std::filesystem::path& path, const AmassClip& cli
   const double fps[] = {clip.fps};
   const std::string gender[] = {clip.gender};
 
-  NpyMap m;
-  m["poses"] = NpyArray::from_f8({t, kSmplhDim}, poses);
-  m["trans"] = NpyArray::from_f8({t, 3}, clip.trans);
-  m["dmpls"] = NpyArray::from_f8({t, kDmpls}, dmpls);
-  m["mocap_framerate"] = NpyArray::from_f8({}, fps);
-  m["betas"] = NpyArray::from_f8({kBetas}, betas);
-  m["gender"] = NpyArray::from_unicode({}, gender, kGenderWidth);
-  write_npz(path, m, /*compress=*/false);
+  formats::NpyMap m;
+  m["poses"] = formats::NpyArray::from_f8({t, kSmplhDim}, poses);
+  m["trans"] = formats::NpyArray::from_f8({t, 3}, clip.trans);
+  m["dmpls"] = formats::NpyArray::from_f8({t, kDmpls}, dmpls);
+  m["mocap_framerate"] = formats::NpyArray::from_f8({}, fps);
+  m["betas"] = formats::NpyArray::from_f8({kBetas}, betas);
+  m["gender"] = formats::NpyArray::from_unicode({}, gender, kGenderWidth);
+  formats::write_npz(path, m, /*compress=*/false);
 }
 
 }  // namespace teach::data

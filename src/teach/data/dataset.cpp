@@ -8,8 +8,8 @@
 #include <set>
 
 #include "teach/core/error.h"
-#include "teach/data/npy.h"
-#include "teach/data/zip_archive.h"
+#include "teach/formats/npy.h"
+#include "teach/formats/zip_archive.h"
 
 namespace teach::data {
 
@@ -25,15 +25,15 @@ class FrameFile {
     auto f = std::make_shared<FrameFile>();
     for (Which w : {rot6d, trans}) {
       const std::string name = w == rot6d ? "rot6d" : "trans", label = file + ":" + name;
-      auto zip = open_stored_member(path, name + ".npy", label);
+      auto zip = formats::open_stored_member(path, name + ".npy", label);
       if (!zip) return nullptr;
       std::vector<uint8_t> head(size_t(std::min<uint64_t>(zip->size(), 12)));
       zip->read(0, head.data(), head.size());
-      head.resize(std::min<uint64_t>(zip->size(), npy_header_size(head, label)));
+      head.resize(std::min<uint64_t>(zip->size(), formats::npy_header_size(head, label)));
       zip->read(0, head.data(), head.size());
       Member& m = f->m_[w];
-      m.header = read_npy_header(head, label, m.offset);
-      if (m.header.dtype != DType::f4) throw Error("dataset " + file + ": " + name + " must be float32");
+      m.header = formats::read_npy_header(head, label, m.offset);
+      if (m.header.dtype != formats::NpyType::f4) throw Error("dataset " + file + ": " + name + " must be float32");
       if (zip->size() - m.offset != m.header.bytes())
         throw Error(label + ": the member holds " + std::to_string(zip->size() - m.offset) +
                     " data bytes where its shape needs " + std::to_string(m.header.bytes()));
@@ -52,7 +52,7 @@ class FrameFile {
   // Folds the member's .npy image (as serialize_npy lays it out) into the FNV-1a hash `h`,
   // checking that every value is finite, in one pass over the file.
   uint64_t hash_and_check(Which w, uint64_t h, const std::string& file) const {
-    const auto header = serialize_npy_header(m_[w].header);
+    const auto header = formats::serialize_npy_header(m_[w].header);
     h = fnv1a64(header.data(), header.size(), h);
     const int64_t total = int64_t(m_[w].header.bytes() / sizeof(float));
     std::vector<float> buf(size_t(1) << 18);
@@ -76,8 +76,8 @@ class FrameFile {
   }
 
   struct Member {
-    std::unique_ptr<StoredZipMember> zip;
-    NpyArray header;  // dtype and shape, no data
+    std::unique_ptr<formats::StoredZipMember> zip;
+    formats::NpyArray header;  // dtype and shape, no data
     size_t offset = 0;
   };
   Member m_[2];
@@ -95,7 +95,7 @@ const std::vector<std::string> kIndexMembers = {
     "pair_source",  "pair_weight",  "feat_mean",   "feat_std",        "fps",         "meta"};
 
 // FNV-1a over every member but meta in name order: from `m`, and the frames from `frames` when set.
-uint64_t checksum(const NpyMap& m, const FrameFile* frames, const std::string& file) {
+uint64_t checksum(const formats::NpyMap& m, const FrameFile* frames, const std::string& file) {
   std::set<std::string> names;
   for (const auto& [name, a] : m)
     if (name != "meta") names.insert(name);
@@ -106,14 +106,14 @@ uint64_t checksum(const NpyMap& m, const FrameFile* frames, const std::string& f
     if (frames && (name == "rot6d" || name == "trans")) {
       h = frames->hash_and_check(name == "rot6d" ? FrameFile::rot6d : FrameFile::trans, h, file);
     } else {
-      const auto bytes = serialize_npy(m.at(name));
+      const auto bytes = formats::serialize_npy(m.at(name));
       h = fnv1a64(bytes.data(), bytes.size(), h);
     }
   }
   return h;
 }
 
-Dataset parse(const NpyMap& m, const std::string& file, std::shared_ptr<const FrameFile> frames);
+Dataset parse(const formats::NpyMap& m, const std::string& file, std::shared_ptr<const FrameFile> frames);
 
 template <typename T, typename F>
 std::vector<T> column(const std::vector<DatasetPair>& v, F f) {
@@ -123,13 +123,13 @@ std::vector<T> column(const std::vector<DatasetPair>& v, F f) {
   return out;
 }
 
-const NpyArray& member(const NpyMap& m, const std::string& name, const std::string& file) {
+const formats::NpyArray& member(const formats::NpyMap& m, const std::string& name, const std::string& file) {
   auto it = m.find(name);
   if (it == m.end()) throw Error("dataset " + file + ": missing member '" + name + "'");
   return it->second;
 }
 
-void expect_shape(const NpyArray& a, const std::vector<int64_t>& shape, const std::string& file) {
+void expect_shape(const formats::NpyArray& a, const std::vector<int64_t>& shape, const std::string& file) {
   if (a.shape != shape) {
     std::string want, got;
     for (auto s : shape) want += std::to_string(s) + ",";
@@ -147,7 +147,7 @@ uint64_t fnv1a64(const void* data, size_t n, uint64_t h) {
   return h;
 }
 
-uint64_t dataset_checksum(const NpyMap& m) { return checksum(m, nullptr, ""); }
+uint64_t dataset_checksum(const formats::NpyMap& m) { return checksum(m, nullptr, ""); }
 
 int64_t Dataset::total_frames() const {
   return frame_file ? frame_file->frames() : static_cast<int64_t>(trans.size() / 3);
@@ -181,7 +181,7 @@ void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
   const int64_t C = int64_t(ds.clips.size()), F = ds.total_frames();
   if (int64_t(ds.rot6d.size()) != F * 132) throw Error("dataset: rot6d and trans disagree on the frame count");
   if (ds.mean.size() != 135 || ds.std.size() != 135) throw Error("dataset: statistics must have 135 values");
-  NpyMap m;
+  formats::NpyMap m;
   std::vector<std::string> names, texts, sources;
   std::vector<int64_t> starts, frames;
   std::vector<uint8_t> val;
@@ -189,67 +189,68 @@ void save_dataset(const std::filesystem::path& path, const Dataset& ds) {
     names.push_back(c.name), texts.push_back(c.text), sources.push_back(c.source);
     starts.push_back(c.start), frames.push_back(c.frames), val.push_back(c.val);
   }
-  m["clip_name"] = NpyArray::from_unicode({C}, names);
-  m["clip_text"] = NpyArray::from_unicode({C}, texts);
-  m["clip_source"] = NpyArray::from_unicode({C}, sources);
-  m["clip_start"] = NpyArray::from_i8({C}, starts);
-  m["clip_frames"] = NpyArray::from_i8({C}, frames);
-  m["clip_val"] = NpyArray::from_u1({C}, val);
-  m["rot6d"] = NpyArray::from_f4({F, 22, 6}, ds.rot6d);
-  m["trans"] = NpyArray::from_f4({F, 3}, ds.trans);
+  m["clip_name"] = formats::NpyArray::from_unicode({C}, names);
+  m["clip_text"] = formats::NpyArray::from_unicode({C}, texts);
+  m["clip_source"] = formats::NpyArray::from_unicode({C}, sources);
+  m["clip_start"] = formats::NpyArray::from_i8({C}, starts);
+  m["clip_frames"] = formats::NpyArray::from_i8({C}, frames);
+  m["clip_val"] = formats::NpyArray::from_u1({C}, val);
+  m["rot6d"] = formats::NpyArray::from_f4({F, 22, 6}, ds.rot6d);
+  m["trans"] = formats::NpyArray::from_f4({F, 3}, ds.trans);
   const int64_t S = int64_t(ds.segments.size());
   std::vector<int64_t> sc, sb, se;
   std::vector<std::string> st;
   for (const auto& s : ds.segments)
     sc.push_back(s.clip), sb.push_back(s.begin), se.push_back(s.end), st.push_back(s.text);
-  m["seg_clip"] = NpyArray::from_i8({S}, sc);
-  m["seg_begin"] = NpyArray::from_i8({S}, sb);
-  m["seg_end"] = NpyArray::from_i8({S}, se);
-  m["seg_text"] = NpyArray::from_unicode({S}, st);
+  m["seg_clip"] = formats::NpyArray::from_i8({S}, sc);
+  m["seg_begin"] = formats::NpyArray::from_i8({S}, sb);
+  m["seg_end"] = formats::NpyArray::from_i8({S}, se);
+  m["seg_text"] = formats::NpyArray::from_unicode({S}, st);
   const int64_t P = int64_t(ds.pairs.size());
-  m["pair_clip"] = NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.clip; }));
-  m["pair_a_begin"] = NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.a_begin; }));
-  m["pair_t_begin"] = NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.t_begin; }));
-  m["pair_b_begin"] = NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.b_begin; }));
-  m["pair_b_end"] = NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.b_end; }));
-  m["pair_transition"] = NpyArray::from_u1({P}, column<uint8_t>(ds.pairs, [](auto& p) { return p.from_transition; }));
+  m["pair_clip"] = formats::NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.clip; }));
+  m["pair_a_begin"] = formats::NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.a_begin; }));
+  m["pair_t_begin"] = formats::NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.t_begin; }));
+  m["pair_b_begin"] = formats::NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.b_begin; }));
+  m["pair_b_end"] = formats::NpyArray::from_i8({P}, column<int64_t>(ds.pairs, [](auto& p) { return p.b_end; }));
+  m["pair_transition"] =
+      formats::NpyArray::from_u1({P}, column<uint8_t>(ds.pairs, [](auto& p) { return p.from_transition; }));
   std::vector<std::string> ta, tb;
   for (const auto& p : ds.pairs) ta.push_back(p.text_a), tb.push_back(p.text_b);
-  m["pair_text_a"] = NpyArray::from_unicode({P}, ta);
-  m["pair_text_b"] = NpyArray::from_unicode({P}, tb);
+  m["pair_text_a"] = formats::NpyArray::from_unicode({P}, ta);
+  m["pair_text_b"] = formats::NpyArray::from_unicode({P}, tb);
   std::vector<std::string> psrc;
   for (const auto& p : ds.pairs) psrc.emplace_back(to_string(p.source));
-  m["pair_source"] = NpyArray::from_unicode({P}, psrc);
-  m["pair_weight"] = NpyArray::from_f8({P}, column<double>(ds.pairs, [](auto& p) { return p.weight; }));
-  m["feat_mean"] = NpyArray::from_f8({135}, ds.mean);
-  m["feat_std"] = NpyArray::from_f8({135}, ds.std);
+  m["pair_source"] = formats::NpyArray::from_unicode({P}, psrc);
+  m["pair_weight"] = formats::NpyArray::from_f8({P}, column<double>(ds.pairs, [](auto& p) { return p.weight; }));
+  m["feat_mean"] = formats::NpyArray::from_f8({135}, ds.mean);
+  m["feat_std"] = formats::NpyArray::from_f8({135}, ds.std);
   const std::vector<double> fps = {ds.fps};
-  m["fps"] = NpyArray::from_f8({}, fps);
+  m["fps"] = formats::NpyArray::from_f8({}, fps);
 
   nlohmann::json meta = ds.meta.is_object() ? ds.meta : nlohmann::json::object();
   meta["format"] = kDatasetFormat;
   meta["version"] = kDatasetVersion;
   meta["checksum"] = std::to_string(dataset_checksum(m));
   const std::vector<std::string> meta_text = {meta.dump()};
-  m["meta"] = NpyArray::from_unicode({}, meta_text);
+  m["meta"] = formats::NpyArray::from_unicode({}, meta_text);
   const std::vector<std::string> stored = {"rot6d", "trans"};
-  write_npz(path, m, true, stored);
+  formats::write_npz(path, m, true, stored);
 }
 
 Dataset load_dataset(const std::filesystem::path& path, FrameStorage storage) {
   const std::string file = path.string();
-  if (storage == FrameStorage::memory) return parse_dataset(load_npz(path), file);
-  auto m = load_npz(path, kIndexMembers);  // first: it checks that the path is a readable file
+  if (storage == FrameStorage::memory) return parse_dataset(formats::load_npz(path), file);
+  auto m = formats::load_npz(path, kIndexMembers);  // first: it checks that the path is a readable file
   auto frames = FrameFile::open(path, file);
-  if (!frames) m.merge(load_npz(path, std::vector<std::string>{"rot6d", "trans"}));  // deflated: into memory
+  if (!frames) m.merge(formats::load_npz(path, std::vector<std::string>{"rot6d", "trans"}));  // deflated: into memory
   return parse(m, file, std::move(frames));
 }
 
-Dataset parse_dataset(const NpyMap& m, const std::string& file) { return parse(m, file, nullptr); }
+Dataset parse_dataset(const formats::NpyMap& m, const std::string& file) { return parse(m, file, nullptr); }
 
 namespace {
 
-Dataset parse(const NpyMap& m, const std::string& file, std::shared_ptr<const FrameFile> frame_file) {
+Dataset parse(const formats::NpyMap& m, const std::string& file, std::shared_ptr<const FrameFile> frame_file) {
   nlohmann::json meta;
   try {
     meta = nlohmann::json::parse(member(m, "meta", file).scalar_string());

@@ -21,7 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
 
 namespace teach::data {
 
@@ -94,10 +94,10 @@ struct Dataset {
 void save_dataset(const std::filesystem::path& path, const Dataset& ds);
 Dataset load_dataset(const std::filesystem::path& path, FrameStorage storage = FrameStorage::memory);
 // load_dataset's checks on arrays already read from the npz; `file` labels the errors.
-Dataset parse_dataset(const NpyMap& arrays, const std::string& file);
+Dataset parse_dataset(const formats::NpyMap& arrays, const std::string& file);
 // The checksum that `meta` records: FNV-1a 64 over every member but `meta` (name, then the
 // member's .npy image), in name order.
-uint64_t dataset_checksum(const NpyMap& arrays);
+uint64_t dataset_checksum(const formats::NpyMap& arrays);
 
 // Deterministic split by clip name: FNV-1a of the name, val when hash % 100 < val_percent.
 bool split_is_val(const std::string& clip_name, int val_percent);

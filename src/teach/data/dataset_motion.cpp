@@ -31,20 +31,19 @@ body::Motion clip_motion(const Dataset& ds, int32_t clip, int64_t begin, int64_t
   return m;
 }
 
-PairFeatures pair_features(const Dataset& ds, const DatasetPair& p, features::Facing facing,
-                           features::ActionFrame frame) {
+PairFeatures pair_features(const Dataset& ds, const DatasetPair& p, Facing facing, ActionFrame frame) {
   const auto m = clip_motion(ds, p.clip, p.a_begin, p.b_end);
   const int64_t first = p.t_begin - p.a_begin;
   const double angle = features::facing_angle(m, facing, first);
   PairFeatures out{features::motion_to_features(features::canonicalize(m, geometry::rotation_z(angle)), false)};
-  if (frame == features::ActionFrame::travel && first < m.frames()) {
+  if (frame == ActionFrame::travel && first < m.frames()) {
     out.turn_1 = std::remainder(features::travel_angle(m, first, m.frames()) - angle, 2 * std::numbers::pi);
     features::turn_features(std::span(out.feats).subspan(size_t(first * features::kFeatureDim)), out.turn_1);
   }
   return out;
 }
 
-features::Normalizer pair_statistics(const Dataset& ds, features::Facing facing, features::ActionFrame frame) {
+features::Normalizer pair_statistics(const Dataset& ds, Facing facing, ActionFrame frame) {
   const bool any_train =
       std::any_of(ds.pairs.begin(), ds.pairs.end(), [&](const auto& p) { return !ds.clips[p.clip].val; });
   if (ds.pairs.empty()) throw Error("dataset: no pairs to compute feature statistics from");

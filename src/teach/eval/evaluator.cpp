@@ -96,7 +96,7 @@ JointSeq clip_joints(const data::Dataset& ds, int32_t clip, int64_t begin, int64
   return from_zup(&j[0].x, m.frames());
 }
 
-JointSeq result_joints(const io::MotionResult& m) { return from_zup(m.joints.data(), m.frames); }
+JointSeq result_joints(const body::MotionResult& m) { return from_zup(m.joints.data(), m.frames); }
 
 namespace {
 

@@ -108,7 +108,7 @@ std::vector<data::DatasetPair> eval_pairs(const data::Dataset& ds, const std::st
 // Joints (Y up, metres) of frames [begin, end) of a dataset clip.
 JointSeq clip_joints(const data::Dataset& ds, int32_t clip, int64_t begin, int64_t end);
 // Joints (Y up) of a generated motion.
-JointSeq result_joints(const io::MotionResult& m);
+JointSeq result_joints(const body::MotionResult& m);
 
 EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, const std::vector<EvalModel>& models,
                     std::shared_ptr<text::TextEncoder> text, const EvalOptions& opt);

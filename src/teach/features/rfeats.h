@@ -10,25 +10,13 @@
 #include <vector>
 
 #include "teach/body/motion.h"
+#include "teach/core/enums.h"
 
 namespace teach::features {
 
 inline constexpr int kFeatureDim = 135;
 
 using body::Motion;
-
-// Which turn about the vertical a motion is featurized in (its canonical frame).
-enum class Facing : uint8_t {
-  heading,  // DEFINITIONS §2.3, the released code: the first frame's axis-angle heading
-  travel,   // the first action's direction of travel, where it travels (travel_turn)
-};
-
-// The frame of a TEACH pair's second action (and of the past frames it is conditioned on).
-enum class ActionFrame : uint8_t {
-  shared,  // the released code: the first action's frame, the pair featurized as one motion
-  travel,  // its own direction of travel (travel_angle over its frames); at generation, the
-           // direction the previous action ended travelling in (next_action_angle)
-};
 
 // Forward transform (unnormalized). With `canonicalize`, the motion is turned about the
 // vertical so that its first frame faces the canonical heading (see canonical_turn).

@@ -72,11 +72,11 @@ std::string TextEncoderId::describe() const {
   return name + " (" + (package.empty() ? "" : package + ", ") + std::to_string(dim) + "-d)";
 }
 
-std::string_view to_string(features::ActionFrame f) { return f == features::ActionFrame::travel ? "travel" : "shared"; }
+std::string_view to_string(ActionFrame f) { return f == ActionFrame::travel ? "travel" : "shared"; }
 
-features::ActionFrame parse_action_frame(const std::string& s, const std::string& where) {
-  if (s == "shared") return features::ActionFrame::shared;
-  if (s == "travel") return features::ActionFrame::travel;
+ActionFrame parse_action_frame(const std::string& s, const std::string& where) {
+  if (s == "shared") return ActionFrame::shared;
+  if (s == "travel") return ActionFrame::travel;
   throw Error(where + ": action_frame must be shared or travel, got '" + printable(s) + "'");
 }
 
@@ -111,7 +111,7 @@ ModelMeta parse_model_meta(const std::map<std::string, std::string>& m, const st
     throw Error(where + ": its text encoder gives " + std::to_string(meta.text_encoder.dim) +
                 "-d features but model_config.text_dim is " + std::to_string(meta.config.text_dim));
   if (auto it = m.find("action_frame"); it != m.end()) meta.action_frame = parse_action_frame(it->second, where);
-  if (meta.action_frame != features::ActionFrame::shared && meta.method != Method::teach)
+  if (meta.action_frame != ActionFrame::shared && meta.method != Method::teach)
     throw Error(where + ": action_frame travel is for method teach");
   if (auto it = m.find("train"); it != m.end()) meta.train = parse_json(it->second, where + ": train");
   if (auto it = m.find("vocabulary"); it != m.end()) meta.vocabulary.entries = parse_vocabulary(it->second, where);
@@ -129,7 +129,7 @@ std::map<std::string, std::string> model_meta_strings(const ModelMeta& meta) {
                                           {"fps", exact(meta.fps)},
                                           {"text_encoder", meta.text_encoder.to_json().dump()},
                                           {"train", meta.train.dump()}};
-  if (meta.action_frame != features::ActionFrame::shared) m["action_frame"] = std::string(to_string(meta.action_frame));
+  if (meta.action_frame != ActionFrame::shared) m["action_frame"] = std::string(to_string(meta.action_frame));
   if (!meta.vocabulary.empty()) m["vocabulary"] = vocabulary_json(meta.vocabulary.entries);
   return m;
 }

@@ -17,7 +17,6 @@
 #include <nlohmann/json.hpp>
 
 #include "teach/core/enums.h"
-#include "teach/features/rfeats.h"
 #include "teach/formats/model_config.h"
 #include "teach/formats/model_vocabulary.h"
 #include "teach/formats/safetensors.h"
@@ -38,8 +37,8 @@ struct TextEncoderId {
 };
 
 // "shared" / "travel", as training configs and model files spell ActionFrame.
-std::string_view to_string(features::ActionFrame f);
-features::ActionFrame parse_action_frame(const std::string& s, const std::string& where);
+std::string_view to_string(ActionFrame f);
+ActionFrame parse_action_frame(const std::string& s, const std::string& where);
 
 struct ModelMeta {
   Method method = Method::teach;
@@ -48,7 +47,7 @@ struct ModelMeta {
   int64_t slerp_window = 8;                 // W default
   double fps = 30;
   // The frame TEACH decodes each later action in (optional key; absent in older files: shared).
-  features::ActionFrame action_frame = features::ActionFrame::shared;
+  ActionFrame action_frame = ActionFrame::shared;
   TextEncoderId text_encoder;
   nlohmann::json train = nlohmann::json::object();  // provenance
   Vocabulary vocabulary;                            // optional: empty in files written without one

@@ -8,7 +8,7 @@
 #include <set>
 
 #include "teach/core/error.h"
-#include "teach/data/zip_archive.h"
+#include "teach/formats/zip_archive.h"
 
 namespace teach::formats {
 namespace {
@@ -561,7 +561,7 @@ TorchArchive TorchArchive::open(const std::filesystem::path& path, InputKind kin
                   "load and save it again with a newer torch, or use model.safetensors)");
   }
   std::string pkl;
-  auto members = data::read_zip(
+  auto members = formats::read_zip(
       path,
       [&](const std::string& n) {
         return n.size() >= 9 && n.compare(n.size() - 9, 9, "/data.pkl") == 0 && n.find('/') == n.size() - 9;
@@ -596,7 +596,7 @@ void TorchArchive::load(const std::vector<const TorchTensor*>& tensors) {
   for (const auto* t : tensors)
     if (!storages_.count(t->storage)) want.insert(prefix_ + "data/" + t->storage);
   if (want.empty()) return;
-  auto members = data::read_zip(
+  auto members = formats::read_zip(
       path_, [&](const std::string& n) { return want.count(n) != 0; },
       [&](const std::string& n) { return where_ + ": " + n; });
   for (auto& m : members)

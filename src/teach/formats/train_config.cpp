@@ -61,11 +61,11 @@ double TrainConfig::lr_at(int64_t step) const {
   return lr * 0.5 * (1.0 + std::cos(std::numbers::pi * done));
 }
 
-std::string_view to_string(features::Facing f) { return f == features::Facing::travel ? "travel" : "heading"; }
+std::string_view to_string(Facing f) { return f == Facing::travel ? "travel" : "heading"; }
 
-features::Facing parse_facing(const std::string& s) {
-  if (s == "heading") return features::Facing::heading;
-  if (s == "travel") return features::Facing::travel;
+Facing parse_facing(const std::string& s) {
+  if (s == "heading") return Facing::heading;
+  if (s == "travel") return Facing::travel;
   throw Error("train config: facing must be heading or travel, got '" + printable(s) + "'");
 }
 
@@ -142,7 +142,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   std::string action_frame(formats::to_string(c.action_frame));
   read_key(j, "action_frame", action_frame);
   c.action_frame = formats::parse_action_frame(action_frame, "train config");
-  if (c.action_frame != features::ActionFrame::shared && c.method != Method::teach)
+  if (c.action_frame != ActionFrame::shared && c.method != Method::teach)
     throw Error("train config: action_frame travel is for method teach (the baselines have one action per motion)");
   std::string device = c.device.str(), precision(to_string(c.precision));
   read_key(j, "device", device);

@@ -12,7 +12,6 @@
 #include <nlohmann/json.hpp>
 
 #include "teach/core/enums.h"
-#include "teach/features/rfeats.h"
 #include "teach/formats/model_config.h"
 
 namespace teach::train {
@@ -38,8 +37,8 @@ enum class LrSchedule { constant, cosine };
 std::string_view to_string(LrSchedule s);
 LrSchedule parse_lr_schedule(const std::string& s);
 
-std::string_view to_string(features::Facing f);
-features::Facing parse_facing(const std::string& s);
+std::string_view to_string(Facing f);
+Facing parse_facing(const std::string& s);
 
 struct TrainConfig {
   Method method = Method::teach;
@@ -75,10 +74,10 @@ struct TrainConfig {
   double paraphrase_share = 0.0;
   // The canonical frame of the training motions (and so of the statistics): "heading"
   // (released) or "travel" (features/rfeats.h). Generation inverts both the same way.
-  features::Facing facing = features::Facing::heading;
+  Facing facing = Facing::heading;
   // TEACH: the frame of each pair's second action, "shared" (released) or "travel" (its own
   // direction of travel; features/rfeats.h ActionFrame). The model file records it for generation.
-  features::ActionFrame action_frame = features::ActionFrame::shared;
+  ActionFrame action_frame = ActionFrame::shared;
   uint64_t seed = 0;
   DeviceSpec device;  // how a run trains, not what: a checkpoint resumes on any device/precision
   Precision precision = Precision::fp32;

@@ -160,7 +160,7 @@ std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Acti
   }
   // ActionFrame::travel: each later action (and its past) is decoded in the frame of the
   // direction the previous one ended travelling in, then turned back into the first's frame.
-  const bool turn = cfg.is_teach() && meta().action_frame == features::ActionFrame::travel;
+  const bool turn = cfg.is_teach() && meta().action_frame == ActionFrame::travel;
   std::vector<float> past;
   double angle = 0;
   for (size_t i = 0; i < actions.size(); ++i) {
@@ -201,13 +201,13 @@ body::Motion Generator::postprocess(const std::vector<std::vector<float>>& parts
   return m;
 }
 
-io::MotionResult Generator::generate(const std::vector<Action>& actions, const GenerateOptions& opt,
-                                     const NoiseFn& noise) const {
+body::MotionResult Generator::generate(const std::vector<Action>& actions, const GenerateOptions& opt,
+                                       const NoiseFn& noise) const {
   return to_motion_result(postprocess(decode_actions(actions, opt, noise), actions, opt), actions, meta().fps);
 }
 
-io::MotionResult to_motion_result(const body::Motion& m, const std::vector<Action>& actions, double fps) {
-  io::MotionResult r;
+body::MotionResult to_motion_result(const body::Motion& m, const std::vector<Action>& actions, double fps) {
+  body::MotionResult r;
   r.fps = fps;
   r.frames = m.frames();
   r.rots.reserve(m.rots.size() * 9);
@@ -218,7 +218,7 @@ io::MotionResult to_motion_result(const body::Motion& m, const std::vector<Actio
   r.joints.reserve(joints.size() * 3);
   for (const auto& p : joints) r.joints.insert(r.joints.end(), {p.x, p.y, p.z});
   for (const auto& a : actions) r.texts.push_back(a.text), r.lengths.push_back(a.frames);
-  io::validate(r);
+  body::validate(r);
   return r;
 }
 

@@ -16,11 +16,11 @@
 #include <vector>
 
 #include "teach/body/motion.h"
+#include "teach/body/motion_result.h"
 #include "teach/core/enums.h"
 #include "teach/features/normalization.h"
 #include "teach/formats/prompts.h"  // Action
 #include "teach/infer/teach_net.h"
-#include "teach/io/motion_result.h"
 #include "teach/text/text_encoder.h"
 
 namespace teach::generate {
@@ -58,8 +58,8 @@ class Generator {
   // validate_actions with this model's past frames and, for Joint, its one-pass length limit.
   void validate(const std::vector<Action>& actions, const GenerateOptions& opt) const;
   // Thread-safe: concurrent calls each use their thread's workspace.
-  io::MotionResult generate(const std::vector<Action>& actions, const GenerateOptions& opt,
-                            const NoiseFn& noise = nullptr) const;
+  body::MotionResult generate(const std::vector<Action>& actions, const GenerateOptions& opt,
+                              const NoiseFn& noise = nullptr) const;
   // The normalized features (frames x nfeats) of each action before inversion.
   std::vector<std::vector<float>> decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt,
                                                  const NoiseFn& noise = nullptr) const;
@@ -80,6 +80,6 @@ class Generator {
 };
 
 // A motion into the exporters' struct, with FK.
-io::MotionResult to_motion_result(const body::Motion& m, const std::vector<Action>& actions, double fps = 30);
+body::MotionResult to_motion_result(const body::Motion& m, const std::vector<Action>& actions, double fps = 30);
 
 }  // namespace teach::generate

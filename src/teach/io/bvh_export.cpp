@@ -28,16 +28,16 @@ double unwrap_degrees(double v, double prev) { return v - 360.0 * std::round((v 
 
 }  // namespace
 
-data::Bvh smpl_bvh(const MotionResult& m, double unit_scale) {
-  validate(m);
+formats::Bvh smpl_bvh(const body::MotionResult& m, double unit_scale) {
+  body::validate(m);
   if (!(unit_scale > 0 && std::isfinite(unit_scale))) throw Error("bvh: unit scale must be positive and finite");
-  using data::BvhChannel;
-  data::Bvh bvh;
+  using formats::BvhChannel;
+  formats::Bvh bvh;
   const std::vector<int> order = rig::depth_first_order();
   std::array<int, body::kNumJoints> file_index{};
   for (size_t i = 0; i < order.size(); ++i) file_index[size_t(order[i])] = int(i);
   for (int j : order) {
-    data::BvhJoint bj;
+    formats::BvhJoint bj;
     bj.name = std::string(body::kJointNames[size_t(j)]);
     const int par = body::kParents[size_t(j)];
     bj.parent = par < 0 ? -1 : file_index[size_t(par)];
@@ -76,14 +76,14 @@ data::Bvh smpl_bvh(const MotionResult& m, double unit_scale) {
   return bvh;
 }
 
-void write_smpl_bvh(const std::filesystem::path& path, const MotionResult& m, double unit_scale) {
-  data::Bvh bvh;
+void write_smpl_bvh(const std::filesystem::path& path, const body::MotionResult& m, double unit_scale) {
+  formats::Bvh bvh;
   try {
     bvh = smpl_bvh(m, unit_scale);
   } catch (const Error& e) {
     throw Error(path.string() + ": cannot write: " + e.what());
   }
-  data::write_bvh(path, bvh);
+  formats::write_bvh(path, bvh);
 }
 
 }  // namespace teach::io

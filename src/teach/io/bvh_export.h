@@ -5,16 +5,16 @@
 // leaves (head, feet, wrists). ROOT pelvis: OFFSET 0 0 0 and 6 channels "Xposition Yposition
 // Zposition Zrotation Xrotation Yrotation" (its world position and rotation); the other joints
 // 3 channels "Zrotation Xrotation Yrotation" (local rotation Rz*Rx*Ry, degrees). Frame Time
-// 1/fps. Reading it back with data::load_bvh + bvh_global_positions gives C * joints *
+// 1/fps. Reading it back with formats::load_bvh + bvh_global_positions gives C * joints *
 // unit_scale (to the 6 decimals of the text).
 #pragma once
 
 #include <array>
 #include <filesystem>
 
+#include "teach/body/motion_result.h"
 #include "teach/core/mat3.h"
-#include "teach/data/bvh.h"
-#include "teach/io/motion_result.h"
+#include "teach/formats/bvh.h"
 
 namespace teach::io {
 
@@ -23,11 +23,11 @@ namespace teach::io {
 std::array<double, 3> euler_zxy(const Mat3& r);
 
 // The Bvh (file units: metres times unit_scale). Throws teach::Error for an invalid motion
-// (io::validate) or a unit_scale that is not positive and finite.
-data::Bvh smpl_bvh(const MotionResult& m, double unit_scale = 1.0);
+// (body::validate) or a unit_scale that is not positive and finite.
+formats::Bvh smpl_bvh(const body::MotionResult& m, double unit_scale = 1.0);
 
-// smpl_bvh written atomically with data::write_bvh. unit_scale: 1 = metres, 100 = centimetres.
+// smpl_bvh written atomically with formats::write_bvh. unit_scale: 1 = metres, 100 = centimetres.
 // Errors are one-line teach::Errors naming the path; no partial file is left behind.
-void write_smpl_bvh(const std::filesystem::path& path, const MotionResult& m, double unit_scale = 1.0);
+void write_smpl_bvh(const std::filesystem::path& path, const body::MotionResult& m, double unit_scale = 1.0);
 
 }  // namespace teach::io

@@ -6,7 +6,7 @@
 
 namespace teach::io {
 
-std::string glb_bytes(const MotionResult& m) {
+std::string glb_bytes(const body::MotionResult& m) {
 #if TEACH_PLUGINS
   static const GltfBackend* b = reinterpret_cast<const GltfBackend* (*)()>(
       plugin_symbol("teach_gltf", "teach_gltf_backend_v1", "GLB output, needs tinygltf"))();
@@ -16,7 +16,7 @@ std::string glb_bytes(const MotionResult& m) {
   return b->glb_bytes(m);
 }
 
-void write_glb(const std::filesystem::path& path, const MotionResult& m) {
+void write_glb(const std::filesystem::path& path, const body::MotionResult& m) {
   std::string bytes;
   try {
     bytes = glb_bytes(m);

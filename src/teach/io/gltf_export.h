@@ -20,20 +20,20 @@
 #include <filesystem>
 #include <string>
 
-#include "teach/io/motion_result.h"
+#include "teach/body/motion_result.h"
 
 namespace teach::io {
 
-// The GLB bytes. Throws teach::Error for an invalid motion (io::validate).
-std::string glb_bytes(const MotionResult& m);
+// The GLB bytes. Throws teach::Error for an invalid motion (body::validate).
+std::string glb_bytes(const body::MotionResult& m);
 
 // glb_bytes written atomically. Errors are one-line teach::Errors naming the path; no partial
 // file is left behind.
-void write_glb(const std::filesystem::path& path, const MotionResult& m);
+void write_glb(const std::filesystem::path& path, const body::MotionResult& m);
 
 // What the teach_gltf plugin exports (teach/core/plugin.h): glb_bytes on tinygltf.
 struct GltfBackend {
-  std::string (*glb_bytes)(const MotionResult&);
+  std::string (*glb_bytes)(const body::MotionResult&);
 };
 
 }  // namespace teach::io

@@ -118,7 +118,7 @@ std::string html_escape(const std::string& s) {
 }
 
 // The motion as the page reads it: Y-up joints in metres, 0.1 mm resolution.
-std::string motion_json(const MotionResult& m) {
+std::string motion_json(const body::MotionResult& m) {
   nlohmann::json head;
   head["format"] = "teach-motion";
   head["version"] = 1;
@@ -168,8 +168,8 @@ std::filesystem::path three_module_path(const std::filesystem::path& npm_dir) {
               " (run scripts/setup.sh, or set TEACH_NPM_DIR to the folder holding node_modules/three)");
 }
 
-std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_dir) {
-  validate(m);
+std::string html_viewer(const body::MotionResult& m, const std::filesystem::path& npm_dir) {
+  body::validate(m);
   const auto three_path = three_module_path(npm_dir);
   const std::string three = three_as_classic_script(read_input(three_path, InputKind::viewer_asset), three_path);
 
@@ -220,7 +220,7 @@ std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_
   return h;
 }
 
-void write_html_viewer(const std::filesystem::path& path, const MotionResult& m) {
+void write_html_viewer(const std::filesystem::path& path, const body::MotionResult& m) {
   write_file_atomic(path, html_viewer(m));
 }
 

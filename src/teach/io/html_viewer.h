@@ -17,7 +17,7 @@
 #include <filesystem>
 #include <string>
 
-#include "teach/io/motion_result.h"
+#include "teach/body/motion_result.h"
 
 namespace teach::io {
 
@@ -31,9 +31,9 @@ std::filesystem::path default_npm_dir();
 std::filesystem::path three_module_path(const std::filesystem::path& npm_dir = default_npm_dir());
 
 // The whole page as a string (what write_html_viewer writes). Validates `m` first.
-std::string html_viewer(const MotionResult& m, const std::filesystem::path& npm_dir = default_npm_dir());
+std::string html_viewer(const body::MotionResult& m, const std::filesystem::path& npm_dir = default_npm_dir());
 
 // Writes html_viewer(m) to `path` atomically (temp file + rename).
-void write_html_viewer(const std::filesystem::path& path, const MotionResult& m);
+void write_html_viewer(const std::filesystem::path& path, const body::MotionResult& m);
 
 }  // namespace teach::io

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "teach/core/error.h"
-#include "teach/data/npy.h"
+#include "teach/formats/npy.h"
 
 namespace teach::io {
 namespace {
@@ -33,7 +33,7 @@ std::array<double, 3> matrix_to_axis_angle(const double* R) {
   return {x / n * angle, y / n * angle, z / n * angle};
 }
 
-const data::NpyArray& need(const data::NpyMap& m, const std::string& k, const std::string& file) {
+const formats::NpyArray& need(const formats::NpyMap& m, const std::string& k, const std::string& file) {
   auto it = m.find(k);
   if (it == m.end()) throw Error("result " + file + ": missing '" + k + "' (not a teach result npz?)");
   return it->second;
@@ -41,24 +41,24 @@ const data::NpyArray& need(const data::NpyMap& m, const std::string& k, const st
 
 }  // namespace
 
-void save_result_npz(const std::filesystem::path& path, const MotionResult& m) {
-  validate(m);
-  data::NpyMap npz;
+void save_result_npz(const std::filesystem::path& path, const body::MotionResult& m) {
+  body::validate(m);
+  formats::NpyMap npz;
   const int64_t T = m.frames, K = int64_t(m.texts.size());
-  npz["rots"] = data::NpyArray::from_f8({T, 22, 3, 3}, m.rots);
-  npz["transl"] = data::NpyArray::from_f8({T, 3}, m.transl);
-  npz["joints"] = data::NpyArray::from_f8({T, 22, 3}, m.joints);
-  npz["texts"] = data::NpyArray::from_unicode({K}, m.texts);
-  npz["lengths"] = data::NpyArray::from_i8({K}, m.lengths);
+  npz["rots"] = formats::NpyArray::from_f8({T, 22, 3, 3}, m.rots);
+  npz["transl"] = formats::NpyArray::from_f8({T, 3}, m.transl);
+  npz["joints"] = formats::NpyArray::from_f8({T, 22, 3}, m.joints);
+  npz["texts"] = formats::NpyArray::from_unicode({K}, m.texts);
+  npz["lengths"] = formats::NpyArray::from_i8({K}, m.lengths);
   const std::vector<double> fps = {m.fps};
-  npz["fps"] = data::NpyArray::from_f8({}, fps);
-  data::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
+  npz["fps"] = formats::NpyArray::from_f8({}, fps);
+  formats::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
 }
 
-MotionResult load_result_npz(const std::filesystem::path& path) {
+body::MotionResult load_result_npz(const std::filesystem::path& path) {
   const std::string file = path.string();
-  const auto npz = data::load_npz(path);
-  MotionResult m;
+  const auto npz = formats::load_npz(path);
+  body::MotionResult m;
   const auto& rots = need(npz, "rots", file);
   if (rots.shape.size() != 4 || rots.shape[1] != 22 || rots.shape[2] != 3 || rots.shape[3] != 3)
     throw Error("result " + file + ": rots must be (T, 22, 3, 3)");
@@ -70,15 +70,15 @@ MotionResult load_result_npz(const std::filesystem::path& path) {
   m.lengths = need(npz, "lengths", file).to_int64s();
   m.fps = need(npz, "fps", file).scalar_double();
   try {
-    validate(m);
+    body::validate(m);
   } catch (const Error& e) {
     throw Error("result " + file + ": " + e.what());
   }
   return m;
 }
 
-void save_amass_npz(const std::filesystem::path& path, const MotionResult& m) {
-  validate(m);
+void save_amass_npz(const std::filesystem::path& path, const body::MotionResult& m) {
+  body::validate(m);
   const int64_t T = m.frames;
   std::vector<double> poses(size_t(T * 66));
   for (int64_t t = 0; t < T; ++t)
@@ -86,16 +86,16 @@ void save_amass_npz(const std::filesystem::path& path, const MotionResult& m) {
       const auto aa = matrix_to_axis_angle(&m.rots[size_t((t * 22 + j) * 9)]);
       for (int k = 0; k < 3; ++k) poses[size_t(t * 66 + j * 3 + k)] = aa[k];
     }
-  data::NpyMap npz;
-  npz["poses"] = data::NpyArray::from_f8({T, 66}, poses);
-  npz["trans"] = data::NpyArray::from_f8({T, 3}, m.transl);
+  formats::NpyMap npz;
+  npz["poses"] = formats::NpyArray::from_f8({T, 66}, poses);
+  npz["trans"] = formats::NpyArray::from_f8({T, 3}, m.transl);
   const std::vector<double> fps = {m.fps};
-  npz["mocap_framerate"] = data::NpyArray::from_f8({}, fps);
+  npz["mocap_framerate"] = formats::NpyArray::from_f8({}, fps);
   const std::vector<double> betas(16, 0.0);
-  npz["betas"] = data::NpyArray::from_f8({16}, betas);
+  npz["betas"] = formats::NpyArray::from_f8({16}, betas);
   const std::vector<std::string> gender = {"neutral"};
-  npz["gender"] = data::NpyArray::from_unicode({}, gender);
-  data::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
+  npz["gender"] = formats::NpyArray::from_unicode({}, gender);
+  formats::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
 }
 
 }  // namespace teach::io

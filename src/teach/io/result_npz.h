@@ -7,12 +7,12 @@
 
 #include <filesystem>
 
-#include "teach/io/motion_result.h"
+#include "teach/body/motion_result.h"
 
 namespace teach::io {
 
-void save_result_npz(const std::filesystem::path& path, const MotionResult& m);
-MotionResult load_result_npz(const std::filesystem::path& path);
-void save_amass_npz(const std::filesystem::path& path, const MotionResult& m);
+void save_result_npz(const std::filesystem::path& path, const body::MotionResult& m);
+body::MotionResult load_result_npz(const std::filesystem::path& path);
+void save_amass_npz(const std::filesystem::path& path, const body::MotionResult& m);
 
 }  // namespace teach::io

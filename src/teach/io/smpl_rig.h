@@ -14,9 +14,9 @@
 #include <optional>
 #include <vector>
 
+#include "teach/body/motion_result.h"
 #include "teach/body/skeleton.h"
 #include "teach/core/mat3.h"
-#include "teach/io/motion_result.h"
 
 namespace teach::io::rig {
 
@@ -37,7 +37,7 @@ inline Vec3 rest_offset(int j) {
 
 // Joint j's rotation at frame t in the Y-up rig: the world rotation for the root, the local
 // rotation (relative to its parent) for the others.
-inline Mat3 yup_rotation(const MotionResult& m, int64_t t, int j) {
+inline Mat3 yup_rotation(const body::MotionResult& m, int64_t t, int j) {
   Mat3 r;
   const double* p = &m.rots[size_t((t * body::kNumJoints + j) * 9)];
   for (int k = 0; k < 9; ++k) r.m[size_t(k)] = p[k];
@@ -45,7 +45,7 @@ inline Mat3 yup_rotation(const MotionResult& m, int64_t t, int j) {
 }
 
 // The pelvis (root) world position at frame t in the Y-up world.
-inline Vec3 yup_root_position(const MotionResult& m, int64_t t) {
+inline Vec3 yup_root_position(const body::MotionResult& m, int64_t t) {
   const auto p = m.joint(t, 0);
   return to_yup({p[0], p[1], p[2]});
 }

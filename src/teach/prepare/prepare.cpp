@@ -19,9 +19,10 @@
 #include "teach/core/progress.h"
 #include "teach/data/amass.h"
 #include "teach/data/babel.h"
-#include "teach/data/bvh.h"
 #include "teach/data/dataset_motion.h"
+#include "teach/data/vocabulary.h"
 #include "teach/features/normalization.h"
+#include "teach/formats/bvh.h"
 #include "teach/geometry/rotation.h"
 #include "teach/prepare/label.h"
 #include "teach/prepare/label_corpus.h"
@@ -320,7 +321,7 @@ void for_each_corpus_clip(const BvhCorpusOptions& opt, std::vector<ClipReport>& 
   for (const auto& table : opt.labels)
     for (auto& row : read_tsv_rows(table, {"file", "rig", "text"}, {"file"}, "labels"))
       entries.push_back({std::move(row), table.parent_path()});
-  std::map<std::string, body::RigMap> maps;
+  std::map<std::string, prepare::RigMap> maps;
   std::map<std::string, std::string> seen;  // clip name -> its row's file
   Progress bar("prepare", int64_t(entries.size()));
   int64_t done = 0;
@@ -337,7 +338,7 @@ void for_each_corpus_clip(const BvhCorpusOptions& opt, std::vector<ClipReport>& 
       const auto p = opt.rigs_dir / (rep.rig + ".json");
       if (!std::filesystem::exists(p))
         throw Error("prepare: no rig map for rig '" + rep.rig + "' (expected " + p.string() + ")");
-      maps[rep.rig] = body::load_rig_map(p);
+      maps[rep.rig] = prepare::load_rig_map(p);
     }
     // A file that cannot be read at all (missing, not a regular file, over the limit, not text)
     // stops the run: the corpus is broken. One that reads but does not parse or retarget well
@@ -345,8 +346,8 @@ void for_each_corpus_clip(const BvhCorpusOptions& opt, std::vector<ClipReport>& 
     const std::string text = read_input(file, InputKind::bvh);
     CorpusClip clip;
     try {
-      const auto bvh = data::parse_bvh(text, file.string());
-      auto r = body::retarget_bvh(bvh, maps[rep.rig], opt.retarget);
+      const auto bvh = formats::parse_bvh(text, file.string());
+      auto r = prepare::retarget_bvh(bvh, maps[rep.rig], opt.retarget);
       if (opt.trim_tpose) {
         const int64_t tpose = body::leading_tpose_frames(r.joints), rest = r.motion.frames() - tpose;
         // As retarget_bvh refuses clips under 0.5 s, so what is left after the T-pose.
@@ -429,7 +430,7 @@ data::Dataset prepare_bvh_corpus(const BvhCorpusOptions& opt, std::vector<ClipRe
     balance_pairs(ds, opt);
   }
   if (!opt.paraphrases.empty())
-    ds.meta["paraphrases"] = text::training_paraphrases(text::load_paraphrases(opt.paraphrases), ds);
+    ds.meta["paraphrases"] = data::training_paraphrases(text::load_paraphrases(opt.paraphrases), ds);
   if (ds.clips.empty()) throw Error("prepare: no clip of the labels tables could be used");
   ds.meta["split"] = opt.split == SplitBy::time ? "time" : "clip";
   ds.meta["mirrored"] = opt.mirror;

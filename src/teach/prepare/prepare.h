@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "teach/body/retarget.h"
 #include "teach/data/dataset.h"
+#include "teach/prepare/retarget.h"
 
 namespace teach::prepare {
 
@@ -62,7 +62,7 @@ struct BvhCorpusOptions {
   std::filesystem::path paraphrases;
   double max_bone_deg = 5, max_root_m = 0.03;  // clips worse than this are reported and skipped
   bool trim_tpose = true;                      // drop a clip's leading T-pose frames (body/tpose.h)
-  body::RetargetOptions retarget;
+  prepare::RetargetOptions retarget;
 };
 
 // The shortest action of a training pair (SPEC §3.7).
@@ -81,7 +81,7 @@ std::vector<int64_t> window_cuts(int64_t frames, const std::string& seed_name, i
 struct ClipReport {
   std::string name, rig;
   int64_t frames = 0;
-  body::RetargetQuality quality;
+  prepare::RetargetQuality quality;
   bool kept = false;
   std::string reason;        // why it was skipped
   int64_t tpose_frames = 0;  // leading T-pose frames dropped (at the clip's frame rate after resampling)

@@ -6,15 +6,15 @@
 #include <filesystem>
 #include <vector>
 
-#include "teach/io/motion_result.h"
+#include "teach/body/motion_result.h"
 #include "teach/render/video.h"
 
 namespace teach::render {
 
 struct MediaBackend {
-  void (*render_video)(const std::filesystem::path&, const io::MotionResult&, const RenderOptions&);
-  std::vector<uint8_t> (*render_frame)(const io::MotionResult&, int64_t, const RenderOptions&);
-  void (*write_frame_png)(const std::filesystem::path&, const io::MotionResult&, int64_t, const RenderOptions&);
+  void (*render_video)(const std::filesystem::path&, const body::MotionResult&, const RenderOptions&);
+  std::vector<uint8_t> (*render_frame)(const body::MotionResult&, int64_t, const RenderOptions&);
+  void (*write_frame_png)(const std::filesystem::path&, const body::MotionResult&, int64_t, const RenderOptions&);
 };
 
 // The plugin's table (loaded on first use), or the linked-in one without plugins.

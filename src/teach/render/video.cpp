@@ -15,15 +15,15 @@ const MediaBackend& media_backend() {
   return *b;
 }
 
-void render_video(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts) {
+void render_video(const std::filesystem::path& out, const body::MotionResult& m, const RenderOptions& opts) {
   media_backend().render_video(out, m, opts);
 }
 
-std::vector<uint8_t> render_frame(const io::MotionResult& m, int64_t frame, const RenderOptions& opts) {
+std::vector<uint8_t> render_frame(const body::MotionResult& m, int64_t frame, const RenderOptions& opts) {
   return media_backend().render_frame(m, frame, opts);
 }
 
-void write_frame_png(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
+void write_frame_png(const std::filesystem::path& out, const body::MotionResult& m, int64_t frame,
                      const RenderOptions& opts) {
   media_backend().write_frame_png(out, m, frame, opts);
 }

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "teach/io/motion_result.h"
+#include "teach/body/motion_result.h"
 
 namespace teach::render {
 
@@ -28,14 +28,14 @@ struct RenderOptions {
 // motion's fps. Frames are drawn on `opts.threads` threads while ffmpeg encodes the earlier
 // ones; each is the same image as render_frame's. Throws teach::Error (one line) on a bad option
 // or motion, when ffmpeg is missing, or when it fails; `out` is then left as it was.
-void render_video(const std::filesystem::path& out, const io::MotionResult& m, const RenderOptions& opts = {});
+void render_video(const std::filesystem::path& out, const body::MotionResult& m, const RenderOptions& opts = {});
 
 // One frame as the video shows it, as an opaque image: BGRA bytes (cairo's ARGB32 on a
 // little-endian machine), `opts.height` rows of `opts.width * 4` bytes.
-std::vector<uint8_t> render_frame(const io::MotionResult& m, int64_t frame, const RenderOptions& opts = {});
+std::vector<uint8_t> render_frame(const body::MotionResult& m, int64_t frame, const RenderOptions& opts = {});
 
 // Frame `frame` as a PNG file (for previews), written atomically.
-void write_frame_png(const std::filesystem::path& out, const io::MotionResult& m, int64_t frame,
+void write_frame_png(const std::filesystem::path& out, const body::MotionResult& m, int64_t frame,
                      const RenderOptions& opts = {});
 
 }  // namespace teach::render

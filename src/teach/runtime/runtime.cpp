@@ -6,8 +6,6 @@
 #include <sstream>
 #include <thread>
 
-#include "teach/infer/kernels.h"
-
 namespace teach {
 
 int configure_runtime() {
@@ -28,14 +26,6 @@ int default_threads() {
     if (end != env && *end == '\0' && v > 0 && v <= 1024) n = static_cast<int>(v);
   }
   return n < 1 ? 1 : n;
-}
-
-std::string runtime_report() {
-  std::ostringstream o;
-  o << "teach " << TEACH_VERSION << "\n"
-    << "kernels: " << infer::kernels().name << " (own GEMM micro-kernels; no LibTorch, no BLAS)\n"
-    << "threads: " << default_threads() << " (hardware " << std::thread::hardware_concurrency() << ")\n";
-  return o.str();
 }
 
 }  // namespace teach

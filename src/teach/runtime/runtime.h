@@ -12,7 +12,4 @@ int configure_runtime();
 // every hardware thread.
 int default_threads();
 
-// One line per item: teach version, kernels (instruction set), threads.
-std::string runtime_report();
-
 }  // namespace teach

@@ -158,14 +158,14 @@ void Service::run(const std::function<void()>& work) {
   // Jobs that will wait: those queued beyond the workers that are idle now.
   const int idle = cfg_.workers - busy_;
   if (int(queue_.size()) - idle >= cfg_.queue)
-    throw ApiError{503, "overloaded",
-                   "all " + std::to_string(cfg_.workers) + " workers are busy and the queue of " +
-                       std::to_string(cfg_.queue) + " is full; retry shortly"};
+    throw formats::ApiError{503, "overloaded",
+                            "all " + std::to_string(cfg_.workers) + " workers are busy and the queue of " +
+                                std::to_string(cfg_.queue) + " is full; retry shortly"};
   queue_.push_back(job);
   wake_.notify_one();
   if (!job->done_cv.wait_until(lock, deadline, [&] { return job->state != Job::State::queued; })) {
     queue_.erase(std::find(queue_.begin(), queue_.end(), job));
-    throw ApiError{
+    throw formats::ApiError{
         504, "deadline_exceeded",
         "no worker was free within the deadline of " + std::to_string(int(cfg_.limits.deadline_seconds)) + " s"};
   }
@@ -180,7 +180,8 @@ const ServedModel& Service::model_named(const std::string& label) const {
     if (m.label == label) return m;
   std::string known;
   for (const auto& m : models_) known += (known.empty() ? "" : ", ") + m.label;
-  throw ApiError{404, "unknown_model", "no model '" + printable(label, 60) + "' (this server has: " + known + ")"};
+  throw formats::ApiError{404, "unknown_model",
+                          "no model '" + printable(label, 60) + "' (this server has: " + known + ")"};
 }
 
 void Service::finish(HttpResponse& r) const {
@@ -191,7 +192,7 @@ void Service::finish(HttpResponse& r) const {
   if (r.status == 503) r.headers.emplace_back("Retry-After", "1");
 }
 
-HttpResponse Service::error_response(const ApiError& e) const {
+HttpResponse Service::error_response(const formats::ApiError& e) const {
   HttpResponse r = json_response(e.to_json(), e.status);
   finish(r);
   return r;
@@ -202,7 +203,7 @@ HttpResponse Service::handle(const HttpRequest& req) {
     HttpResponse r = route(req);
     finish(r);
     return r;
-  } catch (const ApiError& e) {
+  } catch (const formats::ApiError& e) {
     return error_response(e);
   } catch (const std::bad_alloc&) {
     return error_response({503, "out_of_memory", "the server ran out of memory for this request"});
@@ -225,7 +226,7 @@ HttpResponse Service::route(const HttpRequest& req) {
   // The page and the health check are public; the API needs the token when there is one.
   const bool api = p.rfind("/v1/", 0) == 0 || p == "/metrics";
   if (api && !cfg_.token.empty() && !same_secret(header(req, "authorization"), "Bearer " + cfg_.token))
-    throw ApiError{401, "unauthorized", "this server needs 'Authorization: Bearer <token>'"};
+    throw formats::ApiError{401, "unauthorized", "this server needs 'Authorization: Bearer <token>'"};
   struct Route {
     const char* path;
     const char* method;
@@ -236,10 +237,11 @@ HttpResponse Service::route(const HttpRequest& req) {
   const Route* found = nullptr;
   for (const auto& r : kRoutes)
     if (p == r.path) found = &r;
-  if (!found) throw ApiError{404, "not_found", "no endpoint " + printable(p, 80) + " (see /v1/openapi.json)"};
+  if (!found) throw formats::ApiError{404, "not_found", "no endpoint " + printable(p, 80) + " (see /v1/openapi.json)"};
   const bool head = req.method == "HEAD" && std::string(found->method) == "GET";
   if (req.method != found->method && !head)
-    throw ApiError{405, "method_not_allowed", p + " takes " + found->method + ", not " + printable(req.method, 20)};
+    throw formats::ApiError{405, "method_not_allowed",
+                            p + " takes " + found->method + ", not " + printable(req.method, 20)};
   if (p == "/") {
     HttpResponse r;
     r.content_type = "text/html; charset=utf-8";
@@ -280,23 +282,23 @@ HttpResponse Service::models() const {
                     {"vocabulary", vocab}});
   }
   nlohmann::json formats = nlohmann::json::array();
-  for (auto f :
-       {ResponseFormat::json, ResponseFormat::npz, ResponseFormat::bvh, ResponseFormat::glb, ResponseFormat::html})
-    formats.push_back({{"format", to_string(f)}, {"content_type", content_type(f)}});
+  for (auto f : {formats::ResponseFormat::json, formats::ResponseFormat::npz, formats::ResponseFormat::bvh,
+                 formats::ResponseFormat::glb, formats::ResponseFormat::html})
+    formats.push_back({{"format", to_string(f)}, {"formats::content_type", formats::content_type(f)}});
   return json_response({{"models", list}, {"limits", cfg_.limits.to_json()}, {"formats", formats}});
 }
 
 static void require_json_body(const HttpRequest& req) {
   const std::string ct = header(req, "content-type");
   if (!ct.empty() && ct.rfind("application/json", 0) != 0)
-    throw ApiError{
+    throw formats::ApiError{
         415, "unsupported_media_type",
         "the body must be application/json, not " + printable(ct, 60) + " (curl: -H 'Content-Type: application/json')"};
 }
 
 HttpResponse Service::explain(const HttpRequest& req) {
   require_json_body(req);
-  const std::vector<std::string> prompts = parse_explain_request(req.body, cfg_.limits);
+  const std::vector<std::string> prompts = formats::parse_explain_request(req.body, cfg_.limits);
   const auto& m = model_named(header(req, "x-teach-model"));
   nlohmann::json out = nlohmann::json::array();
   try {
@@ -304,18 +306,19 @@ HttpResponse Service::explain(const HttpRequest& req) {
       for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker)) out.push_back(text::to_json(r));
     });
   } catch (const Error& e) {
-    throw ApiError{422, "invalid_prompts", e.what()};
+    throw formats::ApiError{422, "invalid_prompts", e.what()};
   }
   return json_response({{"model", m.label}, {"prompts", out}});
 }
 
 HttpResponse Service::generate(const HttpRequest& req) {
   require_json_body(req);
-  GenerateRequest g = parse_generate_request(req.body, cfg_.limits);
-  const ResponseFormat format = g.format ? *g.format : format_from_accept(header(req, "accept"));
-  if (g.samples > 1 && format != ResponseFormat::json)
-    throw ApiError{400, "invalid_request",
-                   "format " + std::string(to_string(format)) + " holds one sample; ask for JSON or samples 1"};
+  formats::GenerateRequest g = formats::parse_generate_request(req.body, cfg_.limits);
+  const formats::ResponseFormat format = g.format ? *g.format : formats::format_from_accept(header(req, "accept"));
+  if (g.samples > 1 && format != formats::ResponseFormat::json)
+    throw formats::ApiError{
+        400, "invalid_request",
+        "format " + std::string(to_string(format)) + " holds one sample; ask for JSON or samples 1"};
   const auto& served = model_named(g.model);
   const Model& model = served.model;
   std::vector<Action> actions;
@@ -324,7 +327,7 @@ HttpResponse Service::generate(const HttpRequest& req) {
     try {
       actions.push_back({g.actions[i].first, generate::seconds_to_frames(g.actions[i].second, "", model.fps())});
     } catch (const Error& e) {
-      throw ApiError{422, "invalid_action", "actions[" + std::to_string(i) + "]: " + e.what(), int(i)};
+      throw formats::ApiError{422, "invalid_action", "actions[" + std::to_string(i) + "]: " + e.what(), int(i)};
     }
     prompts.push_back(g.actions[i].first);
   }
@@ -337,7 +340,7 @@ HttpResponse Service::generate(const HttpRequest& req) {
   try {
     model.validate(actions, opt);
   } catch (const Error& e) {
-    throw ApiError{422, "invalid_actions", e.what()};
+    throw formats::ApiError{422, "invalid_actions", e.what()};
   }
   std::vector<Motion> samples;
   nlohmann::json reports = nlohmann::json::array();
@@ -346,14 +349,14 @@ HttpResponse Service::generate(const HttpRequest& req) {
       opt.seed = g.seed + uint64_t(k);
       samples.push_back(model.generate(actions, opt));
     }
-    if (format == ResponseFormat::json && !model.vocabulary().empty())
+    if (format == formats::ResponseFormat::json && !model.vocabulary().empty())
       for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker)) reports.push_back(text::to_json(rep));
   });
   HttpResponse r;
   r.actions = int(actions.size());
-  r.content_type = std::string(content_type(format));
+  r.content_type = std::string(formats::content_type(format));
   const Motion& m = samples.front();
-  if (format != ResponseFormat::json) {
+  if (format != formats::ResponseFormat::json) {
     // The file formats carry teach::Format's names: the exporters' one dispatch writes them.
     r.body = io::motion_bytes(m, parse_format(to_string(format)));
     r.headers.emplace_back("Content-Disposition",

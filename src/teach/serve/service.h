@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "teach/api/teach.hpp"
+#include "teach/formats/request.h"
 #include "teach/serve/metrics.h"
-#include "teach/serve/request.h"
 
 namespace teach::serve {
 
@@ -42,7 +42,7 @@ struct ServeConfig {
   std::string token;               // required to bind anything but loopback
   std::string cors_origin;         // empty: no CORS headers
   double io_timeout_seconds = 10;  // reading a request, writing a response
-  Limits limits;
+  formats::Limits limits;
   // Called by the worker that leaves every worker idle and the queue empty, at most once a
   // second; a call that comes too soon is made when the second is over if the service is still
   // idle (teach serve returns freed heap memory to the system there). Exceptions are dropped.
@@ -66,7 +66,7 @@ class Service {
   // Thread-safe; never throws (a bug becomes a 500 with a JSON error).
   HttpResponse handle(const HttpRequest& req);
   // A JSON error response, with the CORS header when configured.
-  HttpResponse error_response(const ApiError& e) const;
+  HttpResponse error_response(const formats::ApiError& e) const;
   // Every response the transport sends, for /metrics.
   void observe(int status, double seconds) { metrics_.observe(status, seconds); }
   const ServeConfig& config() const { return cfg_; }

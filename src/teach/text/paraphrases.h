@@ -10,10 +10,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "teach/data/dataset.h"
-
 namespace teach::text {
 
 enum class ParaphraseUse { train, heldout };
@@ -26,12 +22,5 @@ struct ParaphraseTable {
 // "left" or "right" also gives its mirror (text/mirror_text.h) unless the table has that label's
 // own rows. Refuses a paraphrase that is both train and held out, or is itself a label.
 ParaphraseTable load_paraphrases(const std::filesystem::path& path);
-
-// {label: [train paraphrases]} for the labels with training pairs in `ds` (the meta key
-// "paraphrases" the trainer reads).
-nlohmann::json training_paraphrases(const ParaphraseTable& table, const data::Dataset& ds);
-
-// The table of a dataset's meta "paraphrases" (empty when it has none); `where` labels errors.
-std::map<std::string, std::vector<std::string>> dataset_paraphrases(const data::Dataset& ds, const std::string& where);
 
 }  // namespace teach::text

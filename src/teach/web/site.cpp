@@ -10,8 +10,8 @@
 #include "teach/core/input_file.h"
 #include "teach/core/mapped_file.h"
 #include "teach/formats/model_file.h"
+#include "teach/formats/request.h"
 #include "teach/io/html_viewer.h"
-#include "teach/serve/request.h"
 #include "teach/serve/web_app.h"
 #include "teach/text/use_lite.h"
 
@@ -86,8 +86,8 @@ std::vector<SiteFile> write_site(const fs::path& dir, const SiteOptions& opt) {
   files["teach.js"] = read_all(opt.wasm_dir / "teach.js", InputKind::viewer_asset);
   files["teach.wasm"] = read_all(opt.wasm_dir / "teach.wasm", InputKind::model);
   files["three.module.min.js"] = read_all(three, InputKind::viewer_asset);
-  files["weights/teach.safetensors"] = pack_model(opt.model, opt.precision);
-  auto tfjs = pack_tfjs(use_dir / "model.json", opt.precision);
+  files["weights/teach.safetensors"] = formats::pack_model(opt.model, opt.precision);
+  auto tfjs = formats::pack_tfjs(use_dir / "model.json", opt.precision);
   files["weights/use/model.json"] = std::move(tfjs.model_json);
   files["weights/use/weights.bin"] = std::move(tfjs.weights);
   files["weights/use/vocab.json"] = read_all(use_dir / "vocab.json", InputKind::text_encoder);
@@ -103,7 +103,7 @@ std::vector<SiteFile> write_site(const fs::path& dir, const SiteOptions& opt) {
   std::snprintf(version, sizeof version, "%016llx", static_cast<unsigned long long>(h));
   files["weights/manifest.json"] = nlohmann::json{{"format", "teach-web-weights"},
                                                   {"version", version},
-                                                  {"precision", to_string(opt.precision)},
+                                                  {"precision", formats::to_string(opt.precision)},
                                                   {"files", sizes},
                                                   {"wasm_bytes", files["teach.wasm"].size()},
                                                   {"three_bytes", files["three.module.min.js"].size()}}
@@ -111,7 +111,7 @@ std::vector<SiteFile> write_site(const fs::path& dir, const SiteOptions& opt) {
 
   nlohmann::json vocab = nlohmann::json::array();
   for (const auto& v : meta.vocabulary.entries) vocab.push_back(v.text);
-  const serve::Limits limits;
+  const formats::Limits limits;
   const nlohmann::json init = {
       {"limits", limits.to_json()},
       {"models", nlohmann::json::array({{{"label", std::string(to_string(meta.method))}, {"vocabulary", vocab}}})},

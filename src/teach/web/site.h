@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "teach/web/web_weights.h"
+#include "teach/formats/web_weights.h"
 
 namespace teach::web {
 
@@ -23,7 +23,7 @@ struct SiteOptions {
   std::filesystem::path text_encoder;  // USE-Lite's dist/ folder (empty: the default)
   std::filesystem::path wasm_dir;      // holding teach.js and teach.wasm
   std::filesystem::path three;         // three.module.min.js (empty: the npm cache's)
-  Precision precision = Precision::compact;
+  formats::WebPrecision precision = formats::WebPrecision::compact;
 };
 
 struct SiteFile {

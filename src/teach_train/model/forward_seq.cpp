@@ -49,7 +49,7 @@ std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEnco
     out.push_back(m->motiondecoder->forward(z, std::vector<int64_t>{total})[0]);
     return out;
   }
-  const bool turn = method == Method::teach && meta && meta->action_frame == features::ActionFrame::travel;
+  const bool turn = method == Method::teach && meta && meta->action_frame == ActionFrame::travel;
   at::Tensor mean_t, divisor_t;
   if (turn)
     std::tie(mean_t, divisor_t) =

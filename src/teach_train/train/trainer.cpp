@@ -114,7 +114,7 @@ model::PairBatch to_device(model::PairBatch b, c10::Device device) {
 
 features::Normalizer training_normalizer(const data::Dataset& ds, const TrainConfig& cfg) {
   // The dataset's statistics are of the released frame; another frame has its own.
-  if (cfg.facing == features::Facing::heading && cfg.action_frame == features::ActionFrame::shared)
+  if (cfg.facing == Facing::heading && cfg.action_frame == ActionFrame::shared)
     return features::Normalizer(ds.mean, ds.std);
   return data::pair_statistics(ds, cfg.facing, cfg.action_frame);
 }
@@ -188,7 +188,7 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
     else if (!(sum > 0))
       throw Error("train: every training pair has weight 0");
   }
-  paraphrases_ = text::dataset_paraphrases(ds, "train: the dataset");
+  paraphrases_ = data::dataset_paraphrases(ds, "train: the dataset");
   if (cfg_.paraphrase_share > 0 && paraphrases_.empty())
     throw Error("train: paraphrase_share is set but the dataset has no paraphrases (teach prepare --paraphrases)");
   // A paraphrase is known to the model as well as its label (teach explain).
@@ -350,7 +350,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
   if (cfg_.method == Method::teach) {
     std::tie(b.text_1, b.mask_1) = text_batch(*text_, t1);
     b.motion_1 = pad_stack(m1);
-    if (cfg_.action_frame == features::ActionFrame::travel) {
+    if (cfg_.action_frame == ActionFrame::travel) {
       b.turn_1 = torch::tensor(turns, torch::kFloat64).to(torch::kFloat32);
       std::tie(b.feat_mean, b.feat_std) = model::normalization_tensors(norm_, torch::kFloat32);
     }

@@ -19,9 +19,9 @@
 
 #include "teach/body/motion.h"
 #include "teach/body/skeleton.h"
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 
-namespace teach::body {
+namespace teach::prepare {
 
 // One source point: a rig joint, or its End Site.
 struct RigPoint {
@@ -35,9 +35,9 @@ struct RigMap {
   char up_axis = 'Y';     // 'Y' or 'Z'; 0 = detect from the motion
   double unit_scale = 0;  // file units -> metres; 0 = detect from the body size
   // How the file's position channels combine with the OFFSETs ("replace" for Blender's exports).
-  data::BvhPositionChannels position_channels = data::BvhPositionChannels::add_to_offset;
+  formats::BvhPositionChannels position_channels = formats::BvhPositionChannels::add_to_offset;
   // Per SMPL joint: the rig point(s) it sits at (averaged), empty when the rig has none.
-  std::array<std::vector<RigPoint>, kNumJoints> points;
+  std::array<std::vector<RigPoint>, body::kNumJoints> points;
 };
 
 // Reads a map: {"rig", "description", "up_axis": "Y"|"Z"|"detect", "unit_scale": number|"detect",
@@ -75,18 +75,18 @@ struct RetargetQuality {
 };
 
 struct RetargetResult {
-  Motion motion;             // global root + local rotations and translation, Z-up world
+  body::Motion motion;       // global root + local rotations and translation, Z-up world
   std::vector<Vec3> joints;  // frames x 22: FK of the motion
   double fps = 30;
   RetargetQuality quality;
 };
 
-RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const RetargetOptions& opt = {});
+RetargetResult retarget_bvh(const formats::Bvh& bvh, const RigMap& map, const RetargetOptions& opt = {});
 
 // Detection used when a map says "detect": the up axis is the axis along which the head is
 // farthest from the ankles in the first frame; the unit makes the leg (hip-knee-ankle) about
 // SMPL's length, snapped to m, cm, mm, inch or the CMU unit.
-char detect_up_axis(const data::Bvh& bvh, const RigMap& map);
-double detect_unit_scale(const data::Bvh& bvh, const RigMap& map);
+char detect_up_axis(const formats::Bvh& bvh, const RigMap& map);
+double detect_unit_scale(const formats::Bvh& bvh, const RigMap& map);
 
-}  // namespace teach::body
+}  // namespace teach::prepare

@@ -14,7 +14,7 @@
 #include "teach/core/enums.h"
 #include "teach/formats/prompts.h"
 
-namespace teach::serve {
+namespace teach::formats {
 
 // What a response can be; JSON carries every sample, the files one (html: the self-contained
 // viewer that teach generate writes, which the web app plays).
@@ -69,4 +69,4 @@ std::vector<std::string> parse_explain_request(std::string_view body, const Limi
 // The format an Accept header asks for ("*/*" and an empty header: JSON); throws ApiError 406.
 ResponseFormat format_from_accept(std::string_view accept);
 
-}  // namespace teach::serve
+}  // namespace teach::formats

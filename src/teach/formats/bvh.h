@@ -17,7 +17,7 @@
 
 #include "teach/core/mat3.h"
 
-namespace teach::data {
+namespace teach::formats {
 
 enum class BvhChannel : uint8_t { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation };
 
@@ -84,4 +84,4 @@ BvhPose bvh_global_positions(const Bvh& bvh, int64_t frame,
 std::vector<BvhPose> bvh_global_positions(const Bvh& bvh,
                                           BvhPositionChannels positions = BvhPositionChannels::add_to_offset);
 
-}  // namespace teach::data
+}  // namespace teach::formats

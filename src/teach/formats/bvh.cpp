@@ -1,4 +1,4 @@
-#include "teach/data/bvh.h"
+#include "teach/formats/bvh.h"
 
 #include <algorithm>
 #include <cctype>
@@ -10,7 +10,7 @@
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 
-namespace teach::data {
+namespace teach::formats {
 namespace {
 
 constexpr int kMaxDepth = 1000;  // deeper nesting is garbage, and would exhaust the stack
@@ -547,4 +547,4 @@ std::vector<BvhPose> bvh_global_positions(const Bvh& bvh, BvhPositionChannels po
   return poses;
 }
 
-}  // namespace teach::data
+}  // namespace teach::formats

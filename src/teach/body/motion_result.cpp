@@ -1,10 +1,10 @@
-#include "teach/io/motion_result.h"
+#include "teach/body/motion_result.h"
 
 #include <cmath>
 
 #include "teach/core/error.h"
 
-namespace teach::io {
+namespace teach::body {
 
 void validate(const MotionResult& m) {
   if (m.frames < 1) throw Error("motion: no frames");
@@ -22,4 +22,4 @@ void validate(const MotionResult& m) {
       if (!std::isfinite(x)) throw Error("motion: non-finite values");
 }
 
-}  // namespace teach::io
+}  // namespace teach::body

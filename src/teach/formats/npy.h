@@ -14,14 +14,14 @@
 #include <string>
 #include <vector>
 
-namespace teach::data {
+namespace teach::formats {
 
-enum class DType { f4, f8, i4, i8, u1, b1, unicode, bytes };
+enum class NpyType { f4, f8, i4, i8, u1, b1, unicode, bytes };
 
 // One array: C-order elements as raw little-endian bytes.
 struct NpyArray {
   std::string name;  // used in error messages, e.g. "clip.npz:poses"
-  DType dtype = DType::f8;
+  NpyType dtype = NpyType::f8;
   std::size_t item_size = 8;   // bytes per element: 4 * width for unicode, width for bytes
   std::vector<int64_t> shape;  // empty: a 0-d scalar
   std::vector<uint8_t> data;
@@ -29,7 +29,7 @@ struct NpyArray {
   int64_t size() const;       // number of elements (1 for a 0-d array)
   uint64_t bytes() const;     // of the data: size() * item_size
   std::string descr() const;  // numpy's dtype string, e.g. "<f8", "<U7", "|S6"
-  bool is_string() const { return dtype == DType::unicode || dtype == DType::bytes; }
+  bool is_string() const { return dtype == NpyType::unicode || dtype == NpyType::bytes; }
 
   // Typed copies of all elements. Numbers convert between numeric types (bool counts as
   // 0/1); integers refuse floats, numbers refuse strings and the reverse.
@@ -78,4 +78,4 @@ NpyMap load_npz(const std::filesystem::path& path, std::span<const std::string> 
 void write_npz(const std::filesystem::path& path, const NpyMap& arrays, bool compress,
                std::span<const std::string> stored = {});
 
-}  // namespace teach::data
+}  // namespace teach::formats

@@ -1,10 +1,10 @@
-#include "teach/serve/request.h"
+#include "teach/formats/request.h"
 
 #include <cmath>
 
 #include "teach/core/error.h"
 
-namespace teach::serve {
+namespace teach::formats {
 namespace {
 
 constexpr std::pair<ResponseFormat, std::string_view> kFormats[] = {{ResponseFormat::json, "json"},
@@ -209,4 +209,4 @@ ResponseFormat format_from_accept(std::string_view accept) {
                      "; or \"format\" in the body)"};
 }
 
-}  // namespace teach::serve
+}  // namespace teach::formats

@@ -1,5 +1,5 @@
-#include "teach/data/npy.h"
-#include "teach/data/zip_archive.h"
+#include "teach/formats/npy.h"
+#include "teach/formats/zip_archive.h"
 
 #include <algorithm>
 #include <cstring>
@@ -10,7 +10,7 @@
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 
-namespace teach::data {
+namespace teach::formats {
 namespace {
 
 namespace fs = std::filesystem;
@@ -212,17 +212,17 @@ void apply_descr(NpyArray& a, const std::string& descr) {
     if (width == 0) unsupported("zero-width strings are not supported");
     if (width > kMaxStringWidth) unsupported("absurd string width");
     if (kind == 'U' && order == '|') unsupported("unicode data needs a byte order");
-    a.dtype = kind == 'U' ? DType::unicode : DType::bytes;
+    a.dtype = kind == 'U' ? NpyType::unicode : NpyType::bytes;
     a.item_size = kind == 'U' ? 4 * width : width;
     return;
   }
   static const struct {
     char kind;
     const char* size;
-    DType t;
+    NpyType t;
     std::size_t bytes;
-  } kTypes[] = {{'f', "4", DType::f4, 4}, {'f', "8", DType::f8, 8}, {'i', "4", DType::i4, 4},
-                {'i', "8", DType::i8, 8}, {'u', "1", DType::u1, 1}, {'b', "1", DType::b1, 1}};
+  } kTypes[] = {{'f', "4", NpyType::f4, 4}, {'f', "8", NpyType::f8, 8}, {'i', "4", NpyType::i4, 4},
+                {'i', "8", NpyType::i8, 8}, {'u', "1", NpyType::u1, 1}, {'b', "1", NpyType::b1, 1}};
   for (const auto& t : kTypes) {
     if (t.kind == kind && rest == t.size) {
       a.dtype = t.t;
@@ -240,16 +240,16 @@ T load_le(const uint8_t* p) {
   return v;
 }
 
-std::size_t numeric_item_size(DType t) {
+std::size_t numeric_item_size(NpyType t) {
   switch (t) {
-    case DType::f4:
-    case DType::i4:
+    case NpyType::f4:
+    case NpyType::i4:
       return 4;
-    case DType::f8:
-    case DType::i8:
+    case NpyType::f8:
+    case NpyType::i8:
       return 8;
-    case DType::u1:
-    case DType::b1:
+    case NpyType::u1:
+    case NpyType::b1:
       return 1;
     default:
       return 0;
@@ -258,9 +258,9 @@ std::size_t numeric_item_size(DType t) {
 
 // Guards hand-built arrays: item size fits the dtype and the bytes fill the shape exactly.
 void check_layout(const NpyArray& a, const std::string& label) {
-  const bool ok_item = a.dtype == DType::unicode ? a.item_size % 4 == 0
-                       : a.dtype == DType::bytes ? true
-                                                 : a.item_size == numeric_item_size(a.dtype);
+  const bool ok_item = a.dtype == NpyType::unicode ? a.item_size % 4 == 0
+                       : a.dtype == NpyType::bytes ? true
+                                                   : a.item_size == numeric_item_size(a.dtype);
   if (!ok_item) throw Error(label + ": item size " + std::to_string(a.item_size) + " does not fit its dtype");
   if (a.shape.size() > kMaxDims) throw Error(label + ": too many dimensions");
   const int64_t count = a.size();
@@ -271,7 +271,7 @@ void check_layout(const NpyArray& a, const std::string& label) {
 
 template <typename Out>
 std::vector<Out> convert(const NpyArray& a, bool allow_float, const char* wanted) {
-  if (a.is_string() || (!allow_float && (a.dtype == DType::f4 || a.dtype == DType::f8)))
+  if (a.is_string() || (!allow_float && (a.dtype == NpyType::f4 || a.dtype == NpyType::f8)))
     throw Error(a.name + ": expected " + wanted + ", got dtype '" + a.descr() + "'");
   check_layout(a, a.name);
   const int64_t n = a.size();
@@ -279,22 +279,22 @@ std::vector<Out> convert(const NpyArray& a, bool allow_float, const char* wanted
   const uint8_t* p = a.data.data();
   for (int64_t i = 0; i < n; ++i, p += a.item_size) {
     switch (a.dtype) {
-      case DType::f4:
+      case NpyType::f4:
         out[i] = static_cast<Out>(load_le<float>(p));
         break;
-      case DType::f8:
+      case NpyType::f8:
         out[i] = static_cast<Out>(load_le<double>(p));
         break;
-      case DType::i4:
+      case NpyType::i4:
         out[i] = static_cast<Out>(load_le<int32_t>(p));
         break;
-      case DType::i8:
+      case NpyType::i8:
         out[i] = static_cast<Out>(load_le<int64_t>(p));
         break;
-      case DType::u1:
+      case NpyType::u1:
         out[i] = static_cast<Out>(*p);
         break;
-      case DType::b1:
+      case NpyType::b1:
         out[i] = static_cast<Out>(*p != 0);
         break;
       default:
@@ -305,7 +305,7 @@ std::vector<Out> convert(const NpyArray& a, bool allow_float, const char* wanted
 }
 
 template <typename T>
-NpyArray from_pod(DType dtype, std::vector<int64_t> shape, std::span<const T> values) {
+NpyArray from_pod(NpyType dtype, std::vector<int64_t> shape, std::span<const T> values) {
   const int64_t n = checked_count(shape);
   if (n < 0 || uint64_t(n) != values.size())
     throw Error("NpyArray: " + std::to_string(values.size()) + " values do not fill shape " + shape_str(shape));
@@ -318,11 +318,12 @@ NpyArray from_pod(DType dtype, std::vector<int64_t> shape, std::span<const T> va
   return a;
 }
 
-NpyArray from_strings(DType dtype, std::vector<int64_t> shape, std::span<const std::string> values, std::size_t width) {
+NpyArray from_strings(NpyType dtype, std::vector<int64_t> shape, std::span<const std::string> values,
+                      std::size_t width) {
   const int64_t n = checked_count(shape);
   if (n < 0 || uint64_t(n) != values.size())
     throw Error("NpyArray: " + std::to_string(values.size()) + " strings do not fill shape " + shape_str(shape));
-  const bool uni = dtype == DType::unicode;
+  const bool uni = dtype == NpyType::unicode;
   std::vector<std::vector<uint32_t>> cps;
   std::size_t longest = 1;  // numpy never makes zero-width string arrays from data
   for (const auto& v : values) {
@@ -380,21 +381,21 @@ int64_t NpyArray::size() const { return checked_count(shape); }
 
 std::string NpyArray::descr() const {
   switch (dtype) {
-    case DType::f4:
+    case NpyType::f4:
       return "<f4";
-    case DType::f8:
+    case NpyType::f8:
       return "<f8";
-    case DType::i4:
+    case NpyType::i4:
       return "<i4";
-    case DType::i8:
+    case NpyType::i8:
       return "<i8";
-    case DType::u1:
+    case NpyType::u1:
       return "|u1";
-    case DType::b1:
+    case NpyType::b1:
       return "|b1";
-    case DType::unicode:
+    case NpyType::unicode:
       return "<U" + std::to_string(item_size / 4);
-    case DType::bytes:
+    case NpyType::bytes:
       return "|S" + std::to_string(item_size);
   }
   return "?";
@@ -411,7 +412,7 @@ std::vector<std::string> NpyArray::to_strings() const {
   std::vector<std::string> out(n);
   for (int64_t i = 0; i < n; ++i) {
     const uint8_t* p = data.data() + i * item_size;
-    if (dtype == DType::bytes) {
+    if (dtype == NpyType::bytes) {
       std::size_t len = item_size;
       while (len > 0 && p[len - 1] == 0) --len;
       out[i].assign(reinterpret_cast<const char*>(p), len);
@@ -439,29 +440,29 @@ std::string NpyArray::scalar_string() const {
 }
 
 NpyArray NpyArray::from_f8(std::vector<int64_t> shape, std::span<const double> v) {
-  return from_pod(DType::f8, std::move(shape), v);
+  return from_pod(NpyType::f8, std::move(shape), v);
 }
 NpyArray NpyArray::from_f4(std::vector<int64_t> shape, std::span<const float> v) {
-  return from_pod(DType::f4, std::move(shape), v);
+  return from_pod(NpyType::f4, std::move(shape), v);
 }
 NpyArray NpyArray::from_i4(std::vector<int64_t> shape, std::span<const int32_t> v) {
-  return from_pod(DType::i4, std::move(shape), v);
+  return from_pod(NpyType::i4, std::move(shape), v);
 }
 NpyArray NpyArray::from_i8(std::vector<int64_t> shape, std::span<const int64_t> v) {
-  return from_pod(DType::i8, std::move(shape), v);
+  return from_pod(NpyType::i8, std::move(shape), v);
 }
 NpyArray NpyArray::from_u1(std::vector<int64_t> shape, std::span<const uint8_t> v) {
-  return from_pod(DType::u1, std::move(shape), v);
+  return from_pod(NpyType::u1, std::move(shape), v);
 }
 NpyArray NpyArray::from_b1(std::vector<int64_t> shape, const std::vector<bool>& v) {
   const std::vector<uint8_t> bytes(v.begin(), v.end());
-  return from_pod(DType::b1, std::move(shape), std::span<const uint8_t>(bytes));
+  return from_pod(NpyType::b1, std::move(shape), std::span<const uint8_t>(bytes));
 }
 NpyArray NpyArray::from_unicode(std::vector<int64_t> shape, std::span<const std::string> v, std::size_t width) {
-  return from_strings(DType::unicode, std::move(shape), v, width);
+  return from_strings(NpyType::unicode, std::move(shape), v, width);
 }
 NpyArray NpyArray::from_bytes(std::vector<int64_t> shape, std::span<const std::string> v, std::size_t width) {
-  return from_strings(DType::bytes, std::move(shape), v, width);
+  return from_strings(NpyType::bytes, std::move(shape), v, width);
 }
 
 // ---- .npy ----
@@ -565,4 +566,4 @@ void write_npz(const fs::path& path, const NpyMap& arrays, bool compress, std::s
   write_file_atomic_via(path, [&](const fs::path& tmp) { write_zip(tmp, members, file); });
 }
 
-}  // namespace teach::data
+}  // namespace teach::formats

@@ -23,11 +23,11 @@
 #include <string>
 #include <string_view>
 
-namespace teach::web {
+namespace teach::formats {
 
-enum class Precision { f16, compact, f32 };
-Precision parse_precision(const std::string& s);  // "f16" | "compact" | "f32"; a one-line error otherwise
-const char* to_string(Precision p);
+enum class WebPrecision { f16, compact, f32 };
+WebPrecision parse_precision(const std::string& s);  // "f16" | "compact" | "f32"; a one-line error otherwise
+const char* to_string(WebPrecision p);
 
 uint16_t float_to_half(float f);
 float half_to_float(uint16_t h);
@@ -36,7 +36,7 @@ uint32_t float_to_f24(float f);  // in the low 24 bits
 float f24_to_float(uint32_t b);
 
 // The model file's bytes for generation (no motion encoder) with its F32 tensors in `p`.
-std::string pack_model(const std::filesystem::path& model_file, Precision p);
+std::string pack_model(const std::filesystem::path& model_file, WebPrecision p);
 // A packed model's bytes (F16 or F32) as the F32 file read_model_file takes.
 std::string unpack_model(std::string_view bytes, const std::string& name);
 
@@ -45,8 +45,8 @@ struct TfjsFiles {
   std::string weights;     // the group's bytes
 };
 // USE-Lite's dist/model.json (and the shards it names) packed in `p`.
-TfjsFiles pack_tfjs(const std::filesystem::path& model_json, Precision p);
+TfjsFiles pack_tfjs(const std::filesystem::path& model_json, WebPrecision p);
 // Packed files back to float32: the manifest names "weights.f32.bin".
 TfjsFiles unpack_tfjs(const std::string& model_json, std::string_view weights, const std::string& where);
 
-}  // namespace teach::web
+}  // namespace teach::formats

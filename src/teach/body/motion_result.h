@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace teach::io {
+namespace teach::body {
 
 struct MotionResult {
   double fps = 30;
@@ -41,4 +41,4 @@ struct MotionResult {
 // Checks sizes and finiteness; throws teach::Error naming the problem.
 void validate(const MotionResult& m);
 
-}  // namespace teach::io
+}  // namespace teach::body

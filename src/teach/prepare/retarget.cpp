@@ -1,4 +1,4 @@
-#include "teach/body/retarget.h"
+#include "teach/prepare/retarget.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,10 @@
 #include "teach/data/amass.h"
 #include "teach/geometry/rotation.h"
 
-namespace teach::body {
+namespace teach::prepare {
+
+using namespace teach::body;  // retargeting is skeleton work through and through
+
 namespace {
 
 constexpr double kSmplLegLength = 0.77;  // about |hip->knee| + |knee->ankle| of the SMPL rest body
@@ -132,7 +135,7 @@ RigPoint parse_point(const nlohmann::json& v, const std::string& where) {
 using Points = std::vector<Vec3>;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-Points source_points(const data::Bvh& bvh, const RigMap& map, char up, double unit) {
+Points source_points(const formats::Bvh& bvh, const RigMap& map, char up, double unit) {
   std::array<std::vector<std::pair<int, bool>>, kNumJoints> idx;
   for (int j = 0; j < kNumJoints; ++j)
     for (const auto& p : map.points[j]) {
@@ -144,7 +147,7 @@ Points source_points(const data::Bvh& bvh, const RigMap& map, char up, double un
         throw Error("rig map '" + map.rig + "': joint '" + p.joint + "' has no End Site");
       idx[j].push_back({b, p.end_site});
     }
-  const auto poses = data::bvh_global_positions(bvh, map.position_channels);
+  const auto poses = formats::bvh_global_positions(bvh, map.position_channels);
   const size_t F = poses.size();
   Points out(F * kNumJoints, Vec3{kNaN, kNaN, kNaN});
   for (size_t f = 0; f < F; ++f)
@@ -295,9 +298,9 @@ RigMap parse_rig_map(const std::string& json_text, const std::string& name) {
     const auto& v = j["position_channels"];
     const std::string s = v.is_string() ? v.get<std::string>() : "";
     if (s == "add")
-      m.position_channels = data::BvhPositionChannels::add_to_offset;
+      m.position_channels = formats::BvhPositionChannels::add_to_offset;
     else if (s == "replace")
-      m.position_channels = data::BvhPositionChannels::replace_offset;
+      m.position_channels = formats::BvhPositionChannels::replace_offset;
     else
       throw Error("rig map " + name + ": position_channels must be \"add\" or \"replace\"");
   }
@@ -323,7 +326,7 @@ RigMap load_rig_map(const std::filesystem::path& path) {
   return parse_rig_map(read_input(path, InputKind::rig_map), path.string());
 }
 
-char detect_up_axis(const data::Bvh& bvh, const RigMap& map) {
+char detect_up_axis(const formats::Bvh& bvh, const RigMap& map) {
   const auto P = source_points(bvh, map, 'Z', 1.0);  // file axes (Z-up means: no conversion)
   const Vec3 v = at(P, 0, kHead) - 0.5 * (at(P, 0, kLeftAnkle) + at(P, 0, kRightAnkle));
   int axis = 0;
@@ -334,7 +337,7 @@ char detect_up_axis(const data::Bvh& bvh, const RigMap& map) {
   return axis == 1 ? 'Y' : 'Z';
 }
 
-double detect_unit_scale(const data::Bvh& bvh, const RigMap& map) {
+double detect_unit_scale(const formats::Bvh& bvh, const RigMap& map) {
   const double leg = leg_length(source_points(bvh, map, 'Z', 1.0));
   if (!(leg > 0)) throw Error("rig '" + map.rig + "': zero leg length, cannot detect the unit");
   const double want = kSmplLegLength / leg;
@@ -349,7 +352,7 @@ double detect_unit_scale(const data::Bvh& bvh, const RigMap& map) {
   return best;
 }
 
-RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const RetargetOptions& opt) {
+RetargetResult retarget_bvh(const formats::Bvh& bvh, const RigMap& map, const RetargetOptions& opt) {
   if (bvh.frames < 1) throw Error("retarget: the BVH has no frames");
   RetargetQuality q;
   q.up_axis = map.up_axis ? map.up_axis : detect_up_axis(bvh, map);
@@ -477,4 +480,4 @@ RetargetResult retarget_bvh(const data::Bvh& bvh, const RigMap& map, const Retar
   return res;
 }
 
-}  // namespace teach::body
+}  // namespace teach::prepare

@@ -1,8 +1,8 @@
-#include "teach/data/zip_archive.h"
+#include "teach/formats/zip_archive.h"
 
 #include "teach/core/plugin.h"
 
-namespace teach::data {
+namespace teach::formats {
 namespace {
 
 const ZipBackend& backend() {
@@ -31,4 +31,4 @@ std::unique_ptr<StoredZipMember> open_stored_member(const std::filesystem::path&
   return backend().open_stored(path, name, label);
 }
 
-}  // namespace teach::data
+}  // namespace teach::formats

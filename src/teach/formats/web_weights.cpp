@@ -1,4 +1,4 @@
-#include "teach/web/web_weights.h"
+#include "teach/formats/web_weights.h"
 
 #include <algorithm>
 #include <bit>
@@ -14,7 +14,7 @@
 #include "teach/formats/safetensors.h"
 #include "teach/formats/tfjs_manifest.h"
 
-namespace teach::web {
+namespace teach::formats {
 namespace {
 
 static_assert(std::endian::native == std::endian::little, "weights are little-endian");
@@ -53,14 +53,16 @@ const std::string kEmbeddingTable = "module/Embeddings_en";
 
 }  // namespace
 
-Precision parse_precision(const std::string& s) {
-  if (s == "f16") return Precision::f16;
-  if (s == "compact") return Precision::compact;
-  if (s == "f32") return Precision::f32;
+WebPrecision parse_precision(const std::string& s) {
+  if (s == "f16") return WebPrecision::f16;
+  if (s == "compact") return WebPrecision::compact;
+  if (s == "f32") return WebPrecision::f32;
   throw Error("web weights: unknown precision '" + printable(s) + "' (f16, compact or f32)");
 }
 
-const char* to_string(Precision p) { return p == Precision::f16 ? "f16" : p == Precision::compact ? "compact" : "f32"; }
+const char* to_string(WebPrecision p) {
+  return p == WebPrecision::f16 ? "f16" : p == WebPrecision::compact ? "compact" : "f32";
+}
 
 uint32_t float_to_f24(float f) {
   const uint32_t x = bits<uint32_t>(f);
@@ -101,7 +103,7 @@ float half_to_float(uint16_t h) {
   return bits<float>(sign | ((e + 112) << 23) | (m << 13));
 }
 
-std::string pack_model(const std::filesystem::path& model_file, Precision p) {
+std::string pack_model(const std::filesystem::path& model_file, WebPrecision p) {
   const auto st = formats::SafeTensors::open(model_file);
   std::vector<std::string> store;
   store.reserve(st.tensors().size());
@@ -109,7 +111,7 @@ std::string pack_model(const std::filesystem::path& model_file, Precision p) {
   for (const auto& [name, t] : st.tensors()) {
     if (name.rfind("motionencoder.", 0) == 0) continue;  // training only
     formats::TensorData d{name, t.dtype, t.shape, {static_cast<const char*>(t.data), t.nbytes}};
-    if (t.dtype == formats::DType::f32 && p == Precision::f16) {
+    if (t.dtype == formats::DType::f32 && p == WebPrecision::f16) {
       store.push_back(halves(static_cast<const float*>(t.data), size_t(t.numel())));
       d.dtype = formats::DType::f16;
       d.bytes = store.back();
@@ -136,7 +138,7 @@ std::string unpack_model(std::string_view bytes, const std::string& name) {
   return formats::serialize_safetensors(out, st.metadata());
 }
 
-TfjsFiles pack_tfjs(const std::filesystem::path& model_json, Precision p) {
+TfjsFiles pack_tfjs(const std::filesystem::path& model_json, WebPrecision p) {
   const std::string where = model_json.string();
   const auto j = text::parse_tfjs_model_json(read_input(model_json, InputKind::text_encoder), where);
   nlohmann::json weights = nlohmann::json::array();
@@ -159,10 +161,10 @@ TfjsFiles pack_tfjs(const std::filesystem::path& model_json, Precision p) {
       const size_t n = s.nbytes / 4;
       std::vector<float> x(s.dtype == text::TfjsDType::float32 ? n : 0);
       if (!x.empty()) std::memcpy(x.data(), data, s.nbytes);
-      if (!x.empty() && p == Precision::f16) {
+      if (!x.empty() && p == WebPrecision::f16) {
         out.weights += halves(x.data(), n);
         e["quantization"] = {{"dtype", "float16"}};
-      } else if (!x.empty() && p == Precision::compact && s.name == kEmbeddingTable && s.shape.size() == 2 &&
+      } else if (!x.empty() && p == WebPrecision::compact && s.name == kEmbeddingTable && s.shape.size() == 2 &&
                  s.shape[0] > 0 && s.shape[1] > 0) {
         const size_t rows = size_t(s.shape[0]), cols = size_t(s.shape[1]);
         std::vector<float> lo_step(2 * rows);
@@ -181,7 +183,7 @@ TfjsFiles pack_tfjs(const std::filesystem::path& model_json, Precision p) {
         out.weights.append(reinterpret_cast<const char*>(lo_step.data()), lo_step.size() * 4);
         out.weights += q;
         e["quantization"] = {{"dtype", "uint16_rows"}, {"rows", rows}};
-      } else if (!x.empty() && p == Precision::compact) {
+      } else if (!x.empty() && p == WebPrecision::compact) {
         std::string b(n * 3, '\0');
         for (size_t k = 0; k < n; ++k) {
           const uint32_t v = float_to_f24(x[k]);
@@ -272,4 +274,4 @@ TfjsFiles unpack_tfjs(const std::string& model_json, std::string_view bytes, con
   return out;
 }
 
-}  // namespace teach::web
+}  // namespace teach::formats

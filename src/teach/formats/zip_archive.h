@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-namespace teach::data {
+namespace teach::formats {
 
 struct ZipMember {
   std::string name;
@@ -53,6 +53,6 @@ struct ZipBackend {
   decltype(&open_stored_member) open_stored;
 };
 
-}  // namespace teach::data
+}  // namespace teach::formats
 
-extern "C" const teach::data::ZipBackend* teach_zip_backend_v2();
+extern "C" const teach::formats::ZipBackend* teach_zip_backend_v2();
