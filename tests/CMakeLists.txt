@@ -161,3 +161,8 @@ if(TEACH_TORCH)
   add_test(NAME cli.train_help COMMAND teach_cli train --help)
   set_tests_properties(cli.train_help PROPERTIES PASS_REGULAR_EXPRESSION "teach-train.*--config")
 endif()
+
+# The layers (docs/ARCHITECTURE.md): the include graph against cmake/layers.cmake (no wrong-way
+# include, no cycle, at most 9 levels), and a wrong-way include failing to compile.
+add_test(NAME layers.graph COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_SOURCE_DIR}/scripts/layers.py --max-levels 9)
+add_test(NAME layers.refuse_wrong_way COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/wrong_way.sh ${CMAKE_CXX_COMPILER} ${CMAKE_BINARY_DIR})
