@@ -2,7 +2,8 @@
 # Rebuilds models v6 (issue 40) from the shared corpus: labels, dataset, then TEACH trained in
 # stages of 1,000 steps (exact --resume), a model file kept at each stage for the behaviour suite.
 # Usage: scripts/v6/train.sh OUT_DIR [CONFIG] [STEPS_MAX]   (1 thread; binaries from $BIN, default build/,
-# so that a copy keeps a long run on one build while build/ changes)
+# so that a copy keeps a long run on one build while build/ changes; PREPARE_ARGS adds options to
+# teach prepare, e.g. PREPARE_ARGS="--min-share 0.05")
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:?usage: scripts/v6/train.sh OUT_DIR [CONFIG] [STEPS_MAX]}
@@ -18,7 +19,7 @@ if [ ! -f "$out/v6.npz" ]; then
   cmp "$out/segments.tsv" data/labels/segments.tsv || { echo "the labels differ from data/labels/segments.tsv" >&2; exit 1; }
   "$bin/teach" prepare --bvh-labels $D/mocap/labels.tsv --bvh-labels $D/mocap_extra/labels.tsv \
     --bvh-labels $D/mocap_more/labels.tsv --segments data/labels/segments.tsv --paraphrases data/labels/paraphrases.tsv \
-    --mirror --split time --window-start left-foot-strike --quiet --out "$out/v6.npz"
+    --mirror --split time --window-start left-foot-strike ${PREPARE_ARGS:-} --quiet --out "$out/v6.npz"
 fi
 export TEACH_THREADS=${TEACH_THREADS:-1}
 for ((s = 1000; s <= max; s += 1000)); do

@@ -181,7 +181,11 @@ void add_clip(data::Dataset& ds, const ClipPart& part, const std::string& text, 
     babel.push_back({r.begin, r.end, r.label});
     if (r.label == "transition") continue;
     ds.segments.push_back({clip, r.begin, r.end, r.label});
-    add_window_pairs(ds, clip, piece, r.begin, r.end, r.label, part.name + "#" + std::to_string(i), opt);
+    // An event of at most window_max frames is one whole action: windows of a part of it would
+    // teach its label as a fragment at any phase (a third of a turn, the landing of a jump).
+    // Longer ones hold repetitions (the exercise clips' squats), whose windows hold one each.
+    if (!is_event_label(r.label) || r.end - r.begin > opt.window_max)
+      add_window_pairs(ds, clip, piece, r.begin, r.end, r.label, part.name + "#" + std::to_string(i), opt);
   }
   std::mt19937_64 rng(data::fnv1a64(part.name.data(), part.name.size()) ^ 0xAC7104ull);
   for (const auto& p : data::segment_pairs(part.name, babel)) {
@@ -278,21 +282,23 @@ void balance_pairs(data::Dataset& ds, const BvhCorpusOptions& opt) {
 
 }  // namespace
 
+bool is_event_label(const std::string& label) {
+  switch (primitive_of(label)) {
+    case Primitive::turn:
+    case Primitive::turn_around:
+    case Primitive::jump:
+    case Primitive::squat:
+    case Primitive::raise_arms:
+    case Primitive::wave:
+    case Primitive::kick:
+      return true;
+    default:
+      return false;
+  }
+}
+
 std::vector<LabelledRange> widen_events(std::vector<LabelledRange> r, int64_t min_frames) {
-  auto is_event = [](const std::string& label) {
-    switch (primitive_of(label)) {
-      case Primitive::turn:
-      case Primitive::turn_around:
-      case Primitive::jump:
-      case Primitive::squat:
-      case Primitive::raise_arms:
-      case Primitive::wave:
-      case Primitive::kick:
-        return true;
-      default:
-        return false;
-    }
-  };
+  const auto is_event = is_event_label;
   for (size_t i = 0; i < r.size(); ++i) {
     if (!is_event(r[i].label)) continue;
     int64_t need = min_frames - (r[i].end - r[i].begin);

@@ -94,6 +94,10 @@ struct LabelledRange {
   bool operator==(const LabelledRange&) const = default;
 };
 
+// Whether a label names an event (label.h primitives turn, turn around, jump, squat, raise arms,
+// wave, kick): one whole action, never cut into windows of itself.
+bool is_event_label(const std::string& label);
+
 // Widens every event (label.h primitives turn, turn around, jump, squat, raise arms, wave, kick)
 // shorter than min_frames to min_frames, half before and half after where it can, taking the
 // frames from the neighbours that are not events (each keeps at least one frame); the ranges
