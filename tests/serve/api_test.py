@@ -83,6 +83,7 @@ def main():
     models = json.loads(b)
     assert s == 200 and [m["label"] for m in models["models"]] == ["teach", "independent", "joint"]
     assert models["models"][0]["vocabulary"][0]["text"] == "walk" and models["limits"]["max_actions"] == 32
+    assert {"format": "glb", "content_type": "model/gltf-binary"} in models["formats"], models["formats"]
     s, h, b = request(port, "GET", "/v1/openapi.json")
     assert s == 200 and "/v1/generate" in json.loads(b)["paths"]
     s, h, b = request(port, "GET", "/")

@@ -284,7 +284,7 @@ HttpResponse Service::models() const {
   nlohmann::json formats = nlohmann::json::array();
   for (auto f : {formats::ResponseFormat::json, formats::ResponseFormat::npz, formats::ResponseFormat::bvh,
                  formats::ResponseFormat::glb, formats::ResponseFormat::html})
-    formats.push_back({{"format", to_string(f)}, {"formats::content_type", formats::content_type(f)}});
+    formats.push_back({{"format", to_string(f)}, {"content_type", formats::content_type(f)}});
   return json_response({{"models", list}, {"limits", cfg_.limits.to_json()}, {"formats", formats}});
 }
 
