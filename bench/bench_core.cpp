@@ -35,7 +35,7 @@ int run_gen(const std::map<std::string, std::string>& a) {
                 : text::make_default_text_encoder();
   auto* cached = dynamic_cast<text::CachedTextEncoder*>(txt.get());
   const generate::Generator gen(net, txt);
-  std::vector<generate::Action> actions;
+  std::vector<teach::Action> actions;
   for (const auto& t : action_texts(K)) actions.push_back({t, F});
   generate::GenerateOptions opt;
   opt.threads = threads;

@@ -63,7 +63,7 @@ int run_gen(const std::map<std::string, std::string>& a) {
   formats::ModelMeta meta;
   auto m = model::load_model_file(a.at("model"), &meta);
   SyntheticText text(meta.text_encoder);
-  std::vector<generate::Action> actions;
+  std::vector<teach::Action> actions;
   for (const auto& t : action_texts(K)) actions.push_back({t, F});
   std::vector<double> t;
   for (int64_t r = -2; r < runs; ++r) {

@@ -2,7 +2,7 @@
 // .csv, text lines), the rest is the file. The same bytes, split at NULs, are also tried as
 // command-line TEXT SECONDS arguments.
 #include "fuzz_util.h"
-#include "teach/formats/prompts.h"
+#include "teach/teach.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace teach::generate;

@@ -166,3 +166,7 @@ endif()
 # include, no cycle, at most 9 levels), and a wrong-way include failing to compile.
 add_test(NAME layers.graph COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_SOURCE_DIR}/scripts/layers.py --max-levels 9)
 add_test(NAME layers.refuse_wrong_way COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/wrong_way.sh ${CMAKE_CXX_COMPILER} ${CMAKE_BINARY_DIR})
+
+# cmake --install into a temporary prefix, moved, then used by the installed CLI, a C program
+# (pkg-config) and a C++ program (find_package(teach)).
+add_test(NAME install.relocate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})

@@ -6,7 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "teach/api/teach.h"
+#include "teach/teach.h"
 
 static int check(teach_status s, const char* what) {
   if (s != TEACH_OK) fprintf(stderr, "%s failed (%d): %s\n", what, (int)s, teach_last_error());

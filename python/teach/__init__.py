@@ -25,15 +25,9 @@ import numpy as np
 
 from . import _teach
 
-# A wheel (scripts/build_wheel.sh) carries the shipped models, the Universal Sentence Encoder Lite
-# weights and three.js (for .html exports) inside the package and points the library at them,
-# unless the environment names others; a build tree's module uses the checkout's and setup's.
-_HERE = os.path.dirname(os.path.abspath(__file__))
-_PACKAGED_MODELS = os.path.join(_HERE, "models")
-if os.path.isfile(os.path.join(_HERE, "use_lite", "model.json")):
-    os.environ.setdefault("TEACH_USE_DIR", os.path.join(_HERE, "use_lite"))
-if os.path.isdir(os.path.join(_HERE, "npm", "node_modules", "three")):
-    os.environ.setdefault("TEACH_NPM_DIR", os.path.join(_HERE, "npm"))
+# The library finds its data (the shipped models, the Universal Sentence Encoder Lite weights,
+# three.js for .html exports) relative to itself: a wheel carries them in teach/share/teach, a
+# build tree in build/share/teach (docs/INSTALL.md); TEACH_DATA_DIR names another folder.
 
 
 __all__ = [
@@ -318,16 +312,14 @@ def shipped_model_path(method: str = "teach") -> str:
     """The shipped model file of 'teach', 'independent' or 'joint'."""
     if not isinstance(method, str):
         _fail(f"unknown method {method!r} (known: {', '.join(METHODS)})")
-    native = str(_teach.shipped_model_path(method))  # also checks the name
-    packaged = os.path.join(_PACKAGED_MODELS, method, "model.safetensors")
-    return packaged if os.path.isfile(packaged) else native
+    return str(_teach.shipped_model_path(method))  # also checks the name
 
 
 def load(path: str | os.PathLike | None = None, text_encoder: str | os.PathLike | None = None) -> Model:
     """Loads a model file (.safetensors from teach-train); default: the shipped TEACH model.
 
     ``text_encoder``: the Universal Sentence Encoder Lite folder the model was trained with
-    (default: $TEACH_USE_DIR, else the one the setup installed).
+    (default: the one in the library's data folder).
     """
     path = _path(path, "load: the model path") if path is not None else shipped_model_path("teach")
     enc = _path(text_encoder, "load: the text encoder folder") if text_encoder is not None else ""

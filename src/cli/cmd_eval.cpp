@@ -26,7 +26,7 @@ Command register_eval(CLI::App& app) {
     double faith_seconds = 2;
     int jobs = 0;
     bool no_ground = false, behaviour = false;
-    std::string paraphrases = TEACH_DATA_DIR "/labels/paraphrases.tsv";
+    std::string paraphrases;
     int64_t behaviour_seeds = 5;
   };
   auto o = std::make_shared<Opts>();
@@ -40,8 +40,8 @@ Command register_eval(CLI::App& app) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   sub->add_option("--paraphrases", o->paraphrases,
-                  "With --behaviour: the paraphrase table whose held-out rows give the held-out column")
-      ->capture_default_str();
+                  "With --behaviour: the paraphrase table whose held-out rows give the held-out column (default: "
+                  "labels/paraphrases.tsv of teach's data folder)");
   sub->add_option("--model,-m", o->models, "LABEL=MODEL_FILE (repeatable; the method is read from the file)")
       ->required();
   sub->add_option("--split", o->split, "Pairs to score: val, train or all")
@@ -91,7 +91,8 @@ Command register_eval(CLI::App& app) {
               eval::BehaviourOptions bo;
               bo.seeds = o->behaviour_seeds;
               bo.ground = !o->no_ground;
-              bo.paraphrases = o->paraphrases;
+              bo.paraphrases = o->paraphrases.empty() ? data_dir() / "labels" / "paraphrases.tsv"
+                                                      : std::filesystem::path(o->paraphrases);
               std::vector<eval::BehaviourReport> reps;
               nlohmann::json all = nlohmann::json::array();
               for (const auto& m : models) {

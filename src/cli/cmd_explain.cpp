@@ -3,8 +3,10 @@
 #include <cstdio>
 #include <iostream>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/commands.h"
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 
 namespace teach::cli {
 
@@ -40,19 +42,22 @@ Command register_explain(CLI::App& app) {
             const auto reports = Model::load(o->model, lo).explain(o->prompts);
             if (o->json) {
               auto j = nlohmann::json::array();
-              for (const auto& r : reports) j.push_back(text::to_json(r));
+              for (const auto& r : reports) j.push_back(nlohmann::json::parse(json_of(r)));
               std::cout << j.dump(2) << "\n";
               return 0;
             }
             for (size_t i = 0; i < reports.size(); ++i) {
               const auto& r = reports[i];
-              std::printf("%s'%s': %s\n", i ? "\n" : "", r.prompt.c_str(), std::string(to_string(r.verdict)).c_str());
-              for (const auto& t : r.nearest)
-                std::printf("  %.3f  %s (%lld pair%s, %.1f s)\n", t.similarity, t.text.c_str(), (long long)t.pairs,
+              std::printf("%s'%s': %s\n", i ? "\n" : "", r.prompt.c_str(), name_of(r.verdict).c_str());
+              for (const auto& t : r.nearest) {
+                std::printf("  %.3f  %s (%lld pair%s, %.1f s", t.similarity, t.text.c_str(), (long long)t.pairs,
                             t.pairs == 1 ? "" : "s", t.seconds);
+                if (!t.paraphrase_of.empty()) std::printf("; a paraphrase of '%s'", t.paraphrase_of.c_str());
+                std::printf(")\n");
+              }
             }
-            std::printf("\n(known: similarity >= %.2f, near: >= %.2f, far: below; docs/EXPLAIN.md)\n",
-                        text::kKnownSimilarity, text::kNearSimilarity);
+            std::printf("\n(known: similarity >= %.2f, near: >= %.2f, far: below; docs/EXPLAIN.md)\n", kKnownSimilarity,
+                        kNearSimilarity);
             return 0;
           }};
 }

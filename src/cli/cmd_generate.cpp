@@ -6,7 +6,7 @@
 #include <optional>
 
 #include "cli/commands.h"
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 
 namespace teach::cli {
 
@@ -59,7 +59,7 @@ Command register_generate(CLI::App& app) {
   sub->add_option("--out-dir,-o", o->out_dir, "Folder for the outputs")->capture_default_str();
   sub->add_option("--name", o->name, "Base name of the output files")->capture_default_str();
   // One token per -f (else `-f npz walk 2` takes the actions as formats); -f may repeat.
-  sub->add_option("--formats,-f", o->formats, "Comma-separated: " + joined(names_of<Format>()))
+  sub->add_option("--formats,-f", o->formats, "Comma-separated: " + joined(format_names()))
       ->delimiter(',')
       ->allow_extra_args(false)
       ->capture_default_str();
@@ -68,8 +68,8 @@ Command register_generate(CLI::App& app) {
   sub->add_flag("--mean", o->mean, "Decode the mean latent instead of a sample");
   sub->add_flag("--no-ground", o->no_ground, "Skip foot grounding (keep the decoded root height as it is)");
   sub->add_option("--slerp", o->slerp, "Slerp window W in frames (0 disables; default: the model's, 8)");
-  sub->add_option("--align", o->align, "Alignment at boundaries: " + joined(names_of<Align>()))
-      ->check(CLI::IsMember(names_of<Align>()))
+  sub->add_option("--align", o->align, "Alignment at boundaries: " + joined(align_names()))
+      ->check(CLI::IsMember(align_names()))
       ->capture_default_str();
   sub->add_option("--threads", o->threads, "Threads (default: TEACH_THREADS, else every hardware thread)")
       ->check(CLI::Range(1, 1024));
@@ -82,12 +82,12 @@ Command register_generate(CLI::App& app) {
             if (!o->input.empty() && !o->actions.empty())
               throw Error("generate: give actions as arguments or with --input, not both");
             const auto actions = o->input.empty() ? actions_from_args(o->actions) : actions_from_file(o->input);
-            const auto formats = io::parse_formats(o->formats);
+            const auto formats = parse_formats(o->formats);
             GenerateOptions opt;
             opt.slerp_window = o->slerp.value_or(-1);  // unset: the model's default
             opt.mean = o->mean;
             opt.ground = !o->no_ground;
-            opt.align = parse_align(o->align);
+            opt.align = align_named(o->align);
             opt.threads = o->threads;
             ExportOptions eo;
             eo.bvh_scale = o->bvh_scale;
@@ -112,8 +112,11 @@ Command register_generate(CLI::App& app) {
               opt.seed = o->seed + uint64_t(k);
               const auto result = model.generate(actions, opt);
               const std::string base = o->name + (o->samples > 1 ? "_sample" + std::to_string(k) : "");
-              for (const auto& path : io::write_exports(result, std::filesystem::path(o->out_dir) / base, formats, eo))
+              for (const Format f : formats) {
+                const auto path = export_path(std::filesystem::path(o->out_dir) / base, f);
+                save(result, path, f, eo);
                 std::printf("wrote %s\n", path.c_str());
+              }
             }
             const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             if (!o->quiet)

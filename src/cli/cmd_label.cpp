@@ -15,12 +15,12 @@ Command register_label(CLI::App& app) {
   auto* sub = app.add_subcommand("label", "Frame-level action labels for a BVH corpus (docs/LABELS.md)");
   struct Opts {
     std::vector<std::string> labels, human, checks;
-    std::string rigs = TEACH_DATA_DIR "/rigs", out, report, signals;
+    std::string rigs, out, report, signals;
     bool quiet = false;
   };
   auto o = std::make_shared<Opts>();
   sub->add_option("--bvh-labels", o->labels, "labels.tsv of a BVH corpus (as teach prepare); repeatable")->required();
-  sub->add_option("--rigs", o->rigs, "Folder of rig maps <rig>.json")->capture_default_str();
+  sub->add_option("--rigs", o->rigs, "Folder of rig maps <rig>.json (default: the rigs/ of teach's data folder)");
   sub->add_option("--human", o->human,
                   "Human frame-level labels (file, start_frame, end_frame, text) that replace the segmenter's for "
                   "their clips, after being scored; repeatable");
@@ -35,7 +35,7 @@ Command register_label(CLI::App& app) {
   return {sub, [o] {
             prepare::LabelCorpusOptions opt;
             opt.corpus.labels.assign(o->labels.begin(), o->labels.end());
-            opt.corpus.rigs_dir = o->rigs;
+            opt.corpus.rigs_dir = o->rigs.empty() ? data_dir() / "rigs" : std::filesystem::path(o->rigs);
             opt.human.assign(o->human.begin(), o->human.end());
             opt.checks.assign(o->checks.begin(), o->checks.end());
             const auto res = prepare::label_corpus(opt);

@@ -45,8 +45,7 @@ Command register_prepare(CLI::App& app) {
   auto* sub = app.add_subcommand("prepare", "Build a dataset file from a BVH corpus or from BABEL + AMASS");
   struct Opts {
     std::vector<std::string> labels;
-    std::string rigs = TEACH_DATA_DIR "/rigs", babel_train, babel_val, amass, out, split = "clip", window_start = "any",
-                segments, paraphrases;
+    std::string rigs, babel_train, babel_val, amass, out, split = "clip", window_start = "any", segments, paraphrases;
     int64_t event_frames = 45;
     double stand_max_share = 0.15, min_share = 0.03;
     int val_percent = 15;
@@ -56,7 +55,7 @@ Command register_prepare(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   sub->add_option("--bvh-labels", o->labels,
                   "labels.tsv of a BVH corpus (file, rig, text columns; paths relative to the table); repeatable");
-  sub->add_option("--rigs", o->rigs, "Folder of rig maps <rig>.json")->capture_default_str();
+  sub->add_option("--rigs", o->rigs, "Folder of rig maps <rig>.json (default: the rigs/ of teach's data folder)");
   sub->add_option("--babel-train", o->babel_train, "BABEL train json (with --amass)");
   sub->add_option("--babel-val", o->babel_val, "BABEL val json (with --amass)");
   sub->add_option("--amass", o->amass, "AMASS root folder (feat_p paths are relative to it)");
@@ -114,7 +113,7 @@ Command register_prepare(CLI::App& app) {
           opt.window_start = o->window_start == "left-foot-strike" ? prepare::WindowStart::left_foot_strike
                                                                    : prepare::WindowStart::any;
           opt.trim_tpose = !o->keep_tpose;
-          opt.rigs_dir = o->rigs;
+          opt.rigs_dir = o->rigs.empty() ? data_dir() / "rigs" : std::filesystem::path(o->rigs);
           opt.val_percent = o->val_percent;
           opt.segments = o->segments;
           opt.event_frames = o->event_frames;

@@ -3,7 +3,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 
 namespace teach::cli {
 

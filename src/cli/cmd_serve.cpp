@@ -4,8 +4,8 @@
 #include <iostream>
 
 #include "cli/commands.h"
-#include "teach/api/teach.hpp"
 #include "teach/serve/server.h"
+#include "teach/teach.hpp"
 
 namespace teach::cli {
 

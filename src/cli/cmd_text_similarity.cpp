@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 
 namespace teach::cli {
 
@@ -15,8 +15,8 @@ Command register_text_similarity(CLI::App& app) {
   auto show_tokens = std::make_shared<bool>(false);
   sub->add_option("TEXT", *texts, "Two or more texts")->required()->expected(2, -1);
   sub->add_option("--model-dir", *dir,
-                  "Folder with model.json, its shards and vocab.json (default: $TEACH_USE_DIR, else the npm "
-                  "cache of scripts/setup.sh)");
+                  "Folder with model.json, its shards and vocab.json (default: the use_lite folder of teach's "
+                  "data folder)");
   sub->add_flag("--tokens", *show_tokens, "Also print each text's token pieces");
   return {sub, [texts, dir, show_tokens] {
             const auto enc = SentenceEncoder::load(*dir);

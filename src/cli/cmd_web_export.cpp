@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 #include "teach/web/site.h"
 
 #ifndef TEACH_WASM_DIR

@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"teach: compose 3D human motion from a sequence of text instructions (TEACH, 3DV 2022)", "teach"};

@@ -12,8 +12,7 @@
 
 #include <cstring>
 
-#include "teach/api/teach.hpp"
-#include "teach/body/skeleton.h"
+#include "teach/teach.hpp"
 
 namespace py = pybind11;
 
@@ -80,24 +79,20 @@ PYBIND11_MODULE(_teach, m) {
 
   m.def("version", [] { return std::string(teach::version()); });
   m.def("shipped_model_path",
-        [](const std::string& method) { return teach::shipped_model_path(teach::parse_method(method)); });
+        [](const std::string& method) { return teach::shipped_model_path(teach::method_named(method)); });
   m.def("names", [](const std::string& what) {
-    if (what == "method") return teach::names_of<teach::Method>();
-    if (what == "align") return teach::names_of<teach::Align>();
-    return teach::names_of<teach::Format>();
+    if (what == "method") return teach::method_names();
+    if (what == "align") return teach::align_names();
+    return teach::format_names();
   });
-  m.def("seconds_to_frames", [](double s, const std::string& where, double fps) {
-    return teach::generate::seconds_to_frames(s, where, fps);
-  });
+  m.def("seconds_to_frames",
+        [](double s, const std::string& where, double fps) { return teach::seconds_to_frames(s, where, fps); });
 
-  // The skeleton the motions are posed on (teach/body/skeleton.h).
-  m.attr("JOINT_NAMES") = std::vector<std::string>(teach::body::kJointNames.begin(), teach::body::kJointNames.end());
-  m.attr("PARENTS") = std::vector<int>(teach::body::kParents.begin(), teach::body::kParents.end());
-  std::vector<double> offsets, yz;
-  for (const auto& o : teach::body::kRestOffsets) offsets.insert(offsets.end(), o.begin(), o.end());
-  for (const auto& r : teach::body::kYupToZup) yz.insert(yz.end(), r.begin(), r.end());
-  m.attr("REST_OFFSETS") = array_of(offsets, {teach::body::kNumJoints, 3});
-  m.attr("Y_UP_TO_Z_UP") = array_of(yz, {3, 3});
+  // The skeleton the motions are posed on.
+  m.attr("JOINT_NAMES") = teach::joint_names();
+  m.attr("PARENTS") = teach::joint_parents();
+  m.attr("REST_OFFSETS") = array_of(teach::joint_rest_offsets(), {teach::kNumJoints, 3});
+  m.attr("Y_UP_TO_Z_UP") = array_of(teach::yup_to_zup(), {3, 3});
 
   py::class_<teach::Model>(m, "Model")
       .def_static("load",
@@ -107,8 +102,7 @@ PYBIND11_MODULE(_teach, m) {
                     py::gil_scoped_release nogil;
                     return teach::Model::load(path, opt);
                   })
-      .def_property_readonly("method",
-                             [](const teach::Model& self) { return std::string(teach::to_string(self.method())); })
+      .def_property_readonly("method", [](const teach::Model& self) { return teach::name_of(self.method()); })
       .def_property_readonly("fps", &teach::Model::fps)
       .def_property_readonly("past_frames", &teach::Model::past_frames)
       .def_property_readonly("default_slerp_window", &teach::Model::default_slerp_window)
@@ -131,7 +125,7 @@ PYBIND11_MODULE(_teach, m) {
              teach::GenerateOptions opt;
              opt.seed = seed;
              opt.slerp_window = slerp;
-             opt.align = teach::parse_align(align);
+             opt.align = teach::align_named(align);
              opt.mean = mean;
              opt.ground = ground;
              opt.threads = threads;
@@ -153,12 +147,12 @@ PYBIND11_MODULE(_teach, m) {
            })
       // The reports as the JSON text of teach explain --json (one serializer for both).
       .def("explain", [](const teach::Model& self, const std::vector<std::string>& prompts, int threads) {
-        auto j = nlohmann::json::array();
+        std::string j = "[";
         {
           py::gil_scoped_release nogil;
-          for (const auto& r : self.explain(prompts, threads)) j.push_back(teach::text::to_json(r));
+          for (const auto& r : self.explain(prompts, threads)) j += (j.size() > 1 ? ", " : "") + teach::json_of(r);
         }
-        return j.dump();
+        return j + "]";
       });
 
   py::class_<teach::SentenceEncoder>(m, "SentenceEncoder")
@@ -194,7 +188,7 @@ PYBIND11_MODULE(_teach, m) {
     if (format.empty())
       teach::save(motion, path, opt);
     else
-      teach::save(motion, path, teach::parse_format(format), opt);
+      teach::save(motion, path, teach::format_named(format), opt);
   });
   m.def("load_motion", [](const std::filesystem::path& path) {
     teach::Motion motion;

@@ -1,8 +1,9 @@
 # teach.js + teach.wasm: the torch-free core's generation path built with emscripten (Debian's
 # emscripten 3.1.6), single-threaded, with the WebAssembly SIMD128 kernels. A project of its own,
 # configured with `emcmake cmake` by the main build (CMakeLists.txt: teach_wasm) into
-# build/wasm; only the sources generation needs (text tokenizer and USE-Lite, infer/,
-# generate/, features, body FK, geometry, the model file, the exporters) are compiled.
+# build/wasm; the layers generation needs (core to generate and io, cmake/layers.cmake, the same
+# targets as the native build's) go into a static library, so that only what generation reaches
+# is linked.
 #   -DTEACH_SOURCE_DIR=<checkout> -DTEACH_NLOHMANN_DIR=<dir holding nlohmann/> -DTEACH_TINYGLTF_HEADER=<tiny_gltf.h>
 cmake_minimum_required(VERSION 3.25)
 project(teach_wasm LANGUAGES CXX)
@@ -36,45 +37,56 @@ foreach(asset io/viewer/viewer.css:kViewerCss io/viewer/viewer.js:kViewerJs)
   list(APPEND embedded ${out})
 endforeach()
 
-set(sources)
-foreach(f core/atomic_file core/input_file core/mapped_file
-          text/tokenizer text/use_lite text/tfjs_weights text/text_encoder text/vocabulary
-          formats/safetensors formats/model_file formats/model_config formats/model_vocabulary
-          formats/tfjs_manifest formats/prompts
-          runtime/runtime io/bvh_export io/gltf_export io/html_viewer io/result_npz
-          formats/bvh formats/npy formats/zip_archive formats/request formats/web_weights)
-  list(APPEND sources ${S}/teach/${f}.cpp)
+# The layers generation needs (cmake/layers.cmake), the same targets as the native build's, with
+# emscripten's flags.
+set(TEACH_SOURCE_ROOT ${TEACH_SOURCE_DIR})
+include(${TEACH_SOURCE_DIR}/cmake/layers.cmake)
+set(exceptions -fexceptions)
+add_library(wasm_flags INTERFACE)
+target_include_directories(wasm_flags SYSTEM INTERFACE ${sysinc})
+# tinygltf without its image codecs (GLB writing uses no images).
+target_compile_definitions(wasm_flags INTERFACE TEACH_TEXT_NO_ICU=1 TEACH_KERNELS_WASM=1 TEACH_VERSION="${TEACH_VERSION}"
+                                                TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
+target_compile_options(wasm_flags INTERFACE ${exceptions} -include ${S}/wasm/compat.h)
+foreach(layer core runtime geometry body features formats infer io text generate)
+  if(layer STREQUAL "infer")
+    teach_layer(infer EXCLUDE "kernels_isa\\.cpp$")
+  elseif(layer STREQUAL "text")  # DistilBERT's WordPiece needs ICU; the site runs USE-Lite
+    teach_layer(text EXCLUDE "(distilbert|wordpiece)\\.cpp$")
+  elseif(layer STREQUAL "io")
+    teach_layer(io SOURCES ${embedded})
+  else()
+    teach_layer(${layer})
+  endif()
+  target_link_libraries(teach_layer_${layer} PUBLIC wasm_flags)
 endforeach()
-# The inference path, generation and the motion math whole (as they grow, so does this build).
-# They go into a static library, so that only what generation reaches is linked: a new file there
-# that needs more of the core than this build has costs nothing until generation calls it.
-file(GLOB whole CONFIGURE_DEPENDS ${S}/teach/infer/*.cpp ${S}/teach/generate/*.cpp ${S}/teach/body/*.cpp
-     ${S}/teach/features/*.cpp ${S}/teach/geometry/*.cpp)
-list(FILTER whole EXCLUDE REGEX "kernels_isa\\.cpp$")
-list(APPEND sources ${whole})
+teach_layer_objects(layer_objects)
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/layers/all/teach)
+foreach(layer core runtime geometry body features formats infer io text generate)
+  if(NOT EXISTS ${CMAKE_BINARY_DIR}/layers/all/teach/${layer})
+    file(CREATE_LINK ${S}/teach/${layer} ${CMAKE_BINARY_DIR}/layers/all/teach/${layer} SYMBOLIC)
+  endif()
+endforeach()
 
 # The kernels twice: the portable table and the SIMD128 one (teach/infer/kernels.h picks the
 # latter first).
 foreach(isa generic wasm)
   add_library(kernels_${isa} OBJECT ${S}/teach/infer/kernels_isa.cpp)
-  target_include_directories(kernels_${isa} PRIVATE ${S})
+  target_include_directories(kernels_${isa} PRIVATE ${S} ${TEACH_SOURCE_DIR}/include)
   target_compile_definitions(kernels_${isa} PRIVATE TEACH_ISA_NAME=${isa})
 endforeach()
 target_compile_options(kernels_wasm PRIVATE -msimd128)
 
-add_library(teach_core STATIC ${sources} ${embedded} ${S}/wasm/zip_stored.cpp ${S}/wasm/tinygltf_impl.cpp
+add_library(teach_core STATIC ${layer_objects} ${S}/wasm/zip_stored.cpp ${S}/wasm/tinygltf_impl.cpp
                               ${S}/plugins/gltf/glb_tinygltf.cpp $<TARGET_OBJECTS:kernels_generic>
                               $<TARGET_OBJECTS:kernels_wasm>)
 add_executable(teach ${S}/wasm/teach_wasm.cpp)
 target_link_libraries(teach PRIVATE teach_core)
-set(exceptions -fexceptions)
 foreach(t teach_core teach)
-  target_include_directories(${t} PRIVATE ${S})
-  target_include_directories(${t} SYSTEM PRIVATE ${sysinc})
-  # tinygltf without its image codecs (GLB writing uses no images).
-  target_compile_definitions(${t} PRIVATE TEACH_TEXT_NO_ICU=1 TEACH_KERNELS_WASM=1 TEACH_VERSION="${TEACH_VERSION}"
-                                          TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
-  target_compile_options(${t} PRIVATE ${exceptions} -include ${S}/wasm/compat.h)
+  # The front end (teach_wasm.cpp) and the pieces linked in place of plugins see every layer
+  # built here (src/wasm is above them) and the public headers.
+  target_include_directories(${t} PRIVATE ${S} ${CMAKE_BINARY_DIR}/layers/all ${TEACH_SOURCE_DIR}/include)
+  target_link_libraries(${t} PRIVATE wasm_flags)
 endforeach()
 target_compile_options(kernels_generic PRIVATE ${exceptions})
 target_compile_options(kernels_wasm PRIVATE ${exceptions})
@@ -94,7 +106,7 @@ if(TEACH_GTEST_SRC)
   target_compile_definitions(wasm_gtest PUBLIC GTEST_HAS_PTHREAD=0)
   target_compile_options(wasm_gtest PRIVATE -O1)
   add_executable(teach_wasm_tests ${TEACH_SOURCE_DIR}/tests/infer/test_kernels.cpp ${TEACH_SOURCE_DIR}/tests/infer/test_attention.cpp)
-  target_include_directories(teach_wasm_tests PRIVATE ${S})
+  target_include_directories(teach_wasm_tests PRIVATE ${S} ${TEACH_SOURCE_DIR}/include)
   target_include_directories(teach_wasm_tests SYSTEM PRIVATE ${sysinc})
   target_compile_definitions(teach_wasm_tests PRIVATE TEACH_KERNELS_WASM=1)
   target_compile_options(teach_wasm_tests PRIVATE ${exceptions} -include ${S}/wasm/compat.h)

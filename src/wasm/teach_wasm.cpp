@@ -160,10 +160,10 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_generate(const char* body) {
       [&] {
         const auto& g = gen();
         const formats::GenerateRequest r = formats::parse_generate_request(body, st().limits);
-        std::vector<generate::Action> actions;
+        std::vector<teach::Action> actions;
         for (size_t i = 0; i < r.actions.size(); ++i) {
           try {
-            actions.push_back({r.actions[i].first, generate::seconds_to_frames(r.actions[i].second, "", g.meta().fps)});
+            actions.push_back({r.actions[i].first, teach::seconds_to_frames(r.actions[i].second, "", g.meta().fps)});
           } catch (const Error& e) {
             throw formats::ApiError{422, "invalid_action", "actions[" + std::to_string(i) + "]: " + e.what(), int(i)};
           }
@@ -195,7 +195,7 @@ EMSCRIPTEN_KEEPALIVE const double* teach_wasm_result(int which) {
 }
 
 // The last motion as a file: "bvh", "glb", "npz" or "html" (the viewer, three.js read from
-// /npm as teach::io::html_viewer does from the npm cache). Returns the byte count; the bytes
+// the in-memory /npm/node_modules/three/build api.js writes). Returns the byte count; the bytes
 // are at teach_wasm_bytes() until the next call.
 EMSCRIPTEN_KEEPALIVE int teach_wasm_export(const char* format) {
   return guarded(
@@ -213,7 +213,7 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_export(const char* format) {
           st().out = read_bytes(p);
           fs::remove(p);
         } else if (f == "html") {
-          st().out = io::html_viewer(m, "/npm");
+          st().out = io::html_viewer(m, "/npm/node_modules/three/build");
         } else {
           throw Error("unknown format '" + printable(f) + "' (bvh, glb, npz, html)");
         }

@@ -6,8 +6,9 @@
 #include <utility>
 
 #include "model_fixture.h"
-#include "teach/api/teach.h"
-#include "teach/api/teach.hpp"
+#include "teach/teach.h"
+#include "teach/teach.hpp"
+#include "teach/text/vocabulary.h"
 #include "test_util.h"
 
 using namespace teach;

@@ -54,9 +54,9 @@ Offsets symmetric_offsets() {
   return s;
 }
 
-Motion random_motion(int64_t T, uint64_t seed) {
+body::Motion random_motion(int64_t T, uint64_t seed) {
   NormalStream rng(seed);
-  Motion m;
+  body::Motion m;
   m.rots.resize(size_t(T) * kNumJoints);
   for (auto& R : m.rots) {
     const double x = rng.next(), y = rng.next(), z = rng.next();
@@ -71,7 +71,7 @@ Motion random_motion(int64_t T, uint64_t seed) {
 }
 
 // Every joint of the mirrored motion against W times its partner's position in the original.
-void expect_joints_mirrored(const Motion& m, const Motion& mm, const Offsets& off, double extra_tol) {
+void expect_joints_mirrored(const body::Motion& m, const body::Motion& mm, const Offsets& off, double extra_tol) {
   const auto p = forward_kinematics(m.rots, m.trans, off);
   const auto q = forward_kinematics(mm.rots, mm.trans, off);
   for (int64_t t = 0; t < m.frames(); ++t)
@@ -127,7 +127,7 @@ TEST(Mirror, RestOffsetAsymmetry) {
 TEST(Mirror, LeftArmRaiseBecomesRightArmRaise) {
   const int T = 16;
   const double down = deg_to_rad(70), up = deg_to_rad(80);
-  Motion m;
+  body::Motion m;
   m.rots.assign(size_t(T) * kNumJoints, Mat3::identity());
   m.trans.assign(size_t(T), Vec3{0.3, -0.2, 0.95});
   for (int t = 0; t < T; ++t) {
@@ -138,7 +138,7 @@ TEST(Mirror, LeftArmRaiseBecomesRightArmRaise) {
     R[kLeftShoulder] = axis_rotation(2, -down + (up + down) * t / (T - 1));
     R[kRightShoulder] = axis_rotation(2, down);
   }
-  const Motion mm = mirror_motion(m);
+  const body::Motion mm = mirror_motion(m);
   ASSERT_EQ(mm.frames(), T);
   ASSERT_EQ(mm.rots.size(), m.rots.size());
   // The raise moved to the right shoulder, as the opposite rotation about the forward axis.
@@ -180,8 +180,8 @@ TEST(Mirror, LeftArmRaiseBecomesRightArmRaise) {
 // translation up to rounding.
 TEST(Mirror, TwiceIsTheIdentity) {
   for (uint64_t seed : {1u, 2u, 3u}) {
-    const Motion m = random_motion(24, 20260419 + seed);
-    const Motion twice = mirror_motion(mirror_motion(m));
+    const body::Motion m = random_motion(24, 20260419 + seed);
+    const body::Motion twice = mirror_motion(mirror_motion(m));
     ASSERT_EQ(twice.rots.size(), m.rots.size());
     ASSERT_EQ(twice.trans.size(), m.trans.size());
     for (size_t i = 0; i < m.rots.size(); ++i) EXPECT_EQ(twice.rots[i], m.rots[i]) << i;
@@ -193,8 +193,8 @@ TEST(Mirror, TwiceIsTheIdentity) {
 // Random motions: every mirrored joint is W times its partner, exactly on a symmetric skeleton
 // and within the chain's rest-offset asymmetry on SMPL's; mirrored rotations are rotations.
 TEST(Mirror, JointsAreReflectionsOfTheirPartners) {
-  const Motion m = random_motion(20, 77);
-  const Motion mm = mirror_motion(m);
+  const body::Motion m = random_motion(20, 77);
+  const body::Motion mm = mirror_motion(m);
   expect_joints_mirrored(m, mm, symmetric_offsets(), 1e-12);
   expect_joints_mirrored(m, mm, rest_offsets(), 1e-12);
   for (const Mat3& R : mm.rots) {
@@ -213,11 +213,11 @@ TEST(Mirror, JointsAreReflectionsOfTheirPartners) {
 TEST(Mirror, TurningLeftBecomesTurningRight) {
   const int T = 30;
   const double step = deg_to_rad(3);
-  Motion m;
+  body::Motion m;
   m.rots.assign(size_t(T) * kNumJoints, Mat3::identity());
   m.trans.assign(size_t(T), Vec3{0, 0, 0.95});
   for (int t = 0; t < T; ++t) m.rots[size_t(t) * kNumJoints] = geometry::rotation_z(step * t) * standing_facing_y();
-  const Motion mm = mirror_motion(m);
+  const body::Motion mm = mirror_motion(m);
   const Vec3 forward{0, 0, 1};
   EXPECT_NEAR(geometry::yaw_of_axis(mm.rots[0], forward), kPi / 2, 1e-12);  // still facing +y
   for (int t = 1; t < T; ++t) {
@@ -230,7 +230,7 @@ TEST(Mirror, TurningLeftBecomesTurningRight) {
   }
   // After 90 degrees the original faces -x, the mirror +x.
   const Mat3 last = geometry::rotation_z(kPi / 2) * standing_facing_y();
-  const Mat3 last_m = mirror_motion(Motion{std::vector<Mat3>(kNumJoints, last), {Vec3{}}}).rots[0];
+  const Mat3 last_m = mirror_motion(body::Motion{std::vector<Mat3>(kNumJoints, last), {Vec3{}}}).rots[0];
   EXPECT_NEAR((last * forward).x, -1.0, 1e-12);
   EXPECT_NEAR((last_m * forward).x, 1.0, 1e-12);
 }
@@ -239,7 +239,7 @@ TEST(Mirror, TurningLeftBecomesTurningRight) {
 // and drifts to -x; the pelvis path is exactly the reflected one.
 TEST(Mirror, LateralDriftIsReflected) {
   const int T = 40;
-  Motion m;
+  body::Motion m;
   m.rots.assign(size_t(T) * kNumJoints, Mat3::identity());
   m.trans.resize(size_t(T));
   for (int t = 0; t < T; ++t) {
@@ -251,7 +251,7 @@ TEST(Mirror, LateralDriftIsReflected) {
     R[kRightHip] = axis_rotation(0, swing);
     m.trans[size_t(t)] = {0.5 + 0.01 * t, -1.0 + 0.04 * t, 0.92};
   }
-  const Motion mm = mirror_motion(m);
+  const body::Motion mm = mirror_motion(m);
   const auto p = forward_kinematics(m.rots, m.trans);
   const auto q = forward_kinematics(mm.rots, mm.trans);
   const Vec3 p0 = p[kPelvis], q0 = q[kPelvis];
@@ -271,10 +271,10 @@ TEST(Mirror, LateralDriftIsReflected) {
 }
 
 TEST(Mirror, EmptyAndMalformedMotions) {
-  const Motion empty = mirror_motion(Motion{});
+  const body::Motion empty = mirror_motion(body::Motion{});
   EXPECT_EQ(empty.frames(), 0);
   EXPECT_TRUE(empty.rots.empty());
-  Motion bad;
+  body::Motion bad;
   bad.trans.assign(2, Vec3{});
   bad.rots.assign(kNumJoints, Mat3::identity());  // one frame of rotations for two frames
   EXPECT_THROW(mirror_motion(bad), Error);

@@ -49,7 +49,7 @@ const Mat3 kYupToZupM{{kYupToZup[0][0], kYupToZup[0][1], kYupToZup[0][2], kYupTo
 // pelvis by the hip line and the pelvis->spine3 direction, which is rigid with the pelvis only
 // then; the round trip is exact for that motion (RetargetRoundTrip.SpineBendTiltsThePelvis
 // measures what a bent lower spine costs).
-Motion smooth_motion(const std::vector<double>& times, bool bend_spine = false, uint64_t seed = 7) {
+body::Motion smooth_motion(const std::vector<double>& times, bool bend_spine = false, uint64_t seed = 7) {
   std::mt19937_64 rng(seed);
   using Table = std::array<std::array<double, 3>, kNumJoints>;
   auto uniform = [&] {
@@ -60,7 +60,7 @@ Motion smooth_motion(const std::vector<double>& times, bool bend_spine = false, 
   };
   // Drawn in this order (amp, freq, phase), each joint-major.
   const Table amp = uniform(), freq = uniform(), phase = uniform();
-  Motion m;
+  body::Motion m;
   m.rots.resize(times.size() * kNumJoints);
   m.trans.resize(times.size());
   for (size_t f = 0; f < times.size(); ++f) {
@@ -85,11 +85,11 @@ std::vector<double> frame_times(int64_t frames, double fps) {
   return t;
 }
 
-Motion motion_at_fps(int64_t frames, double fps, bool bend_spine = false) {
+body::Motion motion_at_fps(int64_t frames, double fps, bool bend_spine = false) {
   return smooth_motion(frame_times(frames, fps), bend_spine);
 }
 
-std::vector<Vec3> fk(const Motion& m) { return forward_kinematics(m.rots, m.trans); }
+std::vector<Vec3> fk(const body::Motion& m) { return forward_kinematics(m.rots, m.trans); }
 
 int64_t num_frames(const std::vector<Vec3>& joints) { return int64_t(joints.size() / kNumJoints); }
 
@@ -156,7 +156,7 @@ struct BvhOptions {
 
 // The SMPL skeleton as a Y-up BVH playing `m`. The root has no OFFSET; its position channels
 // hold the pelvis (trans + offset[0]) turned into the Y-up world.
-formats::Bvh smpl_bvh(const Motion& m, const BvhOptions& opt) {
+formats::Bvh smpl_bvh(const body::Motion& m, const BvhOptions& opt) {
   using C = formats::BvhChannel;
   const auto order = dfs_order();
   std::array<int, kNumJoints> file_index{};
@@ -256,7 +256,7 @@ void expect_error(F&& f, const std::string& substr) {
 
 // Round trip of `frames` at `fps` through the BVH text (format_bvh -> parse_bvh).
 struct RoundTrip {
-  Motion motion;
+  body::Motion motion;
   std::vector<Vec3> expected;  // T_out x 22: FK of the motion at the kept frames, Z up
   RetargetResult result;
 };

@@ -18,8 +18,8 @@ namespace {
 
 // F frames: the root turning by `rate` rad per frame about z and walking 1 cm per frame along
 // y; the left knee bending by `rate` / 2 per frame about x; the other joints at rest.
-Motion turning_walk(int64_t F, double rate) {
-  Motion m;
+body::Motion turning_walk(int64_t F, double rate) {
+  body::Motion m;
   for (int64_t f = 0; f < F; ++f) {
     for (int j = 0; j < kNumJoints; ++j) {
       Mat3 r = geometry::axis_angle_to_matrix({0, 0, 0});
@@ -43,7 +43,7 @@ double max_diff(const Mat3& a, const Mat3& b) {
 // frames: the same formulas, which is what slerp and lerp give for a constant rate). Slerp
 // takes the normalized lerp for steps under ~16 degrees (DEFINITIONS §6.2), off the arc by
 // 3e-5 rad at most for the 0.2 rad steps here, hence 1e-4.
-void expect_retimed(const Motion& got, double speed, double rate) {
+void expect_retimed(const body::Motion& got, double speed, double rate) {
   constexpr double kTol = 1e-4;
   for (int64_t k = 0; k < got.frames(); ++k) {
     const double t = double(k) * speed;
@@ -86,7 +86,7 @@ TEST(Retime, RefusesBadSpeedsAndMotions) {
   const auto m = turning_walk(5, 0.1);
   for (double s : {0.0, -1.0, 0.2, 4.5, std::numeric_limits<double>::quiet_NaN()})
     EXPECT_THROW(retime_motion(m, s), Error) << s;
-  EXPECT_THROW(retime_motion(Motion{}, 1.1), Error);
+  EXPECT_THROW(retime_motion(body::Motion{}, 1.1), Error);
   auto broken = m;
   broken.rots.pop_back();
   EXPECT_THROW(retime_motion(broken, 1.1), Error);

@@ -20,17 +20,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "teach/api/teach.hpp"
 #include "teach/body/skeleton.h"
 #include "teach/formats/bvh.h"
+#include "teach/teach.hpp"
 
 namespace {
 
 std::vector<teach::Action> actions_of(const nlohmann::json& s, double fps) {
   std::vector<teach::Action> actions;
   for (const auto& a : s["actions"])
-    actions.push_back(
-        {a["text"].get<std::string>(), teach::generate::seconds_to_frames(a["seconds"].get<double>(), "", fps)});
+    actions.push_back({a["text"].get<std::string>(), teach::seconds_to_frames(a["seconds"].get<double>(), "", fps)});
   return actions;
 }
 

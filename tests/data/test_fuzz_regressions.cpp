@@ -9,8 +9,8 @@
 #include "teach/core/error.h"
 #include "teach/data/dataset.h"
 #include "teach/formats/npy.h"
-#include "teach/formats/prompts.h"
 #include "teach/formats/tfjs_manifest.h"
+#include "teach/teach.hpp"
 #include "teach_train/train/checkpoint_header.h"
 #include "test_util.h"
 
@@ -65,8 +65,8 @@ TEST(FuzzRegressions, NpyZeroWidthStringsAreRefused) {
 // newline was echoed raw into "'...' has no duration" (two lines).
 TEST(FuzzRegressions, PromptArgumentsWithNewlinesAreEscaped) {
   const std::string bytes = input("prompts_args_with_newline.bin");
-  expect_one_line_error([&] { teach::generate::actions_from_args({bytes.substr(1)}); }, "text,seconds\\x0a");
-  expect_one_line_error([&] { teach::generate::actions_from_args({"walk\nfast", "2\n x"}); }, "(\"walk\\x0afast\")");
+  expect_one_line_error([&] { teach::actions_from_args({bytes.substr(1)}); }, "text,seconds\\x0a");
+  expect_one_line_error([&] { teach::actions_from_args({"walk\nfast", "2\n x"}); }, "(\"walk\\x0afast\")");
 }
 
 // tfjs_manifest (review, confirmed by running fuzz_tfjs_manifest on these inputs): the element

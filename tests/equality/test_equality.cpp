@@ -42,11 +42,11 @@ struct Setting {
 const Setting kSettings[] = {{8, Align::full}, {0, Align::none}, {8, Align::translation}, {0, Align::full}};
 
 // 24 sequences: 1..8 actions (three of each count), durations 0.5..4 s (at least W, P + 1).
-std::vector<std::vector<generate::Action>> sequences() {
+std::vector<std::vector<teach::Action>> sequences() {
   std::mt19937_64 rng(2024);
-  std::vector<std::vector<generate::Action>> out;
+  std::vector<std::vector<teach::Action>> out;
   for (int k = 0; k < 24; ++k) {
-    std::vector<generate::Action> seq;
+    std::vector<teach::Action> seq;
     const int n = 1 + k % 8;
     for (int i = 0; i < n; ++i) seq.push_back({kTexts[rng() % kTexts.size()], int64_t(15 + rng() % 106)});
     out.push_back(seq);

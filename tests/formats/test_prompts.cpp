@@ -3,35 +3,35 @@
 #include <gtest/gtest.h>
 
 #include "teach/core/error.h"
-#include "teach/formats/prompts.h"
+#include "teach/teach.hpp"
 #include "test_util.h"
 
 using namespace teach;
 
 TEST(Prompts, ArgumentsAndFiles) {
-  auto a = generate::actions_from_args({"walk forward", "2.5", "sit down", "2"});
+  auto a = teach::actions_from_args({"walk forward", "2.5", "sit down", "2"});
   ASSERT_EQ(a.size(), 2u);
   EXPECT_EQ(a[0].text, "walk forward");
   EXPECT_EQ(a[0].frames, 75);
   EXPECT_EQ(a[1].frames, 60);
-  EXPECT_THROW(generate::actions_from_args({"walk forward"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "two"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "-1"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "nan"}), Error);
-  EXPECT_THROW(generate::actions_from_args({"walk", "99999"}), Error);
+  EXPECT_THROW(teach::actions_from_args({"walk forward"}), Error);
+  EXPECT_THROW(teach::actions_from_args({"walk", "two"}), Error);
+  EXPECT_THROW(teach::actions_from_args({"walk", "-1"}), Error);
+  EXPECT_THROW(teach::actions_from_args({"walk", "nan"}), Error);
+  EXPECT_THROW(teach::actions_from_args({"walk", "99999"}), Error);
   test::TempDir dir;
   test::write_text(dir / "a.json", R"({"text": ["walk forward", "wave the right hand"], "lengths": [60, 45]})");
-  auto j = generate::actions_from_file(dir / "a.json");
+  auto j = teach::actions_from_file(dir / "a.json");
   ASSERT_EQ(j.size(), 2u);
   EXPECT_EQ(j[1].text, "wave the right hand");
   EXPECT_EQ(j[1].frames, 45);
   test::write_text(dir / "a.csv", "text,seconds\n\"walk, then stop\",2\nsit down,1.5\n");
-  auto c = generate::actions_from_file(dir / "a.csv");
+  auto c = teach::actions_from_file(dir / "a.csv");
   ASSERT_EQ(c.size(), 2u);
   EXPECT_EQ(c[0].text, "walk, then stop");
   EXPECT_EQ(c[1].frames, 45);
   test::write_text(dir / "a.txt", "# my sequence\nwalk forward # 2\n\nturn around # 1.5\n");
-  auto t = generate::actions_from_file(dir / "a.txt");
+  auto t = teach::actions_from_file(dir / "a.txt");
   ASSERT_EQ(t.size(), 2u);
   EXPECT_EQ(t[1].text, "turn around");
   for (const auto& [name, text] :
@@ -42,7 +42,7 @@ TEST(Prompts, ArgumentsAndFiles) {
                                                         {"f.txt", "walk forward\n"},
                                                         {"g.txt", "# only a comment\n"}}) {
     test::write_text(dir / name, text);
-    EXPECT_THROW(generate::actions_from_file(dir / name), Error) << name;
+    EXPECT_THROW(teach::actions_from_file(dir / name), Error) << name;
   }
-  EXPECT_THROW(generate::actions_from_file(dir / "missing.json"), Error);
+  EXPECT_THROW(teach::actions_from_file(dir / "missing.json"), Error);
 }

@@ -26,7 +26,7 @@
 
 using namespace teach;
 using body::kNumJoints;
-using generate::Action;
+using teach::Action;
 
 namespace {
 

@@ -123,8 +123,8 @@ TEST(HtmlViewer, PromptsThatLookLikeMarkupStayData) {
 TEST(HtmlViewer, MissingThreeNamesTheSetupCommandAndWritesNothing) {
   TempDir dir;
   fs::create_directories(dir / "npm");
-  EnvVar env("TEACH_NPM_DIR", (dir / "npm").string());
-  EXPECT_EQ(default_npm_dir(), dir / "npm");
+  EnvVar env("TEACH_DATA_DIR", (dir / "npm").string());
+  EXPECT_EQ(default_three_dir(), dir / "npm" / "three" / "build");
   const auto out = dir / "v.html";
   try {
     write_html_viewer(out, fixtures::fixture_motion(30, 30));
@@ -147,13 +147,13 @@ TEST(HtmlViewer, RejectsABuildThatIsNotOneSelfContainedModule) {
   // The split layout of three >= 0.171: three.module.js imports three.core.js.
   test::write_text(build / "three.module.js", "/* x */\nimport { A } from './three.core.js';\nexport { A };\n");
   try {
-    (void)html_viewer(fixtures::fixture_motion(30, 30), dir.path());
+    (void)html_viewer(fixtures::fixture_motion(30, 30), build);
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("not a self-contained three.js module build"), std::string::npos) << e.what();
   }
   test::write_text(build / "three.module.js", "const a = 1;\nexport { a as A };\nconsole.log(a);\n");
-  EXPECT_THROW((void)html_viewer(fixtures::fixture_motion(30, 30), dir.path()), Error);
+  EXPECT_THROW((void)html_viewer(fixtures::fixture_motion(30, 30), build), Error);
 }
 
 TEST(HtmlViewer, BadMotionOrPathLeavesThePreviousFile) {

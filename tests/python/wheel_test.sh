@@ -12,7 +12,7 @@ echo "wheel: $(basename "$whl") $(du -m "$whl" | cut -f1) MB"
 mkdir -p "$tmp/site" "$tmp/home" "$tmp/work"
 /usr/bin/python3 -m zipfile -e "$whl" "$tmp/site"
 cd "$tmp/work"
-env -u TEACH_USE_DIR -u TEACH_NPM_DIR -u TEACH_PLUGIN_DIR -u TEACH_CACHE HOME="$tmp/home" PYTHONPATH="$tmp/site" \
+env -u TEACH_DATA_DIR -u TEACH_CACHE HOME="$tmp/home" PYTHONPATH="$tmp/site" \
   /usr/bin/python3 - "$tmp/site" <<'PY'
 import os, sys
 import numpy as np

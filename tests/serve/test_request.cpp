@@ -1,6 +1,6 @@
-#include "teach/api/teach.hpp"
 #include "teach/formats/request.h"
 #include "teach/serve/service.h"
+#include "teach/teach.hpp"
 
 #include <gtest/gtest.h>
 

@@ -47,11 +47,11 @@ TEST(ImportOfficial, GeneratesAsTheReleasedArchitecture) {
                                           "sit down",       "jump forward", "run",         "stand still"};
   std::mt19937_64 rng(21);
   nlohmann::json in = {{"sequences", nlohmann::json::array()}};
-  std::vector<std::vector<generate::Action>> seqs;
+  std::vector<std::vector<teach::Action>> seqs;
   std::vector<generate::GenerateOptions> opts;
   std::vector<std::vector<std::vector<float>>> ours;
   for (int k = 0; k < 12; ++k) {
-    std::vector<generate::Action> seq;
+    std::vector<teach::Action> seq;
     for (int i = 0; i < 1 + k % 4; ++i) seq.push_back({texts[rng() % texts.size()], int64_t(15 + rng() % 60)});
     generate::GenerateOptions opt;
     opt.slerp_window = k % 2 ? 8 : 0;

@@ -6,11 +6,11 @@
 #include <cstring>
 #include <limits>
 
-#include "teach/api/teach.hpp"
 #include "teach/core/error.h"
 #include "teach/formats/model_file.h"
 #include "teach/formats/safetensors.h"
 #include "teach/formats/web_weights.h"
+#include "teach/teach.hpp"
 #include "teach/text/tfjs_weights.h"
 #include "teach/text/use_lite.h"
 #include "test_util.h"

@@ -1,10 +1,10 @@
-#include "teach/api/teach.h"
+#include "teach/teach.h"
 
 #include <memory>
 #include <new>
 #include <string>
 
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 
 struct teach_model {
   teach::Model model;
@@ -109,8 +109,7 @@ teach_status teach_generate(const teach_model* model, const teach_action* action
     for (size_t i = 0; i < n_actions; ++i) {
       const std::string where = "action " + std::to_string(i + 1);
       if (!actions[i].text) throw teach::Error(where + ": text is NULL");
-      acts.push_back(
-          {actions[i].text, teach::generate::seconds_to_frames(actions[i].seconds, where, model->model.fps())});
+      acts.push_back({actions[i].text, teach::seconds_to_frames(actions[i].seconds, where, model->model.fps())});
     }
     teach::GenerateOptions g;
     if (opt) {

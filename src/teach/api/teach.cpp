@@ -1,18 +1,17 @@
-#include "teach/api/teach.hpp"
+#include "teach/teach.hpp"
 
 #include <sstream>
 #include <thread>
 
+#include "teach/api/export.h"
+#include "teach/body/skeleton.h"
 #include "teach/formats/model_file.h"
 #include "teach/generate/generator.h"
 #include "teach/infer/kernels.h"
 #include "teach/io/result_npz.h"
 #include "teach/runtime/runtime.h"
 #include "teach/text/use_lite.h"
-
-#ifndef TEACH_MODELS_DIR
-#error "TEACH_MODELS_DIR must name the shipped models' folder"
-#endif
+#include "teach/text/vocabulary.h"
 
 namespace teach {
 
@@ -45,8 +44,23 @@ const char* version() { return TEACH_VERSION; }
 std::filesystem::path default_model_path() { return shipped_model_path(Method::teach); }
 
 std::filesystem::path shipped_model_path(Method method) {
-  return std::filesystem::path(TEACH_MODELS_DIR) / std::string(to_string(method)) / "model.safetensors";
+  return data_dir() / "models" / std::string(to_string(method)) / "model.safetensors";
 }
+
+std::vector<std::string> joint_names() { return {body::kJointNames.begin(), body::kJointNames.end()}; }
+std::vector<int> joint_parents() { return {body::kParents.begin(), body::kParents.end()}; }
+std::vector<double> joint_rest_offsets() {
+  std::vector<double> out;
+  for (const auto& o : body::kRestOffsets) out.insert(out.end(), o.begin(), o.end());
+  return out;
+}
+std::vector<double> yup_to_zup() {
+  std::vector<double> out;
+  for (const auto& r : body::kYupToZup) out.insert(out.end(), r.begin(), r.end());
+  return out;
+}
+
+std::string json_of(const PromptReport& r) { return text::to_json(r).dump(); }
 
 std::vector<VocabularyEntry> model_vocabulary(const std::filesystem::path& model_file) {
   return formats::read_model_file(model_file).meta.vocabulary.entries;
@@ -111,12 +125,27 @@ std::vector<std::pair<std::string, int32_t>> SentenceEncoder::tokens(const std::
 
 double similarity(const float* a, const float* b, int64_t n) { return text::cosine_similarity(a, b, n); }
 
+std::string name_of(Method m) { return std::string(to_string(m)); }
+std::string name_of(Align a) { return std::string(to_string(a)); }
+std::string name_of(Format f) { return std::string(to_string(f)); }
+std::string name_of(Verdict v) { return std::string(to_string(v)); }
+Method method_named(const std::string& name) { return parse_method(name); }
+Align align_named(const std::string& name) { return parse_align(name); }
+Format format_named(const std::string& name) { return parse_format(name); }
+std::vector<std::string> method_names() { return names_of<Method>(); }
+std::vector<std::string> align_names() { return names_of<Align>(); }
+std::vector<std::string> format_names() { return names_of<Format>(); }
+std::vector<Format> parse_formats(const std::vector<std::string>& lists) {
+  const auto set = io::parse_formats(lists);
+  return {set.begin(), set.end()};
+}
+
 void save(const Motion& m, const std::filesystem::path& path, Format format, const ExportOptions& opt) {
   io::save_motion(path, m, format, opt);
 }
 
 void save(const Motion& m, const std::filesystem::path& path, const ExportOptions& opt) {
-  io::save_motion(path, m, io::format_of_path(path), opt);
+  io::save_motion(path, m, format_of_path(path), opt);
 }
 
 Motion load_motion(const std::filesystem::path& path) { return io::load_result_npz(path); }

@@ -12,9 +12,11 @@
 #include <array>
 #include <string_view>
 
+#include "teach/teach.hpp"
+
 namespace teach::body {
 
-inline constexpr int kNumJoints = 22;
+using teach::kNumJoints;  // the public API's (teach/teach.hpp)
 
 // clang-format off: tables laid out by hand
 inline constexpr std::array<std::string_view, kNumJoints> kJointNames = {

@@ -11,13 +11,11 @@
 #include <vector>
 
 #include "teach/core/error.h"
+#include "teach/teach.hpp"
 
 namespace teach {
 
-enum class Method { teach, independent, joint };
-enum class Align { full, translation, none };
-enum class Format { npz, amass, bvh, glb, html, mp4, gif };
-enum class Verdict { known, near, far };
+// Method, Align, Format and Verdict are the public API's (teach/teach.hpp); their names are here.
 
 // Which turn about the vertical a motion is featurized in (its canonical frame; features/rfeats.h).
 enum class Facing : uint8_t {

@@ -7,12 +7,11 @@
 #include <string>
 #include <string_view>
 
+#include "teach/teach.hpp"
+
 namespace teach {
 
-class Error : public std::runtime_error {
- public:
-  explicit Error(const std::string& what) : std::runtime_error(what) {}
-};
+// teach::Error is the public API's (teach/teach.hpp): one type from the core to the front ends.
 
 // Text taken from an input file, made safe to quote in an error message: control bytes
 // (newlines included) become \xNN escapes, so the message stays one line, and anything past

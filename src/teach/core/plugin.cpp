@@ -8,29 +8,11 @@
 #include <mutex>
 #include <vector>
 
+#include "teach/core/data_dir.h"
 #include "teach/core/error.h"
 
 namespace teach {
-namespace {
-
-std::vector<std::filesystem::path> search_dirs() {
-  std::vector<std::filesystem::path> dirs;
-  if (const char* d = std::getenv("TEACH_PLUGIN_DIR"); d && *d) dirs.emplace_back(d);
-  Dl_info info{};
-  std::error_code ec;
-  if (dladdr(reinterpret_cast<void*>(&plugin_symbol), &info) && info.dli_fname && *info.dli_fname) {
-    const auto p = std::filesystem::canonical(info.dli_fname, ec);
-    if (!ec) dirs.push_back(p.parent_path());
-  }
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) dirs.push_back(exe.parent_path());
-#ifdef TEACH_PLUGIN_BUILD_DIR
-  dirs.emplace_back(TEACH_PLUGIN_BUILD_DIR);
-#endif
-  return dirs;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 void* plugin_symbol(const std::string& plugin, const char* name, const std::string& purpose) {
   static std::mutex mu;
@@ -40,7 +22,7 @@ void* plugin_symbol(const std::string& plugin, const char* name, const std::stri
   const std::string file = "lib" + plugin + ".so";
   if (!h) {
     std::string tried;
-    for (const auto& dir : search_dirs()) {
+    for (const auto& dir : plugin_dirs()) {
       const auto path = dir / file;
       if (!std::filesystem::exists(path)) {
         tried += (tried.empty() ? "" : ", ") + dir.string();
@@ -54,7 +36,7 @@ void* plugin_symbol(const std::string& plugin, const char* name, const std::stri
       }
       break;
     }
-    if (!h) throw Error(file + " (" + purpose + ") not found in " + tried + " (set TEACH_PLUGIN_DIR to its folder)");
+    if (!h) throw Error(file + " (" + purpose + ") not found in " + tried + " (it belongs next to libteach)");
   }
   void* s = dlsym(h, name);
   if (!s) throw Error(file + " (" + purpose + ") has no " + name + ": it belongs to another teach version");

@@ -11,7 +11,8 @@
 namespace teach {
 
 // The symbol `name` of lib<plugin>.so, loaded once per process and kept: looked for in
-// $TEACH_PLUGIN_DIR, beside the program or library that holds teach, then in the build folder.
+// the folders of core/data_dir.h plugin_dirs(): beside the program or library that holds teach
+// and its parent (a build tree), or its lib/teach (an install).
 // A missing plugin or symbol is a one-line teach::Error that says what the plugin is for.
 void* plugin_symbol(const std::string& plugin, const char* name, const std::string& purpose);
 

@@ -108,7 +108,7 @@ int64_t sideways_swings(const View& v, int64_t b, int64_t e, int wrist, int shou
 }  // namespace
 
 const std::vector<BehaviourCase>& behaviour_suite() {
-  auto a = [](const char* text, double seconds) { return generate::Action{text, int64_t(std::lround(seconds * 30))}; };
+  auto a = [](const char* text, double seconds) { return teach::Action{text, int64_t(std::lround(seconds * 30))}; };
   static const std::vector<BehaviourCase> suite = {
       {"stand still", {a("stand still", 3)}, Check::stands_still, {{"stand"}}, "stand"},
       {"walk", {a("walk", 3)}, Check::walks, {{"walk"}}, "walk"},
@@ -385,7 +385,7 @@ BehaviourReport evaluate_behaviour(const std::string& label, const generate::Gen
       }
     }
     r.real_value = median(real_values);
-    auto sample = [&](const std::vector<generate::Action>& actions, uint64_t seed, bool mean) {
+    auto sample = [&](const std::vector<teach::Action>& actions, uint64_t seed, bool mean) {
       generate::GenerateOptions g;
       g.seed = seed, g.mean = mean, g.ground = opt.ground, g.threads = 1;
       const auto m = gen.generate(actions, g);

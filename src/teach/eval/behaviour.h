@@ -15,8 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "teach/data/dataset.h"
-#include "teach/formats/prompts.h"
 #include "teach/generate/generator.h"
+#include "teach/teach.hpp"
 
 namespace teach::eval {
 
@@ -40,8 +40,8 @@ enum class Check {
 };
 
 struct BehaviourCase {
-  std::string name;                       // what the row is called
-  std::vector<generate::Action> actions;  // the prompts, frames at 30 fps
+  std::string name;                    // what the row is called
+  std::vector<teach::Action> actions;  // the prompts, frames at 30 fps
   Check check;
   // The labels of the real segments this checks against (label.h texts),
   // per action; and the label whose held-out paraphrase replaces the tested action's prompt.

@@ -190,8 +190,7 @@ RunResult generation_run(EvalContext& c, const Job& job, EvalReport& rep) {
         g.seed = static_cast<uint64_t>(i);  // pair k, sample s: k * S + s
         g.ground = c.opt.ground;
         g.threads = c.threads_per_generation();
-        const std::vector<generate::Action> actions = {{p.text_a, p.t_begin - p.a_begin},
-                                                       {p.text_b, p.b_end - p.t_begin}};
+        const std::vector<teach::Action> actions = {{p.text_a, p.t_begin - p.a_begin}, {p.text_b, p.b_end - p.t_begin}};
         out[i] = result_joints(gen.generate(actions, g));
       },
       [&] { c.progress->update(++c.done, c.models[job.model].label); });

@@ -10,20 +10,13 @@
 #include <vector>
 
 #include "teach/formats/safetensors.h"
+#include "teach/teach.hpp"
 
 namespace teach::formats {
 
 inline constexpr const char* kVocabularyTensor = "vocabulary.sentence_embeddings";
 
-struct VocabularyEntry {
-  std::string text;
-  int64_t pairs = 0;   // training pairs with the text as one of their two actions
-  double seconds = 0;  // of training motion labelled with the text
-  // Set for a paraphrase the model trained on in place of this label (TrainConfig::
-  // paraphrase_share): pairs and seconds are the label's.
-  std::string paraphrase_of;
-  bool operator==(const VocabularyEntry&) const = default;
-};
+using VocabularyEntry = teach::VocabularyEntry;  // the public API's (teach/teach.hpp)
 
 struct Vocabulary {
   std::vector<VocabularyEntry> entries;  // most training seconds first

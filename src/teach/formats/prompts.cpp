@@ -1,4 +1,4 @@
-#include "teach/formats/prompts.h"
+#include "teach/teach.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 
-namespace teach::generate {
+namespace teach {
 namespace {
 
 std::string trim(const std::string& s) {
@@ -59,8 +59,7 @@ std::string stdin_format(const std::string& text) {
   return ".txt";
 }
 
-}  // namespace
-
+// Seconds given as text -> frames, with a one-line error naming the bad value.
 int64_t seconds_to_frames(const std::string& value, const std::string& where, double fps) {
   const std::string v = trim(value);
   double s = 0;
@@ -71,6 +70,8 @@ int64_t seconds_to_frames(const std::string& value, const std::string& where, do
   if (s > 3600) throw Error(where + ": " + v + " s is longer than an hour");
   return int64_t(std::llround(s * fps));
 }
+
+}  // namespace
 
 int64_t seconds_to_frames(double s, const std::string& where, double fps) {
   if (!std::isfinite(s)) throw Error(where + ": the duration is not a finite number of seconds");
@@ -147,4 +148,4 @@ std::vector<Action> actions_from_file(const std::filesystem::path& path, double 
   return out;
 }
 
-}  // namespace teach::generate
+}  // namespace teach

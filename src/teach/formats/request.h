@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "teach/core/enums.h"
-#include "teach/formats/prompts.h"
+#include "teach/teach.hpp"
 
 namespace teach::formats {
 

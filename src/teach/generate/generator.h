@@ -19,8 +19,8 @@
 #include "teach/body/motion_result.h"
 #include "teach/core/enums.h"
 #include "teach/features/normalization.h"
-#include "teach/formats/prompts.h"  // Action
 #include "teach/infer/teach_net.h"
+#include "teach/teach.hpp"  // Action
 #include "teach/text/text_encoder.h"
 
 namespace teach::generate {

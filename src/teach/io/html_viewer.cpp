@@ -10,7 +10,7 @@
 
 #include "teach/body/skeleton.h"
 #include "teach/core/atomic_file.h"
-#include "teach/core/cache_dir.h"
+#include "teach/core/data_dir.h"
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
 #include "teach/io/viewer_assets.h"
@@ -155,22 +155,18 @@ std::string motion_json(const body::MotionResult& m) {
 
 }  // namespace
 
-std::filesystem::path default_npm_dir() {
-  if (const char* d = std::getenv("TEACH_NPM_DIR"); d && *d) return d;
-  return npm_cache_dir();
-}
+std::filesystem::path default_three_dir() { return data_dir() / "three" / "build"; }
 
-std::filesystem::path three_module_path(const std::filesystem::path& npm_dir) {
-  const auto build = npm_dir / "node_modules" / "three" / "build";
+std::filesystem::path three_module_path(const std::filesystem::path& dir) {
   for (const char* f : {"three.module.min.js", "three.module.js"})
-    if (std::filesystem::is_regular_file(build / f)) return build / f;
-  throw Error("three.js not found: no three.module.min.js in " + build.string() +
-              " (run scripts/setup.sh, or set TEACH_NPM_DIR to the folder holding node_modules/three)");
+    if (std::filesystem::is_regular_file(dir / f)) return dir / f;
+  throw Error("three.js not found: no three.module.min.js in " + dir.string() +
+              " (run scripts/setup.sh for a build tree; it is the build/ folder of the npm package three)");
 }
 
-std::string html_viewer(const body::MotionResult& m, const std::filesystem::path& npm_dir) {
+std::string html_viewer(const body::MotionResult& m, const std::filesystem::path& three_dir) {
   body::validate(m);
-  const auto three_path = three_module_path(npm_dir);
+  const auto three_path = three_module_path(three_dir);
   const std::string three = three_as_classic_script(read_input(three_path, InputKind::viewer_asset), three_path);
 
   std::string title;

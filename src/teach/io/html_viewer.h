@@ -21,17 +21,16 @@
 
 namespace teach::io {
 
-// The npm cache folder (the one holding node_modules/): $TEACH_NPM_DIR if set, else
-// ${TEACH_CACHE:-$HOME/.cache/teach}/npm.
-std::filesystem::path default_npm_dir();
+// The folder of the three.js build that viewers inline: teach::data_dir() / "three/build" (the
+// npm package three: its build/ folder, package.json and LICENSE).
+std::filesystem::path default_three_dir();
 
-// The three.js ES module build inlined into viewers (node_modules/three/build/
-// three.module.min.js, else three.module.js); throws teach::Error naming the setup command
-// when it is missing.
-std::filesystem::path three_module_path(const std::filesystem::path& npm_dir = default_npm_dir());
+// The three.js ES module build inlined into viewers (three.module.min.js, else three.module.js,
+// in `dir`); throws teach::Error naming the setup command when it is missing.
+std::filesystem::path three_module_path(const std::filesystem::path& dir = default_three_dir());
 
 // The whole page as a string (what write_html_viewer writes). Validates `m` first.
-std::string html_viewer(const body::MotionResult& m, const std::filesystem::path& npm_dir = default_npm_dir());
+std::string html_viewer(const body::MotionResult& m, const std::filesystem::path& three_dir = default_three_dir());
 
 // Writes html_viewer(m) to `path` atomically (temp file + rename).
 void write_html_viewer(const std::filesystem::path& path, const body::MotionResult& m);

@@ -190,11 +190,16 @@ void add_clip(data::Dataset& ds, const ClipPart& part, const std::string& text, 
   std::mt19937_64 rng(data::fnv1a64(part.name.data(), part.name.size()) ^ 0xAC7104ull);
   for (const auto& p : data::segment_pairs(part.name, babel)) {
     // Each side cut to a length users ask for (window_min..window_max): A's last frames before
-    // B, B's (with its transition) first.
+    // B, B's (with its transition) first; a short event stays whole (its take-off and landing
+    // both belong to it), as it has no windows of its own.
     std::uniform_int_distribution<int64_t> len(opt.window_min, opt.window_max);
     const int64_t la = len(rng), lb = len(rng);
-    const int64_t a_begin = std::max(p.a.begin, p.a.end - la);
-    const int64_t b_end = std::min(p.b.end, p.transition.begin + lb);
+    auto whole = [&](const std::string& label, int64_t frames) {
+      return is_event_label(label) && frames <= opt.window_max;
+    };
+    const int64_t a_begin = whole(p.text_a, p.a.length()) ? p.a.begin : std::max(p.a.begin, p.a.end - la);
+    const int64_t b_end =
+        whole(p.text_b, p.b.end - p.transition.begin) ? p.b.end : std::min(p.b.end, p.transition.begin + lb);
     if (p.a.end - a_begin < kMinActionFrames || b_end - p.b.begin < 1 || b_end - p.transition.begin < kMinActionFrames)
       continue;
     ds.pairs.push_back({clip, a_begin, p.transition.begin, p.b.begin, b_end, p.text_a, p.text_b, p.from_transition,

@@ -303,7 +303,8 @@ HttpResponse Service::explain(const HttpRequest& req) {
   nlohmann::json out = nlohmann::json::array();
   try {
     run([&] {
-      for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker)) out.push_back(text::to_json(r));
+      for (const auto& r : m.model.explain(prompts, cfg_.threads_per_worker))
+        out.push_back(nlohmann::json::parse(json_of(r)));
     });
   } catch (const Error& e) {
     throw formats::ApiError{422, "invalid_prompts", e.what()};
@@ -325,7 +326,7 @@ HttpResponse Service::generate(const HttpRequest& req) {
   std::vector<std::string> prompts;
   for (size_t i = 0; i < g.actions.size(); ++i) {
     try {
-      actions.push_back({g.actions[i].first, generate::seconds_to_frames(g.actions[i].second, "", model.fps())});
+      actions.push_back({g.actions[i].first, teach::seconds_to_frames(g.actions[i].second, "", model.fps())});
     } catch (const Error& e) {
       throw formats::ApiError{422, "invalid_action", "actions[" + std::to_string(i) + "]: " + e.what(), int(i)};
     }
@@ -350,7 +351,8 @@ HttpResponse Service::generate(const HttpRequest& req) {
       samples.push_back(model.generate(actions, opt));
     }
     if (format == formats::ResponseFormat::json && !model.vocabulary().empty())
-      for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker)) reports.push_back(text::to_json(rep));
+      for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker))
+        reports.push_back(nlohmann::json::parse(json_of(rep)));
   });
   HttpResponse r;
   r.actions = int(actions.size());
@@ -358,7 +360,7 @@ HttpResponse Service::generate(const HttpRequest& req) {
   const Motion& m = samples.front();
   if (format != formats::ResponseFormat::json) {
     // The file formats carry teach::Format's names: the exporters' one dispatch writes them.
-    r.body = io::motion_bytes(m, parse_format(to_string(format)));
+    r.body = motion_bytes(m, parse_format(to_string(format)));
     r.headers.emplace_back("Content-Disposition",
                            "attachment; filename=\"teach." + std::string(to_string(format)) + "\"");
     return r;

@@ -15,9 +15,9 @@
 #include <thread>
 #include <vector>
 
-#include "teach/api/teach.hpp"
 #include "teach/formats/request.h"
 #include "teach/serve/metrics.h"
+#include "teach/teach.hpp"
 
 namespace teach::serve {
 

@@ -59,8 +59,8 @@ class CachedTextEncoder final : public TextEncoder {
 };
 
 // The text encoder in `model_dir`, cached: DistilBERT when the folder holds a config.json
-// (the model hub's layout), else Universal Sentence Encoder Lite, from $TEACH_USE_DIR or the
-// npm cache that scripts/setup_npm.sh fills when `model_dir` is empty.
+// (the model hub's layout), else Universal Sentence Encoder Lite, from the library's data folder
+// (teach::data_dir() / "use_lite") when `model_dir` is empty.
 std::shared_ptr<TextEncoder> make_default_text_encoder(const std::filesystem::path& model_dir = {});
 
 // Cosine similarity of two embeddings of n floats.

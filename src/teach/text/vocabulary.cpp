@@ -49,13 +49,30 @@ std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompt
     r.prompt = prompts[i];
     for (size_t j = 0; j < top; ++j) {
       const auto& v = vocab.entries[order[j]];
-      r.nearest.push_back({v.text, sim[order[j]], v.pairs, v.seconds});
+      r.nearest.push_back({v.text, sim[order[j]], v.pairs, v.seconds, v.paraphrase_of});
     }
     r.verdict = verdict_of(r.nearest.front().similarity);
     out.push_back(std::move(r));
   }
   return out;
 }
+
+nlohmann::json to_json(const PromptReport& r) {
+  auto nearest = nlohmann::json::array();
+  for (const auto& t : r.nearest) {
+    nlohmann::json n = {{"text", t.text}, {"similarity", t.similarity}, {"pairs", t.pairs}, {"seconds", t.seconds}};
+    if (!t.paraphrase_of.empty()) n["paraphrase_of"] = t.paraphrase_of;
+    nearest.push_back(std::move(n));
+  }
+  return {{"prompt", r.prompt},
+          {"verdict", std::string(to_string(r.verdict))},
+          {"nearest", nearest},
+          {"note", r.verdict == Verdict::far ? nlohmann::json(far_note(r)) : nlohmann::json(nullptr)}};
+}
+
+}  // namespace teach::text
+
+namespace teach {
 
 std::string far_note(const PromptReport& r) {
   char sim[16];
@@ -64,14 +81,4 @@ std::string far_note(const PromptReport& r) {
          "' (" + sim + ")";
 }
 
-nlohmann::json to_json(const PromptReport& r) {
-  auto nearest = nlohmann::json::array();
-  for (const auto& t : r.nearest)
-    nearest.push_back({{"text", t.text}, {"similarity", t.similarity}, {"pairs", t.pairs}, {"seconds", t.seconds}});
-  return {{"prompt", r.prompt},
-          {"verdict", std::string(to_string(r.verdict))},
-          {"nearest", nearest},
-          {"note", r.verdict == Verdict::far ? nlohmann::json(far_note(r)) : nlohmann::json(nullptr)}};
-}
-
-}  // namespace teach::text
+}  // namespace teach

@@ -20,22 +20,12 @@ namespace teach::text {
 // 0.57-0.95 with USE-Lite, so they are other texts to the model). near: as close as a typical
 // paraphrase of a training text (median 0.71) and above every out-of-vocabulary motion and
 // unrelated sentence measured (at most 0.69). far: below that.
-inline constexpr double kKnownSimilarity = 0.99;
-inline constexpr double kNearSimilarity = 0.70;
+using teach::kKnownSimilarity;  // the public API's thresholds (teach/teach.hpp)
+using teach::kNearSimilarity;
 inline constexpr size_t kNearestTexts = 5;
 
-struct NearText {
-  std::string text;
-  double similarity = 0;  // cosine similarity to the prompt
-  int64_t pairs = 0;      // training pairs of the text
-  double seconds = 0;     // seconds of its training motion
-};
-
-struct PromptReport {
-  std::string prompt;
-  Verdict verdict = Verdict::far;
-  std::vector<NearText> nearest;  // most similar first, at most kNearestTexts
-};
+using teach::NearText;  // the public API's report types (teach/teach.hpp)
+using teach::PromptReport;
 
 Verdict verdict_of(double similarity);
 
@@ -46,8 +36,7 @@ formats::Vocabulary embed_vocabulary(std::vector<formats::VocabularyEntry> entri
 std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompts, const formats::Vocabulary& vocab,
                                           TextEncoder& enc, const std::string& model, int threads = 1);
 
-// "note: 'sit down' is far from what this model was trained on; nearest: 'walk' (0.41)"
-std::string far_note(const PromptReport& r);
+// teach::far_note (teach/teach.hpp) is defined with these, in vocabulary.cpp.
 // {"prompt", "verdict", "nearest": [{"text", "similarity", "pairs", "seconds"}], "note": far_note
 // or null}: teach explain --json and the Python module's dicts.
 nlohmann::json to_json(const PromptReport& r);

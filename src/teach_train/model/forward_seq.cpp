@@ -27,7 +27,7 @@ std::pair<at::Tensor, at::Tensor> one_text(text::TextEncoder& enc, const std::st
 }  // namespace
 
 std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEncoder& text,
-                                    const std::vector<generate::Action>& actions, int64_t W, bool mean,
+                                    const std::vector<teach::Action>& actions, int64_t W, bool mean,
                                     const generate::NoiseFn& noise, const formats::ModelMeta* meta) {
   torch::NoGradGuard no_grad;
   m->eval();

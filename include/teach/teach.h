@@ -23,6 +23,15 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* The symbols of libteach's public API (the only ones libteach.so exports). */
+#if defined(__GNUC__) || defined(__clang__)
+#define TEACH_API __attribute__((visibility("default")))
+#define TEACH_DEPRECATED(why) __attribute__((deprecated(why)))
+#else
+#define TEACH_API
+#define TEACH_DEPRECATED(why)
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -74,51 +83,52 @@ typedef struct teach_generate_options {
   int32_t ground;  /* non-zero (the default): foot grounding (API 3) */
 } teach_generate_options;
 
-int teach_api_version(void);
-const char* teach_version(void);
-const char* teach_last_error(void);
-void teach_generate_options_init(teach_generate_options* opt);
+TEACH_API int teach_api_version(void);
+TEACH_API const char* teach_version(void);
+TEACH_API const char* teach_last_error(void);
+TEACH_API void teach_generate_options_init(teach_generate_options* opt);
 
 /* path NULL: the shipped TEACH model; text_encoder_dir NULL: the default USE-Lite folder. */
-teach_status teach_model_load(const char* path, const char* text_encoder_dir, teach_model** out);
-void teach_model_free(teach_model* model);
-teach_method teach_model_method(const teach_model* model);
-double teach_model_fps(const teach_model* model);
-int64_t teach_model_sentence_dim(const teach_model* model);
+TEACH_API teach_status teach_model_load(const char* path, const char* text_encoder_dir, teach_model** out);
+TEACH_API void teach_model_free(teach_model* model);
+TEACH_API teach_method teach_model_method(const teach_model* model);
+TEACH_API double teach_model_fps(const teach_model* model);
+TEACH_API int64_t teach_model_sentence_dim(const teach_model* model);
 
-teach_status teach_generate(const teach_model* model, const teach_action* actions, size_t n_actions,
-                            const teach_generate_options* opt, teach_motion** out);
+TEACH_API teach_status teach_generate(const teach_model* model, const teach_action* actions, size_t n_actions,
+                                      const teach_generate_options* opt, teach_motion** out);
 /* Sentence embeddings of n texts into out (n * teach_model_sentence_dim floats, out_len). */
-teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out,
-                               size_t out_len);
+TEACH_API teach_status teach_encode_text(const teach_model* model, const char* const* texts, size_t n, float* out,
+                                         size_t out_len);
 
 /* Since API version 2. For each of n prompts, the model's training texts nearest to it (at most
  * 5, most similar first) and a verdict: what `teach explain` prints. Fails for an empty prompt
  * or a model file without a training vocabulary. Free the report with teach_report_free. */
-teach_status teach_explain(const teach_model* model, const char* const* prompts, size_t n, teach_report** out);
-void teach_report_free(teach_report* report);
-size_t teach_report_count(const teach_report* report); /* prompts */
-const char* teach_report_prompt(const teach_report* report, size_t i);
-teach_verdict teach_report_verdict(const teach_report* report, size_t i);
+TEACH_API teach_status teach_explain(const teach_model* model, const char* const* prompts, size_t n,
+                                     teach_report** out);
+TEACH_API void teach_report_free(teach_report* report);
+TEACH_API size_t teach_report_count(const teach_report* report); /* prompts */
+TEACH_API const char* teach_report_prompt(const teach_report* report, size_t i);
+TEACH_API teach_verdict teach_report_verdict(const teach_report* report, size_t i);
 /* The line `teach generate` prints on stderr for a far prompt ("note: 'sit down' is far ..."),
  * "" for the others. */
-const char* teach_report_note(const teach_report* report, size_t i);
-size_t teach_report_nearest_count(const teach_report* report, size_t i);
-const char* teach_report_nearest_text(const teach_report* report, size_t i, size_t k);
-double teach_report_nearest_similarity(const teach_report* report, size_t i, size_t k); /* cosine */
-int64_t teach_report_nearest_pairs(const teach_report* report, size_t i, size_t k);     /* training pairs */
-double teach_report_nearest_seconds(const teach_report* report, size_t i, size_t k);    /* of training motion */
+TEACH_API const char* teach_report_note(const teach_report* report, size_t i);
+TEACH_API size_t teach_report_nearest_count(const teach_report* report, size_t i);
+TEACH_API const char* teach_report_nearest_text(const teach_report* report, size_t i, size_t k);
+TEACH_API double teach_report_nearest_similarity(const teach_report* report, size_t i, size_t k); /* cosine */
+TEACH_API int64_t teach_report_nearest_pairs(const teach_report* report, size_t i, size_t k);     /* training pairs */
+TEACH_API double teach_report_nearest_seconds(const teach_report* report, size_t i, size_t k); /* of training motion */
 
-void teach_motion_free(teach_motion* motion);
-int64_t teach_motion_frames(const teach_motion* motion);
-double teach_motion_fps(const teach_motion* motion);
-const double* teach_motion_joints(const teach_motion* motion);      /* frames x 22 x 3, metres, Z up */
-const double* teach_motion_rotations(const teach_motion* motion);   /* frames x 22 x 3 x 3 */
-const double* teach_motion_translation(const teach_motion* motion); /* frames x 3 */
-size_t teach_motion_action_count(const teach_motion* motion);
-const char* teach_motion_action_text(const teach_motion* motion, size_t i);
-int64_t teach_motion_action_frames(const teach_motion* motion, size_t i);
-teach_status teach_motion_save(const teach_motion* motion, const char* path, teach_format format);
+TEACH_API void teach_motion_free(teach_motion* motion);
+TEACH_API int64_t teach_motion_frames(const teach_motion* motion);
+TEACH_API double teach_motion_fps(const teach_motion* motion);
+TEACH_API const double* teach_motion_joints(const teach_motion* motion);      /* frames x 22 x 3, metres, Z up */
+TEACH_API const double* teach_motion_rotations(const teach_motion* motion);   /* frames x 22 x 3 x 3 */
+TEACH_API const double* teach_motion_translation(const teach_motion* motion); /* frames x 3 */
+TEACH_API size_t teach_motion_action_count(const teach_motion* motion);
+TEACH_API const char* teach_motion_action_text(const teach_motion* motion, size_t i);
+TEACH_API int64_t teach_motion_action_frames(const teach_motion* motion, size_t i);
+TEACH_API teach_status teach_motion_save(const teach_motion* motion, const char* path, teach_format format);
 
 #ifdef __cplusplus
 }
