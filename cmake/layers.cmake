@@ -8,7 +8,7 @@
 # defines teach_layer_NAME; TEACH_LAYER_TARGETS lists them in order.
 
 # Layer -> the layers directly below it that it includes (the rest it reaches through them).
-set(TEACH_LAYER_ORDER core runtime geometry body features formats infer io render text data generate eval prepare api
+set(TEACH_LAYER_ORDER core runtime geometry body features formats infer render io text data generate eval prepare api
                       serve web)
 set(TEACH_LAYER_USES_core "")
 set(TEACH_LAYER_USES_runtime "")
@@ -17,14 +17,14 @@ set(TEACH_LAYER_USES_body core geometry)
 set(TEACH_LAYER_USES_features core geometry body)
 set(TEACH_LAYER_USES_formats core)
 set(TEACH_LAYER_USES_infer core formats)
-set(TEACH_LAYER_USES_io core body formats)
+set(TEACH_LAYER_USES_io core body formats render)
 set(TEACH_LAYER_USES_render core body)
 set(TEACH_LAYER_USES_text core formats infer)
 set(TEACH_LAYER_USES_data core geometry body features formats text)
 set(TEACH_LAYER_USES_generate core runtime geometry body features formats infer text)
 set(TEACH_LAYER_USES_eval core runtime body formats text data generate)
 set(TEACH_LAYER_USES_prepare core geometry body features formats text data)
-set(TEACH_LAYER_USES_api core runtime body formats infer io render text generate)
+set(TEACH_LAYER_USES_api core runtime body formats infer io text generate)
 set(TEACH_LAYER_USES_serve core formats api)
 set(TEACH_LAYER_USES_web core formats io text serve)
 

@@ -10,9 +10,10 @@
 #include "teach/formats/request.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  using namespace teach::serve;
+  using namespace teach::formats;
   const std::string_view body(reinterpret_cast<const char*>(data), size);
   const Limits limits;
+  static const std::vector<ServedFormat> served = {{"npz", "application/octet-stream"}, {"glb", "model/gltf-binary"}};
   auto refused = [](const ApiError& e) {
     if (e.status < 400 || e.status > 499 || e.message.find_first_of("\n\r") != std::string::npos) {
       std::fprintf(stderr, "bad refusal %d: %s\n", e.status, e.message.c_str());
@@ -20,7 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   };
   try {
-    const GenerateRequest r = parse_generate_request(body, limits);
+    const GenerateRequest r = parse_generate_request(body, limits, served);
     double total = 0;
     if (r.actions.empty() || r.actions.size() > size_t(limits.max_actions))
       teach::fuzz::invariant_failed("an accepted request has no or too many actions");
@@ -44,7 +45,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     refused(e);
   }
   try {
-    format_from_accept(body.substr(0, 200));
+    format_from_accept(body.substr(0, 200), served);
   } catch (const ApiError& e) {
     refused(e);
   }

@@ -129,6 +129,8 @@ TEACH_API size_t teach_motion_action_count(const teach_motion* motion);
 TEACH_API const char* teach_motion_action_text(const teach_motion* motion, size_t i);
 TEACH_API int64_t teach_motion_action_frames(const teach_motion* motion, size_t i);
 TEACH_API teach_status teach_motion_save(const teach_motion* motion, const char* path, teach_format format);
+/* The same by the format's name ("glb", or one a program registered); NULL: from the path's suffix. */
+TEACH_API teach_status teach_motion_save_as(const teach_motion* motion, const char* path, const char* format);
 
 #ifdef __cplusplus
 }

@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -51,7 +52,7 @@ TEACH_API Align align_named(const std::string& name);
 TEACH_API Format format_named(const std::string& name);
 TEACH_API std::vector<std::string> method_names();
 TEACH_API std::vector<std::string> align_names();
-TEACH_API std::vector<std::string> format_names();
+TEACH_API std::vector<std::string> format_names();  // every output format's, registered ones too
 
 // One instruction of a sequence: its text and duration in frames.
 struct Action {
@@ -214,16 +215,34 @@ class TEACH_API SentenceEncoder {
 // Cosine similarity of two embeddings of n floats.
 TEACH_API double similarity(const float* a, const float* b, int64_t n);
 
-// The formats: the file name one writes for a base path, the format a file name asks for by its
-// extension, and "npz,bvh" lists (unknown names list the known ones).
-TEACH_API std::filesystem::path export_path(const std::filesystem::path& base, Format f);
-TEACH_API Format format_of_path(const std::filesystem::path& path);
-TEACH_API std::vector<Format> parse_formats(const std::vector<std::string>& lists);
-// Writes one file in `format`, or in the format its extension names, atomically.
-TEACH_API void save(const Motion& m, const std::filesystem::path& path, Format format, const ExportOptions& opt = {});
+// The output formats, by name: the built-ins (Format's values: npz, amass, bvh, glb, html, mp4,
+// gif) and any a program registered (the library's format registry, docs/ARCHITECTURE.md).
+struct FormatInfo {
+  std::string name;          // "npz"
+  std::string suffix;        // what its files end with: ".npz", "_amass.npz"
+  std::string content_type;  // "application/x-npz"
+  bool in_memory = false;    // motion_bytes writes it (all but the videos)
+  bool on_web = false;       // the WebAssembly site offers it
+};
+TEACH_API std::vector<FormatInfo> format_infos();
+// Adds an output format to this process: save, motion_bytes, format_names and teach serve offer it; its
+// bytes for a motion (written to files atomically). Its name and suffix must be new.
+TEACH_API void register_format(const FormatInfo& info,
+                               std::function<std::string(const Motion&, const ExportOptions&)> bytes);
+// The file a format writes for a base path (base + suffix), the format a file name asks for by
+// its suffix, and "npz,bvh" lists in the registry's order (unknown names list the known ones).
+TEACH_API std::filesystem::path export_path(const std::filesystem::path& base, const std::string& format);
+TEACH_API std::string format_of_path(const std::filesystem::path& path);
+TEACH_API std::vector<std::string> parse_formats(const std::vector<std::string>& lists);
+// Writes one file in `format`, or in the format its suffix names, atomically.
+TEACH_API void save(const Motion& m, const std::filesystem::path& path, const std::string& format,
+                    const ExportOptions& opt = {});
 TEACH_API void save(const Motion& m, const std::filesystem::path& path, const ExportOptions& opt = {});
-// The bytes of a format that is not a video (npz, amass, bvh, glb, html), in memory.
-TEACH_API std::string motion_bytes(const Motion& m, Format format, const ExportOptions& opt = {});
+// The bytes of a format that is not a video, in memory.
+TEACH_API std::string motion_bytes(const Motion& m, const std::string& format, const ExportOptions& opt = {});
+inline void save(const Motion& m, const std::filesystem::path& path, Format format, const ExportOptions& opt = {}) {
+  save(m, path, name_of(format), opt);
+}
 // A result .npz written by save / teach generate.
 TEACH_API Motion load_motion(const std::filesystem::path& path);
 

@@ -112,7 +112,7 @@ Command register_generate(CLI::App& app) {
               opt.seed = o->seed + uint64_t(k);
               const auto result = model.generate(actions, opt);
               const std::string base = o->name + (o->samples > 1 ? "_sample" + std::to_string(k) : "");
-              for (const Format f : formats) {
+              for (const auto& f : formats) {
                 const auto path = export_path(std::filesystem::path(o->out_dir) / base, f);
                 save(result, path, f, eo);
                 std::printf("wrote %s\n", path.c_str());

@@ -188,7 +188,7 @@ PYBIND11_MODULE(_teach, m) {
     if (format.empty())
       teach::save(motion, path, opt);
     else
-      teach::save(motion, path, teach::format_named(format), opt);
+      teach::save(motion, path, format, opt);
   });
   m.def("load_motion", [](const std::filesystem::path& path) {
     teach::Motion motion;

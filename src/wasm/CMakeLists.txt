@@ -48,7 +48,7 @@ target_include_directories(wasm_flags SYSTEM INTERFACE ${sysinc})
 target_compile_definitions(wasm_flags INTERFACE TEACH_TEXT_NO_ICU=1 TEACH_KERNELS_WASM=1 TEACH_VERSION="${TEACH_VERSION}"
                                                 TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
 target_compile_options(wasm_flags INTERFACE ${exceptions} -include ${S}/wasm/compat.h)
-foreach(layer core runtime geometry body features formats infer io text generate)
+foreach(layer core runtime geometry body features formats infer render io text generate)
   if(layer STREQUAL "infer")
     teach_layer(infer EXCLUDE "kernels_isa\\.cpp$")
   elseif(layer STREQUAL "text")  # DistilBERT's WordPiece needs ICU; the site runs USE-Lite
@@ -62,7 +62,7 @@ foreach(layer core runtime geometry body features formats infer io text generate
 endforeach()
 teach_layer_objects(layer_objects)
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/layers/all/teach)
-foreach(layer core runtime geometry body features formats infer io text generate)
+foreach(layer core runtime geometry body features formats infer render io text generate)
   if(NOT EXISTS ${CMAKE_BINARY_DIR}/layers/all/teach/${layer})
     file(CREATE_LINK ${S}/teach/${layer} ${CMAKE_BINARY_DIR}/layers/all/teach/${layer} SYMBOLIC)
   endif()
@@ -77,7 +77,7 @@ foreach(isa generic wasm)
 endforeach()
 target_compile_options(kernels_wasm PRIVATE -msimd128)
 
-add_library(teach_core STATIC ${layer_objects} ${S}/wasm/zip_stored.cpp ${S}/wasm/tinygltf_impl.cpp
+add_library(teach_core STATIC ${layer_objects} ${S}/wasm/zip_stored.cpp ${S}/wasm/media_absent.cpp ${S}/wasm/tinygltf_impl.cpp
                               ${S}/plugins/gltf/glb_tinygltf.cpp $<TARGET_OBJECTS:kernels_generic>
                               $<TARGET_OBJECTS:kernels_wasm>)
 add_executable(teach ${S}/wasm/teach_wasm.cpp)

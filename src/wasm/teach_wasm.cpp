@@ -25,6 +25,7 @@
 #include "teach/generate/generator.h"
 #include "teach/infer/kernels.h"
 #include "teach/io/bvh_export.h"
+#include "teach/io/format_registry.h"
 #include "teach/io/gltf_export.h"
 #include "teach/io/html_viewer.h"
 #include "teach/io/result_npz.h"
@@ -159,7 +160,11 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_generate(const char* body) {
   return guarded(
       [&] {
         const auto& g = gen();
-        const formats::GenerateRequest r = formats::parse_generate_request(body, st().limits);
+        // The site's formats (a "format" key is checked against them, then ignored).
+        std::vector<formats::ServedFormat> served;
+        for (const auto& s : io::format_specs())
+          if (s.on_web) served.push_back({s.name, s.content_type});
+        const formats::GenerateRequest r = formats::parse_generate_request(body, st().limits, served);
         std::vector<teach::Action> actions;
         for (size_t i = 0; i < r.actions.size(); ++i) {
           try {
@@ -203,21 +208,17 @@ EMSCRIPTEN_KEEPALIVE int teach_wasm_export(const char* format) {
         if (!st().has_motion) throw Error("nothing generated yet");
         const std::string f = format;
         const auto& m = st().motion;
-        if (f == "bvh") {
-          st().out = formats::format_bvh(io::smpl_bvh(m));
-        } else if (f == "glb") {
-          st().out = io::glb_bytes(m);
-        } else if (f == "npz") {
-          const fs::path p = "/tmp/teach-export.npz";
-          io::save_result_npz(p, m);
-          st().out = read_bytes(p);
-          fs::remove(p);
-        } else if (f == "html") {
-          st().out = io::html_viewer(m, "/npm/node_modules/three/build");
-        } else {
-          throw Error("unknown format '" + printable(f) + "' (bvh, glb, npz, html)");
+        // The registry's formats the site offers (io/format_registry.h); the viewer reads
+        // three.js from the in-memory folder api.js writes.
+        std::string known;
+        for (const auto& s : io::format_specs()) {
+          if (!s.on_web) continue;
+          known += (known.empty() ? "" : ", ") + s.name;
+          if (s.name != f) continue;
+          st().out = f == "html" ? io::html_viewer(m, "/npm/node_modules/three/build") : io::motion_bytes(m, s);
+          return int(st().out.size());
         }
-        return int(st().out.size());
+        throw Error("unknown format '" + printable(f) + "' (" + known + ")");
       },
       -1);
 }

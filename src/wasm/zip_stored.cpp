@@ -1,8 +1,6 @@
-// The zip backend of the WebAssembly build (teach/data/zip_archive.h), where libzip is not
-// available: it writes stored (uncompressed) archives, which is what result .npz files are
-// (io::save_result_npz), with the fixed member time the libzip backend uses; it reads none.
-#include <array>
-#include <cstdint>
+// The zip backend of the WebAssembly build (teach/formats/zip_archive.h), where libzip is not
+// available: it writes stored (uncompressed) archives (formats::stored_zip_bytes), which is what
+// result .npz files are; it reads none.
 #include <fstream>
 
 #include "teach/core/error.h"
@@ -10,27 +8,6 @@
 
 namespace teach::formats {
 namespace {
-
-uint32_t crc32(const uint8_t* p, size_t n) {
-  static const auto table = [] {
-    std::array<uint32_t, 256> t{};
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  uint32_t c = 0xFFFFFFFFu;
-  for (size_t i = 0; i < n; ++i) c = table[(c ^ p[i]) & 0xFF] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
-
-void u16(std::string& s, uint32_t v) { s.push_back(char(v & 0xFF)), s.push_back(char((v >> 8) & 0xFF)); }
-void u32(std::string& s, uint32_t v) { u16(s, v & 0xFFFF), u16(s, v >> 16); }
-
-// 1980-01-01 00:00 in DOS time and date.
-constexpr uint32_t kDosTime = 0, kDosDate = (0 << 9) | (1 << 5) | 1;
 
 std::vector<ZipMember> read_stored(const std::filesystem::path& path, const std::function<bool(const std::string&)>&,
                                    const std::function<std::string(const std::string&)>&) {
@@ -44,24 +21,7 @@ std::unique_ptr<StoredZipMember> open_stored(const std::filesystem::path& path, 
 
 // Every member is stored, even one asked to be deflated (this build has no deflate).
 void write_stored(const std::filesystem::path& path, const std::vector<ZipEntry>& members, const std::string& label) {
-  std::string out, central;
-  for (const auto& [name, bytes, deflate] : members) {
-    if (bytes.size() >= 0xFFFFFFFFu || out.size() >= 0xFFFFFFFFu) throw Error(label + ": too large for a zip archive");
-    const uint32_t crc = crc32(bytes.data(), bytes.size()), size = uint32_t(bytes.size()), at = uint32_t(out.size());
-    u32(out, 0x04034b50), u16(out, 20), u16(out, 0), u16(out, 0), u16(out, kDosTime), u16(out, kDosDate);
-    u32(out, crc), u32(out, size), u32(out, size), u16(out, uint32_t(name.size())), u16(out, 0);
-    out += name;
-    out.append(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-    u32(central, 0x02014b50), u16(central, 20), u16(central, 20), u16(central, 0), u16(central, 0);
-    u16(central, kDosTime), u16(central, kDosDate), u32(central, crc), u32(central, size), u32(central, size);
-    u16(central, uint32_t(name.size())), u16(central, 0), u16(central, 0), u16(central, 0), u16(central, 0);
-    u32(central, 0), u32(central, at);
-    central += name;
-  }
-  const uint32_t cd_at = uint32_t(out.size()), n = uint32_t(members.size());
-  out += central;
-  u32(out, 0x06054b50), u16(out, 0), u16(out, 0), u16(out, n), u16(out, n), u32(out, uint32_t(central.size()));
-  u32(out, cd_at), u16(out, 0);
+  const std::string out = stored_zip_bytes(members, label);
   std::ofstream f(path, std::ios::binary);
   f.write(out.data(), std::streamsize(out.size()));
   if (!f) throw Error(label + ": cannot write " + path.string());

@@ -13,6 +13,9 @@ mv "$tmp/first" "$tmp/moved"
 p=$tmp/moved
 mkdir -p "$tmp/home" "$tmp/out"
 clean=(env -u TEACH_DATA_DIR -u TEACH_CACHE HOME="$tmp/home")
+# A library built with sanitizers (scripts/sanitize.sh) needs its consumers built with them too.
+cache() { sed -n "s/^$1:[A-Z]*=//p" "$build/CMakeCache.txt"; }
+cflags=$(cache CMAKE_C_FLAGS) cxxflags=$(cache CMAKE_CXX_FLAGS) ldflags=$(cache CMAKE_EXE_LINKER_FLAGS)
 # The layout.
 for f in include/teach/teach.h include/teach/teach.hpp lib/libteach.so lib/libteach.a lib/pkgconfig/teach.pc \
          lib/cmake/teach/teachConfig.cmake lib/teach/libteach_zip.so bin/teach share/teach/models/teach/model.safetensors \
@@ -29,7 +32,7 @@ fi
 "${clean[@]}" "$p/bin/teach" generate walk 2 "wave hello" 2 --formats npz,glb,html --out-dir "$tmp/out" --name cli --quiet
 [ -s "$tmp/out/cli.npz" ] && [ -s "$tmp/out/cli.glb" ] && [ -s "$tmp/out/cli.html" ]
 # C with pkg-config (the model from the data folder: NULL path).
-cc -std=c11 "$src/examples/c/generate.c" $(PKG_CONFIG_PATH="$p/lib/pkgconfig" pkg-config --cflags --libs teach) \
+cc -std=c11 $cflags $ldflags "$src/examples/c/generate.c" $(PKG_CONFIG_PATH="$p/lib/pkgconfig" pkg-config --cflags --libs teach) \
   -lm -o "$tmp/c_example"
 "${clean[@]}" "$tmp/c_example" "$p/share/teach/models/teach/model.safetensors" "$tmp/out" > "$tmp/c.log"
 grep -q "^teach " "$tmp/c.log"
@@ -60,7 +63,8 @@ int main(int argc, char** argv) {
   return argc > 1 ? 0 : 1;
 }
 CPP
-cmake -S "$tmp/consumer" -B "$tmp/consumer/build" -DCMAKE_PREFIX_PATH="$p" > "$tmp/cmake.log"
+cmake -S "$tmp/consumer" -B "$tmp/consumer/build" -DCMAKE_PREFIX_PATH="$p" -DCMAKE_CXX_FLAGS="$cxxflags" \
+  -DCMAKE_EXE_LINKER_FLAGS="$ldflags" > "$tmp/cmake.log"
 cmake --build "$tmp/consumer/build" > "$tmp/build.log"
 "${clean[@]}" "$tmp/consumer/build/consumer" "$tmp/out" | tee "$tmp/cpp.log"
 grep -q "105 frames, teach" "$tmp/cpp.log" && grep -q "^error: " "$tmp/cpp.log" && [ -s "$tmp/out/cpp.glb" ]

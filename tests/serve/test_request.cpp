@@ -13,13 +13,17 @@ using teach::formats::ApiError;
 using teach::formats::format_from_accept;
 using teach::formats::Limits;
 using teach::formats::parse_generate_request;
-using teach::formats::ResponseFormat;
+using teach::formats::ServedFormat;
 
 namespace {
 
+// What a server of three formats answers with (teach serve passes the format registry's).
+const std::vector<ServedFormat> kServed = {
+    {"npz", "application/octet-stream"}, {"glb", "model/gltf-binary"}, {"html", "text/html; charset=utf-8"}};
+
 ApiError refusal(const std::string& body, const Limits& limits = {}) {
   try {
-    parse_generate_request(body, limits);
+    parse_generate_request(body, limits, kServed);
   } catch (const ApiError& e) {
     EXPECT_EQ(e.message.find('\n'), std::string::npos) << e.message;
     return e;
@@ -35,7 +39,7 @@ TEST(ServeRequest, ReadsEveryField) {
       R"({"model": "joint", "actions": [{"text": "walk", "seconds": 2}, {"text": "sit down", "seconds": 1.5}],
           "seed": 9007199254740992, "samples": 3, "slerp": 0, "align": "none", "mean": true, "ground": false,
           "format": "glb"})",
-      {});
+      {}, kServed);
   EXPECT_EQ(r.model, "joint");
   ASSERT_EQ(r.actions.size(), 2u);
   EXPECT_EQ(r.actions[1].first, "sit down");
@@ -46,9 +50,9 @@ TEST(ServeRequest, ReadsEveryField) {
   EXPECT_EQ(r.align, teach::Align::none);
   EXPECT_TRUE(r.mean);
   EXPECT_FALSE(r.ground);
-  EXPECT_EQ(r.format, ResponseFormat::glb);
-  const auto d =
-      parse_generate_request(R"({"actions": [{"text": "walk", "seconds": 2}], "slerp": null, "seed": 4.0})", {});
+  EXPECT_EQ(r.format, "glb");
+  const auto d = parse_generate_request(R"({"actions": [{"text": "walk", "seconds": 2}], "slerp": null, "seed": 4.0})",
+                                        {}, kServed);
   EXPECT_EQ(d.model, "");
   EXPECT_TRUE(d.ground);  // grounding is on unless asked off
   EXPECT_FALSE(d.slerp.has_value());
@@ -69,6 +73,8 @@ TEST(ServeRequest, RefusesWithTheStatusAndTheAction) {
   EXPECT_EQ(refusal(R"({"actions": [{"text": "walk", "seconds": 2}], "samples": 5})").message,
             "'samples' must be 1..4");
   EXPECT_EQ(refusal(R"({"actions": [{"text": "walk", "seconds": 2}], "colour": 1})").message, "unknown field 'colour'");
+  EXPECT_EQ(refusal(R"({"actions": [{"text": "walk", "seconds": 2}], "format": "mp4"})").message,
+            "unknown format 'mp4' (known: json, npz, glb, html)");
   Limits small;
   small.max_total_seconds = 5;
   small.body_bytes = 200;
@@ -78,12 +84,12 @@ TEST(ServeRequest, RefusesWithTheStatusAndTheAction) {
 }
 
 TEST(ServeRequest, AcceptHeader) {
-  EXPECT_EQ(format_from_accept(""), ResponseFormat::json);
-  EXPECT_EQ(format_from_accept("*/*"), ResponseFormat::json);
-  EXPECT_EQ(format_from_accept("text/plain, model/gltf-binary;q=0.9"), ResponseFormat::glb);
-  EXPECT_EQ(format_from_accept("text/html"), ResponseFormat::html);
+  EXPECT_EQ(format_from_accept("", kServed), "json");
+  EXPECT_EQ(format_from_accept("*/*", kServed), "json");
+  EXPECT_EQ(format_from_accept("text/plain, model/gltf-binary;q=0.9", kServed), "glb");
+  EXPECT_EQ(format_from_accept("text/html", kServed), "html");
   try {
-    format_from_accept("image/png");
+    format_from_accept("image/png", kServed);
     ADD_FAILURE();
   } catch (const ApiError& e) {
     EXPECT_EQ(e.status, 406);

@@ -217,4 +217,14 @@ teach_status teach_motion_save(const teach_motion* motion, const char* path, tea
   });
 }
 
+teach_status teach_motion_save_as(const teach_motion* motion, const char* path, const char* format) {
+  if (!motion || !path) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_motion_save_as: a NULL argument");
+  return guarded([&] {
+    if (format)
+      teach::save(motion->motion, path, std::string(format));
+    else
+      teach::save(motion->motion, path);
+  });
+}
+
 }  // extern "C"

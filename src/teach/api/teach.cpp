@@ -3,11 +3,11 @@
 #include <sstream>
 #include <thread>
 
-#include "teach/api/export.h"
 #include "teach/body/skeleton.h"
 #include "teach/formats/model_file.h"
 #include "teach/generate/generator.h"
 #include "teach/infer/kernels.h"
+#include "teach/io/format_registry.h"
 #include "teach/io/result_npz.h"
 #include "teach/runtime/runtime.h"
 #include "teach/text/use_lite.h"
@@ -134,18 +134,10 @@ Align align_named(const std::string& name) { return parse_align(name); }
 Format format_named(const std::string& name) { return parse_format(name); }
 std::vector<std::string> method_names() { return names_of<Method>(); }
 std::vector<std::string> align_names() { return names_of<Align>(); }
-std::vector<std::string> format_names() { return names_of<Format>(); }
-std::vector<Format> parse_formats(const std::vector<std::string>& lists) {
-  const auto set = io::parse_formats(lists);
-  return {set.begin(), set.end()};
-}
-
-void save(const Motion& m, const std::filesystem::path& path, Format format, const ExportOptions& opt) {
-  io::save_motion(path, m, format, opt);
-}
-
-void save(const Motion& m, const std::filesystem::path& path, const ExportOptions& opt) {
-  io::save_motion(path, m, format_of_path(path), opt);
+std::vector<std::string> format_names() {
+  std::vector<std::string> out;
+  for (const auto& f : io::format_specs()) out.push_back(f.name);
+  return out;
 }
 
 Motion load_motion(const std::filesystem::path& path) { return io::load_result_npz(path); }

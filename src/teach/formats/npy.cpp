@@ -555,6 +555,15 @@ NpyMap load_npz(const fs::path& path, std::span<const std::string> only) {
   return out;
 }
 
+std::string npz_bytes(const NpyMap& arrays, const std::string& label) {
+  std::vector<ZipEntry> members;
+  for (const auto& [key, a] : arrays) {
+    if (key.empty()) throw Error(label + ": an array needs a non-empty name");
+    members.push_back({key + ".npy", npy_image(a, label + ":" + key), false});
+  }
+  return stored_zip_bytes(members, label);
+}
+
 void write_npz(const fs::path& path, const NpyMap& arrays, bool compress, std::span<const std::string> stored) {
   const std::string file = path.string();
   std::vector<ZipEntry> members;

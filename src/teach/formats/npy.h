@@ -75,6 +75,8 @@ NpyMap load_npz(const std::filesystem::path& path, std::span<const std::string> 
 // Writes an .npz like numpy.savez (compress=false) or savez_compressed (compress=true),
 // atomically (teach/core/atomic_file.h: temp file + rename; the old file survives any error).
 // Members named in `stored` are stored uncompressed either way (so they can be read in place).
+// An .npz of stored members in memory (no plugin): what write_npz writes uncompressed.
+std::string npz_bytes(const NpyMap& arrays, const std::string& label);
 void write_npz(const std::filesystem::path& path, const NpyMap& arrays, bool compress,
                std::span<const std::string> stored = {});
 

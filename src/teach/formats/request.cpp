@@ -7,12 +7,6 @@
 namespace teach::formats {
 namespace {
 
-constexpr std::pair<ResponseFormat, std::string_view> kFormats[] = {{ResponseFormat::json, "json"},
-                                                                    {ResponseFormat::npz, "npz"},
-                                                                    {ResponseFormat::bvh, "bvh"},
-                                                                    {ResponseFormat::glb, "glb"},
-                                                                    {ResponseFormat::html, "html"}};
-
 [[noreturn]] void bad(const std::string& message, std::optional<int> action = std::nullopt) {
   throw ApiError{400, "invalid_request", message, action};
 }
@@ -24,9 +18,9 @@ void check_body_size(std::string_view body, const Limits& limits) {
                        std::to_string(limits.body_bytes)};
 }
 
-std::string known_formats() {
-  std::string s;
-  for (const auto& [f, n] : kFormats) s += (s.empty() ? "" : ", ") + std::string(n);
+std::string known_formats(const std::vector<ServedFormat>& served) {
+  std::string s(kJsonFormat);
+  for (const auto& f : served) s += ", " + f.name;
   return s;
 }
 
@@ -51,28 +45,6 @@ int64_t whole(const nlohmann::json& v, const std::string& field, int64_t lo, int
 
 }  // namespace
 
-std::string_view to_string(ResponseFormat f) {
-  for (const auto& [v, n] : kFormats)
-    if (v == f) return n;
-  return "?";
-}
-
-std::string_view content_type(ResponseFormat f) {
-  switch (f) {
-    case ResponseFormat::json:
-      return "application/json";
-    case ResponseFormat::npz:
-      return "application/x-npz";
-    case ResponseFormat::bvh:
-      return "application/x-bvh";
-    case ResponseFormat::glb:
-      return "model/gltf-binary";
-    case ResponseFormat::html:
-      return "text/html; charset=utf-8";
-  }
-  return "application/octet-stream";
-}
-
 nlohmann::json ApiError::to_json() const {
   nlohmann::json e = {{"code", code}, {"message", message}};
   if (action) e["action"] = *action;
@@ -89,7 +61,8 @@ nlohmann::json Limits::to_json() const {
           {"deadline_seconds", deadline_seconds}};
 }
 
-GenerateRequest parse_generate_request(std::string_view body, const Limits& limits) {
+GenerateRequest parse_generate_request(std::string_view body, const Limits& limits,
+                                       const std::vector<ServedFormat>& served) {
   check_body_size(body, limits);
   nlohmann::json j;
   try {
@@ -159,10 +132,11 @@ GenerateRequest parse_generate_request(std::string_view body, const Limits& limi
       r.ground = v.get<bool>();
     } else if (key == "format") {
       if (!v.is_string()) bad("'format' must be a string");
-      bool found = false;
-      for (const auto& [f, n] : kFormats)
-        if (v.get<std::string>() == n) r.format = f, found = true;
-      if (!found) bad("unknown format '" + printable(v.get<std::string>(), 40) + "' (known: " + known_formats() + ")");
+      const std::string name = v.get<std::string>();
+      bool found = name == kJsonFormat;
+      for (const auto& f : served) found = found || f.name == name;
+      if (!found) bad("unknown format '" + printable(name, 40) + "' (known: " + known_formats(served) + ")");
+      r.format = name;
     } else {
       bad("unknown field '" + printable(key, 40) + "'");
     }
@@ -187,8 +161,8 @@ std::vector<std::string> parse_explain_request(std::string_view body, const Limi
   return prompts;
 }
 
-ResponseFormat format_from_accept(std::string_view accept) {
-  if (accept.empty()) return ResponseFormat::json;
+std::string format_from_accept(std::string_view accept, const std::vector<ServedFormat>& served) {
+  if (accept.empty()) return std::string(kJsonFormat);
   // The first media type of the list that we have (q-values are not weighed: clients of this
   // API ask for one type).
   size_t pos = 0;
@@ -199,13 +173,13 @@ ResponseFormat format_from_accept(std::string_view accept) {
     if (const auto semi = t.find(';'); semi != std::string_view::npos) t = t.substr(0, semi);
     while (!t.empty() && t.front() == ' ') t.remove_prefix(1);
     while (!t.empty() && t.back() == ' ') t.remove_suffix(1);
-    if (t == "*/*" || t == "application/*" || t == "application/json") return ResponseFormat::json;
-    for (const auto& [f, n] : kFormats)
-      if (t == content_type(f).substr(0, content_type(f).find(';'))) return f;
+    if (t == "*/*" || t == "application/*" || t == "application/json") return std::string(kJsonFormat);
+    for (const auto& f : served)
+      if (t == std::string_view(f.content_type).substr(0, f.content_type.find(';'))) return f.name;
     pos = end + 1;
   }
   throw ApiError{406, "not_acceptable",
-                 "Accept '" + printable(accept, 80) + "' names no format this API writes (" + known_formats() +
+                 "Accept '" + printable(accept, 80) + "' names no format this API writes (" + known_formats(served) +
                      "; or \"format\" in the body)"};
 }
 

@@ -16,12 +16,13 @@
 
 namespace teach::formats {
 
-// What a response can be; JSON carries every sample, the files one (html: the self-contained
-// viewer that teach generate writes, which the web app plays).
-enum class ResponseFormat { json, npz, bvh, glb, html };
-
-std::string_view to_string(ResponseFormat f);
-std::string_view content_type(ResponseFormat f);
+// What a response can be: "json" (every sample), or a format the server writes in memory (one
+// sample; html: the self-contained viewer that teach generate writes, which the web app plays),
+// by its name; the server passes its formats (the format registry's, io/format_registry.h).
+struct ServedFormat {
+  std::string name, content_type;
+};
+inline constexpr std::string_view kJsonFormat = "json";
 
 // An error the client caused (or the server's state, for 503/504), sent as
 // {"error": {"code": ..., "message": ...}} with `status`. `action`: the index of the action it
@@ -56,17 +57,18 @@ struct GenerateRequest {
   Align align = Align::full;
   bool mean = false;
   bool ground = true;
-  std::optional<ResponseFormat> format;  // none: from the Accept header
+  std::optional<std::string> format;  // "json" or a served format's name; none: from the Accept header
 };
 
-// Throws ApiError (400: not JSON, wrong types, unknown fields, values out of the limits).
-GenerateRequest parse_generate_request(std::string_view body, const Limits& limits);
+// Throws ApiError (400: not JSON, wrong types, unknown fields or formats, values out of the limits).
+GenerateRequest parse_generate_request(std::string_view body, const Limits& limits,
+                                       const std::vector<ServedFormat>& served);
 
 // POST /v1/explain's {"prompts": ["text", ...]} under the same limits (body size, prompts as
 // many as actions, text bytes); throws ApiError 400/413.
 std::vector<std::string> parse_explain_request(std::string_view body, const Limits& limits);
 
-// The format an Accept header asks for ("*/*" and an empty header: JSON); throws ApiError 406.
-ResponseFormat format_from_accept(std::string_view accept);
+// The format an Accept header asks for ("*/*" and an empty header: "json"); throws ApiError 406.
+std::string format_from_accept(std::string_view accept, const std::vector<ServedFormat>& served);
 
 }  // namespace teach::formats

@@ -31,6 +31,9 @@ struct ZipEntry {
 // Writes `members` to `path` with a fixed member time, so that equal content gives equal
 // bytes; an empty list gives numpy's bare end-of-directory.
 void write_zip(const std::filesystem::path& path, const std::vector<ZipEntry>& members, const std::string& label);
+// A zip archive of stored (uncompressed) members in memory, every member stored whatever its
+// `deflate` says, with the fixed member time (1980-01-01) the libzip backend writes; no plugin.
+std::string stored_zip_bytes(const std::vector<ZipEntry>& members, const std::string& label);
 
 // A member stored uncompressed, read in place at any offset without holding it in memory (how
 // training reads a large dataset's frames; libzip seeks in stored data only). Not thread-safe.

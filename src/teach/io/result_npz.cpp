@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
 #include "teach/formats/npy.h"
 
@@ -41,7 +42,7 @@ const formats::NpyArray& need(const formats::NpyMap& m, const std::string& k, co
 
 }  // namespace
 
-void save_result_npz(const std::filesystem::path& path, const body::MotionResult& m) {
+std::string result_npz_bytes(const body::MotionResult& m) {
   body::validate(m);
   formats::NpyMap npz;
   const int64_t T = m.frames, K = int64_t(m.texts.size());
@@ -52,7 +53,11 @@ void save_result_npz(const std::filesystem::path& path, const body::MotionResult
   npz["lengths"] = formats::NpyArray::from_i8({K}, m.lengths);
   const std::vector<double> fps = {m.fps};
   npz["fps"] = formats::NpyArray::from_f8({}, fps);
-  formats::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
+  return formats::npz_bytes(npz, "result");  // stored: deflate saves ~11 % on float64 motion at ~30 MB/s
+}
+
+void save_result_npz(const std::filesystem::path& path, const body::MotionResult& m) {
+  write_file_atomic(path, result_npz_bytes(m));
 }
 
 body::MotionResult load_result_npz(const std::filesystem::path& path) {
@@ -77,7 +82,7 @@ body::MotionResult load_result_npz(const std::filesystem::path& path) {
   return m;
 }
 
-void save_amass_npz(const std::filesystem::path& path, const body::MotionResult& m) {
+std::string amass_npz_bytes(const body::MotionResult& m) {
   body::validate(m);
   const int64_t T = m.frames;
   std::vector<double> poses(size_t(T * 66));
@@ -95,7 +100,11 @@ void save_amass_npz(const std::filesystem::path& path, const body::MotionResult&
   npz["betas"] = formats::NpyArray::from_f8({16}, betas);
   const std::vector<std::string> gender = {"neutral"};
   npz["gender"] = formats::NpyArray::from_unicode({}, gender);
-  formats::write_npz(path, npz, /*compress=*/false);  // deflate saves ~11 % on float64 motion at ~30 MB/s
+  return formats::npz_bytes(npz, "amass clip");
+}
+
+void save_amass_npz(const std::filesystem::path& path, const body::MotionResult& m) {
+  write_file_atomic(path, amass_npz_bytes(m));
 }
 
 }  // namespace teach::io

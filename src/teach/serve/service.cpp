@@ -9,7 +9,17 @@
 #include "teach/serve/web_app.h"
 
 namespace teach::serve {
+
 namespace {
+
+// The formats the server sends besides JSON: every one the registry writes in memory (read per
+// request, so that a format registered while it runs is served).
+std::vector<formats::ServedFormat> served_formats() {
+  std::vector<formats::ServedFormat> out;
+  for (const auto& f : format_infos())
+    if (f.in_memory) out.push_back({f.name, f.content_type});
+  return out;
+}
 
 // Compares without an early exit, so that the time taken says nothing about where a guess
 // first differs (only about the length, which is not the secret).
@@ -282,9 +292,8 @@ HttpResponse Service::models() const {
                     {"vocabulary", vocab}});
   }
   nlohmann::json formats = nlohmann::json::array();
-  for (auto f : {formats::ResponseFormat::json, formats::ResponseFormat::npz, formats::ResponseFormat::bvh,
-                 formats::ResponseFormat::glb, formats::ResponseFormat::html})
-    formats.push_back({{"format", to_string(f)}, {"content_type", formats::content_type(f)}});
+  formats.push_back({{"format", formats::kJsonFormat}, {"content_type", "application/json"}});
+  for (const auto& f : served_formats()) formats.push_back({{"format", f.name}, {"content_type", f.content_type}});
   return json_response({{"models", list}, {"limits", cfg_.limits.to_json()}, {"formats", formats}});
 }
 
@@ -314,12 +323,13 @@ HttpResponse Service::explain(const HttpRequest& req) {
 
 HttpResponse Service::generate(const HttpRequest& req) {
   require_json_body(req);
-  formats::GenerateRequest g = formats::parse_generate_request(req.body, cfg_.limits);
-  const formats::ResponseFormat format = g.format ? *g.format : formats::format_from_accept(header(req, "accept"));
-  if (g.samples > 1 && format != formats::ResponseFormat::json)
-    throw formats::ApiError{
-        400, "invalid_request",
-        "format " + std::string(to_string(format)) + " holds one sample; ask for JSON or samples 1"};
+  const auto offered = served_formats();
+  formats::GenerateRequest g = formats::parse_generate_request(req.body, cfg_.limits, offered);
+  const std::string format = g.format ? *g.format : formats::format_from_accept(header(req, "accept"), offered);
+  const bool json = format == formats::kJsonFormat;
+  if (g.samples > 1 && !json)
+    throw formats::ApiError{400, "invalid_request",
+                            "format " + format + " holds one sample; ask for JSON or samples 1"};
   const auto& served = model_named(g.model);
   const Model& model = served.model;
   std::vector<Action> actions;
@@ -350,21 +360,23 @@ HttpResponse Service::generate(const HttpRequest& req) {
       opt.seed = g.seed + uint64_t(k);
       samples.push_back(model.generate(actions, opt));
     }
-    if (format == formats::ResponseFormat::json && !model.vocabulary().empty())
+    if (json && !model.vocabulary().empty())
       for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker))
         reports.push_back(nlohmann::json::parse(json_of(rep)));
   });
   HttpResponse r;
   r.actions = int(actions.size());
-  r.content_type = std::string(formats::content_type(format));
   const Motion& m = samples.front();
-  if (format != formats::ResponseFormat::json) {
-    // The file formats carry teach::Format's names: the exporters' one dispatch writes them.
-    r.body = motion_bytes(m, parse_format(to_string(format)));
-    r.headers.emplace_back("Content-Disposition",
-                           "attachment; filename=\"teach." + std::string(to_string(format)) + "\"");
+  if (!json) {
+    // Every format the registry writes in memory (io/format_registry.h).
+    for (const auto& f : format_infos())
+      if (f.name == format)
+        r.content_type = f.content_type,
+        r.headers.emplace_back("Content-Disposition", "attachment; filename=\"teach" + f.suffix + "\"");
+    r.body = motion_bytes(m, format);
     return r;
   }
+  r.content_type = "application/json";
   nlohmann::json head = {{"model", served.label}, {"method", to_string(model.method())},
                          {"fps", m.fps},          {"frames", m.frames},
                          {"texts", m.texts},      {"lengths", m.lengths},
