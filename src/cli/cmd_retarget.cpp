@@ -1,12 +1,12 @@
-// teach retarget: one BVH clip onto the SMPL body, with its quality report; optionally saved
-// as an AMASS-style npz (poses axis-angle, trans, mocap_framerate, betas, gender).
+// teach retarget: one BVH clip onto the SMPL body, with its quality report; optionally saved in
+// any output format by its suffix (clip_amass.npz: AMASS-style, clip.mp4: to watch it, ...).
 #include <cstdio>
 #include <iostream>
 
 #include "cli/commands.h"
 #include "teach/formats/bvh.h"
 #include "teach/generate/generator.h"
-#include "teach/io/result_npz.h"
+#include "teach/io/format_registry.h"
 #include "teach/prepare/retarget.h"
 
 namespace teach::cli {
@@ -28,7 +28,9 @@ Command register_retarget(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   sub->add_option("BVH", o->bvh, "BVH file")->required();
   sub->add_option("--rig", o->rig, "Rig map JSON (data/rigs/*.json)")->required();
-  sub->add_option("--out", o->out, "Write an AMASS-style .npz (30 fps, axis-angle poses)");
+  sub->add_option("--out", o->out,
+                  "Write the retargeted clip (30 fps) in the format its suffix names: _amass.npz (AMASS-style, "
+                  "axis-angle poses), .npz, .bvh, .glb, .html, .mp4, .gif");
   sub->add_flag("--bones", o->bones, "Print the error of every mapped bone");
   return {sub, [o] {
             auto map = prepare::load_rig_map(o->rig);
@@ -43,7 +45,7 @@ Command register_retarget(CLI::App& app) {
                 std::printf("  %-32s %-11s mean %6.2f  max %6.2f deg\n", b.bone.c_str(),
                             b.articulated ? "articulated" : "torso", b.mean_deg, b.max_deg);
             if (!o->out.empty()) {
-              io::save_amass_npz(o->out, generate::to_motion_result(r.motion, {}, r.fps));
+              io::save_motion(o->out, generate::to_motion_result(r.motion, {}, r.fps), io::format_spec_of_path(o->out));
               std::printf("wrote %s\n", o->out.c_str());
             }
             return 0;

@@ -204,6 +204,7 @@ TEST(Label, ClipTextsAndTheMergeRule) {
   EXPECT_EQ(s[0].label, "dance");
   test::expect_error_with([&] { merge_with_clip_text(segs, 210, "walk", kFps); }, "do not tile");
   EXPECT_EQ(primitive_of("turn right while running"), Primitive::turn);
+  EXPECT_EQ(primitive_of("Turn Left"), Primitive::turn);
   EXPECT_EQ(primitive_of("turn around in place"), Primitive::turn_around);
   EXPECT_EQ(primitive_of("walk forward"), Primitive::walk);
   EXPECT_EQ(primitive_of("zombie walk"), Primitive::other);

@@ -501,6 +501,8 @@ Primitive primitive_of(const std::string& label) {
       {"turn", Primitive::turn},
       {"semi turn right", Primitive::turn},
       {"semi turn left", Primitive::turn},
+      {"turn left", Primitive::turn},
+      {"turn right", Primitive::turn},
       {"turn around", Primitive::turn_around},
   };
   const std::string l = lower(label);
