@@ -4,7 +4,9 @@
 Prints each layer with the layers it includes and its level (1: includes no other layer), and
 fails (exit 1) where an include is not among the layers cmake/layers.cmake lets it use, where the
 includes form a cycle, or where the graph is deeper than --max-levels. Usage:
-  scripts/layers.py [--max-levels N] [--markdown]      (run from anywhere; reads the checkout)
+  scripts/layers.py [--max-levels N] [--markdown] [--check-doc docs/ARCHITECTURE.md]
+(run from anywhere; reads the checkout). --check-doc: fails where the doc's table between its
+"layers:begin" and "layers:end" lines is not what --markdown prints.
 """
 import argparse, collections, os, re, sys
 
@@ -12,6 +14,7 @@ root = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
 ap = argparse.ArgumentParser()
 ap.add_argument('--max-levels', type=int, default=9)
 ap.add_argument('--markdown', action='store_true', help='a table for docs/ARCHITECTURE.md')
+ap.add_argument('--check-doc', help='a markdown file whose layers table must match')
 args = ap.parse_args()
 
 cmake = open(os.path.join(root, 'cmake/layers.cmake')).read()
@@ -55,12 +58,18 @@ def lvl(l, stack=()):
 for l in order:
     lvl(l)
 depth = max(level.values())
+table = ['| level | layer | includes |', '|---|---|---|'] + [
+    f'| {level[l]} | {l} | {", ".join(sorted(includes[l], key=order.index)) or "-"} |'
+    for l in sorted(order, key=lambda x: (level[x], order.index(x)))]
+if args.check_doc:
+    lines = open(args.check_doc).read().splitlines()
+    begin = [i for i, x in enumerate(lines) if 'layers:begin' in x]
+    end = [i for i, x in enumerate(lines) if 'layers:end' in x]
+    if not begin or not end or lines[begin[0] + 1:end[0]] != table:
+        bad.append(f'{args.check_doc}: its layers table is not what scripts/layers.py --markdown prints')
 if args.markdown:
-    print('| level | layer | includes |')
-    print('|---|---|---|')
-    for l in sorted(order, key=lambda x: (level[x], order.index(x))):
-        print(f'| {level[l]} | {l} | {", ".join(sorted(includes[l], key=order.index)) or "-"} |')
-else:
+    print('\n'.join(table))
+elif not args.check_doc:
     for l in sorted(order, key=lambda x: (level[x], order.index(x))):
         print(f'{level[l]:2d} {l:9s} -> {" ".join(sorted(includes[l], key=order.index))}')
     print(f'{len(order)} layers on {depth} levels')

@@ -165,6 +165,7 @@ endif()
 # The layers (docs/ARCHITECTURE.md): the include graph against cmake/layers.cmake (no wrong-way
 # include, no cycle, at most 9 levels), and a wrong-way include failing to compile.
 add_test(NAME layers.graph COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_SOURCE_DIR}/scripts/layers.py --max-levels 9)
+add_test(NAME layers.doc COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_SOURCE_DIR}/scripts/layers.py --check-doc ${CMAKE_SOURCE_DIR}/docs/ARCHITECTURE.md)
 add_test(NAME layers.refuse_wrong_way COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/wrong_way.sh ${CMAKE_CXX_COMPILER} ${CMAKE_BINARY_DIR})
 
 # cmake --install into a temporary prefix, moved, then used by the installed CLI, a C program
