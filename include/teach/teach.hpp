@@ -121,8 +121,12 @@ struct PromptReport {
   std::string prompt;
   Verdict verdict = Verdict::far;
   std::vector<NearText> nearest;  // most similar first, at most 5
+  // A common action the prompt asks for (share/teach/labels/common_actions.txt) that no training
+  // text of the model is near: the model has no recordings of it (verdict far); else "".
+  std::string absent;
 };
-// "note: 'sit down' is far from what this model was trained on; nearest: 'walk' (0.41)", or "".
+// "note: 'sit down' is far from what this model was trained on; nearest: 'walk' (0.41)" (or, for an
+// absent action, "note: this model's training data has no recordings of 'sit down'; ..."), or "".
 TEACH_API std::string far_note(const PromptReport& r);
 // {"prompt", "verdict", "nearest": [...], "note"}: teach explain --json's objects, as JSON text.
 TEACH_API std::string json_of(const PromptReport& r);

@@ -49,6 +49,8 @@ Command register_explain(CLI::App& app) {
             for (size_t i = 0; i < reports.size(); ++i) {
               const auto& r = reports[i];
               std::printf("%s'%s': %s\n", i ? "\n" : "", r.prompt.c_str(), name_of(r.verdict).c_str());
+              if (!r.absent.empty())
+                std::printf("  absent: the training data has no recordings of '%s'\n", r.absent.c_str());
               for (const auto& t : r.nearest) {
                 std::printf("  %.3f  %s (%lld pair%s, %.1f s", t.similarity, t.text.c_str(), (long long)t.pairs,
                             t.pairs == 1 ? "" : "s", t.seconds);

@@ -131,3 +131,28 @@ TEST(Explain, CApiEqualsCpp) {
   EXPECT_GE(teach_api_version(), 2);  // teach_explain came with API 2
   teach_model_free(m);
 }
+
+TEST(Explain, AbsentActions) {
+  // A vocabulary of three texts: a prompt for a common action none of them is near is absent
+  // (verdict far, the note names it); one the vocabulary has is not, nor is an unrelated sentence.
+  auto enc = text::make_default_text_encoder();
+  std::vector<VocabularyEntry> entries(3);
+  entries[0].text = "walk", entries[1].text = "run", entries[2].text = "jump";
+  const auto vocab = text::embed_vocabulary(entries, *enc);
+  const std::vector<std::string> common = {"walk", "jump", "sit down", "lie down"};
+  const auto r = text::explain_prompts({"sit down", "walk", "lie down on the floor", "the stock market crashed"}, vocab,
+                                       *enc, "fixture", 1, common);
+  EXPECT_EQ(r[0].absent, "sit down");
+  EXPECT_EQ(r[0].verdict, Verdict::far);
+  EXPECT_EQ(far_note(r[0]).rfind("note: this model's training data has no recordings of 'sit down'", 0), 0u);
+  EXPECT_EQ(r[1].absent, "");
+  EXPECT_EQ(r[1].verdict, Verdict::known);
+  EXPECT_EQ(r[2].absent, "lie down");
+  EXPECT_EQ(r[3].absent, "");
+  EXPECT_NE(text::to_json(r[0])["absent"], nullptr);
+  EXPECT_EQ(text::to_json(r[1])["absent"], nullptr);
+  // The shipped table loads (comments and blank lines skipped).
+  const auto table = text::load_common_actions(test::source_path("data/labels/common_actions.txt"));
+  EXPECT_GE(table.size(), 30u);
+  EXPECT_EQ(table.front(), "walk");
+}

@@ -86,9 +86,21 @@ int64_t Model::max_total_frames() const {
 const std::filesystem::path& Model::path() const { return impl_->path; }
 const std::vector<VocabularyEntry>& Model::vocabulary() const { return impl_->gen->meta().vocabulary.entries; }
 
+// The common actions installed with the library (labels/common_actions.txt), read once; none
+// where the data folder has no such file.
+namespace {
+const std::vector<std::string>& common_actions() {
+  static const std::vector<std::string> actions = [] {
+    const auto path = data_dir() / "labels" / "common_actions.txt";
+    return std::filesystem::exists(path) ? text::load_common_actions(path) : std::vector<std::string>{};
+  }();
+  return actions;
+}
+}  // namespace
+
 std::vector<PromptReport> Model::explain(const std::vector<std::string>& prompts, int threads) const {
   return text::explain_prompts(prompts, impl_->gen->meta().vocabulary, impl_->gen->text_encoder(), impl_->path.string(),
-                               threads > 0 ? threads : default_threads());
+                               threads > 0 ? threads : default_threads(), common_actions());
 }
 
 void Model::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {

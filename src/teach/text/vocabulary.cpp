@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cstdio>
 #include <numeric>
+#include <sstream>
 
 #include "teach/core/error.h"
+#include "teach/core/input_file.h"
 
 namespace teach::text {
 
@@ -24,7 +26,8 @@ formats::Vocabulary embed_vocabulary(std::vector<formats::VocabularyEntry> entri
 }
 
 std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompts, const formats::Vocabulary& vocab,
-                                          TextEncoder& enc, const std::string& model, int threads) {
+                                          TextEncoder& enc, const std::string& model, int threads,
+                                          const std::vector<std::string>& common_actions) {
   if (vocab.empty())
     throw Error("model " + model +
                 " carries no training vocabulary (add it with: teach-train vocabulary MODEL --data DATASET)");
@@ -35,6 +38,16 @@ std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompt
     if (prompts[i].empty()) throw Error("prompt " + std::to_string(i + 1) + " is empty");
   const auto e = enc.embed(prompts, threads);
   const size_t d = size_t(vocab.dim), n = vocab.entries.size();
+  auto nearest_training = [&](const float* x) {
+    double best = -1;
+    for (size_t k = 0; k < n; ++k) best = std::max(best, cosine_similarity(x, &vocab.embeddings[k * d], int64_t(d)));
+    return best;
+  };
+  // The common actions no training text is near: what the data has no recordings of.
+  const auto c = enc.embed(common_actions, threads);
+  std::vector<size_t> missing;
+  for (size_t a = 0; a < common_actions.size(); ++a)
+    if (verdict_of(nearest_training(&c[a * d])) == Verdict::far) missing.push_back(a);
   std::vector<PromptReport> out;
   for (size_t i = 0; i < prompts.size(); ++i) {
     std::vector<double> sim(n);
@@ -52,7 +65,30 @@ std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompt
       r.nearest.push_back({v.text, sim[order[j]], v.pairs, v.seconds, v.paraphrase_of});
     }
     r.verdict = verdict_of(r.nearest.front().similarity);
+    // Absent: the prompt's most similar common action is one the data lacks, and the prompt is
+    // closer to it than to any training text.
+    double best = -1;
+    size_t best_a = 0;
+    for (size_t a = 0; a < common_actions.size(); ++a) {
+      const double s = cosine_similarity(&e[i * d], &c[a * d], int64_t(d));
+      if (s > best) best = s, best_a = a;
+    }
+    if (!common_actions.empty() && verdict_of(best) != Verdict::far && best > r.nearest.front().similarity &&
+        std::find(missing.begin(), missing.end(), best_a) != missing.end()) {
+      r.absent = common_actions[best_a];
+      r.verdict = Verdict::far;
+    }
     out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<std::string> load_common_actions(const std::filesystem::path& path) {
+  std::vector<std::string> out;
+  std::istringstream in(read_input(path, InputKind::label_table));
+  for (std::string line; std::getline(in, line);) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (!line.empty() && line[0] != '#') out.push_back(line);
   }
   return out;
 }
@@ -67,6 +103,7 @@ nlohmann::json to_json(const PromptReport& r) {
   return {{"prompt", r.prompt},
           {"verdict", std::string(to_string(r.verdict))},
           {"nearest", nearest},
+          {"absent", r.absent.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.absent)},
           {"note", r.verdict == Verdict::far ? nlohmann::json(far_note(r)) : nlohmann::json(nullptr)}};
 }
 
@@ -77,6 +114,9 @@ namespace teach {
 std::string far_note(const PromptReport& r) {
   char sim[16];
   std::snprintf(sim, sizeof sim, "%.2f", r.nearest.front().similarity);
+  if (!r.absent.empty())
+    return "note: this model's training data has no recordings of '" + r.absent + "' (asked by '" + r.prompt +
+           "'); nearest training text: '" + r.nearest.front().text + "' (" + sim + ")";
   return "note: '" + r.prompt + "' is far from what this model was trained on; nearest: '" + r.nearest.front().text +
          "' (" + sim + ")";
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -33,8 +34,13 @@ Verdict verdict_of(double similarity);
 formats::Vocabulary embed_vocabulary(std::vector<formats::VocabularyEntry> entries, TextEncoder& enc, int threads = 1);
 // One report per prompt against `vocab` (whose embeddings must come from `enc`'s family: same
 // width). Empty prompts and a model without a vocabulary are one-line errors naming `model`.
+// `common_actions`: actions users often ask for; a prompt at least near one of them (the most
+// similar) that no training text is near is reported absent: the data has no recordings of it.
 std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompts, const formats::Vocabulary& vocab,
-                                          TextEncoder& enc, const std::string& model, int threads = 1);
+                                          TextEncoder& enc, const std::string& model, int threads = 1,
+                                          const std::vector<std::string>& common_actions = {});
+// The common actions of a text file: one per line, '#' comments and blank lines skipped.
+std::vector<std::string> load_common_actions(const std::filesystem::path& path);
 
 // teach::far_note (teach/teach.hpp) is defined with these, in vocabulary.cpp.
 // {"prompt", "verdict", "nearest": [{"text", "similarity", "pairs", "seconds"}], "note": far_note

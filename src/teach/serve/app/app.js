@@ -112,6 +112,12 @@ function render() {
       verdict.className = "verdict " + rep.verdict;
       verdict.textContent = rep.verdict;
       v.append(verdict);
+      if (rep.absent) {
+        const absent = document.createElement("span");
+        absent.className = "absent";
+        absent.textContent = " the training data has no recordings of '" + rep.absent + "'";
+        v.append(absent);
+      }
       if (rep.verdict !== "known") {
         const near = document.createElement("div");
         near.className = "near";
