@@ -15,7 +15,7 @@ mkdir -p "$out"
 if [ ! -f "$out/v6.npz" ]; then
   "$bin/teach" label --bvh-labels $D/mocap/labels.tsv --bvh-labels $D/mocap_extra/labels.tsv \
     --bvh-labels $D/mocap_more/labels.tsv --human $D/mocap_more/segments.tsv \
-    --check $D/babel/babel_val_segments_on_shared_bvh.tsv --out "$out/segments.tsv" --report "$out/labels.md" --quiet
+    --check $D/babel/babel_val_segments_on_shared_bvh.tsv --check data/labels/hand_labels.tsv --out "$out/segments.tsv" --report "$out/labels.md" --quiet
   cmp "$out/segments.tsv" data/labels/segments.tsv || { echo "the labels differ from data/labels/segments.tsv" >&2; exit 1; }
   "$bin/teach" prepare --bvh-labels $D/mocap/labels.tsv --bvh-labels $D/mocap_extra/labels.tsv \
     --bvh-labels $D/mocap_more/labels.tsv --segments data/labels/segments.tsv --paraphrases data/labels/paraphrases.tsv \
