@@ -128,3 +128,13 @@ TEST(Behaviour, TheSuiteIsWellFormed) {
     for (const auto& a : c.actions) EXPECT_GT(a.frames, 15) << c.name;
   }
 }
+
+TEST(Behaviour, TorsoTilt) {
+  // Two frames: pelvis at 0.9 m with the neck straight above it, then the neck 0.5 m ahead at
+  // the same height (lying flat): 0 and 90 degrees.
+  std::vector<double> j(2 * 22 * 3, 0.0);
+  j[2] = 0.9, j[12 * 3 + 2] = 1.4;
+  j[66 + 2] = 0.9, j[66 + 12 * 3] = 0.5, j[66 + 12 * 3 + 2] = 0.9;
+  EXPECT_NEAR(teach::eval::max_torso_tilt_deg({j.begin(), j.begin() + 66}), 0.0, 1e-9);
+  EXPECT_NEAR(teach::eval::max_torso_tilt_deg(j), 90.0, 1e-9);
+}

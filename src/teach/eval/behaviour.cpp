@@ -351,6 +351,19 @@ std::vector<RealInstance> real_instances(const data::Dataset& ds, const Behaviou
 
 }  // namespace
 
+double max_torso_tilt_deg(const std::vector<double>& joints_zup) {
+  constexpr int kPelvis = 0, kNeck = 12;
+  double worst = 0;
+  for (size_t t = 0; t + kJ * 3 <= joints_zup.size(); t += kJ * 3) {
+    const double* p = &joints_zup[t + kPelvis * 3];
+    const double* n = &joints_zup[t + kNeck * 3];
+    const double dx = n[0] - p[0], dy = n[1] - p[1], dz = n[2] - p[2];
+    const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+    if (len > 0) worst = std::max(worst, std::acos(std::clamp(dz / len, -1.0, 1.0)) * 180 / M_PI);
+  }
+  return worst;
+}
+
 BehaviourReport evaluate_behaviour(const std::string& label, const generate::Generator& gen, const data::Dataset* real,
                                    const BehaviourOptions& opt) {
   BehaviourReport rep;
@@ -396,6 +409,7 @@ BehaviourReport evaluate_behaviour(const std::string& label, const generate::Gen
     for (int64_t s = 0; s < opt.seeds; ++s) {
       const auto [cv, joints] = sample(c.actions, 2'000'000 + 100 * ci + uint64_t(s), false);
       r.passed += cv.pass, ++r.seeds;
+      r.tilted += max_torso_tilt_deg(joints) > kMaxTorsoTiltDeg;
       values.push_back(cv.value);
       if (c.actions.size() == 1) {
         const auto m = movement_of(joints);
@@ -438,7 +452,8 @@ nlohmann::json BehaviourReport::to_json() const {
                   {"value_median", c.value},
                   {"real_value_median", c.real_value},
                   {"amplitude_ratio", c.amplitude_ratio},
-                  {"jerk_ratio", c.jerk_ratio}});
+                  {"jerk_ratio", c.jerk_ratio},
+                  {"tilted", c.tilted}});
   return {{"label", label}, {"cases", cs}};
 }
 
@@ -491,8 +506,9 @@ std::string behaviour_markdown(const std::vector<BehaviourReport>& reports) {
   }
   out << '\n';
   for (const auto& r : reports) {
-    int64_t with_real = 0, met = 0, met_heldout = 0;
+    int64_t with_real = 0, met = 0, met_heldout = 0, tilted = 0, samples = 0;
     std::vector<double> amp, jerk;
+    for (const auto& c : r.cases) tilted += c.tilted, samples += c.seeds;
     for (const auto& c : r.cases) {
       if (c.real_count == 0 || c.real_passed * 2 < c.real_count) continue;  // the real segments mostly fail
       ++with_real;
@@ -504,9 +520,10 @@ std::string behaviour_markdown(const std::vector<BehaviourReport>& reports) {
         amp.push_back(r.cases[ci].amplitude_ratio), jerk.push_back(r.cases[ci].jerk_ratio);
     std::snprintf(buf, sizeof buf,
                   "%s: %lld of the %lld cases whose real segments mostly pass pass for >= 3 of 5 seeds (%lld with the "
-                  "held-out paraphrase); movement median %.0f %% of real, jerk median %.2fx real\n",
+                  "held-out paraphrase); movement median %.0f %% of real, jerk median %.2fx real; %lld of %lld "
+                  "samples fall over (torso > %.0f degrees from vertical)\n",
                   r.label.c_str(), (long long)met, (long long)with_real, (long long)met_heldout, 100 * median(amp),
-                  median(jerk));
+                  median(jerk), (long long)tilted, (long long)samples, kMaxTorsoTiltDeg);
     out << buf;
   }
   return out.str();

@@ -74,7 +74,13 @@ struct CaseResult {
   int64_t real_passed = 0, real_count = 0;     // the real segments (ceiling)
   double value = 0, real_value = 0;            // median over samples / over real segments
   double amplitude_ratio = 0, jerk_ratio = 0;  // samples' mean over the real segments' (0: no real)
+  int64_t tilted = 0;  // sampled seeds whose torso leans over kMaxTorsoTiltDeg at some frame (falls over)
 };
+// No action of the suite bends the torso this far from vertical (pelvis to neck); a sample that
+// does has fallen over (added after v6c_5000 bent flat at the start of a walk after a turn).
+inline constexpr double kMaxTorsoTiltDeg = 60;
+// The largest torso tilt from vertical over the frames, degrees (joints_zup: frames x 22 x 3).
+double max_torso_tilt_deg(const std::vector<double>& joints_zup);
 
 struct BehaviourReport {
   std::string label;
