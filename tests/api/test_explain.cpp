@@ -15,8 +15,10 @@ using namespace teach;
 
 namespace {
 
+// The hand cases are pinned to TEACH v5's vocabulary (models/teach_v5), not to whichever
+// model ships as the default.
 const Model& shipped() {
-  static const Model m = Model::load();
+  static const Model m = Model::load(test::source_path("models/teach_v5/model.safetensors"));
   return m;
 }
 
@@ -99,7 +101,8 @@ TEST(Explain, Errors) {
 // The C API hands out the same report, field by field, as the C++ API (and so as teach explain).
 TEST(Explain, CApiEqualsCpp) {
   teach_model* m = nullptr;
-  ASSERT_EQ(teach_model_load(nullptr, nullptr, &m), TEACH_OK) << teach_last_error();
+  const auto v5 = test::source_path("models/teach_v5/model.safetensors").string();
+  ASSERT_EQ(teach_model_load(v5.c_str(), nullptr, &m), TEACH_OK) << teach_last_error();
   std::vector<const char*> p;
   for (const auto& s : kPrompts) p.push_back(s.c_str());
   teach_report* r = nullptr;
@@ -140,8 +143,8 @@ TEST(Explain, AbsentActions) {
   entries[0].text = "walk", entries[1].text = "run", entries[2].text = "jump";
   const auto vocab = text::embed_vocabulary(entries, *enc);
   const std::vector<std::string> common = {"walk", "jump", "sit down", "lie down"};
-  const auto r = text::explain_prompts({"sit down", "walk", "lie down on the floor", "the stock market crashed"}, vocab,
-                                       *enc, "fixture", 1, common);
+  const auto r = text::explain_prompts({"sit down", "walk", "lie down", "the stock market crashed", "walk forward"},
+                                       vocab, *enc, "fixture", 1, common);
   EXPECT_EQ(r[0].absent, "sit down");
   EXPECT_EQ(r[0].verdict, Verdict::far);
   EXPECT_EQ(far_note(r[0]).rfind("note: this model's training data has no recordings of 'sit down'", 0), 0u);
@@ -149,6 +152,7 @@ TEST(Explain, AbsentActions) {
   EXPECT_EQ(r[1].verdict, Verdict::known);
   EXPECT_EQ(r[2].absent, "lie down");
   EXPECT_EQ(r[3].absent, "");
+  EXPECT_EQ(r[4].absent, "");  // related to "sit down"? no: to "walk", which the vocabulary has
   EXPECT_NE(text::to_json(r[0])["absent"], nullptr);
   EXPECT_EQ(text::to_json(r[1])["absent"], nullptr);
   // The shipped table loads (comments and blank lines skipped).

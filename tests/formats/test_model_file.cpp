@@ -111,30 +111,35 @@ TEST(ModelFile, OldTorchModelFilesNameTheConversion) {
 }
 
 TEST(ModelFile, ShippedModelsAreCurrent) {
-  // The card's vocabularies (models/README.md): 73 texts with training pairs. TEACH and Joint
-  // (v5) trained on windows cut at the left foot's landings, 912 pairs; Independent (v3) on
-  // v2's data, 978 (its crops do not use the pairs, but the vocabulary counts them).
+  // The card's vocabularies (models/README.md). TEACH v6: the frame-level labels' 101 texts with
+  // pairs plus 91 paraphrases, "stand" first. TEACH v5 (kept for comparison) and Joint v5 trained
+  // on windows cut at the left foot's landings, 912 pairs of 73 texts; Independent (v3) on v2's
+  // data, 978 (its crops do not use the pairs, but the vocabulary counts them).
   struct Shipped {
+    const char* dir;
     const char* method;
-    int64_t walk_pairs, stealthy_pairs, pairs;
+    size_t texts;
+    const char* first;
+    double first_seconds;
+    int64_t first_pairs, pairs;
   };
-  for (const auto& m :
-       {Shipped{"teach", 145, 107, 912}, Shipped{"independent", 147, 115, 978}, Shipped{"joint", 145, 107, 912}}) {
-    const auto f = read_model_file(test::source_path(std::string("models/") + m.method + "/model.safetensors"));
+  for (const auto& m : {Shipped{"teach", "teach", 192, "stand", 5338.6, 2780, 25741},
+                        Shipped{"teach_v5", "teach", 73, "walk", 350.5, 145, 912},
+                        Shipped{"independent", "independent", 73, "walk", 350.5, 147, 978},
+                        Shipped{"joint", "joint", 73, "walk", 350.5, 145, 912}}) {
+    const auto f = read_model_file(test::source_path(std::string("models/") + m.dir + "/model.safetensors"));
     EXPECT_EQ(std::string(to_string(f.meta.method)), m.method);
     EXPECT_EQ(f.meta.text_encoder.describe(), kUse.describe());
     EXPECT_EQ(f.meta.feat_mean.size(), 135u);
     const auto& v = f.meta.vocabulary;
-    ASSERT_EQ(v.entries.size(), 73u) << m.method;
+    ASSERT_EQ(v.entries.size(), m.texts) << m.dir;
     EXPECT_EQ(v.dim, 512);
-    EXPECT_EQ(v.entries[0].text, "walk");
-    EXPECT_EQ(v.entries[0].pairs, m.walk_pairs) << m.method;
-    EXPECT_NEAR(v.entries[0].seconds, 350.5, 0.05);
-    EXPECT_EQ(v.entries[1].text, "stealthy walk");
-    EXPECT_EQ(v.entries[1].pairs, m.stealthy_pairs) << m.method;
+    EXPECT_EQ(v.entries[0].text, m.first);
+    EXPECT_EQ(v.entries[0].pairs, m.first_pairs) << m.dir;
+    EXPECT_NEAR(v.entries[0].seconds, m.first_seconds, 0.05);
     int64_t pairs = 0;
     for (const auto& e : v.entries) pairs += e.pairs;
-    EXPECT_EQ(pairs, m.pairs) << m.method;
+    EXPECT_EQ(pairs, m.pairs) << m.dir;
   }
 }
 

@@ -24,6 +24,12 @@ def model():
 
 
 @pytest.fixture(scope="module")
+def v5():
+    # The explain hand cases are pinned to TEACH v5's vocabulary, not to the default model.
+    return teach.load(os.path.join(os.path.dirname(__file__), "../../models/teach_v5/model.safetensors"))
+
+
+@pytest.fixture(scope="module")
 def motion(model):
     return model.generate(ACTIONS, seed=3)
 
@@ -158,7 +164,8 @@ EXPLAIN = ["walk", "walk forward", "turn around", "sit down", "wave the right ha
            "the stock market crashed"]
 
 
-def test_explain_hand_cases(model):
+def test_explain_hand_cases(v5):
+    model = v5
     known, near, far = model.explain(["walk", "dancing", "the stock market crashed"])
     assert known["verdict"] == "known" and known["nearest"][0]["text"] == "walk"
     assert abs(known["nearest"][0]["similarity"] - 1) < 1e-6 and known["nearest"][0]["pairs"] == 145
@@ -179,8 +186,9 @@ def test_explain_same_report_as_the_cli(model):
     assert json.loads(cli.stdout) == model.explain(EXPLAIN)
 
 
-def test_generate_notes_far_prompts(tmp_path, model):
-    args = [CLI, "generate", "walk forward", "2", "turn around", "2", "sit down", "2", "wave the right hand", "2",
+def test_generate_notes_far_prompts(tmp_path, v5):
+    model = v5
+    args = [CLI, "generate", "--model", model.path, "walk forward", "2", "turn around", "2", "sit down", "2", "wave the right hand", "2",
             "turn around", "1", "-f", "npz", "-o", str(tmp_path)]
     out = subprocess.run(args, check=True, capture_output=True, text=True)
     notes = [line for line in out.stderr.splitlines() if line.startswith("note: ")]

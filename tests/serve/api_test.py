@@ -82,7 +82,7 @@ def main():
     s, h, b = request(port, "GET", "/v1/models")
     models = json.loads(b)
     assert s == 200 and [m["label"] for m in models["models"]] == ["teach", "independent", "joint"]
-    assert models["models"][0]["vocabulary"][0]["text"] == "walk" and models["limits"]["max_actions"] == 32
+    assert models["models"][0]["vocabulary"][0]["text"] == "stand" and models["limits"]["max_actions"] == 32
     assert {"format": "glb", "content_type": "model/gltf-binary"} in models["formats"], models["formats"]
     s, h, b = request(port, "GET", "/v1/openapi.json")
     assert s == 200 and "/v1/generate" in json.loads(b)["paths"]
@@ -103,6 +103,7 @@ def main():
     assert np.array(x["joints"]).shape == (T, 22, 3) and np.array(x["rotations"]).shape == (T, 22, 9)
     assert np.array(x["translation"]).shape == (T, 3)
     assert [r["verdict"] for r in j["prompts"]] == ["known", "far"], j["prompts"]  # no clip sits down
+    assert j["prompts"][1]["absent"] == "sit down", j["prompts"]
     for fmt, ctype in [("npz", "application/x-npz"), ("bvh", "application/x-bvh"), ("glb", "model/gltf-binary")]:
         s, h, b = request(port, "POST", "/v1/generate", dict(body, format=fmt))
         assert s == 200 and h["content-type"] == ctype, (fmt, s, b[:200])

@@ -43,11 +43,12 @@ std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompt
     for (size_t k = 0; k < n; ++k) best = std::max(best, cosine_similarity(x, &vocab.embeddings[k * d], int64_t(d)));
     return best;
   };
-  // The common actions no training text is near: what the data has no recordings of.
+  // The common actions no training text is a paraphrase of: what the data has no recordings of
+  // ("stand up" is 0.71 to "stand", "kneel down" 0.77 to "knee raises": related, not recorded).
   const auto c = enc.embed(common_actions, threads);
   std::vector<size_t> missing;
   for (size_t a = 0; a < common_actions.size(); ++a)
-    if (verdict_of(nearest_training(&c[a * d])) == Verdict::far) missing.push_back(a);
+    if (nearest_training(&c[a * d]) < kAbsentMatchSimilarity) missing.push_back(a);
   std::vector<PromptReport> out;
   for (size_t i = 0; i < prompts.size(); ++i) {
     std::vector<double> sim(n);
@@ -73,7 +74,7 @@ std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompt
       const double s = cosine_similarity(&e[i * d], &c[a * d], int64_t(d));
       if (s > best) best = s, best_a = a;
     }
-    if (!common_actions.empty() && verdict_of(best) != Verdict::far && best > r.nearest.front().similarity &&
+    if (!common_actions.empty() && best >= kAbsentMatchSimilarity && best > r.nearest.front().similarity &&
         std::find(missing.begin(), missing.end(), best_a) != missing.end()) {
       r.absent = common_actions[best_a];
       r.verdict = Verdict::far;

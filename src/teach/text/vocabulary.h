@@ -24,6 +24,10 @@ namespace teach::text {
 using teach::kKnownSimilarity;  // the public API's thresholds (teach/teach.hpp)
 using teach::kNearSimilarity;
 inline constexpr size_t kNearestTexts = 5;
+// A prompt asks for a common action when it is a paraphrase of it ("throw the ball" / "throw a
+// ball" 0.90, "climb up the stairs" / "climb stairs" 0.87 under USE-Lite), not merely related:
+// "walk forward" / "walk backwards" is 0.75.
+inline constexpr double kAbsentMatchSimilarity = 0.80;
 
 using teach::NearText;  // the public API's report types (teach/teach.hpp)
 using teach::PromptReport;
@@ -34,8 +38,9 @@ Verdict verdict_of(double similarity);
 formats::Vocabulary embed_vocabulary(std::vector<formats::VocabularyEntry> entries, TextEncoder& enc, int threads = 1);
 // One report per prompt against `vocab` (whose embeddings must come from `enc`'s family: same
 // width). Empty prompts and a model without a vocabulary are one-line errors naming `model`.
-// `common_actions`: actions users often ask for; a prompt at least near one of them (the most
-// similar) that no training text is near is reported absent: the data has no recordings of it.
+// `common_actions`: actions users often ask for; a prompt whose most similar one is at least
+// kAbsentMatchSimilarity to it and closer than any training text, and one no training text is
+// that similar to, is reported absent: the data has no recordings of it.
 std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompts, const formats::Vocabulary& vocab,
                                           TextEncoder& enc, const std::string& model, int threads = 1,
                                           const std::vector<std::string>& common_actions = {});
