@@ -23,7 +23,7 @@ target_include_directories(teach_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 teach_needs_plugins(teach_test_support)
 
 # Tests of the torch-free library, one program per module folder (the sanitizer job runs all).
-set(TEACH_CORE_TEST_DIRS core geometry body features data text infer formats generate eval io api serve web)
+set(TEACH_CORE_TEST_DIRS core geometry body features data text infer formats generate eval render io api serve web)
 foreach(dir ${TEACH_CORE_TEST_DIRS})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
   if(srcs)

@@ -55,6 +55,8 @@ foreach(layer core runtime geometry body features formats infer render io text g
     teach_layer(text EXCLUDE "(distilbert|wordpiece)\\.cpp$")
   elseif(layer STREQUAL "io")
     teach_layer(io SOURCES ${embedded})
+  elseif(layer STREQUAL "render")  # the browser has no ffmpeg to run
+    teach_layer(render EXCLUDE "ffmpeg_pipe\\.cpp$")
   else()
     teach_layer(${layer})
   endif()

@@ -1,16 +1,12 @@
 // The teach_media plugin: the renderer's render_video, render_frame and write_frame_png of
 // teach/render/video.h on cairo and ffmpeg (the core forwards to these).
+#include "teach/render/ffmpeg_pipe.h"
 #include "teach/render/media_backend.h"
+#include "teach/render/yuv.h"
 
 #include <cairo.h>
 #if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
 #endif
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -924,149 +920,6 @@ size_t pipe_bytes(const Scene& sc, PipeFormat f) {
   return f == PipeFormat::bgra ? 4 * n : n + n / 2;
 }
 
-// BGRA (opaque) to yuv420p as ffmpeg's default conversion makes it: BT.601, limited range
-// (Y 16..235, Cb/Cr 16..240), each chroma sample from the mean colour of its 2 x 2 pixels.
-// In 16.16 fixed point (the rounding of the exact formulas but for about one value in a
-// thousand, one level off). The AVX2 version (8 pixels a step) computes the same integers.
-struct YuvCoefficients {
-  int32_t yr, yg, yb, ur, ug, ub, vr, vg, vb;
-  static constexpr int32_t half = 1 << 15;
-  YuvCoefficients() {
-    constexpr double kr = 0.299, kb = 0.114, kg = 1 - kr - kb, ys = 219.0 / 255, cs = 224.0 / 255;
-    auto fix = [](double v) { return int32_t(std::lround(v * 65536)); };
-    // Y = 16 + ys (kr R + kg G + kb B); Cb = 128 + cs (B - luma) / (2 (1 - kb)); Cr likewise.
-    yr = fix(ys * kr), yg = fix(ys * kg), yb = fix(ys * kb);
-    const double cb = cs / (2 * (1 - kb)), cr = cs / (2 * (1 - kr));
-    ur = fix(-cb * kr), ug = fix(-cb * kg), ub = fix(cb * (1 - kb));
-    vr = fix(cr * (1 - kr)), vg = fix(-cr * kg), vb = fix(-cr * kb);
-  }
-};
-
-// Rows [y0, y1) of luma and chroma rows [c0, c1) from x = x0 on (the part the AVX2 version left).
-void yuv420p_rows(const YuvCoefficients& k, const uint8_t* bgra, size_t w, size_t h, uint8_t* out, size_t x0,
-                  size_t cx0) {
-  uint8_t* Y = out;
-  uint8_t* U = out + w * h;
-  uint8_t* V = U + (w / 2) * (h / 2);
-  const size_t cw = w / 2;
-  const int32_t half = YuvCoefficients::half;
-  for (size_t y = 0; y < h; ++y) {
-    const uint8_t* __restrict row = bgra + y * w * 4;
-    uint8_t* __restrict o = Y + y * w;
-    for (size_t x = x0; x < w; ++x) {
-      const int32_t b = row[4 * x], g = row[4 * x + 1], r = row[4 * x + 2];
-      o[x] = uint8_t(16 + ((k.yr * r + k.yg * g + k.yb * b + half) >> 16));
-    }
-  }
-  // Chroma from the sum of 2 x 2 pixels (four times the mean: the coefficients take a quarter).
-  for (size_t y = 0; y < h / 2; ++y) {
-    const uint8_t* __restrict r0 = bgra + 2 * y * w * 4;
-    const uint8_t* __restrict r1 = r0 + w * 4;
-    uint8_t* __restrict ou = U + y * cw;
-    uint8_t* __restrict ov = V + y * cw;
-    for (size_t x = cx0; x < cw; ++x) {
-      const int32_t b = r0[8 * x] + r0[8 * x + 4] + r1[8 * x] + r1[8 * x + 4];
-      const int32_t g = r0[8 * x + 1] + r0[8 * x + 5] + r1[8 * x + 1] + r1[8 * x + 5];
-      const int32_t r = r0[8 * x + 2] + r0[8 * x + 6] + r1[8 * x + 2] + r1[8 * x + 6];
-      const int32_t u = (k.ur * r + k.ug * g + k.ub * b + 4 * half) >> 18;
-      const int32_t v = (k.vr * r + k.vg * g + k.vb * b + 4 * half) >> 18;
-      ou[x] = uint8_t(std::clamp(128 + u, 0, 255));
-      ov[x] = uint8_t(std::clamp(128 + v, 0, 255));
-    }
-  }
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-// 4 vectors of 8 x 32-bit lanes (0..255 after saturation) -> 32 bytes in order (the packs work
-// on each 128-bit half, the permute undoes their interleaving).
-__attribute__((target("avx2"), always_inline)) inline __m256i pack4(__m256i a, __m256i b, __m256i c, __m256i d) {
-  return _mm256_permutevar8x32_epi32(_mm256_packus_epi16(_mm256_packs_epi32(a, b), _mm256_packs_epi32(c, d)),
-                                     _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7));
-}
-
-// The same integers, 32 luma and 16 chroma samples a step; returns where the scalar tail starts
-// (luma x, chroma x).
-__attribute__((target("avx2"))) std::array<size_t, 2> yuv420p_avx2(const YuvCoefficients& k, const uint8_t* bgra,
-                                                                   size_t w, size_t h, uint8_t* out) {
-  uint8_t* Y = out;
-  uint8_t* U = out + w * h;
-  uint8_t* V = U + (w / 2) * (h / 2);
-  const size_t cw = w / 2, xl = w / 32 * 32, xc = cw / 16 * 16;
-  const __m256i byte = _mm256_set1_epi32(255), half = _mm256_set1_epi32(YuvCoefficients::half);
-  const __m256i yr = _mm256_set1_epi32(k.yr), yg = _mm256_set1_epi32(k.yg), yb = _mm256_set1_epi32(k.yb);
-  for (size_t y = 0; y < h; ++y) {
-    const uint8_t* row = bgra + y * w * 4;
-    uint8_t* o = Y + y * w;
-    for (size_t x = 0; x < xl; x += 32) {
-      __m256i l[4];
-      for (int q = 0; q < 4; ++q) {
-        const __m256i p = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + 4 * (x + 8 * size_t(q))));
-        const __m256i b = _mm256_and_si256(p, byte), g = _mm256_and_si256(_mm256_srli_epi32(p, 8), byte),
-                      r = _mm256_and_si256(_mm256_srli_epi32(p, 16), byte);
-        const __m256i s = _mm256_add_epi32(_mm256_add_epi32(_mm256_mullo_epi32(r, yr), _mm256_mullo_epi32(g, yg)),
-                                           _mm256_add_epi32(_mm256_mullo_epi32(b, yb), half));
-        l[q] = _mm256_add_epi32(_mm256_srli_epi32(s, 16), _mm256_set1_epi32(16));
-      }
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(o + x), pack4(l[0], l[1], l[2], l[3]));
-    }
-  }
-  const __m256i ur = _mm256_set1_epi32(k.ur), ug = _mm256_set1_epi32(k.ug), ub = _mm256_set1_epi32(k.ub);
-  const __m256i vr = _mm256_set1_epi32(k.vr), vg = _mm256_set1_epi32(k.vg), vb = _mm256_set1_epi32(k.vb);
-  const __m256i half4 = _mm256_set1_epi32(4 * YuvCoefficients::half), mid = _mm256_set1_epi32(128);
-  for (size_t y = 0; y < h / 2; ++y) {
-    const uint8_t* r0 = bgra + 2 * y * w * 4;
-    const uint8_t* r1 = r0 + w * 4;
-    for (size_t x = 0; x < xc; x += 16) {
-      __m256i cu[2], cv[2];
-      for (int q = 0; q < 2; ++q) {
-        // 16 pixels of each row: sums of the two rows per channel, then of horizontal pairs
-        // (hadd gives samples 0 1 4 5 | 2 3 6 7; the permute puts them in order).
-        __m256i sum[3][2];
-        for (int half_i = 0; half_i < 2; ++half_i) {
-          const size_t px = 2 * (x + 8 * size_t(q)) + 8 * size_t(half_i);
-          const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(r0 + 4 * px));
-          const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(r1 + 4 * px));
-          for (int ch = 0; ch < 3; ++ch) {
-            const __m256i sh = _mm256_set1_epi64x(8 * ch);
-            sum[ch][half_i] = _mm256_add_epi32(_mm256_and_si256(_mm256_srl_epi32(a, _mm256_castsi256_si128(sh)), byte),
-                                               _mm256_and_si256(_mm256_srl_epi32(c, _mm256_castsi256_si128(sh)), byte));
-          }
-        }
-        __m256i ch3[3];
-        for (int ch = 0; ch < 3; ++ch)
-          ch3[ch] = _mm256_permute4x64_epi64(_mm256_hadd_epi32(sum[ch][0], sum[ch][1]), 0xD8);
-        const __m256i b = ch3[0], g = ch3[1], r = ch3[2];
-        const __m256i u = _mm256_add_epi32(_mm256_mullo_epi32(r, ur), _mm256_mullo_epi32(g, ug));
-        const __m256i v = _mm256_add_epi32(_mm256_mullo_epi32(r, vr), _mm256_mullo_epi32(g, vg));
-        cu[q] = _mm256_add_epi32(
-            mid, _mm256_srai_epi32(_mm256_add_epi32(u, _mm256_add_epi32(_mm256_mullo_epi32(b, ub), half4)), 18));
-        cv[q] = _mm256_add_epi32(
-            mid, _mm256_srai_epi32(_mm256_add_epi32(v, _mm256_add_epi32(_mm256_mullo_epi32(b, vb), half4)), 18));
-      }
-      // Saturating packs clamp to 0..255 as the scalar code does; U in the low 16 bytes, V high.
-      const __m256i uv = pack4(cu[0], cu[1], cv[0], cv[1]);
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(U + y * cw + x), _mm256_castsi256_si128(uv));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(V + y * cw + x), _mm256_extracti128_si256(uv, 1));
-    }
-  }
-  return {xl, xc};
-}
-#endif
-
-void bgra_to_yuv420p(const uint8_t* bgra, int W, int H, uint8_t* out) {
-  static const YuvCoefficients k;
-  const size_t w = size_t(W), h = size_t(H);
-#if defined(__x86_64__) && defined(__GNUC__)
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) {
-    const auto [xl, xc] = yuv420p_avx2(k, bgra, w, h, out);
-    if (xl < w || xc < w / 2) yuv420p_rows(k, bgra, w, h, out, xl, xc);
-    return;
-  }
-#endif
-  yuv420p_rows(k, bgra, w, h, out, 0, 0);
-}
-
 // Draws frames index(0), ..., index(n - 1) on `threads` threads and hands them to `sink` in
 // that order while the next ones are drawn. Each worker takes the next frame nobody has taken
 // and draws it into one of 2 x threads slots (frame i in slot i mod slots); it waits while that
@@ -1176,108 +1029,6 @@ std::string fmt_double(double v) {
   return std::string(buf, r.ptr);
 }
 
-std::string first_line(const std::filesystem::path& p) {
-  std::ifstream f(p);
-  std::string line;
-  while (std::getline(f, line))
-    if (!line.empty()) return line;
-  return "";
-}
-
-struct FileGuard {
-  std::filesystem::path p;
-  ~FileGuard() {
-    std::error_code ec;
-    if (!p.empty()) std::filesystem::remove(p, ec);
-  }
-};
-
-// Runs ffmpeg with raw BGRA frames on its standard input: `feed(write)` calls write(bytes, size)
-// for each frame in order (write returns false once ffmpeg stopped reading). stdout is
-// discarded, stderr goes to a log whose first line names a failure.
-using Sink = std::function<bool(const uint8_t*, size_t)>;
-void run_ffmpeg(const RenderOptions& o, const std::vector<std::string>& args,
-                const std::function<void(const Sink&)>& feed, const std::string& what) {
-  char log_tmpl[] = "/tmp/teach-ffmpeg-XXXXXX";
-  const int log_fd = ::mkstemp(log_tmpl);
-  if (log_fd < 0) throw Error(std::string("render: cannot create a log file: ") + std::strerror(errno));
-  FileGuard log_guard{log_tmpl};
-  int pipe_fd[2];
-  if (::pipe2(pipe_fd, O_CLOEXEC) != 0) {
-    ::close(log_fd);
-    throw Error(std::string("render: pipe: ") + std::strerror(errno));
-  }
-#ifdef F_SETPIPE_SZ
-  // Room for two frames (the default 64 KiB holds a seventh of one): writer and ffmpeg then wake
-  // each other per frame rather than per 64 KiB. Best effort (capped by fs.pipe-max-size).
-  (void)::fcntl(pipe_fd[1], F_SETPIPE_SZ, 1 << 20);
-#endif
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, pipe_fd[0], 0);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_adddup2(&fa, log_fd, 2);
-  std::vector<std::string> argv_s = {o.ffmpeg};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = ::posix_spawnp(&pid, o.ffmpeg.c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  ::close(pipe_fd[0]);
-  ::close(log_fd);
-  if (rc != 0) {
-    ::close(pipe_fd[1]);
-    if (rc == ENOENT)
-      throw Error("render: ffmpeg not found ('" + o.ffmpeg + "'); install Debian's ffmpeg (scripts/setup.sh)");
-    throw Error("render: cannot run " + o.ffmpeg + ": " + std::strerror(rc));
-  }
-
-  // A write to a pipe whose reader died raises SIGPIPE: block it here, take EPIPE instead and
-  // consume the pending signal before unblocking.
-  sigset_t pipe_set, old_set;
-  sigemptyset(&pipe_set);
-  sigaddset(&pipe_set, SIGPIPE);
-  pthread_sigmask(SIG_BLOCK, &pipe_set, &old_set);
-  bool broken = false;
-  std::string failure;
-  try {
-    feed([&](const uint8_t* data, size_t size) {
-      size_t done = 0;
-      while (done < size) {
-        const ssize_t w = ::write(pipe_fd[1], data + done, size - done);
-        if (w < 0) {
-          if (errno == EINTR) continue;
-          broken = true;
-          return false;
-        }
-        done += size_t(w);
-      }
-      return true;
-    });
-  } catch (const std::exception& e) {
-    failure = e.what();
-  }
-  ::close(pipe_fd[1]);
-  if (broken) {
-    const timespec zero{0, 0};
-    sigtimedwait(&pipe_set, nullptr, &zero);
-  }
-  pthread_sigmask(SIG_SETMASK, &old_set, nullptr);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (!failure.empty()) throw Error(failure);
-  const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-  if (!ok || broken) {
-    std::string why = first_line(log_tmpl);
-    if (why.empty())
-      why = WIFEXITED(status) ? "exit status " + std::to_string(WEXITSTATUS(status)) : "killed by a signal";
-    throw Error("render: ffmpeg failed " + what + ": " + why);
-  }
-}
-
 std::vector<uint8_t> render_frame_cairo(const body::MotionResult& m, int64_t frame, const RenderOptions& opts) {
   body::validate(m);
   check_options(opts);
@@ -1359,18 +1110,18 @@ void render_video_cairo(const std::filesystem::path& out, const body::MotionResu
       args.insert(args.end(), kX264.begin(), kX264.end());
       for (const char* a : {"-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4"}) args.push_back(a);
       args.push_back(tmp.string());
-      run_ffmpeg(opts, args, frames(m.frames, [](int64_t t) { return t; }), what);
+      run_ffmpeg(opts.ffmpeg, args, frames(m.frames, [](int64_t t) { return t; }), what);
       return;
     }
     // GIF, pass 1: one palette from up to 24 frames spread over the motion (streamed, so that
     // no pass holds all frames in memory); pass 2: every frame with that palette.
-    FileGuard palette{temp_path_for(out.parent_path() / (out.filename().string() + ".palette.png"))};
+    TempFileGuard palette{temp_path_for(out.parent_path() / (out.filename().string() + ".palette.png"))};
     std::vector<std::string> a1 = input;
     for (const char* a :
          {"-vf", "palettegen=max_colors=256:stats_mode=full", "-frames:v", "1", "-update", "1", "-f", "image2"})
       a1.push_back(a);
     a1.push_back(palette.p.string());
-    run_ffmpeg(opts, a1,
+    run_ffmpeg(opts.ffmpeg, a1,
                frames(samples, [&](int64_t i) { return samples > 1 ? i * (m.frames - 1) / (samples - 1) : 0; }),
                what + " (palette)");
     std::vector<std::string> a2 = input;
@@ -1381,7 +1132,7 @@ void render_video_cairo(const std::filesystem::path& out, const body::MotionResu
                           "-loop", "0", "-f", "gif"})
       a2.push_back(a);
     a2.push_back(tmp.string());
-    run_ffmpeg(opts, a2, frames(m.frames, [](int64_t t) { return t; }), what);
+    run_ffmpeg(opts.ffmpeg, a2, frames(m.frames, [](int64_t t) { return t; }), what);
   });
   if (bar) bar->finish();
 }

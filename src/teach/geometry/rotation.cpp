@@ -86,16 +86,19 @@ Quat quaternion_multiply(const Quat& a, const Quat& b) {
 
 std::array<double, 6> matrix_to_rot6d(const Mat3& R) { return {R.m[0], R.m[1], R.m[2], R.m[3], R.m[4], R.m[5]}; }
 
-template <class T>
-Mat3 rot6d_to_matrix(const T* d6) {
-  const Vec3 a1{double(d6[0]), double(d6[1]), double(d6[2])}, a2{double(d6[3]), double(d6[4]), double(d6[5])};
-  const Vec3 b1 = (1.0 / std::max(norm(a1), 1e-12)) * a1;
+Mat3 orthonormal_rows(const Vec3& a1, const Vec3& a2, double eps) {
+  const Vec3 b1 = (1.0 / std::max(norm(a1), eps)) * a1;
   Vec3 b2 = a2 - dot(b1, a2) * b1;
-  b2 = (1.0 / std::max(norm(b2), 1e-12)) * b2;
+  b2 = (1.0 / std::max(norm(b2), eps)) * b2;
   const Vec3 b3 = cross(b1, b2);
   Mat3 R;
   R.m = {b1.x, b1.y, b1.z, b2.x, b2.y, b2.z, b3.x, b3.y, b3.z};
   return R;
+}
+
+template <class T>
+Mat3 rot6d_to_matrix(const T* d6) {
+  return orthonormal_rows({double(d6[0]), double(d6[1]), double(d6[2])}, {double(d6[3]), double(d6[4]), double(d6[5])});
 }
 template Mat3 rot6d_to_matrix<float>(const float*);
 template Mat3 rot6d_to_matrix<double>(const double*);

@@ -42,7 +42,10 @@ Quat quaternion_multiply(const Quat& a, const Quat& b);
 
 // Rows 0 and 1.
 std::array<double, 6> matrix_to_rot6d(const Mat3& R);
-// b1 = n(a1), b2 = n(a2 - (b1.a2) b1), b3 = b1 x b2, as rows; d6 holds 6 numbers.
+// Gram-Schmidt: b1 = n(a1), b2 = n(a2 - (b1.a2) b1), b3 = b1 x b2, as the rows of a rotation;
+// a norm under `eps` counts as eps (degenerate input stays finite).
+Mat3 orthonormal_rows(const Vec3& a1, const Vec3& a2, double eps = 1e-12);
+// orthonormal_rows of the two rows d6 holds (6 numbers).
 template <class T>
 Mat3 rot6d_to_matrix(const T* d6);
 

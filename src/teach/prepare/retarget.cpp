@@ -39,15 +39,7 @@ double rest_length(int j) {
 }
 
 // Orthonormal frame [x, y, z] as columns from an across (x) and an up (y) direction.
-Mat3 frame_from(const Vec3& across, const Vec3& up) {
-  const Vec3 x = (1.0 / std::max(norm(across), 1e-9)) * across;
-  Vec3 y = up - dot(up, x) * x;
-  y = (1.0 / std::max(norm(y), 1e-9)) * y;
-  const Vec3 z = cross(x, y);
-  Mat3 F;
-  F.m = {x.x, y.x, z.x, x.y, y.y, z.y, x.z, y.z, z.z};
-  return F;
-}
+Mat3 frame_from(const Vec3& across, const Vec3& up) { return geometry::orthonormal_rows(across, up, 1e-9).transpose(); }
 
 // The minimal rotation taking direction a to direction b.
 Mat3 swing(const Vec3& a_in, const Vec3& b_in) {
