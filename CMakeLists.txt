@@ -1,4 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)  # scripts/tidy.sh reads build/compile_commands.json
 project(teach VERSION 0.3.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -17,6 +18,9 @@ option(TEACH_BUILD_TESTS "Build the test suite" ON)
 # through their imported targets); CI builds with TEACH_WERROR=ON, so a new warning fails it.
 option(TEACH_WERROR "Treat warnings as errors (CI)" OFF)
 add_compile_options(-Wall -Wextra)
+# Stricter on the torch-free code (the layers, the CLI, the plugins, their tests): LibTorch's
+# own headers are not clean under these.
+set(TEACH_STRICT_WARNINGS -Wshadow -Wpedantic)
 if(TEACH_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -149,6 +153,7 @@ set(TEACH_PLUGIN_TARGETS "")
 foreach(p zip media gltf serve)
   if(TEACH_PLUGINS)
     add_library(teach_${p} MODULE ${TEACH_PLUGIN_${p}})
+    target_compile_options(teach_${p} PRIVATE ${TEACH_STRICT_WARNINGS})
     target_link_libraries(teach_${p} PRIVATE teach ${TEACH_PLUGIN_LIBS_${p}})
     target_link_options(teach_${p} PRIVATE -Wl,--as-needed)
     set_target_properties(teach_${p} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR} CXX_VISIBILITY_PRESET hidden)
@@ -174,6 +179,7 @@ set_target_properties(teach PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB TEACH_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(teach_cli ${TEACH_CLI_SOURCES})
+target_compile_options(teach_cli PRIVATE ${TEACH_STRICT_WARNINGS})
 set_target_properties(teach_cli PROPERTIES OUTPUT_NAME teach)
 target_link_libraries(teach_cli PRIVATE teach CLI11::CLI11)
 target_include_directories(teach_cli PRIVATE src)

@@ -53,6 +53,7 @@ function(teach_layer name)
   endif()
   add_library(teach_layer_${name} OBJECT ${srcs} ${L_SOURCES})
   set_target_properties(teach_layer_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(teach_layer_${name} PRIVATE ${TEACH_STRICT_WARNINGS})
   # Its include tree: links to its own folder and to every layer below that it may reach.
   set(tree ${CMAKE_BINARY_DIR}/layers/${name})
   file(MAKE_DIRECTORY ${tree}/teach)

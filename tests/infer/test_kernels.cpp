@@ -182,7 +182,7 @@ TEST_P(KernelsTest, ActivationsMatchDouble) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Isa, KernelsTest, ::testing::ValuesIn(isa_names()),
-                         [](const auto& info) { return info.param; });
+                         [](const auto& p) { return p.param; });
 
 TEST(Kernels, EveryIsaGivesTheSameGemmToRounding) {
   KernelScope scope;

@@ -167,7 +167,7 @@ std::string fit_text(cairo_t* cr, const std::string& text, double max_w) {
     do t.pop_back();
     while (!t.empty() && (static_cast<unsigned char>(t.back()) & 0xC0) == 0x80);
     if (!t.empty()) t.pop_back();  // the lead byte of the cut character (or an ASCII one)
-    const std::string c = t + "...";
+    std::string c = t + "...";
     cairo_text_extents(cr, c.c_str(), &e);
     if (e.x_advance <= max_w) return c;
   }
@@ -1094,7 +1094,7 @@ void render_video_cairo(const std::filesystem::path& out, const body::MotionResu
   std::optional<Progress> bar;
   if (opts.progress) bar.emplace("render " + out.filename().string(), samples + m.frames, Progress::Output::tty_only);
   int64_t done_before = 0;  // frames of earlier passes, for the bar
-  auto frames = [&](int64_t n, std::function<int64_t(int64_t)> index) {
+  auto frames = [&](int64_t n, const std::function<int64_t(int64_t)>& index) {
     return [&, n, index](const Sink& sink) {
       draw_in_order(sc, pre, n, index, threads, format, sink, [&](int64_t k) {
         if (bar) bar->update(done_before + k);

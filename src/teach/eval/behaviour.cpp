@@ -459,7 +459,7 @@ nlohmann::json BehaviourReport::to_json() const {
 
 std::string behaviour_markdown(const std::vector<BehaviourReport>& reports) {
   std::ostringstream out;
-  char buf[256];
+  char buf[1024];
   if (reports.empty()) return "";
   const auto& suite = behaviour_suite();
   out << "| case | real segments pass |";

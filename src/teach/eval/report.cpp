@@ -203,9 +203,9 @@ std::string EvalReport::markdown() const {
 
   if (!faithfulness.empty()) {
     const size_t K = faith_heldout_texts.size();
-    auto rate = [](int64_t correct, int64_t samples, double se) {
-      return pct(correct, samples) + (samples ? " ± " + fmt(100 * se, 1) : "") + " (" + std::to_string(correct) + "/" +
-             std::to_string(samples) + ")";
+    auto rate = [](int64_t correct, int64_t n, double se) {
+      return pct(correct, n) + (n ? " ± " + fmt(100 * se, 1) : "") + " (" + std::to_string(correct) + "/" +
+             std::to_string(n) + ")";
     };
     o << "\nText faithfulness (top-1 nearest real window in pose-feature space; " << faith_texts.size()
       << " most frequent training texts x " << faith_samples << " samples of " << faith_frames

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <utility>
 
 #include "teach/core/atomic_file.h"
 #include "teach/core/enums.h"
@@ -139,7 +140,7 @@ void register_format(const FormatInfo& info, std::function<std::string(const Mot
   auto file = [bytes](const std::filesystem::path& p, const Motion& m, const ExportOptions& o) {
     write_file_atomic(p, bytes(m, o));
   };
-  io::register_format({info.name, info.suffix, info.content_type, file, bytes, info.on_web});
+  io::register_format({info.name, info.suffix, info.content_type, file, std::move(bytes), info.on_web});
 }
 
 std::filesystem::path export_path(const std::filesystem::path& base, const std::string& format) {

@@ -276,9 +276,15 @@ std::vector<LabelSegment> segment_motion(std::span<const Vec3> joints, double fp
       lab[size_t(t)] = {Primitive::raise_arms, l ? "raise the left arm" : "raise the right arm"};
   }
   const int64_t d = std::max<int64_t>(1, std::llround(0.1 * fps));
-  for (const auto& [wrist, shoulder, name] :
-       {std::tuple{body::kLeftWrist, body::kLeftShoulder, "wave the left hand"},
-        std::tuple{body::kRightWrist, body::kRightShoulder, "wave the right hand"}}) {
+  // Named members rather than structured bindings: clang 14 (clang-tidy) cannot capture those.
+  struct Arm {
+    int wrist, shoulder;
+    const char* name;
+  };
+  for (const Arm& arm : {Arm{body::kLeftWrist, body::kLeftShoulder, "wave the left hand"},
+                         Arm{body::kRightWrist, body::kRightShoulder, "wave the right hand"}}) {
+    const int wrist = arm.wrist, shoulder = arm.shoulder;
+    const char* name = arm.name;
     // The wrist's sideways position in the body frame.
     std::vector<double> side{};
     side.resize(size_t(T));
@@ -325,12 +331,16 @@ std::vector<LabelSegment> segment_motion(std::span<const Vec3> joints, double fp
   }
   // 5. Kicks: one foot high, its leg stretched (the ankle near the knee's height or above: a knee
   // raise keeps the shin down), while the other foot stays down.
-  for (const auto& [foot, other, ankle, knee] :
-       {std::tuple{&s.left_foot, &s.right_foot, body::kLeftAnkle, body::kLeftKnee},
-        std::tuple{&s.right_foot, &s.left_foot, body::kRightAnkle, body::kRightKnee}})
+  struct Leg {
+    const std::vector<double>*foot, *other;
+    int ankle, knee;
+  };
+  for (const Leg& leg : {Leg{&s.left_foot, &s.right_foot, body::kLeftAnkle, body::kLeftKnee},
+                         Leg{&s.right_foot, &s.left_foot, body::kRightAnkle, body::kRightKnee}})
     for (const auto& r : runs_where(T, [&](int64_t t) {
-           return (*foot)[size_t(t)] >= th.kick_height_m && (*other)[size_t(t)] < s.contact_height + th.airborne_m &&
-                  J(t)[ankle].z >= J(t)[knee].z - th.kick_shin_drop_m;
+           return (*leg.foot)[size_t(t)] >= th.kick_height_m &&
+                  (*leg.other)[size_t(t)] < s.contact_height + th.airborne_m &&
+                  J(t)[leg.ankle].z >= J(t)[leg.knee].z - th.kick_shin_drop_m;
          }))
       mark(r, {Primitive::kick, "kick"});
   // 6. Jumps: both feet in the air long enough, the pelvis rising over its standing height.
