@@ -181,8 +181,7 @@ TEST_P(KernelsTest, ActivationsMatchDouble) {
   EXPECT_LE(err, 2e-6);  // A&S 7.1.26 erf: |error| <= 1.5e-7, times |x| / 2 plus float rounding
 }
 
-INSTANTIATE_TEST_SUITE_P(Isa, KernelsTest, ::testing::ValuesIn(isa_names()),
-                         [](const auto& p) { return p.param; });
+INSTANTIATE_TEST_SUITE_P(Isa, KernelsTest, ::testing::ValuesIn(isa_names()), [](const auto& p) { return p.param; });
 
 TEST(Kernels, EveryIsaGivesTheSameGemmToRounding) {
   KernelScope scope;
