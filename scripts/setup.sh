@@ -27,7 +27,7 @@ CORE_PACKAGES=(
 FULL_PACKAGES=(
   libtorch-dev libopenblas0-openmp        # teach-train: LibTorch; OpenBLAS (without it torch is ~20x slower)
   libgloo-dev                             # teach-train: the headers c10d's ProcessGroupGloo includes (data-parallel ranks)
-  libgtest-dev libgmock-dev clang-format clang-tidy-14  # tests; style; scripts/tidy.sh
+  libgtest-dev libgmock-dev clang-format clang-tidy-14 libomp-14-dev  # tests; style; scripts/tidy.sh (clang needs its own omp.h)
   python3-torch python3-pytest python3-wheel  # test references, the PyTorch comparison, the module's tests, its wheel
   chromium                                # headless real-client test of the HTML viewer and the web site
   emscripten                              # teach.wasm for teach web-export (the teach_wasm target)

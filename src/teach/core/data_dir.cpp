@@ -69,7 +69,7 @@ std::filesystem::path data_dir() {
 
 std::filesystem::path data_file(const std::filesystem::path& rel, const char* what) {
   const auto dir = data_dir();
-  const auto p = dir / rel;
+  auto p = dir / rel;
   std::error_code ec;
   if (!std::filesystem::exists(p, ec))
     throw Error(std::string(what) + " not found: no " + p.string() + " in teach's data folder (run scripts/setup.sh " +

@@ -360,7 +360,7 @@ void ground_truth(const EvalContext& c, EvalReport& rep) {
 }  // namespace
 
 EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, const std::vector<EvalModel>& models,
-                    std::shared_ptr<text::TextEncoder> text, const EvalOptions& opt) {
+                    const std::shared_ptr<text::TextEncoder>& text, const EvalOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   EvalContext c = prepare(ds, dataset_name, models, text, opt);
   EvalReport rep;

@@ -111,6 +111,6 @@ JointSeq clip_joints(const data::Dataset& ds, int32_t clip, int64_t begin, int64
 JointSeq result_joints(const body::MotionResult& m);
 
 EvalReport evaluate(const data::Dataset& ds, const std::string& dataset_name, const std::vector<EvalModel>& models,
-                    std::shared_ptr<text::TextEncoder> text, const EvalOptions& opt);
+                    const std::shared_ptr<text::TextEncoder>& text, const EvalOptions& opt);
 
 }  // namespace teach::eval

@@ -32,7 +32,8 @@ void SelfAttentionBlock::operator()(float* x, int64_t B, int64_t S, const int64_
   float* attn = ws.get(Slot::attn, size_t(rows * D));
   const int nt = team_size(threads, rows, D);
   const auto scratch = AttentionScratch::get(ws, B, S, D, heads, nt);
-  const float scale = 1.0f / std::sqrt(float(D / heads));
+  const int64_t head_dim = D / heads;  // whole: heads divides D
+  const float scale = 1.0f / std::sqrt(float(head_dim));
   run_team(nt, [&] {
     in_proj.shared(x, rows, D, qkv, 3 * D);
     self_attention_shared(qkv, B, S, lengths, D, heads, scale, attn, D, scratch);

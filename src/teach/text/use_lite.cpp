@@ -62,8 +62,8 @@ struct UseLayer {
           d, eps};
     };
     // kernel [in, out] (a MatMul operand, or a 1x1 convolution's [1, 1, in, out]), used in place.
-    auto linear = [&](const std::string& kernel, std::vector<int64_t> kshape, const std::string& bias, int64_t din,
-                      int64_t dout) {
+    auto linear = [&](const std::string& kernel, const std::vector<int64_t>& kshape, const std::string& bias,
+                      int64_t din, int64_t dout) {
       return infer::view_linear(w.f32(kernel, kshape), w.f32(bias, {dout}), din, dout);
     };
     const std::string mha = kModule + "Encode/Layer_" + std::to_string(l) + "/TransformerLayer/MultiheadAttention/";
