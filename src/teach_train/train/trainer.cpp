@@ -137,10 +137,7 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
     if (cfg.method == Method::teach && p.t_begin - p.a_begin <= P) continue;
     Sample s;
     s.pair = int64_t(i), s.clip = p.clip, s.begin = p.a_begin, s.end = p.b_end;
-    if (cfg.method == Method::teach)
-      s.text_0 = p.text_a, s.text_1 = p.text_b;
-    else
-      s.text_0 = p.text_a + ", " + p.text_b;
+    s.text_0 = p.text_a, s.text_1 = p.text_b;  // Joint joins them per draw (sample_texts)
     out.push_back(std::move(s));
   }
   return out;
@@ -279,8 +276,13 @@ model::PairBatch Trainer::rank_batch(int64_t step) {
 
 std::pair<std::string, std::string> Trainer::sample_texts(const Sample& s, uint64_t crop_seed, int64_t place,
                                                           bool augment) const {
+  // Joint reads both actions as one text, each possibly paraphrased.
+  auto joined = [this](std::pair<std::string, std::string> t) {
+    if (cfg_.method == Method::joint) return std::pair<std::string, std::string>{t.first + ", " + t.second, ""};
+    return t;
+  };
   // Training draws may take a paraphrase of a text (TrainConfig::paraphrase_share); never validation.
-  if (!augment || cfg_.paraphrase_share <= 0) return {s.text_0, s.text_1};
+  if (!augment || cfg_.paraphrase_share <= 0) return joined({s.text_0, s.text_1});
   std::mt19937_64 words(mix(crop_seed ^ 0x9A7A9ull, uint64_t(place)));
   auto say = [&](const std::string& t) -> std::string {
     const double u = double(words() >> 11) * 0x1.0p-53;
@@ -289,7 +291,7 @@ std::pair<std::string, std::string> Trainer::sample_texts(const Sample& s, uint6
     return it->second[size_t(words() % it->second.size())];
   };
   auto a = say(s.text_0);
-  return {std::move(a), say(s.text_1)};
+  return joined({std::move(a), s.text_1.empty() ? std::string() : say(s.text_1)});
 }
 
 std::vector<std::string> Trainer::batch_texts(int64_t step) const {

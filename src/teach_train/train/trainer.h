@@ -42,7 +42,7 @@ namespace teach::train {
 // are made when a sample's batch is (on the loader thread), so that a large corpus is never
 // held as tensors. Pairs need an action 0 longer than P for TEACH.
 struct Sample {
-  std::string text_0, text_1;  // text_1: TEACH's second action
+  std::string text_0, text_1;  // a pair's two actions (TEACH, Joint); Independent: text_0 only
   int64_t pair = -1;           // in Dataset::pairs (teach, joint)
   int32_t clip = 0;            // the clip and frames of the pair, or of the segment (independent:
   int64_t begin = 0, end = 0;  // cropped when drawn)
