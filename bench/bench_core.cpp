@@ -3,6 +3,8 @@
 //
 //   bench_core gen     --model FILE --k K [--frames 60] [--runs N] [--synthetic-text] [--threads N]
 //   bench_core decoder --model FILE --frames T [--runs N] [--threads N]
+//   bench_core session --model FILE --k K [--frames 60] [--runs N] [--synthetic-text] [--threads N]
+//     (the time of one append to a session that holds K actions already)
 //
 // Prints one JSON object. --synthetic-text replaces the sentence encoder by fixed random token
 // features (8 tokens), the input the LibTorch and PyTorch timings get too.
@@ -13,6 +15,7 @@
 #include "bench_util.h"
 #include "teach/core/random.h"
 #include "teach/generate/generator.h"
+#include "teach/generate/session.h"
 #include "teach/infer/kernels.h"
 #include "teach/io/bvh_export.h"
 #include "teach/io/gltf_export.h"
@@ -134,16 +137,56 @@ int run_decoder(const std::map<std::string, std::string>& a) {
   return 0;
 }
 
+// One append of a 2 s action (F frames) to a session that already holds K actions: whether its
+// time grows with K. With the real text encoder every timed action has a new text (the
+// encoder's cache cleared), as when a user types it.
+int run_session(const std::map<std::string, std::string>& a) {
+  const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")),
+                runs = std::stoll(get(a, "runs", "20"));
+  const bool synthetic = a.count("synthetic-text");
+  const int threads = std::stoi(get(a, "threads", std::to_string(default_threads())));
+  auto net = std::make_shared<infer::TeachNet>(formats::read_model_file(a.at("model")), a.at("model"));
+  std::shared_ptr<text::TextEncoder> txt =
+      synthetic ? std::shared_ptr<text::TextEncoder>(std::make_shared<SyntheticText>(net->meta().text_encoder))
+                : text::make_default_text_encoder();
+  auto* cached = dynamic_cast<text::CachedTextEncoder*>(txt.get());
+  const auto gen = std::make_shared<const generate::Generator>(net, txt);
+  generate::GenerateOptions opt;
+  opt.threads = threads;
+  generate::Session session(gen, opt);
+  const auto texts = action_texts(std::max<int64_t>(K, 1) + runs + 2);
+  for (int64_t k = 0; k < K; ++k) session.append({texts[size_t(k)], F});
+  std::vector<double> t;
+  for (int64_t r = -2; r < runs; ++r) {
+    if (cached) cached->clear();
+    const auto t0 = Clock::now();
+    session.append({texts[size_t(K + r + 2)], F});
+    if (r >= 0) t.push_back(seconds_since(t0));
+  }
+  std::printf("%s\n", nlohmann::json({{"mode", "session"},
+                                      {"method", std::string(to_string(gen->method()))},
+                                      {"k", K},
+                                      {"frames", F},
+                                      {"threads", threads},
+                                      {"synthetic_text", synthetic},
+                                      {"append", summary(t)},
+                                      {"peak_rss_mb", peak_rss_mb()}})
+                          .dump()
+                          .c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
     teach::configure_runtime();
-    if (argc < 2) throw teach::Error("usage: bench_core gen|decoder [--key value ...]");
+    if (argc < 2) throw teach::Error("usage: bench_core gen|decoder|session [--key value ...]");
     const auto a = parse_args(argc, argv, 2);
     const std::string mode = argv[1];
     if (mode == "gen") return run_gen(a);
     if (mode == "decoder") return run_decoder(a);
+    if (mode == "session") return run_session(a);
     throw teach::Error("unknown mode " + mode);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_core: error: %s\n", e.what());

@@ -30,7 +30,6 @@ int run_init(const std::map<std::string, std::string>& a) {
   torch::manual_seed(0);
   model::TeachModel m(cfg.model);
   formats::ModelMeta meta;
-  meta.method = cfg.method;
   meta.config = cfg.model;
   meta.feat_mean.assign(135, 0.0);
   meta.feat_std.assign(135, 1.0);
@@ -70,11 +69,11 @@ int run_gen(const std::map<std::string, std::string>& a) {
     NormalStream stream(uint64_t(r + 2));
     auto t0 = Clock::now();
     model::forward_seq(
-        m, meta.method, text, actions, 8, false, [&](size_t, float* eps, int64_t D) { stream.fill(eps, D); }, &meta);
+        m, text, actions, 8, false, [&](size_t, float* eps, int64_t D) { stream.fill(eps, D); }, &meta);
     if (r >= 0) t.push_back(seconds_since(t0));
   }
   std::printf("%s\n", nlohmann::json({{"mode", "gen"},
-                                      {"method", std::string(to_string(meta.method))},
+                                      {"method", std::string(to_string(meta.config.method))},
                                       {"k", K},
                                       {"frames", K * F},
                                       {"threads", at::get_num_threads()},
@@ -90,7 +89,7 @@ int run_train(const std::map<std::string, std::string>& a) {
                 runs = std::stoll(get(a, "runs", "10"));
   auto model = model::load_model_file(a.at("model"));
   model->train();
-  const bool teach_kind = model->cfg.is_teach();
+  const bool teach_kind = model->cfg.traits().past_conditioned;
   auto g = at::make_generator<at::CPUGeneratorImpl>(3);
   model::PairBatch b;
   const int64_t L = kSyntheticTokens;
@@ -116,7 +115,7 @@ int run_train(const std::map<std::string, std::string>& a) {
   int64_t params = 0;
   for (const auto& p : model->parameters()) params += p.numel();
   std::printf("%s\n", nlohmann::json({{"mode", "train"},
-                                      {"kind", model->cfg.kind},
+                                      {"kind", std::string(model->cfg.traits().kind)},
                                       {"batch", B},
                                       {"frames", F},
                                       {"threads", at::get_num_threads()},

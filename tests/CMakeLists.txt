@@ -106,6 +106,10 @@ endif()
 add_test(NAME serve.api COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/serve/api_test.py
                                 $<TARGET_FILE:teach_cli> ${CMAKE_SOURCE_DIR})
 set_tests_properties(serve.api PROPERTIES PASS_REGULAR_EXPRESSION "serve api: ok" TIMEOUT 300)
+# Live sessions over loopback: parts equal /v1/generate, npz parts, limits, expiry, errors, metrics.
+add_test(NAME serve.sessions COMMAND ${TEACH_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/serve/session_test.py
+                                     $<TARGET_FILE:teach_cli> ${CMAKE_SOURCE_DIR})
+set_tests_properties(serve.sessions PROPERTIES PASS_REGULAR_EXPRESSION "serve sessions: ok" TIMEOUT 200)
 # The web app in headless Chromium (puppeteer-core): type, drag, generate, play, scrub, download.
 add_test(NAME serve.browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/browser_test.sh $<TARGET_FILE:teach_cli>
                                     ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/serve_app.png)

@@ -36,7 +36,8 @@
 extern "C" {
 #endif
 
-#define TEACH_API_VERSION 3 /* 2: teach_explain and teach_report_*; 3: teach_generate_options.ground */
+#define TEACH_API_VERSION \
+  4 /* 2: teach_explain and teach_report_*; 3: teach_generate_options.ground; 4: teach_session_* */
 
 typedef enum teach_status {
   TEACH_OK = 0,
@@ -64,6 +65,7 @@ typedef enum teach_verdict { TEACH_VERDICT_KNOWN = 0, TEACH_VERDICT_NEAR = 1, TE
 typedef struct teach_model teach_model;
 typedef struct teach_motion teach_motion;
 typedef struct teach_report teach_report;
+typedef struct teach_session teach_session;
 
 typedef struct teach_action {
   const char* text; /* UTF-8 */
@@ -118,6 +120,29 @@ TEACH_API const char* teach_report_nearest_text(const teach_report* report, size
 TEACH_API double teach_report_nearest_similarity(const teach_report* report, size_t i, size_t k); /* cosine */
 TEACH_API int64_t teach_report_nearest_pairs(const teach_report* report, size_t i, size_t k);     /* training pairs */
 TEACH_API double teach_report_nearest_seconds(const teach_report* report, size_t i, size_t k); /* of training motion */
+
+/* Since API version 4. A motion that grows one action at a time (docs/GENERATION.md, "Sessions"):
+ * each append decodes one action and returns (in *out, to free) the frames that became final;
+ * frames once returned never change, and what the appends and finish return, concatenated, is
+ * teach_generate of all the actions with the same options. With grounding on, the last
+ * teach_session_held_back frames wait for the next append or finish. TEACH and Independent
+ * models (a Joint model fails to open one). max_actions, max_frames: 0 for the defaults (10000
+ * actions, the model's longest sequence). One session is used by one thread at a time; the
+ * model may serve many sessions at once, and must outlive them. */
+TEACH_API teach_status teach_session_open(const teach_model* model, const teach_generate_options* opt,
+                                          int64_t max_actions, int64_t max_frames, teach_session** out);
+TEACH_API void teach_session_free(teach_session* session);
+TEACH_API teach_status teach_session_append(teach_session* session, const char* text, double seconds,
+                                            teach_motion** out);
+TEACH_API teach_status teach_session_append_frames(teach_session* session, const char* text, int64_t frames,
+                                                   teach_motion** out);
+/* The frames held back; then the session takes no more actions until teach_session_reset. */
+TEACH_API teach_status teach_session_finish(teach_session* session, teach_motion** out);
+TEACH_API teach_status teach_session_motion(const teach_session* session, teach_motion** out); /* all returned */
+TEACH_API void teach_session_reset(teach_session* session);
+TEACH_API size_t teach_session_action_count(const teach_session* session);
+TEACH_API int64_t teach_session_frames(const teach_session* session); /* returned so far */
+TEACH_API int64_t teach_session_held_back(const teach_session* session);
 
 TEACH_API void teach_motion_free(teach_motion* motion);
 TEACH_API int64_t teach_motion_frames(const teach_motion* motion);

@@ -169,6 +169,14 @@ TEACH_API std::filesystem::path shipped_model_path(Method method);
 // The vocabulary a model file carries (reads its header only); empty where it carries none.
 TEACH_API std::vector<VocabularyEntry> model_vocabulary(const std::filesystem::path& model_file);
 
+// The limits of a Session (one-line errors past them); 0 frames: the model's max_total_frames().
+struct SessionLimits {
+  int64_t max_actions = 10000;
+  int64_t max_frames = 0;
+};
+
+class Session;
+
 class TEACH_API Model {
  public:
   static Model load(const std::filesystem::path& path = default_model_path(), const LoadOptions& opt = {});
@@ -189,6 +197,10 @@ class TEACH_API Model {
   void validate(const std::vector<Action>& actions, const GenerateOptions& opt = {}) const;
   // Thread-safe: one Model serves concurrent calls.
   Motion generate(const std::vector<Action>& actions, const GenerateOptions& opt = {}) const;
+  // A motion that grows one action at a time (docs/GENERATION.md, "Sessions"): what its appends
+  // return, concatenated, is generate() of all its actions with the same options. TEACH and
+  // Independent models; a Joint model refuses with a one-line error.
+  Session session(const GenerateOptions& opt = {}, const SessionLimits& limits = {}) const;
   // Sentence embeddings of the model's text encoder: texts x sentence_dim() floats.
   std::vector<float> encode_text(const std::vector<std::string>& texts, int threads = 0) const;
   int64_t sentence_dim() const;
@@ -198,6 +210,37 @@ class TEACH_API Model {
  private:
   explicit Model(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
   std::shared_ptr<const Impl> impl_;
+};
+
+// A motion growing one action at a time (Model::session). Frames it returned never change;
+// with grounding on, it holds back held_back() frames (grounding's look-ahead) until the next
+// append or finish(). One session is used by one thread at a time; one Model serves many.
+class TEACH_API Session {
+ public:
+  Session(Session&&) noexcept;
+  Session& operator=(Session&&) noexcept;
+  ~Session();
+
+  // Decodes the action; returns the frames that became final (texts and lengths: the parts of
+  // the actions they belong to; possibly no frames for a very short first action).
+  Motion append(const Action& action);
+  // The frames held back; the session then takes no more actions until reset().
+  Motion finish();
+  Motion motion() const;  // every frame returned so far
+  void reset();           // empty again, with the same options and seed
+
+  int64_t actions() const;
+  int64_t frames() const;          // returned so far
+  int64_t pending_frames() const;  // decoded but held back
+  int64_t held_back() const;       // after each append: grounding's look-ahead (frames), or 0
+  bool finished() const;
+
+  struct Impl;
+
+ private:
+  friend class Model;
+  explicit Session(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
 };
 
 // The default sentence encoder on its own (Universal Sentence Encoder Lite).

@@ -32,7 +32,7 @@ from . import _teach
 
 __all__ = [
     "ALIGNS", "FORMATS", "JOINT_NAMES", "METHODS", "PARENTS", "REST_OFFSETS", "Y_UP_TO_Z_UP",
-    "Model", "Motion", "TeachError", "__version__", "encode_text", "load", "load_motion",
+    "Model", "Motion", "Session", "TeachError", "__version__", "encode_text", "load", "load_motion",
     "shipped_model_path", "similarity",
 ]
 
@@ -249,26 +249,41 @@ class Model:
             TeachError: with the one-line message of ``teach generate``.
         """
         texts, frames = _actions(actions, self.fps)
-        if not _is_int(seed) or not 0 <= seed <= _MAX_SEED:
-            _fail(f"generate: seed must be a whole number in [0, 2^64), got {seed!r}")
         if not _is_int(samples) or not 1 <= samples <= _MAX_SAMPLES:
             _fail(f"generate: samples must be a whole number in [1, {_MAX_SAMPLES}], got {samples!r}")
-        if slerp is None:
-            slerp = -1
-        elif not _is_int(slerp) or slerp < 0:
-            _fail(f"generate: slerp must be a whole number of frames >= 0 or None, got {slerp!r}")
-        if not isinstance(align, str) or align not in ALIGNS:
-            _fail(f"unknown alignment {align!r} (known: {', '.join(ALIGNS)})")
-        if not isinstance(mean, bool):
-            _fail(f"generate: mean must be True or False, got {mean!r}")
-        if not isinstance(ground, bool):
-            _fail(f"generate: ground must be True or False, got {ground!r}")
-        threads = _threads(threads)
-        out = [Motion._from_native(self._native.generate(texts, frames, (seed + k) % (_MAX_SEED + 1),
-                                                         min(int(slerp), 1 << 30), align, mean, threads,
-                                                         ground))
+        seed, slerp, align, mean, threads, ground = _options("generate", seed, slerp, align, mean, threads, ground)
+        out = [Motion._from_native(self._native.generate(texts, frames, (seed + k) % (_MAX_SEED + 1), slerp, align,
+                                                         mean, threads, ground))
                for k in range(samples)]
         return out[0] if samples == 1 else out
+
+    def session(self, seed: int = 0, slerp: int | None = None, align: str = "full", mean: bool = False,
+                threads: int | None = None, ground: bool = True, max_actions: int = 10000,
+                max_frames: int | None = None) -> "Session":
+        """A motion that grows one action at a time (docs/GENERATION.md, "Sessions").
+
+        ``session.append("walk", 3)`` decodes one action and returns the frames that became
+        final as a Motion; ``finish()`` returns the rest. What the appends and ``finish()``
+        return, concatenated, is ``generate()`` of all the actions with the same options. With
+        grounding on, the last ``held_back`` frames (grounding's look-ahead, 1.2 s)
+        wait for the next append. TEACH and Independent models; a Joint model raises
+        TeachError. As a context manager, leaving the block finishes the session::
+
+            with model.session(seed=1) as s:
+                s.append("walk", 3)
+                s.append("wave hello", 2)
+            s.motion.save("live.glb")
+
+        Args are ``generate()``'s; ``max_actions`` and ``max_frames`` (None: the model's longest
+        sequence) bound the session.
+        """
+        seed, slerp, align, mean, threads, ground = _options("session", seed, slerp, align, mean, threads, ground)
+        if not _is_int(max_actions) or not 1 <= max_actions <= 1_000_000:
+            _fail(f"session: max_actions must be a whole number in [1, 1000000], got {max_actions!r}")
+        if max_frames is not None and (not _is_int(max_frames) or not 1 <= max_frames <= 100_000_000):
+            _fail(f"session: max_frames must be a positive whole number or None, got {max_frames!r}")
+        return Session(self._native.session(seed, slerp, align, mean, threads, ground, int(max_actions),
+                                            int(max_frames or 0)), self.fps)
 
     def encode_text(self, texts: Sequence[str] | str, threads: int | None = None) -> np.ndarray:
         """Sentence embeddings of the model's text encoder: (N, D) float32."""
@@ -287,6 +302,91 @@ class Model:
 
     def __repr__(self) -> str:
         return f"<teach.Model {self.method} at {self.fps:g} fps from {self.path}>"
+
+
+def _options(what: str, seed: Any, slerp: Any, align: Any, mean: Any, threads: Any,
+             ground: Any) -> tuple[int, int, str, bool, int, bool]:
+    """generate()'s and session()'s options, checked, as the native calls take them."""
+    if not _is_int(seed) or not 0 <= seed <= _MAX_SEED:
+        _fail(f"{what}: seed must be a whole number in [0, 2^64), got {seed!r}")
+    if slerp is None:
+        slerp = -1
+    elif not _is_int(slerp) or slerp < 0:
+        _fail(f"{what}: slerp must be a whole number of frames >= 0 or None, got {slerp!r}")
+    if not isinstance(align, str) or align not in ALIGNS:
+        _fail(f"unknown alignment {align!r} (known: {', '.join(ALIGNS)})")
+    if not isinstance(mean, bool):
+        _fail(f"{what}: mean must be True or False, got {mean!r}")
+    if not isinstance(ground, bool):
+        _fail(f"{what}: ground must be True or False, got {ground!r}")
+    return int(seed), min(int(slerp), 1 << 30), align, mean, _threads(threads), ground
+
+
+class Session:
+    """A motion growing one action at a time; made by ``Model.session()``.
+
+    One thread at a time uses a session (a lock serializes calls); other threads may run their
+    own sessions on the same Model meanwhile.
+    """
+
+    def __init__(self, native: Any, fps: float):
+        self._native = native
+        self._fps = fps
+        self._lock = threading.Lock()
+
+    def append(self, action: Any, seconds: float | None = None) -> Motion:
+        """Adds one action, ``append("walk", 3)`` or ``append(("walk", 3))`` or a dict with
+        ``text`` and ``seconds`` or ``frames``; returns the frames that became final."""
+        where = f"action {self.actions + 1}"
+        if seconds is not None:
+            action = (action, seconds)
+        try:
+            texts, frames = _actions([action], self._fps)
+        except TeachError as e:  # it read one action: name this one
+            raise TeachError(str(e).replace("action 1", where, 1)) from None
+        with self._lock:
+            return Motion._from_native(self._native.append(texts[0], frames[0]))
+
+    def finish(self) -> Motion:
+        """The frames held back; then the session takes no more actions until ``reset()``."""
+        with self._lock:
+            return Motion._from_native(self._native.finish())
+
+    @property
+    def motion(self) -> Motion:
+        """Every frame returned so far."""
+        with self._lock:
+            return Motion._from_native(self._native.motion())
+
+    def reset(self) -> None:
+        """Empty again, with the same options and seed."""
+        with self._lock:
+            self._native.reset()
+
+    @property
+    def actions(self) -> int:
+        return self._native.actions
+
+    @property
+    def frames(self) -> int:
+        """Frames returned so far."""
+        return self._native.frames
+
+    @property
+    def held_back(self) -> int:
+        """Frames an append holds back for grounding's look-ahead (0 without grounding)."""
+        return self._native.held_back
+
+    @property
+    def finished(self) -> bool:
+        return self._native.finished
+
+    def __enter__(self) -> "Session":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if exc[0] is None and not self.finished and self.actions > 0:
+            self.finish()
 
 
 def _threads(threads: Any) -> int:

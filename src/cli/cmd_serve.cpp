@@ -10,9 +10,10 @@
 namespace teach::cli {
 
 Command register_serve(CLI::App& app) {
-  auto* sub = app.add_subcommand("serve",
-                                 "Serve the generator over HTTP (POST /v1/generate, GET /v1/models, /metrics) with a "
-                                 "timeline web app at /: teach serve --port 8080");
+  auto* sub = app.add_subcommand(
+      "serve",
+      "Serve the generator over HTTP (POST /v1/generate, /v1/sessions, GET /v1/models, /metrics) with a "
+      "timeline web app at /: teach serve --port 8080");
   struct Opts {
     serve::ServeConfig cfg;
     std::vector<std::string> models;
@@ -56,6 +57,19 @@ Command register_serve(CLI::App& app) {
   sub->add_option("--io-timeout", c.io_timeout_seconds, "Seconds to read a request or write a response")
       ->check(CLI::Range(0.1, 600.0))
       ->capture_default_str();
+  sub->add_option("--max-sessions", c.sessions.max_sessions,
+                  "Live sessions open at once (POST /v1/sessions); more get 429")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  sub->add_option("--session-idle", c.sessions.idle_seconds, "Seconds a session may stay unused before it is dropped")
+      ->check(CLI::Range(0.1, 86400.0))
+      ->capture_default_str();
+  sub->add_option("--session-actions", c.sessions.max_actions, "Actions per session")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  sub->add_option("--session-seconds", c.sessions.max_seconds, "Seconds of motion per session")
+      ->check(CLI::Range(1.0, 360000.0))
+      ->capture_default_str();
   add_text_encoder_option(sub, &o->text_model);
   return {sub, [o] {
             configure_process();
@@ -70,8 +84,8 @@ Command register_serve(CLI::App& app) {
             std::vector<serve::ServedModel> models;
             std::vector<std::string> specs = o->models;
             if (specs.empty())
-              for (Method m : {Method::teach, Method::independent, Method::joint})
-                specs.push_back(std::string(to_string(m)) + "=" + shipped_model_path(m).string());
+              for (const auto& name : method_names())
+                specs.push_back(name + "=" + shipped_model_path(method_named(name)).string());
             LoadOptions lo;
             lo.text_encoder_dir = o->text_model;
             for (const auto& s : specs) {

@@ -64,6 +64,18 @@ teach::Motion motion_of(const Array& rotations, const Array& translation, const 
   return m;
 }
 
+teach::GenerateOptions options_of(uint64_t seed, int64_t slerp, const std::string& align, bool mean, int threads,
+                                  bool ground) {
+  teach::GenerateOptions opt;
+  opt.seed = seed;
+  opt.slerp_window = slerp;
+  opt.align = teach::align_named(align);
+  opt.mean = mean;
+  opt.ground = ground;
+  opt.threads = threads;
+  return opt;
+}
+
 py::array_t<float> embeddings(const std::vector<float>& e, size_t n, int64_t dim) {
   py::array_t<float> a({py::ssize_t(n), py::ssize_t(dim)});
   if (!e.empty()) std::memcpy(a.mutable_data(), e.data(), e.size() * sizeof(float));
@@ -122,19 +134,20 @@ PYBIND11_MODULE(_teach, m) {
              if (texts.size() != frames.size()) throw teach::Error("generate: one duration per text");
              std::vector<teach::Action> actions(texts.size());
              for (size_t i = 0; i < texts.size(); ++i) actions[i] = {texts[i], frames[i]};
-             teach::GenerateOptions opt;
-             opt.seed = seed;
-             opt.slerp_window = slerp;
-             opt.align = teach::align_named(align);
-             opt.mean = mean;
-             opt.ground = ground;
-             opt.threads = threads;
+             const auto opt = options_of(seed, slerp, align, mean, threads, ground);
              teach::Motion out;
              {
                py::gil_scoped_release nogil;
                out = self.generate(actions, opt);  // validates the actions first
              }
              return dict_of(out);
+           })
+      .def("session",
+           [](const teach::Model& self, uint64_t seed, int64_t slerp, const std::string& align, bool mean, int threads,
+              bool ground, int64_t max_actions, int64_t max_frames) {
+             teach::SessionLimits limits;
+             limits.max_actions = max_actions, limits.max_frames = max_frames;
+             return self.session(options_of(seed, slerp, align, mean, threads, ground), limits);
            })
       .def("encode_text",
            [](const teach::Model& self, const std::vector<std::string>& texts, int threads) {
@@ -154,6 +167,35 @@ PYBIND11_MODULE(_teach, m) {
         }
         return j + "]";
       });
+
+  // A session is used by one thread at a time (the Python class holds a lock); appends release
+  // the GIL so other threads' sessions on the same Model run meanwhile.
+  py::class_<teach::Session>(m, "Session")
+      .def("append",
+           [](teach::Session& self, const std::string& text, int64_t frames) {
+             teach::Motion out;
+             {
+               py::gil_scoped_release nogil;
+               out = self.append({text, frames});
+             }
+             return dict_of(out);
+           })
+      .def("finish",
+           [](teach::Session& self) {
+             teach::Motion out;
+             {
+               py::gil_scoped_release nogil;
+               out = self.finish();
+             }
+             return dict_of(out);
+           })
+      .def("motion", [](const teach::Session& self) { return dict_of(self.motion()); })
+      .def("reset", &teach::Session::reset)
+      .def_property_readonly("actions", &teach::Session::actions)
+      .def_property_readonly("frames", &teach::Session::frames)
+      .def_property_readonly("pending_frames", &teach::Session::pending_frames)
+      .def_property_readonly("held_back", &teach::Session::held_back)
+      .def_property_readonly("finished", &teach::Session::finished);
 
   py::class_<teach::SentenceEncoder>(m, "SentenceEncoder")
       .def_static("load",

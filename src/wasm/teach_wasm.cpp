@@ -139,7 +139,7 @@ EMSCRIPTEN_KEEPALIVE const char* teach_wasm_info() {
         for (const auto& v : g.meta().vocabulary.entries) vocab.push_back(v.text);
         st().out = nlohmann::json{
             {"fps", g.meta().fps},
-            {"past_frames", g.model_config().is_teach() ? g.model_config().hist_frames : 0},
+            {"past_frames", g.model_config().past_frames()},
             {"slerp_window", g.meta().slerp_window},
             {"method", std::string(to_string(g.method()))},
             {"sentence_dim", g.text_encoder().sentence_dim()},

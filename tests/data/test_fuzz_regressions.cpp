@@ -118,7 +118,7 @@ TEST(FuzzRegressions, CheckpointHeaderRecordsAreRefusedInOneLine) {
   r = records(input("checkpoint_header_kind_with_newline.bin"));
   expect_one_line_error([&] { model_file_config(r[3], "m.pt"); }, "got \"te\\x0aach\"");
   r = records(input("checkpoint_header_meta_not_json.bin"));
-  EXPECT_EQ(model_file_config(r[3], "m.pt").kind, "teach");
+  EXPECT_EQ(model_file_config(r[3], "m.pt").method, teach::Method::teach);
   expect_one_line_error([&] { model_file_meta(r[4], "m.pt"); }, "model m.pt: its meta record is not valid JSON");
 }
 

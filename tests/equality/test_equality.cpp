@@ -103,10 +103,9 @@ Stats compare(const std::filesystem::path& path) {
     };
     int64_t total = 0;
     for (const auto& a : actions) total += a.frames;
-    if (meta.method == Method::joint && total > gen.max_frames()) continue;
+    if (meta.config.traits().one_pass && total > gen.max_frames()) continue;
     const auto ours = gen.decode_actions(actions, opt, noise_for());
-    const auto theirs =
-        model::forward_seq(torch_model, meta.method, *use_lite(), actions, setting.W, false, noise_for(), &meta);
+    const auto theirs = model::forward_seq(torch_model, *use_lite(), actions, setting.W, false, noise_for(), &meta);
     EXPECT_EQ(ours.size(), theirs.size());
     double diff = 0, scale = 0;
     std::vector<std::vector<float>> theirs_v;
@@ -159,11 +158,10 @@ void report(const std::string& name, const Stats& s) {
 // A paper-size model (d 256, 6 layers, ff 1024, 4 heads) with LibTorch's default initialization.
 std::filesystem::path paper_model(const test::TempDir& dir, Method method) {
   model::ModelConfig c;
-  c.kind = method == Method::teach ? "teach" : "temos";
+  c.method = method;
   torch::manual_seed(11);
   model::TeachModel m(c);
   auto meta = formats::read_model_file(test::source_path("models/teach/model.safetensors")).meta;
-  meta.method = method;
   meta.config = c;
   if (method != Method::teach) meta.action_frame = ActionFrame::shared;  // a TEACH-only setting
   const auto path = dir / (std::string("paper_") + std::string(to_string(method)) + ".safetensors");

@@ -34,7 +34,7 @@ TEST(ModelFile, MetadataRoundTrip) {
   const auto cfg = test::tiny_config(Method::teach, 512);
   test::write_random_model(dir / "m.safetensors", cfg, Method::teach, kUse, 1);
   const auto f = read_model_file(dir / "m.safetensors");
-  EXPECT_EQ(f.meta.method, Method::teach);
+  EXPECT_EQ(f.meta.config.method, Method::teach);
   EXPECT_EQ(f.meta.config.to_json(), cfg.to_json());
   EXPECT_EQ(f.meta.feat_std[7], 0.1);
   EXPECT_EQ(f.meta.slerp_window, 8);
@@ -128,7 +128,7 @@ TEST(ModelFile, ShippedModelsAreCurrent) {
                         Shipped{"independent", "independent", 73, "walk", 350.5, 147, 978},
                         Shipped{"joint", "joint", 73, "walk", 350.5, 145, 912}}) {
     const auto f = read_model_file(test::source_path(std::string("models/") + m.dir + "/model.safetensors"));
-    EXPECT_EQ(std::string(to_string(f.meta.method)), m.method);
+    EXPECT_EQ(std::string(to_string(f.meta.config.method)), m.method);
     EXPECT_EQ(f.meta.text_encoder.describe(), kUse.describe());
     EXPECT_EQ(f.meta.feat_mean.size(), 135u);
     const auto& v = f.meta.vocabulary;

@@ -209,7 +209,7 @@ TEST(Generator, AllMethodsProduceTheRequestedFrames) {
     TinyModel tiny(method);
     const auto& gen = tiny.gen;
     EXPECT_EQ(gen.method(), method);
-    EXPECT_EQ(gen.model_config().is_teach(), method == Method::teach);
+    EXPECT_EQ(gen.model_config().past_frames() > 0, method == Method::teach);
     generate::GenerateOptions opt;
     auto r = gen.generate(actions, opt);
     EXPECT_EQ(r.frames, 115);

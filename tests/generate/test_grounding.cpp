@@ -155,3 +155,24 @@ TEST(Grounding, HopsInQuickSuccessionKeepTheirHeight) {
   const auto l = lowest(m);
   for (int64_t t = 15; t < 75; ++t) EXPECT_NEAR(l[t], hop(t), 0.005) << "frame " << t;
 }
+
+TEST(Grounding, AFrameSeesOnlyItsBoundedView) {
+  // What comes more than lookahead_frames after a frame (or lookback_frames before it) does not
+  // move its offset: a session can return it once that many frames follow (generate/session.h).
+  const double h0 = floor_height();
+  auto a = standing(
+      120, [&](int64_t t) { return h0 + 0.03 + 0.1 * std::sin(double(t) * 0.3); }, 0.02);
+  auto b = a;
+  for (int64_t t = 80; t < 120; ++t) b.trans[size_t(t)].z += 0.3 * double(t - 79);  // a different future
+  for (int64_t t = 0; t < 20; ++t) b.trans[size_t(t)].z -= 0.2;                     // and past
+  const generate::GroundingOptions opt;
+  const auto ja = body::forward_kinematics(a.rots, a.trans), jb = body::forward_kinematics(b.rots, b.trans);
+  const auto oa = generate::bounded_floor_offsets(ja, 0, 120, 30, opt),
+             ob = generate::bounded_floor_offsets(jb, 0, 120, 30, opt);
+  for (int64_t t = 20 + opt.lookback_frames; t < 80 - opt.lookahead_frames; ++t)
+    EXPECT_EQ(oa[size_t(t)], ob[size_t(t)]) << t;
+  // Part of the frames, or all: the same numbers.
+  const auto part = generate::bounded_floor_offsets(ja, 30, 50, 30, opt);
+  for (int64_t t = 30; t < 50; ++t) EXPECT_EQ(part[size_t(t - 30)], oa[size_t(t)]);
+  EXPECT_THROW(generate::bounded_floor_offsets(ja, 10, 121, 30, opt), Error);
+}

@@ -63,9 +63,10 @@ double rel_err(const at::Tensor& got, const at::Tensor& ref) {
   return scale > 0 ? diff / scale : diff;
 }
 
+// kind: the architecture as the reference names it ("teach" or "temos").
 ModelConfig small_config(const std::string& kind) {
   ModelConfig c;
-  c.kind = kind;
+  c.method = kind == "teach" ? teach::Method::teach : teach::Method::independent;
   c.nfeats = 135;
   c.text_dim = 24;
   c.latent_dim = 32;
@@ -79,7 +80,7 @@ ModelConfig small_config(const std::string& kind) {
 }
 
 void put_config(NpyMap& in, const ModelConfig& c) {
-  in["cfg/kind"] = NpyArray::from_unicode({}, std::vector<std::string>{c.kind});
+  in["cfg/kind"] = NpyArray::from_unicode({}, std::vector<std::string>{std::string(c.traits().kind)});
   in["cfg/nfeats"] = i8_scalar(c.nfeats);
   in["cfg/text_dim"] = i8_scalar(c.text_dim);
   in["cfg/latent_dim"] = i8_scalar(c.latent_dim);
@@ -132,7 +133,7 @@ Errors compare_with_reference(const std::string& kind, const LossWeights& w, uin
     torch::NoGradGuard ng;
     for (auto& p : model->parameters()) p.add_(0.1 * torch::randn_like(p));
   }
-  const bool teach = cfg.is_teach();
+  const bool teach = cfg.traits().past_conditioned;
   PairBatch batch = make_batch(cfg.text_dim, cfg.nfeats, teach);
   const int64_t B = batch.motion_0.size(0), D = cfg.latent_dim;
   std::vector<std::string> eps_names = teach ? std::vector<std::string>{"text_0", "text_1", "motion_0", "motion_1"}
@@ -351,7 +352,7 @@ TEST(ModelReference, PaperConfigurationShapes) {
   for (const auto& [kind, text_dim] : configs) {
     {
       ModelConfig cfg;
-      cfg.kind = kind;
+      cfg.method = kind == "teach" ? teach::Method::teach : teach::Method::independent;
       cfg.text_dim = text_dim;
       TeachModel model(cfg);
       NpyMap in;

@@ -223,6 +223,77 @@ def test_threads_share_a_model(model):
     assert len(results) == 40
 
 
+def test_session_equals_generate(model):
+    actions = [("walk", 2), ("turn around", 1.5), ("jump", 1), ("wave hello", 2)]
+    whole = model.generate(actions, seed=4)
+    parts = []
+    with model.session(seed=4) as s:
+        for a in actions:
+            part = s.append(*a)
+            parts.append(part)
+            assert s.frames == sum(p.frames for p in parts)
+        assert s.held_back == 36
+    # Leaving the block finished it: motion holds the held-back frames too.
+    assert s.finished
+    returned = sum(p.frames for p in parts)
+    assert s.frames == whole.frames == returned + 36
+    joined = np.concatenate([p.joints for p in parts])
+    assert np.array_equal(joined, whole.joints[:returned])
+    assert np.array_equal(s.motion.joints, whole.joints)
+    # Without the context manager, finish() returns the rest.
+    t = model.session(seed=4)
+    rest = [t.append(a) for a in actions] + [t.finish()]
+    assert np.array_equal(np.concatenate([p.translation for p in rest]), whole.translation)
+    assert np.array_equal(s.motion.translation, whole.translation)
+    assert s.motion.texts == whole.texts and s.motion.lengths == whole.lengths
+    # The parts name the actions their frames belong to.
+    assert parts[1].texts == ["walk", "turn around"]
+
+
+def test_sessions_on_threads_share_a_model(model):
+    seqs = [[("walk", 1 + k % 3), ("wave hello", 1), ("jump", 1)] for k in range(4)]
+    want = [model.generate(q, seed=k, threads=1).joints for k, q in enumerate(seqs)]
+    got, errors = {}, []
+
+    def work(k):
+        try:
+            s = model.session(seed=k, threads=1)
+            for a in seqs[k]:
+                s.append(a)
+            s.finish()
+            got[k] = s.motion.joints
+        except Exception as e:  # pragma: no cover - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    for k in range(4):
+        assert np.array_equal(got[k], want[k]), k
+
+
+def test_bad_session_arguments(model):
+    joint = teach.load(teach.shipped_model_path("joint"))
+    with pytest.raises(teach.TeachError, match="cannot grow one action at a time"):
+        joint.session()
+    with pytest.raises(teach.TeachError, match="max_actions"):
+        model.session(max_actions=0)
+    s = model.session(max_actions=1)
+    with pytest.raises(teach.TeachError, match=r'action 1 \("walk"\): seconds must be a number'):
+        s.append("walk", "x")
+    s.append("walk", 1)
+    with pytest.raises(teach.TeachError, match="at most 1 action in one session"):
+        s.append("walk", 1)
+    s.finish()
+    with pytest.raises(teach.TeachError, match="it is finished"):
+        s.append(("walk", 1))
+    s.reset()
+    assert s.frames == 0 and not s.finished
+
+
 BAD_GENERATE = [
     ([], {}, "no actions"),
     ("walk", {}, "list of"),

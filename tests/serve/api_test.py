@@ -307,9 +307,10 @@ def main():
     print("serve api: ok")
 
 
-try:
-    main()
-finally:
-    for s in servers:
-        if s.poll() is None:
-            s.kill()
+if __name__ == "__main__":  # session_test.py imports the helpers
+    try:
+        main()
+    finally:
+        for s in servers:
+            if s.poll() is None:
+                s.kill()

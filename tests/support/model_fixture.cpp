@@ -34,7 +34,7 @@ std::vector<std::pair<std::string, std::vector<int64_t>>> parameter_shapes(const
   out.push_back({"textencoder.projection.1.bias", {D}});
   out.push_back({"textencoder.mu_token", {D}});
   out.push_back({"textencoder.logvar_token", {D}});
-  if (c.is_teach()) {
+  if (c.traits().past_conditioned) {
     out.push_back({"textencoder.seperation_token", {D}});
     out.push_back({"textencoder.skel_embedding.weight", {D, c.nfeats}});
     out.push_back({"textencoder.skel_embedding.bias", {D}});
@@ -58,15 +58,15 @@ std::vector<std::pair<std::string, std::vector<int64_t>>> parameter_shapes(const
 
 model::ModelConfig tiny_config(Method method, int64_t text_dim) {
   model::ModelConfig c;
-  c.kind = method == Method::teach ? "teach" : "temos";
+  c.method = method;
   c.text_dim = text_dim, c.latent_dim = 16, c.ff_size = 32, c.num_layers = 1, c.num_heads = 2, c.dropout = 0.1;
   return c;
 }
 
 formats::ModelMeta random_meta(const model::ModelConfig& c, Method method, const formats::TextEncoderId& text) {
   formats::ModelMeta meta;
-  meta.method = method;
   meta.config = c;
+  meta.config.method = method;
   meta.feat_mean.assign(135, 0.0);
   meta.feat_std.assign(135, 0.1);
   meta.feat_mean[0] = 0.9;  // a standing height

@@ -88,7 +88,8 @@ TEST(TrainConfig, ParsesAndRejects) {
   auto c = train::TrainConfig::from_json(j);
   EXPECT_EQ(c.model.num_layers, 3);
   EXPECT_EQ(c.model.latent_dim, 64);
-  EXPECT_EQ(c.model.kind, "temos");
+  EXPECT_EQ(c.model.method, Method::joint);
+  EXPECT_EQ(c.model.traits().kind, "temos");
   EXPECT_DOUBLE_EQ(c.lr, 0.001);
   // Loss weights: the released 1e-5 unless set; kept through to_json (checkpoints carry them).
   EXPECT_DOUBLE_EQ(c.kl_weight, 1e-5);
@@ -393,7 +394,7 @@ TEST(Trainer, RunWritesLogCheckpointAndModelAndResumes) {
   formats::ModelMeta meta;
   auto m = model::load_model_file(dir / "full" / "model.safetensors", &meta);
   EXPECT_EQ(meta.train["step"], 12);
-  EXPECT_EQ(meta.method, Method::teach);
+  EXPECT_EQ(meta.config.method, Method::teach);
   EXPECT_EQ(meta.text_encoder.name, "word-hash");
   EXPECT_EQ(meta.feat_mean, ds.mean);
   EXPECT_EQ(m->cfg.latent_dim, 16);

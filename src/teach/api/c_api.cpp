@@ -1,5 +1,6 @@
 #include "teach/teach.h"
 
+#include <functional>
 #include <memory>
 #include <new>
 #include <string>
@@ -11,6 +12,10 @@ struct teach_model {
 };
 struct teach_motion {
   teach::Motion motion;
+};
+struct teach_session {
+  teach::Session session;
+  double fps;  // the model's, for seconds
 };
 struct teach_report {
   std::vector<teach::PromptReport> prompts;
@@ -32,6 +37,11 @@ teach_status fail(teach_status s, const std::string& message) {
   return s;
 }
 
+// A caller's mistake in the arguments (TEACH_ERROR_INVALID_ARGUMENT).
+struct InvalidArgument : teach::Error {
+  using teach::Error::Error;
+};
+
 // Runs fn, turning every exception into a status and a message.
 template <class Fn>
 teach_status guarded(Fn&& fn) {
@@ -39,6 +49,8 @@ teach_status guarded(Fn&& fn) {
     last_error.clear();
     fn();
     return TEACH_OK;
+  } catch (const InvalidArgument& e) {
+    return fail(TEACH_ERROR_INVALID_ARGUMENT, e.what());
   } catch (const std::bad_alloc&) {
     return fail(TEACH_ERROR_OUT_OF_MEMORY, "out of memory");
   } catch (const std::exception& e) {
@@ -51,6 +63,31 @@ teach_status guarded(Fn&& fn) {
 // The k-th nearest text of prompt i, or null when either is out of range.
 const teach::NearText* nearest(const teach_report* r, size_t i, size_t k) {
   return r && i < r->prompts.size() && k < r->prompts[i].nearest.size() ? &r->prompts[i].nearest[k] : nullptr;
+}
+
+// The C options as the C++ API's; one-line errors name the function.
+teach::GenerateOptions options_of(const teach_generate_options* opt, const char* fn) {
+  teach::GenerateOptions g;
+  if (!opt) return g;
+  if (opt->struct_size < sizeof(teach_generate_options))
+    throw InvalidArgument(std::string(fn) + ": options not initialized (call teach_generate_options_init)");
+  if (int(opt->align) < 0 || int(opt->align) > 2)
+    throw InvalidArgument(std::string(fn) + ": unknown alignment " + std::to_string(int(opt->align)));
+  g.slerp_window = opt->slerp_window;
+  g.align = teach::Align(int(opt->align));
+  g.mean = opt->mean != 0;
+  g.seed = opt->seed;
+  g.threads = opt->threads;
+  g.ground = opt->ground != 0;
+  return g;
+}
+
+teach_status session_append(teach_session* s, const char* text, const std::function<int64_t()>& frames,
+                            teach_motion** out, const char* fn) {
+  if (!out) return fail(TEACH_ERROR_INVALID_ARGUMENT, std::string(fn) + ": out is NULL");
+  *out = nullptr;
+  if (!s || !text) return fail(TEACH_ERROR_INVALID_ARGUMENT, std::string(fn) + ": a NULL argument");
+  return guarded([&] { *out = new teach_motion{s->session.append({text, frames()})}; });
 }
 
 }  // namespace
@@ -99,26 +136,13 @@ teach_status teach_generate(const teach_model* model, const teach_action* action
   *out = nullptr;
   if (!model) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: model is NULL");
   if (!actions && n_actions) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: actions is NULL");
-  if (opt && opt->struct_size < sizeof(teach_generate_options))
-    return fail(TEACH_ERROR_INVALID_ARGUMENT,
-                "teach_generate: options not initialized (call teach_generate_options_init)");
-  if (opt && (int(opt->align) < 0 || int(opt->align) > 2))
-    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_generate: unknown alignment " + std::to_string(int(opt->align)));
   return guarded([&] {
+    const auto g = options_of(opt, "teach_generate");
     std::vector<teach::Action> acts;
     for (size_t i = 0; i < n_actions; ++i) {
       const std::string where = "action " + std::to_string(i + 1);
       if (!actions[i].text) throw teach::Error(where + ": text is NULL");
       acts.push_back({actions[i].text, teach::seconds_to_frames(actions[i].seconds, where, model->model.fps())});
-    }
-    teach::GenerateOptions g;
-    if (opt) {
-      g.slerp_window = opt->slerp_window;
-      g.align = teach::Align(int(opt->align));
-      g.mean = opt->mean != 0;
-      g.seed = opt->seed;
-      g.threads = opt->threads;
-      g.ground = opt->ground != 0;
     }
     *out = new teach_motion{model->model.generate(acts, g)};
   });
@@ -226,5 +250,60 @@ teach_status teach_motion_save_as(const teach_motion* motion, const char* path, 
       teach::save(motion->motion, path);
   });
 }
+
+teach_status teach_session_open(const teach_model* model, const teach_generate_options* opt, int64_t max_actions,
+                                int64_t max_frames, teach_session** out) {
+  if (!out) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_session_open: out is NULL");
+  *out = nullptr;
+  if (!model) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_session_open: model is NULL");
+  if (max_actions < 0 || max_frames < 0)
+    return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_session_open: negative limits");
+  return guarded([&] {
+    teach::SessionLimits limits;
+    if (max_actions > 0) limits.max_actions = max_actions;
+    limits.max_frames = max_frames;
+    *out = new teach_session{model->model.session(options_of(opt, "teach_session_open"), limits), model->model.fps()};
+  });
+}
+
+void teach_session_free(teach_session* session) { delete session; }
+
+teach_status teach_session_append(teach_session* session, const char* text, double seconds, teach_motion** out) {
+  return session_append(
+      session, text,
+      [&] {
+        return teach::seconds_to_frames(seconds, "action " + std::to_string(session->session.actions() + 1),
+                                        session->fps);
+      },
+      out, "teach_session_append");
+}
+
+teach_status teach_session_append_frames(teach_session* session, const char* text, int64_t frames, teach_motion** out) {
+  return session_append(
+      session, text, [&] { return frames; }, out, "teach_session_append_frames");
+}
+
+teach_status teach_session_finish(teach_session* session, teach_motion** out) {
+  if (!out) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_session_finish: out is NULL");
+  *out = nullptr;
+  if (!session) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_session_finish: session is NULL");
+  return guarded([&] { *out = new teach_motion{session->session.finish()}; });
+}
+
+teach_status teach_session_motion(const teach_session* session, teach_motion** out) {
+  if (!out) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_session_motion: out is NULL");
+  *out = nullptr;
+  if (!session) return fail(TEACH_ERROR_INVALID_ARGUMENT, "teach_session_motion: session is NULL");
+  return guarded([&] { *out = new teach_motion{session->session.motion()}; });
+}
+
+void teach_session_reset(teach_session* session) {
+  if (session) session->session.reset();
+}
+size_t teach_session_action_count(const teach_session* session) {
+  return session ? size_t(session->session.actions()) : 0;
+}
+int64_t teach_session_frames(const teach_session* session) { return session ? session->session.frames() : 0; }
+int64_t teach_session_held_back(const teach_session* session) { return session ? session->session.held_back() : 0; }
 
 }  // extern "C"

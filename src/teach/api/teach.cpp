@@ -6,6 +6,7 @@
 #include "teach/body/skeleton.h"
 #include "teach/formats/model_file.h"
 #include "teach/generate/generator.h"
+#include "teach/generate/session.h"
 #include "teach/infer/kernels.h"
 #include "teach/io/format_registry.h"
 #include "teach/io/result_npz.h"
@@ -17,7 +18,11 @@ namespace teach {
 
 struct Model::Impl {
   std::filesystem::path path;
-  std::unique_ptr<generate::Generator> gen;
+  std::shared_ptr<const generate::Generator> gen;
+};
+
+struct Session::Impl {
+  generate::Session session;
 };
 
 struct SentenceEncoder::Impl {
@@ -69,19 +74,17 @@ std::vector<VocabularyEntry> model_vocabulary(const std::filesystem::path& model
 Model Model::load(const std::filesystem::path& path, const LoadOptions& opt) {
   auto impl = std::make_shared<Impl>();
   impl->path = path;
-  impl->gen = std::make_unique<generate::Generator>(path, text::make_default_text_encoder(opt.text_encoder_dir));
+  impl->gen = std::make_shared<const generate::Generator>(path, text::make_default_text_encoder(opt.text_encoder_dir));
   return Model(std::move(impl));
 }
 
 Method Model::method() const { return impl_->gen->method(); }
 double Model::fps() const { return impl_->gen->meta().fps; }
-int64_t Model::past_frames() const {
-  return impl_->gen->model_config().is_teach() ? impl_->gen->model_config().hist_frames : 0;
-}
+int64_t Model::past_frames() const { return impl_->gen->model_config().past_frames(); }
 int64_t Model::default_slerp_window() const { return impl_->gen->meta().slerp_window; }
 int64_t Model::max_action_frames() const { return generate::kMaxActionFrames; }
 int64_t Model::max_total_frames() const {
-  return method() == Method::joint ? impl_->gen->max_frames() : 100 * generate::kMaxActionFrames;
+  return traits(method()).one_pass ? impl_->gen->max_frames() : 100 * generate::kMaxActionFrames;
 }
 const std::filesystem::path& Model::path() const { return impl_->path; }
 const std::vector<VocabularyEntry>& Model::vocabulary() const { return impl_->gen->meta().vocabulary.entries; }
@@ -110,6 +113,28 @@ void Model::validate(const std::vector<Action>& actions, const GenerateOptions& 
 Motion Model::generate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
   return impl_->gen->generate(actions, to_internal(opt, impl_->gen->meta()));
 }
+
+Session Model::session(const GenerateOptions& opt, const SessionLimits& limits) const {
+  generate::SessionLimits l;
+  l.max_actions = limits.max_actions;
+  l.max_frames = limits.max_frames > 0 ? limits.max_frames : max_total_frames();
+  return Session(std::make_unique<Session::Impl>(
+      Session::Impl{generate::Session(impl_->gen, to_internal(opt, impl_->gen->meta()), l)}));
+}
+
+Session::Session(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Session::Session(Session&&) noexcept = default;
+Session& Session::operator=(Session&&) noexcept = default;
+Session::~Session() = default;
+Motion Session::append(const Action& action) { return impl_->session.append(action); }
+Motion Session::finish() { return impl_->session.finish(); }
+Motion Session::motion() const { return impl_->session.motion(); }
+void Session::reset() { impl_->session.reset(); }
+int64_t Session::actions() const { return impl_->session.actions(); }
+int64_t Session::frames() const { return impl_->session.frames(); }
+int64_t Session::pending_frames() const { return impl_->session.pending_frames(); }
+int64_t Session::held_back() const { return impl_->session.held_back(); }
+bool Session::finished() const { return impl_->session.finished(); }
 
 std::vector<float> Model::encode_text(const std::vector<std::string>& texts, int threads) const {
   return impl_->gen->text_encoder().embed(texts, threads > 0 ? threads : default_threads());

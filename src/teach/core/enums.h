@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "teach/core/error.h"
+#include "teach/core/method.h"
 #include "teach/teach.hpp"
 
 namespace teach {
@@ -48,8 +49,14 @@ struct Names {
     throw Error("unknown " + std::string(what) + " '" + printable(s) + "' (known: " + known + ")");
   }
 };
-inline constexpr Names<Method, 3> kMethods{
-    {{{Method::teach, "teach"}, {Method::independent, "independent"}, {Method::joint, "joint"}}}, "method"};
+// Method's names are its rows' (core/method.h).
+inline constexpr Names<Method, kMethodTraits.size()> kMethods{
+    [] {
+      std::array<std::pair<Method, std::string_view>, kMethodTraits.size()> t{};
+      for (size_t i = 0; i < t.size(); ++i) t[i] = {kMethodTraits[i].id, kMethodTraits[i].name};
+      return t;
+    }(),
+    "method"};
 inline constexpr Names<Align, 3> kAligns{
     {{{Align::full, "full"}, {Align::translation, "translation"}, {Align::none, "none"}}}, "alignment"};
 inline constexpr Names<Format, 7> kFormats{{{{Format::npz, "npz"},

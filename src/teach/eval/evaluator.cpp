@@ -28,7 +28,7 @@ struct Setting {
 
 // The settings a model is evaluated in (see the header).
 std::vector<Setting> settings_for(Method method, const EvalOptions& opt) {
-  if (method == Method::joint) return {{0, Align::none, true}};
+  if (traits(method).one_pass) return {{0, Align::none, true}};  // no boundaries
   std::vector<Setting> s = {{opt.slerp_window, opt.align, true}};
   for (auto a : {Align::full, Align::none})
     if (!(opt.slerp_window == 0 && opt.align == a)) s.push_back({0, a, false});
@@ -146,7 +146,7 @@ EvalContext prepare(const data::Dataset& ds, const std::string& dataset_name, co
   for (const auto& m : models) {
     c.gens.push_back(std::make_unique<generate::Generator>(m.path, text));
     const auto& cfg = c.gens.back()->model_config();
-    if (cfg.is_teach()) min_frames = std::max(min_frames, cfg.hist_frames + 1);
+    min_frames = std::max(min_frames, cfg.past_frames() + 1);
   }
   c.pairs = eval_pairs(ds, opt.split, min_frames);
   if (opt.max_pairs > 0 && c.pair_count() > opt.max_pairs) c.pairs.resize(opt.max_pairs);

@@ -126,21 +126,25 @@ std::vector<double> motion_to_features(const Motion& m_in, bool canon) {
   return f;
 }
 
-Motion features_to_motion(std::span<const double> f) {
+void append_features_to_motion(std::span<const double> f, Motion& m, RootIntegral& r) {
   if (f.empty() || f.size() % kFeatureDim)
     throw Error("features: expected frames x 135 numbers, got " + std::to_string(f.size()));
-  const int64_t T = int64_t(f.size() / kFeatureDim);
-  Motion m;
-  m.rots.resize(size_t(T * kNumJoints));
-  m.trans.resize(static_cast<size_t>(T));
-  double x = 0, y = 0, x0 = 0, y0 = 0;
+  const int64_t T = int64_t(f.size() / kFeatureDim), T0 = m.frames();
+  m.rots.resize(size_t((T0 + T) * kNumJoints));
+  m.trans.resize(static_cast<size_t>(T0 + T));
   for (int64_t t = 0; t < T; ++t) {
     const double* row = &f[size_t(t * kFeatureDim)];
-    x += row[1], y += row[2];  // cumsum of the velocities
-    if (t == 0) x0 = x, y0 = y;
-    m.trans[t] = {x - x0, y - y0, row[0]};
-    for (int j = 0; j < kNumJoints; ++j) m.rots[t * kNumJoints + j] = geometry::rot6d_to_matrix(row + 3 + j * 6);
+    r.x += row[1], r.y += row[2];  // cumsum of the velocities
+    if (!r.started) r.x0 = r.x, r.y0 = r.y, r.started = true;
+    m.trans[T0 + t] = {r.x - r.x0, r.y - r.y0, row[0]};
+    for (int j = 0; j < kNumJoints; ++j) m.rots[(T0 + t) * kNumJoints + j] = geometry::rot6d_to_matrix(row + 3 + j * 6);
   }
+}
+
+Motion features_to_motion(std::span<const double> f) {
+  Motion m;
+  RootIntegral r;
+  append_features_to_motion(f, m, r);
   return m;
 }
 

@@ -29,6 +29,13 @@ std::vector<double> motion_to_features(const Motion& m, Facing facing, int64_t f
 // started at 0, height from the feature, rotations by Gram-Schmidt. The root stays in the
 // canonical frame.
 Motion features_to_motion(std::span<const double> feats);
+// The same in parts: the running sum of the root velocities carries from one part to the next,
+// so appending the parts one by one gives exactly the frames of features_to_motion of them all.
+struct RootIntegral {
+  double x = 0, y = 0, x0 = 0, y0 = 0;
+  bool started = false;
+};
+void append_features_to_motion(std::span<const double> feats, Motion& m, RootIntegral& r);
 
 // The turn R = Rz(aa_z(G0 of frame 0) + pi/2) of the released code. The axis-angle z is an
 // approximation of the heading that the released code makes.

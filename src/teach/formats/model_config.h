@@ -8,10 +8,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "teach/core/method.h"
+
 namespace teach::model {
 
 struct ModelConfig {
-  std::string kind = "teach";  // "teach" (past-conditioned) or "temos" (Independent / Joint)
+  // The method the network is built for. Its JSON form is the released "kind" (the
+  // architecture, MethodTraits::kind): "temos" alone reads as Independent, and whoever holds the
+  // method's own key (model files, training configs) sets Joint.
+  Method method = Method::teach;
   int64_t nfeats = 135;
   int64_t text_dim = 512;  // width of the language model's token features
   int64_t latent_dim = 256;
@@ -24,10 +29,15 @@ struct ModelConfig {
 
   nlohmann::json to_json() const;
   static ModelConfig from_json(const nlohmann::json& j);  // unknown keys are errors
-  bool is_teach() const { return kind == "teach"; }
+  const MethodTraits& traits() const { return teach::traits(method); }
+  int64_t past_frames() const { return teach::past_frames(method, hist_frames); }  // P, or 0
 };
 
-// Throws teach::Error("model config: ...") unless the sizes, kind and dropout are usable.
+// Sets the method that a file's or a config's own key names; where: "model x.safetensors: ...".
+// Throws unless its architecture is the config's kind (a "teach" network cannot run as Joint).
+void set_method(ModelConfig& c, Method m, const std::string& where);
+
+// Throws teach::Error("model config: ...") unless the sizes and dropout are usable.
 void check_config(const ModelConfig& c);
 
 }  // namespace teach::model

@@ -87,12 +87,9 @@ ModelMeta parse_model_meta(const std::map<std::string, std::string>& m, const st
     throw Error(where + ": model file version " + printable(m.at("version")) + ", this teach reads version " +
                 std::to_string(kModelVersion));
   ModelMeta meta;
-  meta.method = parse_method(need(m, "method", where));
+  const Method method = parse_method(need(m, "method", where));
   meta.config = model::ModelConfig::from_json(parse_json(need(m, "model_config", where), where + ": model_config"));
-  if (meta.method == Method::teach && !meta.config.is_teach())
-    throw Error(where + ": method teach needs a model of kind teach");
-  if (meta.method != Method::teach && meta.config.is_teach())
-    throw Error(where + ": method " + std::string(to_string(meta.method)) + " needs a model of kind temos");
+  model::set_method(meta.config, method, where);
   meta.feat_mean = parse_stats(need(m, "feat_mean", where), where + ": feat_mean");
   meta.feat_std = parse_stats(need(m, "feat_std", where), where + ": feat_std");
   for (double s : meta.feat_std)
@@ -111,7 +108,7 @@ ModelMeta parse_model_meta(const std::map<std::string, std::string>& m, const st
     throw Error(where + ": its text encoder gives " + std::to_string(meta.text_encoder.dim) +
                 "-d features but model_config.text_dim is " + std::to_string(meta.config.text_dim));
   if (auto it = m.find("action_frame"); it != m.end()) meta.action_frame = parse_action_frame(it->second, where);
-  if (meta.action_frame != ActionFrame::shared && meta.method != Method::teach)
+  if (meta.action_frame != ActionFrame::shared && !meta.config.traits().past_conditioned)
     throw Error(where + ": action_frame travel is for method teach");
   if (auto it = m.find("train"); it != m.end()) meta.train = parse_json(it->second, where + ": train");
   if (auto it = m.find("vocabulary"); it != m.end()) meta.vocabulary.entries = parse_vocabulary(it->second, where);
@@ -121,7 +118,7 @@ ModelMeta parse_model_meta(const std::map<std::string, std::string>& m, const st
 std::map<std::string, std::string> model_meta_strings(const ModelMeta& meta) {
   std::map<std::string, std::string> m = {{"format", kModelFormat},
                                           {"version", std::to_string(kModelVersion)},
-                                          {"method", std::string(to_string(meta.method))},
+                                          {"method", std::string(meta.config.traits().name)},
                                           {"model_config", meta.config.to_json().dump()},
                                           {"feat_mean", stats_json(meta.feat_mean)},
                                           {"feat_std", stats_json(meta.feat_std)},

@@ -41,8 +41,7 @@ std::string_view to_string(ActionFrame f);
 ActionFrame parse_action_frame(const std::string& s, const std::string& where);
 
 struct ModelMeta {
-  Method method = Method::teach;
-  model::ModelConfig config;
+  model::ModelConfig config;                // its method too (ModelConfig::method)
   std::vector<double> feat_mean, feat_std;  // 135 each
   int64_t slerp_window = 8;                 // W default
   double fps = 30;

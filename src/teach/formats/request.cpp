@@ -62,7 +62,7 @@ nlohmann::json Limits::to_json() const {
 }
 
 GenerateRequest parse_generate_request(std::string_view body, const Limits& limits,
-                                       const std::vector<ServedFormat>& served) {
+                                       const std::vector<ServedFormat>& served, RequestUse use) {
   check_body_size(body, limits);
   nlohmann::json j;
   try {
@@ -77,6 +77,12 @@ GenerateRequest parse_generate_request(std::string_view body, const Limits& limi
   if (!j.is_object()) bad("the body must be a JSON object");
   GenerateRequest r;
   for (const auto& [key, v] : j.items()) {
+    if (use == RequestUse::append && key != "actions" && key != "format")
+      bad("unknown field '" + printable(key, 40) +
+          "' (an append takes actions and format; the options are the session's)");
+    if (use == RequestUse::open_session && (key == "actions" || key == "samples" || key == "format"))
+      bad("unknown field '" + printable(key, 40) +
+          "' (a session takes its actions one by one: POST /v1/sessions/{id}/actions)");
     if (key == "model") {
       if (!v.is_string()) bad("'model' must be a string");
       r.model = v.get<std::string>();
@@ -141,7 +147,8 @@ GenerateRequest parse_generate_request(std::string_view body, const Limits& limi
       bad("unknown field '" + printable(key, 40) + "'");
     }
   }
-  if (r.actions.empty()) bad("'actions' is missing");
+  if (r.actions.empty() && use != RequestUse::open_session) bad("'actions' is missing");
+  if (use == RequestUse::append && r.actions.size() != 1) bad("an append takes one action; send the next one after it");
   return r;
 }
 

@@ -60,9 +60,14 @@ struct GenerateRequest {
   std::optional<std::string> format;  // "json" or a served format's name; none: from the Accept header
 };
 
+// Which request the body is: POST /v1/generate's (actions required), POST /v1/sessions' (a
+// session's model and options: no actions, samples or format), or POST /v1/sessions/{id}/actions'
+// (one action, and a format).
+enum class RequestUse : uint8_t { generate, open_session, append };
+
 // Throws ApiError (400: not JSON, wrong types, unknown fields or formats, values out of the limits).
 GenerateRequest parse_generate_request(std::string_view body, const Limits& limits,
-                                       const std::vector<ServedFormat>& served);
+                                       const std::vector<ServedFormat>& served, RequestUse use = RequestUse::generate);
 
 // POST /v1/explain's {"prompts": ["text", ...]} under the same limits (body size, prompts as
 // many as actions, text bytes); throws ApiError 400/413.

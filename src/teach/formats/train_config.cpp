@@ -70,7 +70,7 @@ Facing parse_facing(const std::string& s) {
 }
 
 nlohmann::json TrainConfig::to_json() const {
-  return {{"method", std::string(to_string(method))},
+  return {{"method", std::string(model.traits().name)},
           {"model", model.to_json()},
           {"batch_size", batch_size},
           {"lr", lr},
@@ -108,15 +108,19 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
     if (std::find(known.begin(), known.end(), k) == known.end())
       throw Error("train config: unknown key '" + printable(k) + "'");
   TrainConfig c;
-  std::string method(to_string(c.method));
-  read_key(j, "method", method);
-  if (method != "teach" && method != "independent" && method != "joint")
-    throw Error("train config: method must be teach, independent or joint, got '" + printable(method) + "'");
-  c.method = parse_method(method);
+  std::string method_name(traits(Method::teach).name);
+  read_key(j, "method", method_name);
+  Method method;
+  try {
+    method = parse_method(method_name);
+  } catch (const Error& e) {
+    throw Error(std::string("train config: ") + e.what());
+  }
   if (j.contains("model") && !j["model"].is_object()) throw Error("train config: 'model' must be a JSON object");
   nlohmann::json m = j.value("model", nlohmann::json::object());
-  m["kind"] = c.method == Method::teach ? "teach" : "temos";
+  m["kind"] = std::string(traits(method).kind);  // the method decides the architecture
   c.model = model::ModelConfig::from_json(m);
+  model::set_method(c.model, method, "train config");
   read_key(j, "batch_size", c.batch_size);
   read_key(j, "lr", c.lr);
   std::string lr_schedule(to_string(c.lr_schedule));
@@ -142,7 +146,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j) {
   std::string action_frame(formats::to_string(c.action_frame));
   read_key(j, "action_frame", action_frame);
   c.action_frame = formats::parse_action_frame(action_frame, "train config");
-  if (c.action_frame != ActionFrame::shared && c.method != Method::teach)
+  if (c.action_frame != ActionFrame::shared && !c.model.traits().past_conditioned)
     throw Error("train config: action_frame travel is for method teach (the baselines have one action per motion)");
   std::string device = c.device.str(), precision(to_string(c.precision));
   read_key(j, "device", device);

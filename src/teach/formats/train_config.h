@@ -41,8 +41,7 @@ std::string_view to_string(Facing f);
 Facing parse_facing(const std::string& s);
 
 struct TrainConfig {
-  Method method = Method::teach;
-  model::ModelConfig model;
+  model::ModelConfig model;  // and the method (ModelConfig::method)
   int64_t batch_size = 8;
   double lr = 7e-5;  // released config (the paper says 1e-4)
   LrSchedule lr_schedule = LrSchedule::constant;

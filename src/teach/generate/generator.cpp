@@ -81,25 +81,27 @@ void validate_actions(const std::vector<Action>& actions, const GenerateOptions&
                 " s) in one sequence");
 }
 
-void align_and_slerp(body::Motion& m, const std::vector<int64_t>& lengths, const GenerateOptions& opt) {
-  const int64_t W = opt.slerp_window;
+void join_action(body::Motion& m, int64_t end, int64_t length, const GenerateOptions& opt) {
+  const int64_t W = opt.slerp_window, begin = end + 1 + W, stop = end + 1 + length;
+  if (opt.align != Align::none) align(m, end, begin, stop, opt.align == Align::full);
+  if (W == 0) return;
   const auto w = geometry::slerp_weights(int(W));
+  std::array<geometry::Quat, kNumJoints> q0, q1;
+  for (int j = 0; j < kNumJoints; ++j) {
+    q0[j] = geometry::matrix_to_quaternion(m.rots[end * kNumJoints + j]);
+    q1[j] = geometry::matrix_to_quaternion(m.rots[begin * kNumJoints + j]);
+  }
+  for (int64_t k = 0; k < W; ++k) {
+    for (int j = 0; j < kNumJoints; ++j)
+      m.rots[(end + 1 + k) * kNumJoints + j] = geometry::quaternion_to_matrix(geometry::slerp(q0[j], q1[j], w[k]));
+    m.trans[end + 1 + k] = (1 - w[k]) * m.trans[end] + w[k] * m.trans[begin];
+  }
+}
+
+void align_and_slerp(body::Motion& m, const std::vector<int64_t>& lengths, const GenerateOptions& opt) {
   int64_t end = lengths[0] - 1;  // last frame of the previous action
   for (size_t i = 1; i < lengths.size(); ++i) {
-    const int64_t begin = end + 1 + W, stop = end + 1 + lengths[i];
-    if (opt.align != Align::none) align(m, end, begin, stop, opt.align == Align::full);
-    if (W > 0) {
-      std::array<geometry::Quat, kNumJoints> q0, q1;
-      for (int j = 0; j < kNumJoints; ++j) {
-        q0[j] = geometry::matrix_to_quaternion(m.rots[end * kNumJoints + j]);
-        q1[j] = geometry::matrix_to_quaternion(m.rots[begin * kNumJoints + j]);
-      }
-      for (int64_t k = 0; k < W; ++k) {
-        for (int j = 0; j < kNumJoints; ++j)
-          m.rots[(end + 1 + k) * kNumJoints + j] = geometry::quaternion_to_matrix(geometry::slerp(q0[j], q1[j], w[k]));
-        m.trans[end + 1 + k] = (1 - w[k]) * m.trans[end] + w[k] * m.trans[begin];
-      }
-    }
+    join_action(m, end, lengths[i], opt);
     end += lengths[i];
   }
 }
@@ -115,76 +117,86 @@ Generator::Generator(std::shared_ptr<const infer::TeachNet> net, std::shared_ptr
 
 void Generator::validate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
   const auto& cfg = model_config();
-  const int64_t P = cfg.is_teach() ? cfg.hist_frames : 0;
-  if (method() == Method::joint)  // one pass over the whole sequence, bounded by the positional table
-    validate_actions(actions, opt, P, kMaxActionFrames, net_->decoder().max_frames());
+  if (cfg.traits().one_pass)  // one pass over the whole sequence, bounded by the positional table
+    validate_actions(actions, opt, cfg.past_frames(), kMaxActionFrames, net_->decoder().max_frames());
   else
-    validate_actions(actions, opt, P);
+    validate_actions(actions, opt, cfg.past_frames());
+}
+
+std::vector<float> Generator::latent(const float* mu, const float* logvar, DecodeState& st, const GenerateOptions& opt,
+                                     const NoiseFn& noise) const {
+  const int64_t D = model_config().latent_dim;
+  std::vector<float> z(mu, mu + D);
+  if (opt.mean) return z;
+  std::vector<float> eps(static_cast<size_t>(D));
+  if (noise)
+    noise(st.draws, eps.data(), D);
+  else
+    st.stream.fill(eps.data(), D);
+  ++st.draws;
+  for (int64_t i = 0; i < D; ++i) z[i] = mu[i] + std::exp(logvar[i] * 0.5f) * eps[i];  // mu + sigma eps
+  return z;
+}
+
+std::vector<float> Generator::decode_next(DecodeState& st, const Action& action, const GenerateOptions& opt,
+                                          const NoiseFn& noise) const {
+  const auto& cfg = model_config();
+  if (cfg.traits().one_pass)
+    throw Error("generate: a " + std::string(cfg.traits().name) +
+                " model decodes every action in one pass, not one action at a time");
+  const int64_t D = cfg.latent_dim, F = cfg.nfeats, P = cfg.hist_frames, W = opt.slerp_window;
+  const int threads = opt.threads > 0 ? opt.threads : default_threads();
+  thread_local infer::Workspace ws;
+  std::vector<float> mu(static_cast<size_t>(D)), logvar(static_cast<size_t>(D));
+  // ActionFrame::travel: each later action (and its past) is decoded in the frame of the
+  // direction the previous one ended travelling in, then turned back into the first's frame.
+  const bool turn = cfg.traits().past_conditioned && meta().action_frame == ActionFrame::travel;
+  const bool later = st.actions > 0;
+  if (turn && later) turn_normalized(st.past, st.angle, norm_);
+  const auto tf = text_->encode(action.text, threads);
+  net_->text_encoder().forward(tf->tokens.data(), tf->length, st.past.empty() ? nullptr : st.past.data(), mu.data(),
+                               logvar.data(), ws, threads);
+  const auto z = latent(mu.data(), logvar.data(), st, opt, noise);
+  // The W frames before a later action are placeholders that Slerp fills after inversion.
+  const int64_t gap = W > 0 && later ? W : 0, len = action.frames - gap;
+  std::vector<float> feats(size_t((gap + len) * F), 0.0f);
+  const std::span<float> decoded(feats.data() + gap * F, size_t(len * F));
+  net_->decoder().forward(z.data(), len, decoded.data(), ws, threads);
+  if (turn && later) turn_normalized(decoded, -st.angle, norm_);
+  if (turn) {
+    std::vector<double> u(decoded.begin(), decoded.end());
+    norm_.unnormalize(u);
+    st.angle = features::next_action_angle(u);
+  }
+  // The next action's past: this action's last P frames (as released, placeholders included
+  // when the action is shorter than W + P).
+  if (cfg.traits().past_conditioned) st.past.assign(feats.end() - P * F, feats.end());
+  ++st.actions;
+  return feats;
 }
 
 std::vector<std::vector<float>> Generator::decode_actions(const std::vector<Action>& actions,
                                                           const GenerateOptions& opt, const NoiseFn& noise) const {
   validate(actions, opt);
-  const auto& cfg = model_config();
-  const int64_t D = cfg.latent_dim, F = cfg.nfeats, P = cfg.hist_frames, W = opt.slerp_window;
-  const int threads = opt.threads > 0 ? opt.threads : default_threads();
-  thread_local infer::Workspace ws;
-  NormalStream stream(opt.seed);
-  std::vector<float> mu(static_cast<size_t>(D)), logvar(static_cast<size_t>(D)), z(static_cast<size_t>(D)),
-      eps(static_cast<size_t>(D));
-  size_t draws = 0;
-  // z = mu + exp(logvar / 2) * eps, or mu.
-  auto latent = [&] {
-    if (opt.mean) return mu;
-    if (noise)
-      noise(draws, eps.data(), D);
-    else
-      stream.fill(eps.data(), D);
-    ++draws;
-    for (int64_t i = 0; i < D; ++i) z[i] = mu[i] + std::exp(logvar[i] * 0.5f) * eps[i];
-    return z;
-  };
+  DecodeState st(opt.seed);
   std::vector<std::vector<float>> out;
-  const auto& enc = net_->text_encoder();
-  const auto& dec = net_->decoder();
-  if (method() == Method::joint) {
-    std::string text;
-    int64_t total = 0;
-    for (const auto& a : actions) text += (text.empty() ? "" : ", ") + a.text, total += a.frames;
-    const auto tf = text_->encode(text, threads);
-    enc.forward(tf->tokens.data(), tf->length, nullptr, mu.data(), logvar.data(), ws, threads);
-    const auto zz = latent();
-    out.emplace_back(size_t(total * F));
-    dec.forward(zz.data(), total, out.back().data(), ws, threads);
+  if (!model_config().traits().one_pass) {
+    for (const auto& a : actions) out.push_back(decode_next(st, a, opt, noise));
     return out;
   }
-  // ActionFrame::travel: each later action (and its past) is decoded in the frame of the
-  // direction the previous one ended travelling in, then turned back into the first's frame.
-  const bool turn = cfg.is_teach() && meta().action_frame == ActionFrame::travel;
-  std::vector<float> past;
-  double angle = 0;
-  for (size_t i = 0; i < actions.size(); ++i) {
-    if (turn && i > 0) turn_normalized(past, angle, norm_);
-    const auto tf = text_->encode(actions[i].text, threads);
-    enc.forward(tf->tokens.data(), tf->length, past.empty() ? nullptr : past.data(), mu.data(), logvar.data(), ws,
-                threads);
-    const auto zz = latent();
-    // The W frames before an action are placeholders that Slerp fills after inversion.
-    const int64_t gap = W > 0 && i > 0 ? W : 0, len = actions[i].frames - gap;
-    std::vector<float> feats(size_t((gap + len) * F), 0.0f);
-    const std::span<float> decoded(feats.data() + gap * F, size_t(len * F));
-    dec.forward(zz.data(), len, decoded.data(), ws, threads);
-    if (turn && i > 0) turn_normalized(decoded, -angle, norm_);
-    if (turn) {
-      std::vector<double> u(decoded.begin(), decoded.end());
-      norm_.unnormalize(u);
-      angle = features::next_action_angle(u);
-    }
-    // The next action's past: this action's last P frames (as released, placeholders included
-    // when the action is shorter than W + P).
-    if (cfg.is_teach()) past.assign(feats.end() - P * F, feats.end());
-    out.push_back(std::move(feats));
-  }
+  // One pass over the ", "-joined texts.
+  const auto& cfg = model_config();
+  const int threads = opt.threads > 0 ? opt.threads : default_threads();
+  thread_local infer::Workspace ws;
+  std::vector<float> mu(static_cast<size_t>(cfg.latent_dim)), logvar(static_cast<size_t>(cfg.latent_dim));
+  std::string text;
+  int64_t total = 0;
+  for (const auto& a : actions) text += (text.empty() ? "" : ", ") + a.text, total += a.frames;
+  const auto tf = text_->encode(text, threads);
+  net_->text_encoder().forward(tf->tokens.data(), tf->length, nullptr, mu.data(), logvar.data(), ws, threads);
+  const auto z = latent(mu.data(), logvar.data(), st, opt, noise);
+  out.emplace_back(size_t(total * cfg.nfeats));
+  net_->decoder().forward(z.data(), total, out.back().data(), ws, threads);
   return out;
 }
 
@@ -196,7 +208,7 @@ body::Motion Generator::postprocess(const std::vector<std::vector<float>>& parts
   auto m = features::features_to_motion(feats);
   std::vector<int64_t> lengths;
   for (const auto& a : actions) lengths.push_back(a.frames);
-  if (method() != Method::joint) align_and_slerp(m, lengths, opt);
+  if (!model_config().traits().one_pass) align_and_slerp(m, lengths, opt);
   if (opt.ground) ground_motion(m, meta().fps);
   return m;
 }

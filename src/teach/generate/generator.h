@@ -18,6 +18,7 @@
 #include "teach/body/motion.h"
 #include "teach/body/motion_result.h"
 #include "teach/core/enums.h"
+#include "teach/core/random.h"
 #include "teach/features/normalization.h"
 #include "teach/infer/teach_net.h"
 #include "teach/teach.hpp"  // Action
@@ -45,9 +46,24 @@ inline constexpr int64_t kMaxActionFrames = 4000;
 void validate_actions(const std::vector<Action>& actions, const GenerateOptions& opt, int64_t hist_frames,
                       int64_t max_frames = kMaxActionFrames, int64_t max_total = 100 * kMaxActionFrames);
 
-// Steps 1-2 of §6 on a concatenated motion: alignment and Slerp at every boundary, in place;
+// Steps 1-2 of §6 at one boundary: the action of `length` frames after frame `end` (the last of
+// the one before) is aligned to it and its first W frames filled by Slerp, in place. Only that
+// action's frames change, so what came before is final.
+void join_action(body::Motion& m, int64_t end, int64_t length, const GenerateOptions& opt);
+// The same at every boundary of a concatenated motion: alignment and Slerp at every boundary, in place;
 // lengths = frames per action (summing to the motion's frames).
 void align_and_slerp(body::Motion& m, const std::vector<int64_t>& lengths, const GenerateOptions& opt);
+
+// What a per-action decode carries from one action to the next (the past frames, the travel
+// angle, the noise position): a session's state between appends.
+struct DecodeState {
+  explicit DecodeState(uint64_t seed) : stream(seed) {}
+  std::vector<float> past;  // the last P normalized frames of the previous action (TEACH)
+  double angle = 0;         // ActionFrame::travel: where the previous action ended travelling
+  NormalStream stream;      // the noise, in action order
+  size_t draws = 0;         // latents drawn so far (NoiseFn's index)
+  int64_t actions = 0;      // actions decoded so far
+};
 
 class Generator {
  public:
@@ -63,17 +79,27 @@ class Generator {
   // The normalized features (frames x nfeats) of each action before inversion.
   std::vector<std::vector<float>> decode_actions(const std::vector<Action>& actions, const GenerateOptions& opt,
                                                  const NoiseFn& noise = nullptr) const;
+  // One action of a per-action method (not one_pass), after the `st.actions` before it: its
+  // normalized features (frames x nfeats; a later action's first W frames are placeholders for
+  // Slerp). Advances st. decode_actions is this in a loop.
+  std::vector<float> decode_next(DecodeState& st, const Action& action, const GenerateOptions& opt,
+                                 const NoiseFn& noise = nullptr) const;
   // Unnormalized, inverted, aligned and Slerped motion of decode_actions' output.
   body::Motion postprocess(const std::vector<std::vector<float>>& parts, const std::vector<Action>& actions,
                            const GenerateOptions& opt) const;
 
-  Method method() const { return net_->meta().method; }
+  Method method() const { return net_->config().method; }
   const model::ModelConfig& model_config() const { return net_->config(); }
   const formats::ModelMeta& meta() const { return net_->meta(); }
   text::TextEncoder& text_encoder() const { return *text_; }
   int64_t max_frames() const { return net_->decoder().max_frames(); }  // of one decoder pass
+  const features::Normalizer& normalizer() const { return norm_; }
 
  private:
+  // z = mu + exp(logvar / 2) eps with the next noise of st, or mu (opt.mean).
+  std::vector<float> latent(const float* mu, const float* logvar, DecodeState& st, const GenerateOptions& opt,
+                            const NoiseFn& noise) const;
+
   std::shared_ptr<const infer::TeachNet> net_;
   features::Normalizer norm_;
   std::shared_ptr<text::TextEncoder> text_;

@@ -110,9 +110,24 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
   return floating ? smoothed() : out;
 }
 
+std::vector<double> bounded_floor_offsets(std::span<const Vec3> joints, int64_t from, int64_t to, double fps,
+                                          const GroundingOptions& opt) {
+  if (joints.size() % kNumJoints) throw Error("grounding: joints must be frames x 22");
+  const int64_t T = int64_t(joints.size() / kNumJoints);
+  if (from < 0 || to > T || from > to) throw Error("grounding: frames out of range");
+  std::vector<double> out;
+  out.reserve(size_t(to - from));
+  for (int64_t t = from; t < to; ++t) {
+    const int64_t a = std::max<int64_t>(0, t - opt.lookback_frames),
+                  b = std::min<int64_t>(T, t + opt.lookahead_frames + 1);
+    out.push_back(floor_offsets(joints.subspan(size_t(a * kNumJoints), size_t((b - a) * kNumJoints)), fps, opt)[t - a]);
+  }
+  return out;
+}
+
 void ground_motion(body::Motion& m, double fps, const GroundingOptions& opt) {
   const auto joints = body::forward_kinematics(m.rots, m.trans);
-  const auto off = floor_offsets(joints, fps, opt);
+  const auto off = bounded_floor_offsets(joints, 0, m.frames(), fps, opt);
   for (int64_t t = 0; t < m.frames(); ++t) m.trans[t].z += off[t];
 }
 

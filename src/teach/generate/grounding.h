@@ -17,6 +17,11 @@
 // most that length without any contact phase is shifted once so that its lowest point touches
 // the floor. Every smoothed offset is raised wherever a joint would still be below the floor: the
 // result never penetrates, and only the root translation's height changes.
+//
+// Generation grounds with a bounded view (ground_motion): frame t's offset is floor_offsets of
+// frames t - lookback .. t + lookahead only (clipped at the ends), so a frame is final once
+// `lookahead` frames after it exist. A session (generate/session.h) holds back exactly that many
+// frames, and generate() uses the same rule, so the two agree bit for bit.
 #pragma once
 
 #include <cstdint>
@@ -36,12 +41,26 @@ struct GroundingOptions {
   double max_flight_seconds = 1.0;
   double float_height = 0.02;  // m: higher than this for longer than a flight is floating
   double smooth_sigma = 2.0;   // frames
+  // ground_motion's view of each frame. The rule decides by the length of runs (a stretch
+  // without contact, or hovering, longer than a flight: max_flight_seconds), so a frame's view
+  // must hold such a run from its start (a second and a half back) and see far enough ahead to
+  // know whether it outlasts a flight, plus the smoothing radius (1 s + 6 frames). With less the
+  // decision flips as the view moves and the body pops (13.5 cm with 15 frames ahead in the
+  // hovering test). A live session holds back lookahead_frames (1.2 s at 30 fps).
+  int lookback_frames = 45;
+  int lookahead_frames = 36;
 };
 
 // The vertical offset (m) of every frame for joints (frames x 22, Z up) sampled at fps.
 std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, const GroundingOptions& opt = {});
 
-// Adds floor_offsets to the motion's root height, in place.
+// The offsets of frames [from, to) of joints (frames x 22), each seen through its bounded view;
+// frames past the end of `joints` are not there yet, so a caller that will append more passes
+// to <= frames - lookahead_frames.
+std::vector<double> bounded_floor_offsets(std::span<const Vec3> joints, int64_t from, int64_t to, double fps,
+                                          const GroundingOptions& opt = {});
+
+// Adds bounded_floor_offsets of every frame to the motion's root height, in place.
 void ground_motion(body::Motion& m, double fps, const GroundingOptions& opt = {});
 
 }  // namespace teach::generate

@@ -13,7 +13,7 @@ TextHistEncoder::TextHistEncoder(const model::ModelConfig& c, WeightPacker& w, c
   w.linear("textencoder.projection.1", D, c.text_dim, &projection_);
   mu_token_ = w.f32("textencoder.mu_token", {D});
   logvar_token_ = w.f32("textencoder.logvar_token", {D});
-  if (c.is_teach()) {
+  if (c.traits().past_conditioned) {
     sep_token_ = w.f32("textencoder.seperation_token", {D});
     w.linear("textencoder.skel_embedding", D, c.nfeats, &skel_embedding_);
   }
@@ -26,8 +26,8 @@ void TextHistEncoder::forward(const float* tokens, int64_t L, const float* past,
                               Workspace& ws, int threads) const {
   const int64_t D = cfg_.latent_dim, P = cfg_.hist_frames;
   if (L < 0) throw Error("text encoder: negative token count");
-  if (past && !cfg_.is_teach()) throw Error("text encoder: a TEMOS model takes no past frames");
-  const bool teach = cfg_.is_teach();
+  const bool teach = cfg_.traits().past_conditioned;
+  if (past && !teach) throw Error("text encoder: a TEMOS model takes no past frames");
   const int64_t prefix = teach ? (past ? 2 + P + 1 : 3) : 2, S = prefix + L;
   float* x = ws.get(Slot::x, size_t(S * D));
   // projection(ReLU(tokens)) into the text rows.

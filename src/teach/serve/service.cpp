@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
+#include <optional>
 #include <thread>
 
 #include "teach/core/error.h"
@@ -81,7 +82,8 @@ struct Service::Job {
   std::exception_ptr error;
 };
 
-Service::Service(ServeConfig cfg, std::vector<ServedModel> models) : cfg_(std::move(cfg)), models_(std::move(models)) {
+Service::Service(ServeConfig cfg, std::vector<ServedModel> models)
+    : cfg_(std::move(cfg)), models_(std::move(models)), sessions_(cfg_.sessions) {
   if (models_.empty()) throw Error("serve: no model to serve");
   if (cfg_.workers < 1 || cfg_.queue < 0) throw Error("serve: --workers must be >= 1 and --queue >= 0");
   if (!is_loopback(cfg_.host) && cfg_.token.empty())
@@ -228,7 +230,7 @@ HttpResponse Service::route(const HttpRequest& req) {
     HttpResponse r;
     r.status = 204;
     r.content_type.clear();
-    r.headers = {{"Access-Control-Allow-Methods", "GET, POST, OPTIONS"},
+    r.headers = {{"Access-Control-Allow-Methods", "GET, POST, DELETE, OPTIONS"},
                  {"Access-Control-Allow-Headers", "Content-Type, Authorization, Accept"},
                  {"Access-Control-Max-Age", "600"}};
     return r;
@@ -241,9 +243,15 @@ HttpResponse Service::route(const HttpRequest& req) {
     const char* path;
     const char* method;
   };
-  static constexpr Route kRoutes[] = {{"/", "GET"},           {"/healthz", "GET"},         {"/metrics", "GET"},
-                                      {"/v1/models", "GET"},  {"/v1/openapi.json", "GET"}, {"/v1/generate", "POST"},
-                                      {"/v1/explain", "POST"}};
+  static constexpr Route kRoutes[] = {{"/", "GET"},
+                                      {"/healthz", "GET"},
+                                      {"/metrics", "GET"},
+                                      {"/v1/models", "GET"},
+                                      {"/v1/openapi.json", "GET"},
+                                      {"/v1/generate", "POST"},
+                                      {"/v1/explain", "POST"},
+                                      {"/v1/sessions", "POST"}};
+  if (p.rfind("/v1/sessions/", 0) == 0) return sessions(req);
   const Route* found = nullptr;
   for (const auto& r : kRoutes)
     if (p == r.path) found = &r;
@@ -262,8 +270,11 @@ HttpResponse Service::route(const HttpRequest& req) {
   if (p == "/metrics") {
     HttpResponse r;
     r.content_type = "text/plain; version=0.0.4";
-    std::lock_guard lock(mu_);
-    r.body = metrics_.text(int(queue_.size()), busy_);
+    {
+      std::lock_guard lock(mu_);
+      r.body = metrics_.text(int(queue_.size()), busy_);
+    }
+    r.body += sessions_.metrics_text();
     return r;
   }
   if (p == "/v1/models") return models();
@@ -273,6 +284,7 @@ HttpResponse Service::route(const HttpRequest& req) {
     return r;
   }
   if (p == "/v1/explain") return explain(req);
+  if (p == "/v1/sessions") return open_session(req);
   return generate(req);
 }
 
@@ -364,18 +376,14 @@ HttpResponse Service::generate(const HttpRequest& req) {
       for (const auto& rep : model.explain(prompts, cfg_.threads_per_worker))
         reports.push_back(nlohmann::json::parse(json_of(rep)));
   });
-  HttpResponse r;
-  r.actions = int(actions.size());
   const Motion& m = samples.front();
   if (!json) {
-    // Every format the registry writes in memory (io/format_registry.h).
-    for (const auto& f : format_infos())
-      if (f.name == format)
-        r.content_type = f.content_type,
-        r.headers.emplace_back("Content-Disposition", "attachment; filename=\"teach" + f.suffix + "\"");
-    r.body = motion_bytes(m, format);
+    HttpResponse r = motion_response(m, format, {});
+    r.actions = int(actions.size());
     return r;
   }
+  HttpResponse r;
+  r.actions = int(actions.size());
   r.content_type = "application/json";
   nlohmann::json head = {{"model", served.label}, {"method", to_string(model.method())},
                          {"fps", m.fps},          {"frames", m.frames},
@@ -397,6 +405,145 @@ HttpResponse Service::generate(const HttpRequest& req) {
     s += '}';
   }
   s += "]}\n";
+  return r;
+}
+
+HttpResponse Service::motion_response(const Motion& m, const std::string& format, nlohmann::json head) {
+  HttpResponse r;
+  if (format != formats::kJsonFormat) {
+    // Every format the registry writes in memory (io/format_registry.h).
+    for (const auto& f : format_infos())
+      if (f.name == format)
+        r.content_type = f.content_type,
+        r.headers.emplace_back("Content-Disposition", "attachment; filename=\"teach" + f.suffix + "\"");
+    if (m.frames == 0)
+      throw formats::ApiError{409, "no_frames", "no frames to send in " + format + " yet; ask for JSON"};
+    r.body = motion_bytes(m, format);
+    for (const auto& [k, v] : head.items())
+      if (v.is_number_integer()) r.headers.emplace_back("X-Teach-" + k, std::to_string(v.get<int64_t>()));
+    return r;
+  }
+  head["fps"] = m.fps, head["frames"] = m.frames, head["texts"] = m.texts, head["lengths"] = m.lengths;
+  std::string& s = r.body;
+  s = head.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  s.pop_back();  // the closing brace: the arrays follow
+  s += ",\"joints\":";
+  put_frames(s, m.joints, m.frames, 22 * 3, 3);
+  s += ",\"rotations\":";
+  put_frames(s, m.rots, m.frames, 22 * 9, 9);
+  s += ",\"translation\":";
+  put_frames(s, m.transl, m.frames, 3, 3);
+  s += "}\n";
+  return r;
+}
+
+HttpResponse Service::open_session(const HttpRequest& req) {
+  require_json_body(req);
+  const auto g =
+      formats::parse_generate_request(req.body, cfg_.limits, served_formats(), formats::RequestUse::open_session);
+  const auto& served = model_named(g.model);
+  GenerateOptions opt;
+  opt.slerp_window = g.slerp ? *g.slerp : -1;
+  opt.align = g.align, opt.mean = g.mean, opt.ground = g.ground, opt.seed = g.seed;
+  opt.threads = cfg_.threads_per_worker;
+  SessionLimits limits;
+  limits.max_actions = cfg_.sessions.max_actions;
+  limits.max_frames = std::max<int64_t>(1, int64_t(cfg_.sessions.max_seconds * served.model.fps()));
+  std::optional<Session> session;
+  try {
+    session.emplace(served.model.session(opt, limits));
+  } catch (const Error& e) {
+    throw formats::ApiError{422, "invalid_session", e.what()};
+  }
+  const int64_t held = session->held_back();
+  const std::string id = sessions_.open(served.label, std::move(*session));
+  return json_response({{"id", id},
+                        {"model", served.label},
+                        {"method", to_string(served.model.method())},
+                        {"fps", served.model.fps()},
+                        {"held_back", held},
+                        {"max_actions", limits.max_actions},
+                        {"max_frames", limits.max_frames},
+                        {"idle_seconds", cfg_.sessions.idle_seconds}},
+                       201);
+}
+
+HttpResponse Service::sessions(const HttpRequest& req) {
+  // /v1/sessions/{id}, /v1/sessions/{id}/actions, /v1/sessions/{id}/finish
+  const std::string rest = req.path.substr(std::string("/v1/sessions/").size());
+  const auto slash = rest.find('/');
+  const std::string id = rest.substr(0, slash), tail = slash == std::string::npos ? "" : rest.substr(slash);
+  const char* want = tail.empty()                              ? (req.method == "DELETE" ? "DELETE" : "GET")
+                     : tail == "/actions" || tail == "/finish" ? "POST"
+                                                               : nullptr;
+  if (!want || id.empty())
+    throw formats::ApiError{404, "not_found", "no endpoint " + printable(req.path, 80) + " (see /v1/openapi.json)"};
+  const bool head = req.method == "HEAD" && std::string(want) == "GET";
+  if (req.method != want && !head)
+    throw formats::ApiError{405, "method_not_allowed",
+                            "/v1/sessions/{id}" + tail + " takes " + (tail.empty() ? "GET or DELETE" : "POST") +
+                                ", not " + printable(req.method, 20)};
+  if (req.method == "DELETE") {
+    sessions_.close(id);
+    return json_response({{"deleted", id}});
+  }
+  const auto live = sessions_.get(id);
+  std::unique_lock busy(live->busy, std::try_to_lock);
+  if (!busy)
+    throw formats::ApiError{409, "session_busy", "session " + id + " is answering another request; send one at a time"};
+  live->used = std::chrono::steady_clock::now();
+  const auto& served = model_named(live->model);
+  Session& s = live->session;
+  const auto offered = served_formats();
+  std::string format = formats::format_from_accept(header(req, "accept"), offered);
+  Motion part;
+  const int64_t first = s.frames();
+  if (tail.empty()) {  // GET: every frame returned so far
+    if (!req.body.empty()) throw formats::ApiError{400, "invalid_request", "GET /v1/sessions/{id} takes no body"};
+    part = s.motion();
+    return motion_response(
+        part, format,
+        {{"id", id}, {"actions", s.actions()}, {"pending_frames", s.pending_frames()}, {"finished", s.finished()}});
+  }
+  if (tail == "/actions") {
+    require_json_body(req);
+    const auto g = formats::parse_generate_request(req.body, cfg_.limits, offered, formats::RequestUse::append);
+    if (g.format) format = *g.format;
+    Action action;
+    try {
+      action = {g.actions[0].first, teach::seconds_to_frames(g.actions[0].second, "", served.model.fps())};
+    } catch (const Error& e) {
+      throw formats::ApiError{422, "invalid_action", std::string("actions[0]: ") + e.what(), 0};
+    }
+    std::optional<formats::ApiError> refused;
+    run([&] {
+      try {
+        part = s.append(action);
+      } catch (const Error& e) {  // the session's limits, the action's length: nothing was appended
+        refused.emplace(422, "invalid_action", e.what(), 0);
+      }
+    });
+    if (refused) throw *refused;
+  } else {
+    if (!req.body.empty() && req.body != "{}")
+      throw formats::ApiError{400, "invalid_request", "finish takes no body (or {})"};
+    std::optional<formats::ApiError> refused;
+    run([&] {
+      try {
+        part = s.finish();
+      } catch (const Error& e) {
+        refused.emplace(409, "session_finished", e.what());
+      }
+    });
+    if (refused) throw *refused;
+  }
+  HttpResponse r = motion_response(part, format,
+                                   {{"id", id},
+                                    {"first_frame", first},
+                                    {"actions", s.actions()},
+                                    {"pending_frames", s.pending_frames()},
+                                    {"finished", s.finished()}});
+  r.actions = tail == "/actions" ? 1 : 0;
   return r;
 }
 

@@ -17,6 +17,7 @@
 
 #include "teach/formats/request.h"
 #include "teach/serve/metrics.h"
+#include "teach/serve/sessions.h"
 #include "teach/teach.hpp"
 
 namespace teach::serve {
@@ -43,6 +44,7 @@ struct ServeConfig {
   std::string cors_origin;         // empty: no CORS headers
   double io_timeout_seconds = 10;  // reading a request, writing a response
   formats::Limits limits;
+  SessionConfig sessions;
   // Called by the worker that leaves every worker idle and the queue empty, at most once a
   // second; a call that comes too soon is made when the second is over if the service is still
   // idle (teach serve returns freed heap memory to the system there). Exceptions are dropped.
@@ -78,6 +80,11 @@ class Service {
   HttpResponse route(const HttpRequest& req);
   HttpResponse generate(const HttpRequest& req);
   HttpResponse explain(const HttpRequest& req);
+  // /v1/sessions and /v1/sessions/{id}[/actions|/finish] (sessions.h).
+  HttpResponse sessions(const HttpRequest& req);
+  HttpResponse open_session(const HttpRequest& req);
+  // A motion (or part of one) as JSON {head..., "joints", "rotations", "translation"} or in a served format.
+  static HttpResponse motion_response(const Motion& m, const std::string& format, nlohmann::json head);
   HttpResponse models() const;
   const ServedModel& model_named(const std::string& label) const;
   void finish(HttpResponse& r) const;
@@ -96,6 +103,7 @@ class Service {
   ServeConfig cfg_;
   std::vector<ServedModel> models_;
   Metrics metrics_;
+  SessionTable sessions_;
   std::mutex mu_;
   std::condition_variable wake_;  // workers: a job arrived, or the service is stopping
   std::deque<std::shared_ptr<Job>> queue_;

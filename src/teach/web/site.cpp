@@ -114,7 +114,8 @@ std::vector<SiteFile> write_site(const fs::path& dir, const SiteOptions& opt) {
   const formats::Limits limits;
   const nlohmann::json init = {
       {"limits", limits.to_json()},
-      {"models", nlohmann::json::array({{{"label", std::string(to_string(meta.method))}, {"vocabulary", vocab}}})},
+      {"models",
+       nlohmann::json::array({{{"label", std::string(to_string(meta.config.method))}, {"vocabulary", vocab}}})},
       {"local",
        {{"script", "teach.js"}, {"wasm", "teach.wasm"}, {"weights", "weights/"}, {"three", "three.module.min.js"}}}};
   files["index.html"] = serve::web_app_html(init);

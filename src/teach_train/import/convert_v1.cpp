@@ -39,7 +39,8 @@ model::TeachModel load_v1_model(const std::filesystem::path& path, formats::Mode
   m->eval();
   if (meta) {
     meta->config = m->cfg;
-    meta->method = parse_method(old.value("method", m->cfg.is_teach() ? "teach" : "independent"));
+    model::set_method(meta->config, parse_method(old.value("method", std::string(m->cfg.traits().name))),
+                      "model " + path.string());
     if (!old.contains("feat_mean") || !old.contains("feat_std"))
       throw Error("model " + path.string() + ": no feature statistics in the file");
     meta->feat_mean = old["feat_mean"].get<std::vector<double>>();

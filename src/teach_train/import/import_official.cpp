@@ -71,7 +71,7 @@ ImportSummary import_official(const std::filesystem::path& ckpt, const std::file
   }
 
   model::ModelConfig cfg;
-  cfg.kind = "teach";
+  cfg.method = Method::teach;
   cfg.latent_dim = width(sd, "textencoder.mu_token", 0, cfg.latent_dim);
   cfg.text_dim = width(sd, "textencoder.projection.1.weight", 1, 768);
   cfg.ff_size = width(sd, "textencoder.seqTransEncoder.layers.0.linear1.weight", 0, cfg.ff_size);
@@ -151,7 +151,6 @@ ImportSummary import_official(const std::filesystem::path& ckpt, const std::file
   m->eval();
 
   formats::ModelMeta meta;
-  meta.method = Method::teach;
   meta.config = cfg;
   meta.feat_mean = feat_mean;
   meta.feat_std = feat_std;

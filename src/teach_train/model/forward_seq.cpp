@@ -26,9 +26,9 @@ std::pair<at::Tensor, at::Tensor> one_text(text::TextEncoder& enc, const std::st
 
 }  // namespace
 
-std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEncoder& text,
-                                    const std::vector<teach::Action>& actions, int64_t W, bool mean,
-                                    const generate::NoiseFn& noise, const formats::ModelMeta* meta) {
+std::vector<at::Tensor> forward_seq(TeachModel& m, text::TextEncoder& text, const std::vector<teach::Action>& actions,
+                                    int64_t W, bool mean, const generate::NoiseFn& noise,
+                                    const formats::ModelMeta* meta) {
   torch::NoGradGuard no_grad;
   m->eval();
   const int64_t D = m->cfg.latent_dim, P = m->cfg.hist_frames;
@@ -40,7 +40,8 @@ std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEnco
     return q.sample(eps);
   };
   std::vector<at::Tensor> out;
-  if (method == Method::joint) {
+  const auto& method = m->cfg.traits();
+  if (method.one_pass) {
     std::string t;
     int64_t total = 0;
     for (const auto& a : actions) t += (t.empty() ? "" : ", ") + a.text, total += a.frames;
@@ -49,7 +50,7 @@ std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEnco
     out.push_back(m->motiondecoder->forward(z, std::vector<int64_t>{total})[0]);
     return out;
   }
-  const bool turn = method == Method::teach && meta && meta->action_frame == ActionFrame::travel;
+  const bool turn = method.past_conditioned && meta && meta->action_frame == ActionFrame::travel;
   at::Tensor mean_t, divisor_t;
   if (turn)
     std::tie(mean_t, divisor_t) =
@@ -64,7 +65,7 @@ std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEnco
   for (size_t i = 0; i < actions.size(); ++i) {
     if (turn && i > 0) past = turned(past, angle);
     auto [feats, mask] = one_text(text, actions[i].text);
-    auto q = method == Method::teach ? m->textencoder(feats, mask, past) : m->textencoder(feats, mask);
+    auto q = method.past_conditioned ? m->textencoder(feats, mask, past) : m->textencoder(feats, mask);
     const int64_t gap = W > 0 && i > 0 ? W : 0;
     at::Tensor f = m->motiondecoder->forward(latent(q), std::vector<int64_t>{actions[i].frames - gap})[0];
     if (turn && i > 0) f = turned(f.unsqueeze(0), -angle)[0];
@@ -73,7 +74,7 @@ std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEnco
       angle = features::next_action_angle(std::span<const double>(u.data_ptr<double>(), size_t(u.numel())));
     }
     if (gap) f = torch::cat({torch::zeros({gap, f.size(1)}, f.options()), f});
-    if (method == Method::teach) past = f.narrow(0, f.size(0) - P, P).unsqueeze(0);
+    if (method.past_conditioned) past = f.narrow(0, f.size(0) - P, P).unsqueeze(0);
     out.push_back(f);
   }
   return out;

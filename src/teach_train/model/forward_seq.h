@@ -17,8 +17,8 @@ namespace teach::model {
 // frames before an action are zeros, as in the core. `noise` gives the eps of each draw. With
 // the model file's `meta`, a TEACH model of action_frame travel turns each later action's past
 // and frames as the core does (DEFINITIONS §6, with the losses' turn_normalized_features).
-std::vector<at::Tensor> forward_seq(TeachModel& m, Method method, text::TextEncoder& text,
-                                    const std::vector<teach::Action>& actions, int64_t slerp_window, bool mean,
-                                    const generate::NoiseFn& noise, const formats::ModelMeta* meta = nullptr);
+std::vector<at::Tensor> forward_seq(TeachModel& m, text::TextEncoder& text, const std::vector<teach::Action>& actions,
+                                    int64_t slerp_window, bool mean, const generate::NoiseFn& noise,
+                                    const formats::ModelMeta* meta = nullptr);
 
 }  // namespace teach::model

@@ -74,7 +74,8 @@ std::map<std::string, at::Tensor> training_losses(TeachModel& model, const PairB
   const auto& cfg = model->cfg;
   const int64_t B = b.motion_0.size(0), D = cfg.latent_dim;
   std::map<std::string, at::Tensor> out;
-  const bool teach = cfg.is_teach();
+  // A pair as two actions, the second conditioned on the first's past (TEACH), or one (TEMOS).
+  const bool teach = cfg.traits().past_conditioned;
   const int n_actions = teach ? 2 : 1;
 
   std::vector<Distribution> q_text(n_actions), q_motion;

@@ -62,7 +62,7 @@ TextHistEncoderImpl::TextHistEncoderImpl(const ModelConfig& c) : cfg(c) {
                                torch::nn::Sequential(torch::nn::ReLU(), torch::nn::Linear(c.text_dim, c.latent_dim)));
   mu_token = register_parameter("mu_token", torch::randn({c.latent_dim}));
   logvar_token = register_parameter("logvar_token", torch::randn({c.latent_dim}));
-  if (c.is_teach()) {
+  if (c.traits().past_conditioned) {
     seperation_token = register_parameter("seperation_token", torch::randn({c.latent_dim}));
     skel_embedding = register_module("skel_embedding", torch::nn::Linear(c.nfeats, c.latent_dim));
   }
@@ -77,7 +77,7 @@ Distribution TextHistEncoderImpl::forward(const at::Tensor& text, const at::Tens
   const int64_t B = text.size(0);
   auto x = projection->forward(text).permute({1, 0, 2});  // [L, B, D]
   std::vector<at::Tensor> seq = {token_rows(mu_token, B), token_rows(logvar_token, B)};
-  if (cfg.is_teach()) {
+  if (cfg.traits().past_conditioned) {
     x = sequence_pos_encoding(x);
     if (past.defined()) {
       if (past.dim() != 3 || past.size(0) != B || past.size(2) != cfg.nfeats)
@@ -93,7 +93,7 @@ Distribution TextHistEncoderImpl::forward(const at::Tensor& text, const at::Tens
     seq.push_back(x);
   }
   auto xseq = torch::cat(seq, 0);
-  if (!cfg.is_teach()) xseq = sequence_pos_encoding(xseq);
+  if (!cfg.traits().past_conditioned) xseq = sequence_pos_encoding(xseq);
   const int64_t extra = xseq.size(0) - x.size(0);
   auto aug = torch::cat({torch::ones({B, extra}, mask.options().dtype(torch::kBool)), mask.to(torch::kBool)}, 1);
   auto out = encoder_forward(*seqTransEncoder, xseq, aug.logical_not());

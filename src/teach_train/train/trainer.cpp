@@ -121,7 +121,8 @@ features::Normalizer training_normalizer(const data::Dataset& ds, const TrainCon
 
 std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg, bool val) {
   std::vector<Sample> out;
-  if (cfg.method == Method::independent) {
+  const auto& method = cfg.model.traits();
+  if (!method.trains_on_pairs) {
     for (const auto& s : ds.segments) {
       if (ds.clips[s.clip].val != val || s.end - s.begin < 16) continue;
       Sample smp;
@@ -134,7 +135,7 @@ std::vector<Sample> make_samples(const data::Dataset& ds, const TrainConfig& cfg
   for (size_t i = 0; i < ds.pairs.size(); ++i) {
     const auto& p = ds.pairs[i];
     if (ds.clips[p.clip].val != val) continue;
-    if (cfg.method == Method::teach && p.t_begin - p.a_begin <= P) continue;
+    if (method.past_conditioned && p.t_begin - p.a_begin <= P) continue;
     Sample s;
     s.pair = int64_t(i), s.clip = p.clip, s.begin = p.a_begin, s.end = p.b_end;
     s.text_0 = p.text_a, s.text_1 = p.text_b;  // Joint joins them per draw (sample_texts)
@@ -172,7 +173,7 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
   train_ = make_samples(ds, cfg_, false);
   val_ = make_samples(ds, cfg_, true);
   vocabulary_ = data::training_vocabulary(ds);
-  if (cfg_.method != Method::independent) {
+  if (cfg_.model.traits().trains_on_pairs) {
     bool weighted = false;
     double sum = 0;
     for (const auto& smp : train_) {
@@ -198,7 +199,8 @@ Trainer::Trainer(TrainConfig cfg, const data::Dataset& ds, std::shared_ptr<text:
             vocabulary_.push_back({p, e.pairs, e.seconds, e.text});
   }
   if (train_.empty())
-    throw Error("train: the dataset has no training samples for method '" + std::string(to_string(cfg_.method)) + "'");
+    throw Error("train: the dataset has no training samples for method '" + std::string(cfg_.model.traits().name) +
+                "'");
   torch::manual_seed(cfg_.seed);
   model_ = model::TeachModel(cfg_.model);
   model_->to(device_);
@@ -278,7 +280,7 @@ std::pair<std::string, std::string> Trainer::sample_texts(const Sample& s, uint6
                                                           bool augment) const {
   // Joint reads both actions as one text, each possibly paraphrased.
   auto joined = [this](std::pair<std::string, std::string> t) {
-    if (cfg_.method == Method::joint) return std::pair<std::string, std::string>{t.first + ", " + t.second, ""};
+    if (cfg_.model.traits().one_pass) return std::pair<std::string, std::string>{t.first + ", " + t.second, ""};
     return t;
   };
   // Training draws may take a paraphrase of a text (TrainConfig::paraphrase_share); never validation.
@@ -301,7 +303,7 @@ std::vector<std::string> Trainer::batch_texts(int64_t step) const {
   for (size_t k = 0; k < idx.size(); ++k) {
     auto [a, b] = sample_texts(train_[idx[k]], crop_seed, int64_t(k), true);
     out.push_back(std::move(a));
-    if (cfg_.method == Method::teach) out.push_back(std::move(b));
+    if (two_actions()) out.push_back(std::move(b));
   }
   return out;
 }
@@ -319,7 +321,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     const auto said = sample_texts(s, crop_seed, first + int64_t(k), augment);
     t0.push_back(said.first);
     at::Tensor x, x1;
-    if (cfg_.method == Method::independent) {
+    if (!cfg_.model.traits().trains_on_pairs) {
       // A random crop of at most max_frames, featurized (and canonicalized) on its own.
       int64_t b0 = 0, n = s.end - s.begin;
       if (n > cfg_.max_frames) {
@@ -332,7 +334,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
       auto sf = pair_sample_features(ds_, s, cfg_, norm_);
       x = std::move(sf.feats);
       turns.push_back(sf.turn_1);
-      if (cfg_.method == Method::teach) {
+      if (two_actions()) {
         const auto& p = ds_.pairs[size_t(s.pair)];
         const int64_t len0 = p.t_begin - p.a_begin;
         x1 = x.narrow(0, len0, x.size(0) - len0);
@@ -341,7 +343,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
     }
     m0.push_back(x);
     b.len_0.push_back(x.size(0));
-    if (cfg_.method == Method::teach) {
+    if (two_actions()) {
       t1.push_back(said.second);
       m1.push_back(x1);
       b.len_1.push_back(x1.size(0));
@@ -349,7 +351,7 @@ model::PairBatch Trainer::make_batch(const std::vector<size_t>& idx, const std::
   }
   std::tie(b.text_0, b.mask_0) = text_batch(*text_, t0);
   b.motion_0 = pad_stack(m0);
-  if (cfg_.method == Method::teach) {
+  if (two_actions()) {
     std::tie(b.text_1, b.mask_1) = text_batch(*text_, t1);
     b.motion_1 = pad_stack(m1);
     if (cfg_.action_frame == ActionFrame::travel) {
@@ -551,13 +553,13 @@ void Trainer::run(bool resume, bool progress) {
   if (progress) {
     int64_t params = 0;
     for (const auto& p : model_->parameters()) params += p.numel();
-    std::cerr << "train: " << to_string(cfg_.method) << ", " << params << " parameters, " << cfg_.steps << " steps on "
-              << device_.str() << (world_ > 1 ? " x " + std::to_string(world_) + " ranks" : "") << "\n";
+    std::cerr << "train: " << cfg_.model.traits().name << ", " << params << " parameters, " << cfg_.steps
+              << " steps on " << device_.str() << (world_ > 1 ? " x " + std::to_string(world_) + " ranks" : "") << "\n";
   }
   std::ofstream log;
   if (writer()) log.open(log_path, std::ios::app);
   std::unique_ptr<Progress> bar;
-  if (progress) bar = std::make_unique<Progress>("train " + std::string(to_string(cfg_.method)), cfg_.steps);
+  if (progress) bar = std::make_unique<Progress>("train " + std::string(cfg_.model.traits().name), cfg_.steps);
   auto t0 = std::chrono::steady_clock::now();
   while (step_ < cfg_.steps) {
     auto s = train_step(step_);
@@ -591,7 +593,6 @@ void Trainer::run(bool resume, bool progress) {
   if (!writer()) return;
   // Generation needs the statistics the features were normalized with.
   formats::ModelMeta meta;
-  meta.method = cfg_.method;
   meta.config = cfg_.model;
   meta.feat_mean = norm_.mean();
   meta.feat_std = norm_.std();

@@ -108,6 +108,9 @@ class Trainer {
   std::vector<size_t> batch_indices(int64_t step) const;
   // A sample's two texts, each replaced by a training paraphrase with paraphrase_share's chance
   // when `augment` (a function of crop_seed and the sample's place in the whole batch).
+  // A pair trained as two actions, the second conditioned on the first's past (TEACH); Joint
+  // trains a pair as one action, Independent trains single segments.
+  bool two_actions() const { return cfg_.model.traits().trains_on_pairs && !cfg_.model.traits().one_pass; }
   std::pair<std::string, std::string> sample_texts(const Sample& s, uint64_t crop_seed, int64_t place,
                                                    bool augment) const;
   model::PairBatch rank_batch(int64_t step);  // this rank's slice of the batch of `step`, on the device
