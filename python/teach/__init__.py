@@ -265,7 +265,7 @@ class Model:
         ``session.append("walk", 3)`` decodes one action and returns the frames that became
         final as a Motion; ``finish()`` returns the rest. What the appends and ``finish()``
         return, concatenated, is ``generate()`` of all the actions with the same options. With
-        grounding on, the last ``held_back`` frames (grounding's look-ahead, 1.2 s)
+        grounding on, at most ``held_back`` frames (grounding's look-ahead, 2-2.3 s)
         wait for the next append. TEACH and Independent models; a Joint model raises
         TeachError. As a context manager, leaving the block finishes the session::
 

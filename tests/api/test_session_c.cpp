@@ -49,7 +49,7 @@ TEST(SessionApi, CppAndCEqualGenerate) {
     EXPECT_EQ(rots, whole.rots) << name_of(method);
     EXPECT_EQ(s.motion().joints, whole.joints);
     EXPECT_EQ(s.actions(), 3);
-    EXPECT_EQ(s.held_back(), 36);
+    EXPECT_EQ(s.held_back(), 69);
     EXPECT_TRUE(s.finished());
     // C
     teach_model* m = nullptr;
@@ -117,7 +117,7 @@ TEST(SessionApi, JointAndBadArgumentsAreRefused) {
   EXPECT_EQ(teach_session_append(s, "walk", -1.0, &part), TEACH_ERROR_FAILED);
   EXPECT_EQ(teach_session_append(s, "walk", 1.0, nullptr), TEACH_ERROR_INVALID_ARGUMENT);
   ASSERT_EQ(teach_session_append(s, "walk", 1.0, &part), TEACH_OK) << teach_last_error();
-  EXPECT_EQ(teach_motion_frames(part), 0);  // all 30 frames held back (36)
+  EXPECT_EQ(teach_motion_frames(part), 0);  // all 30 frames held back (60 ahead)
   teach_motion_free(part);
   EXPECT_EQ(teach_session_append(s, "walk", 1.0, &part), TEACH_ERROR_FAILED);
   EXPECT_STREQ(teach_last_error(), "session: at most 1 action in one session");

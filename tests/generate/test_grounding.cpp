@@ -156,23 +156,32 @@ TEST(Grounding, HopsInQuickSuccessionKeepTheirHeight) {
   for (int64_t t = 15; t < 75; ++t) EXPECT_NEAR(l[t], hop(t), 0.005) << "frame " << t;
 }
 
-TEST(Grounding, AFrameSeesOnlyItsBoundedView) {
-  // What comes more than lookahead_frames after a frame (or lookback_frames before it) does not
-  // move its offset: a session can return it once that many frames follow (generate/session.h).
+TEST(Grounding, AChunkSeesOnlyItsBoundedView) {
+  // What comes more than lookahead_frames after a chunk (or lookback_frames before it) does not
+  // move its offsets: a session can return it once that many frames follow (generate/session.h).
   const double h0 = floor_height();
+  const int64_t T = 300;
   auto a = standing(
-      120, [&](int64_t t) { return h0 + 0.03 + 0.1 * std::sin(double(t) * 0.3); }, 0.02);
+      T, [&](int64_t t) { return h0 + 0.03 + 0.1 * std::sin(double(t) * 0.3); }, 0.02);
   auto b = a;
-  for (int64_t t = 80; t < 120; ++t) b.trans[size_t(t)].z += 0.3 * double(t - 79);  // a different future
+  for (int64_t t = 240; t < T; ++t) b.trans[size_t(t)].z += 0.3 * double(t - 239);  // a different future
   for (int64_t t = 0; t < 20; ++t) b.trans[size_t(t)].z -= 0.2;                     // and past
   const generate::GroundingOptions opt;
+  ASSERT_EQ(opt.chunk_frames, 10);
   const auto ja = body::forward_kinematics(a.rots, a.trans), jb = body::forward_kinematics(b.rots, b.trans);
-  const auto oa = generate::bounded_floor_offsets(ja, 0, 120, 30, opt),
-             ob = generate::bounded_floor_offsets(jb, 0, 120, 30, opt);
-  for (int64_t t = 20 + opt.lookback_frames; t < 80 - opt.lookahead_frames; ++t)
-    EXPECT_EQ(oa[size_t(t)], ob[size_t(t)]) << t;
-  // Part of the frames, or all: the same numbers.
-  const auto part = generate::bounded_floor_offsets(ja, 30, 50, 30, opt);
-  for (int64_t t = 30; t < 50; ++t) EXPECT_EQ(part[size_t(t - 30)], oa[size_t(t)]);
-  EXPECT_THROW(generate::bounded_floor_offsets(ja, 10, 121, 30, opt), Error);
+  const auto oa = generate::bounded_floor_offsets(ja, 0, 0, T, 30, opt),
+             ob = generate::bounded_floor_offsets(jb, 0, 0, T, 30, opt);
+  // Chunks 11-17 see frames 20-239 only.
+  for (int64_t t = 110; t < 180; ++t) EXPECT_EQ(oa[size_t(t)], ob[size_t(t)]) << t;
+  EXPECT_NE(oa[240], ob[240]);
+  // Part of the frames, from joints that start later: the same numbers.
+  const std::span<const Vec3> later(ja.data() + 100 * body::kNumJoints, ja.size() - 100 * body::kNumJoints);
+  const auto part = generate::bounded_floor_offsets(later, 100, 205, 233, 30, opt);
+  for (int64_t t = 205; t < 233; ++t) EXPECT_EQ(part[size_t(t - 205)], oa[size_t(t)]) << t;
+  EXPECT_THROW(generate::bounded_floor_offsets(later, 100, 150, 160, 30, opt), Error);  // a view before 100
+  EXPECT_THROW(generate::bounded_floor_offsets(ja, 0, 10, T + 1, 30, opt), Error);
+  // Whole chunks with 60 frames after them are final.
+  EXPECT_EQ(generate::final_frames(59, opt), 0);
+  EXPECT_EQ(generate::final_frames(70, opt), 10);
+  EXPECT_EQ(generate::final_frames(95, opt), 30);
 }

@@ -73,10 +73,15 @@ TEST(Session, AppendsConcatenateToGenerateBitForBit) {
           const auto part = session.append(a);
           expect_same_frames(whole, returned, part, what);
           returned += part.frames;
-          // Everything decoded is returned but the grounding's look-ahead.
-          EXPECT_EQ(session.pending_frames(),
-                    std::min<int64_t>(session.held_back(), session.frames() + session.pending_frames()))
-              << what;
+          // Everything decoded is returned but grounding's look-ahead and the rest of a chunk.
+          const int64_t decoded = session.frames() + session.pending_frames();
+          EXPECT_LE(session.pending_frames(), session.held_back()) << what;
+          if (s.ground && decoded >= 69) {
+            EXPECT_GE(session.pending_frames(), 60) << what;
+          }
+          if (!s.ground) {
+            EXPECT_EQ(session.pending_frames(), 0) << what;
+          }
           EXPECT_EQ(session.frames(), returned) << what;
         }
         const auto rest = session.finish();
@@ -98,15 +103,18 @@ TEST(Session, ReturnsThePartsOfTheActionsItsFramesBelongTo) {
   const auto gen = tiny(dir, Method::teach);
   generate::GenerateOptions opt;
   generate::Session s(gen, opt);
-  EXPECT_EQ(s.held_back(), 36);
-  const auto a = s.append({"walk", 60});
-  EXPECT_EQ(a.frames, 24);
+  EXPECT_EQ(s.held_back(), 69);  // 60 ahead, in chunks of 10
+  const auto a = s.append({"walk", 95});
+  EXPECT_EQ(a.frames, 30);  // the whole chunks with 60 frames after them
   EXPECT_EQ(a.texts, std::vector<std::string>{"walk"});
   const auto b = s.append({"jump", 50});
-  EXPECT_EQ(b.frames, 50);  // walk's last 36, jump's first 14
-  EXPECT_EQ(b.texts, (std::vector<std::string>{"walk", "jump"}));
-  EXPECT_EQ(b.lengths, (std::vector<int64_t>{36, 14}));
-  EXPECT_EQ(s.pending_frames(), 36);
+  EXPECT_EQ(b.frames, 50);  // frames 30-79, all of the walk
+  EXPECT_EQ(b.texts, std::vector<std::string>{"walk"});
+  EXPECT_EQ(s.pending_frames(), 65);
+  const auto c = s.append({"kick", 40});
+  EXPECT_EQ(c.frames, 40);  // frames 80-119: the walk's last 15, the jump's first 25
+  EXPECT_EQ(c.texts, (std::vector<std::string>{"walk", "jump"}));
+  EXPECT_EQ(c.lengths, (std::vector<int64_t>{15, 25}));
   // A short action may return nothing yet.
   generate::Session t(gen, opt);
   EXPECT_EQ(t.append({"walk", 12}).frames, 0);

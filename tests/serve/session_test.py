@@ -35,17 +35,17 @@ def main():
     assert s == 200, g
     whole = g["samples"][0]
     s, _, o = post(port, "/v1/sessions", {"seed": 5})
-    assert s == 201 and o["held_back"] == 36 and o["method"] == "teach" and o["max_actions"] == 4, o
+    assert s == 201 and o["held_back"] == 69 and o["method"] == "teach" and o["max_actions"] == 4, o
     sid = o["id"]
     joints, first = [], 0
     for i, (t, x) in enumerate(actions):
         s, _, part = post(port, f"/v1/sessions/{sid}/actions", {"actions": [{"text": t, "seconds": x}]})
         assert s == 200, part
-        assert part["first_frame"] == first and part["actions"] == i + 1 and part["pending_frames"] == 36, part
+        assert part["first_frame"] == first and part["actions"] == i + 1 and 60 <= part["pending_frames"] <= 69, part
         joints += part["joints"]
         first += part["frames"]
     s, _, last = post(port, f"/v1/sessions/{sid}/finish")
-    assert s == 200 and last["finished"] and last["frames"] == 36, last
+    assert s == 200 and last["finished"] and 60 <= last["frames"] <= 69, last
     joints += last["joints"]
     assert np.array_equal(np.array(joints), np.array(whole["joints"])), "the session's parts differ from generate"
     s, _, b = request(port, "GET", f"/v1/sessions/{sid}")

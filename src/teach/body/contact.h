@@ -2,6 +2,7 @@
 // body's lowest joint (generate/grounding.h) and foot strikes to one foot (body/foot_strikes.h).
 #pragma once
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -17,5 +18,9 @@ struct ContactTest {
 // height over the surrounding window: speed (m/s) and height (m) per frame, sampled at fps.
 std::vector<char> slow_near_floor(std::span<const double> speed, std::span<const double> height, double fps,
                                   const ContactTest& test);
+
+// Per index t, the smallest of v[t - radius .. t + radius] (clipped at the ends), in one pass
+// (a monotonic queue: each index enters and leaves it once).
+std::vector<double> window_min(std::span<const double> v, int64_t radius);
 
 }  // namespace teach::body

@@ -50,16 +50,12 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
   std::vector<char> anchored(contact);
   for (int64_t t = 0; t < T; ++t)
     if (contact[t]) support[t] = -height[t];
+  const auto lowest = body::window_min(height, half);
   for (int64_t t = 0; t < T;) {
     int64_t e = t;
     while (e < T && !contact[e]) ++e;
     if (e - t > max_flight)
-      for (int64_t s = t; s < e; ++s) {
-        double lowest = height[s];
-        for (int64_t r = std::max<int64_t>(0, s - half); r <= std::min<int64_t>(T - 1, s + half); ++r)
-          lowest = std::min(lowest, height[r]);
-        support[s] = -lowest, anchored[s] = 1;
-      }
+      for (int64_t s = t; s < e; ++s) support[s] = -lowest[size_t(s)], anchored[s] = 1;
     t = e == t ? t + 1 : e;
   }
   std::vector<double> target(static_cast<size_t>(T));
@@ -79,14 +75,16 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
     for (int64_t s = prev + 1; s < T; ++s) target[s] = target[prev];
   }
   const int64_t R = int64_t(std::ceil(3 * opt.smooth_sigma));
+  std::vector<double> gauss(size_t(2 * R + 1), 1.0);  // by offset s - t + R
+  if (opt.smooth_sigma > 0)
+    for (int64_t d = -R; d <= R; ++d)
+      gauss[size_t(d + R)] = std::exp(-0.5 * double(d * d) / (opt.smooth_sigma * opt.smooth_sigma));
   auto smoothed = [&] {
     std::vector<double> out(static_cast<size_t>(T));
     for (int64_t t = 0; t < T; ++t) {
       double sum = 0, wsum = 0;
       for (int64_t s = std::max<int64_t>(0, t - R); s <= std::min<int64_t>(T - 1, t + R); ++s) {
-        const double w = opt.smooth_sigma > 0
-                             ? std::exp(-0.5 * double((s - t) * (s - t)) / (opt.smooth_sigma * opt.smooth_sigma))
-                             : 1.0;
+        const double w = gauss[size_t(s - t + R)];
         sum += w * target[s], wsum += w;
       }
       out[t] = std::max(sum / wsum, -height[t]);
@@ -110,24 +108,34 @@ std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, cons
   return floating ? smoothed() : out;
 }
 
-std::vector<double> bounded_floor_offsets(std::span<const Vec3> joints, int64_t from, int64_t to, double fps,
-                                          const GroundingOptions& opt) {
+std::vector<double> bounded_floor_offsets(std::span<const Vec3> joints, int64_t first, int64_t from, int64_t to,
+                                          double fps, const GroundingOptions& opt) {
   if (joints.size() % kNumJoints) throw Error("grounding: joints must be frames x 22");
-  const int64_t T = int64_t(joints.size() / kNumJoints);
-  if (from < 0 || to > T || from > to) throw Error("grounding: frames out of range");
+  if (opt.chunk_frames < 1 || opt.lookback_frames < 0 || opt.lookahead_frames < 0)
+    throw Error("grounding: the view must have a positive chunk and no negative sizes");
+  const int64_t end = first + int64_t(joints.size() / kNumJoints), C = opt.chunk_frames;
+  if (from < first || to > end || from > to) throw Error("grounding: frames out of range");
   std::vector<double> out;
   out.reserve(size_t(to - from));
-  for (int64_t t = from; t < to; ++t) {
-    const int64_t a = std::max<int64_t>(0, t - opt.lookback_frames),
-                  b = std::min<int64_t>(T, t + opt.lookahead_frames + 1);
-    out.push_back(floor_offsets(joints.subspan(size_t(a * kNumJoints), size_t((b - a) * kNumJoints)), fps, opt)[t - a]);
+  for (int64_t c = from / C; c * C < to; ++c) {
+    const int64_t a = std::max<int64_t>(0, c * C - opt.lookback_frames),
+                  b = std::min<int64_t>(end, (c + 1) * C + opt.lookahead_frames);
+    if (a < first) throw Error("grounding: a view reaches before the frames given");
+    const auto view =
+        floor_offsets(joints.subspan(size_t((a - first) * kNumJoints), size_t((b - a) * kNumJoints)), fps, opt);
+    for (int64_t t = std::max(from, c * C); t < std::min(to, (c + 1) * C); ++t) out.push_back(view[size_t(t - a)]);
   }
   return out;
 }
 
+int64_t final_frames(int64_t frames, const GroundingOptions& opt) {
+  const int64_t ready = frames - opt.lookahead_frames;
+  return ready <= 0 ? 0 : ready / opt.chunk_frames * opt.chunk_frames;
+}
+
 void ground_motion(body::Motion& m, double fps, const GroundingOptions& opt) {
   const auto joints = body::forward_kinematics(m.rots, m.trans);
-  const auto off = bounded_floor_offsets(joints, 0, m.frames(), fps, opt);
+  const auto off = bounded_floor_offsets(joints, 0, 0, m.frames(), fps, opt);
   for (int64_t t = 0; t < m.frames(); ++t) m.trans[t].z += off[t];
 }
 

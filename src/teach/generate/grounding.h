@@ -18,10 +18,11 @@
 // the floor. Every smoothed offset is raised wherever a joint would still be below the floor: the
 // result never penetrates, and only the root translation's height changes.
 //
-// Generation grounds with a bounded view (ground_motion): frame t's offset is floor_offsets of
-// frames t - lookback .. t + lookahead only (clipped at the ends), so a frame is final once
-// `lookahead` frames after it exist. A session (generate/session.h) holds back exactly that many
-// frames, and generate() uses the same rule, so the two agree bit for bit.
+// Generation grounds with a bounded view (ground_motion): the offsets of frames [c C, (c + 1) C)
+// (chunk c of C = chunk_frames) are floor_offsets of frames c C - lookback .. (c + 1) C +
+// lookahead only (clipped at the ends), so a chunk is final once `lookahead` frames follow it. A
+// session (generate/session.h) returns whole final chunks, and generate() uses the same rule, so
+// the two agree bit for bit.
 #pragma once
 
 #include <cstdint>
@@ -41,24 +42,31 @@ struct GroundingOptions {
   double max_flight_seconds = 1.0;
   double float_height = 0.02;  // m: higher than this for longer than a flight is floating
   double smooth_sigma = 2.0;   // frames
-  // ground_motion's view of each frame. The rule decides by the length of runs (a stretch
-  // without contact, or hovering, longer than a flight: max_flight_seconds), so a frame's view
-  // must hold such a run from its start (a second and a half back) and see far enough ahead to
-  // know whether it outlasts a flight, plus the smoothing radius (1 s + 6 frames). With less the
-  // decision flips as the view moves and the body pops (13.5 cm with 15 frames ahead in the
-  // hovering test). A live session holds back lookahead_frames (1.2 s at 30 fps).
-  int lookback_frames = 45;
-  int lookahead_frames = 36;
+  // ground_motion's view: the frames are grounded in chunks of chunk_frames, each seeing
+  // lookback_frames before it and lookahead_frames after it. The rule decides by the length of
+  // runs (no contact, or hovering, for longer than a flight; a decoder's sudden drop of the root),
+  // so a view must hold such a run whole: with 45 back and 36 ahead the decisions flipped as the
+  // view moved and bodies popped (0.75 m for 0.4 s at the end of a squat on the prompt board);
+  // chunks with 90 and 60 give the whole-motion rule's result on all 80 board motions. A live
+  // session holds back 60 to 69 frames (2-2.3 s at 30 fps); chunks keep the cost of the views
+  // near a tenth of one view per frame.
+  int lookback_frames = 90;
+  int lookahead_frames = 60;
+  int chunk_frames = 10;
 };
 
 // The vertical offset (m) of every frame for joints (frames x 22, Z up) sampled at fps.
 std::vector<double> floor_offsets(std::span<const Vec3> joints, double fps, const GroundingOptions& opt = {});
 
-// The offsets of frames [from, to) of joints (frames x 22), each seen through its bounded view;
-// frames past the end of `joints` are not there yet, so a caller that will append more passes
-// to <= frames - lookahead_frames.
-std::vector<double> bounded_floor_offsets(std::span<const Vec3> joints, int64_t from, int64_t to, double fps,
-                                          const GroundingOptions& opt = {});
+// The offsets of frames [from, to) (frame numbers of the whole motion) of joints (frames x 22)
+// that hold frames first.. of it, each chunk seen through its bounded view: the view must lie in
+// what joints hold, and frames after them are not there yet, so a caller that will append more
+// passes a `to` of final_frames().
+std::vector<double> bounded_floor_offsets(std::span<const Vec3> joints, int64_t first, int64_t from, int64_t to,
+                                          double fps, const GroundingOptions& opt = {});
+// How many of a motion's first `frames` frames are final while more may follow: whole chunks with
+// lookahead_frames after them.
+int64_t final_frames(int64_t frames, const GroundingOptions& opt = {});
 
 // Adds bounded_floor_offsets of every frame to the motion's root height, in place.
 void ground_motion(body::Motion& m, double fps, const GroundingOptions& opt = {});

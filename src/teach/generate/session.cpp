@@ -19,7 +19,7 @@ Session::Session(std::shared_ptr<const Generator> gen, const GenerateOptions& op
   if (limits.max_actions < 1 || limits.max_frames < 1) throw Error("session: its limits must be positive");
 }
 
-int64_t Session::held_back() const { return opt_.ground ? ground_.lookahead_frames : 0; }
+int64_t Session::held_back() const { return opt_.ground ? ground_.lookahead_frames + ground_.chunk_frames - 1 : 0; }
 
 void Session::reset() {
   st_ = DecodeState(opt_.seed);
@@ -58,7 +58,8 @@ body::MotionResult Session::append(const Action& action) {
   const auto joints = body::forward_kinematics(std::span(raw_.rots).subspan(size_t(first * kNumJoints)),
                                                std::span(raw_.trans).subspan(size_t(first)));
   raw_joints_.insert(raw_joints_.end(), joints.begin(), joints.end());
-  return emit(base_ + raw_.frames() - held_back());
+  const int64_t decoded = base_ + raw_.frames();
+  return emit(opt_.ground ? final_frames(decoded, ground_) : decoded);
 }
 
 body::MotionResult Session::finish() {
@@ -78,15 +79,13 @@ body::MotionResult Session::emit(int64_t to) {
     part.trans.push_back(raw_.trans[size_t(r)]);
   }
   if (opt_.ground && to > from) {
-    // Offsets relative to raw_'s first frame: a window clipped there is clipped at frame 0 only
-    // (base_ keeps lookback_frames before every frame not yet returned).
-    const auto off = bounded_floor_offsets(raw_joints_, from - base_, to - base_, gen_->meta().fps, ground_);
+    const auto off = bounded_floor_offsets(raw_joints_, base_, from, to, gen_->meta().fps, ground_);
     for (int64_t t = 0; t < to - from; ++t) part.trans[size_t(t)].z += off[size_t(t)];
   }
   out_.rots.insert(out_.rots.end(), part.rots.begin(), part.rots.end());
   out_.trans.insert(out_.trans.end(), part.trans.begin(), part.trans.end());
-  // Keep the frames a later window or join reads: lookback_frames before the first frame not
-  // yet returned, and the last frame (the next action joins it).
+  // Keep the frames a later view or join reads: lookback_frames before the first frame not yet
+  // returned (a chunk's start), and the last frame (the next action joins it).
   const int64_t keep = std::min(to - ground_.lookback_frames, base_ + raw_.frames() - 1);
   if (keep > base_) {
     const int64_t drop = keep - base_;

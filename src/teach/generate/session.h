@@ -3,9 +3,10 @@
 // appended and returns the frames that are final; what it returned never changes, and the
 // concatenation of what it returns is generate() of the whole list, bit for bit (tests/generate/
 // test_session.cpp). Alignment and Slerp only rewrite the new action's frames, so they are
-// causal; grounding sees each frame's next GroundingOptions::lookahead_frames (grounding.h),
-// so with grounding on a session holds back exactly that many frames until the next append or
-// finish(). Methods that decode every action in one pass (Joint) cannot stream.
+// causal; grounding sees GroundingOptions::lookahead_frames past each chunk of chunk_frames
+// (grounding.h), so with grounding on a session returns whole final chunks and holds back 60 to
+// 69 frames until the next append or finish(). Methods that decode every action in one pass
+// (Joint) cannot stream.
 #pragma once
 
 #include <cstdint>
@@ -44,7 +45,8 @@ class Session {
   int64_t frames() const { return out_.frames(); }                                  // returned so far
   int64_t pending_frames() const { return base_ + raw_.frames() - out_.frames(); }  // decoded, held back
   bool finished() const { return finished_; }
-  // The frames a session holds back after each append: grounding's look-ahead, or 0.
+  // The most frames a session holds back after an append: grounding's look-ahead and a chunk
+  // less one (69), or 0.
   int64_t held_back() const;
 
  private:
