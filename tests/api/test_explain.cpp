@@ -66,8 +66,8 @@ TEST(Explain, HandCases) {
 }
 
 TEST(Explain, EveryShippedModelKnowsItsTexts) {
-  // Each with its own training pairs (models/README.md): Independent v3's data, Joint v5's.
-  for (auto [m, pairs] : {std::pair{Method::independent, 115}, std::pair{Method::joint, 107}}) {
+  // Each with its training pairs (models/README.md): the baselines v6 on TEACH v6's data.
+  for (auto [m, pairs] : {std::pair{Method::independent, 114}, std::pair{Method::joint, 114}}) {
     const auto model = Model::load(shipped_model_path(m));
     const auto r = model.explain({"stealthy walk"});
     EXPECT_EQ(r[0].verdict, Verdict::known);

@@ -90,4 +90,38 @@ blend = os.path.join(out_dir, "teach_addon.blend")
 bpy.ops.wm.save_as_mainfile(filepath=blend)
 bpy.ops.wm.open_mainfile(filepath=blend)
 assert NAME in bpy.data.objects and bpy.data.objects[NAME].animation_data.action
+
+# Append action: the Action grows; the keys of frames the next action cannot change stay.
+scene = bpy.context.scene
+s = scene.teach
+s.actions[1].text = "wave hello"
+scene.render.fps, scene.render.fps_base = 30, 1.0
+assert bpy.ops.teach.generate() == {"FINISHED"}
+arm = bpy.data.objects[NAME]
+bpy.context.view_layer.objects.active = arm
+action = arm.animation_data.action
+fc = action.fcurves[0]
+before = [tuple(k.co) for k in fc.keyframe_points]
+s.next_text, s.next_seconds = "jump", 1.0
+assert bpy.ops.teach.append() == {"FINISHED"}
+assert arm.animation_data.action == action and len(bpy.data.actions) == 1, "Append keeps the Action"
+after = [tuple(k.co) for k in action.fcurves[0].keyframe_points]
+grown = teach.load().generate(ACTIONS + [("jump", 1.0)], seed=4, slerp=8, align="full")
+assert len(after) == grown.frames == 195, (len(after), grown.frames)
+session = teach.load().session(seed=4, slerp=8, align="full")
+for a in ACTIONS:
+    session.append(a)
+kept = session.frames
+assert after[:kept - 1] == before[:kept - 1], "the keys of the kept frames changed"
+worst = 0.0
+for f in [1, 100, kept, 170, 195]:
+    scene.frame_set(f)
+    for j, joint in enumerate(teach.JOINT_NAMES):
+        p = arm.matrix_world @ arm.pose.bones[joint].head
+        worst = max(worst, float(np.abs(np.array(p) - grown.joints[f - 1, j]).max()))
+assert worst <= 1e-4, f"after Append, bone heads differ from generate() by {worst} m"
+assert scene.frame_end == 195 and len(s.actions) == 4
+assert sorted(m.name for m in scene.timeline_markers) == sorted([t for t, _ in ACTIONS] + ["jump"])
+print(f"blender.addon: Append kept the keys of {kept - 1} frames, {len(after)} frames now, "
+      f"max |bone - joint| = {worst:.2e} m")
 print("blender.addon: ok, saved", blend)

@@ -111,10 +111,11 @@ TEST(ModelFile, OldTorchModelFilesNameTheConversion) {
 }
 
 TEST(ModelFile, ShippedModelsAreCurrent) {
-  // The card's vocabularies (models/README.md). TEACH v6: the frame-level labels' 101 texts with
-  // pairs plus 91 paraphrases, "stand" first. TEACH v5 (kept for comparison) and Joint v5 trained
-  // on windows cut at the left foot's landings, 912 pairs of 73 texts; Independent (v3) on v2's
-  // data, 978 (its crops do not use the pairs, but the vocabulary counts them).
+  // The card's vocabularies (models/README.md). TEACH v6 and the baselines retrained on its data
+  // (Joint v6, Independent v6): the frame-level labels' 101 texts with pairs plus 91 paraphrases,
+  // "stand" first (Independent's crops do not use the pairs, but the vocabulary counts them).
+  // TEACH v5 (kept for comparison) trained on windows cut at the left foot's landings, 912 pairs
+  // of 73 texts.
   struct Shipped {
     const char* dir;
     const char* method;
@@ -125,8 +126,8 @@ TEST(ModelFile, ShippedModelsAreCurrent) {
   };
   for (const auto& m : {Shipped{"teach", "teach", 192, "stand", 5338.6, 2780, 25741},
                         Shipped{"teach_v5", "teach", 73, "walk", 350.5, 145, 912},
-                        Shipped{"independent", "independent", 73, "walk", 350.5, 147, 978},
-                        Shipped{"joint", "joint", 73, "walk", 350.5, 145, 912}}) {
+                        Shipped{"independent", "independent", 192, "stand", 5338.6, 2780, 25741},
+                        Shipped{"joint", "joint", 192, "stand", 5338.6, 2780, 25741}}) {
     const auto f = read_model_file(test::source_path(std::string("models/") + m.dir + "/model.safetensors"));
     EXPECT_EQ(std::string(to_string(f.meta.config.method)), m.method);
     EXPECT_EQ(f.meta.text_encoder.describe(), kUse.describe());

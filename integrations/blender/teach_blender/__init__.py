@@ -63,6 +63,9 @@ class TEACH_PG_settings(bpy.types.PropertyGroup):
     seed: bpy.props.IntProperty(name="Seed", default=0, min=0)
     slerp: bpy.props.IntProperty(name="Slerp", default=8, min=0, max=120,
                                  description="Slerp window at each transition, in frames (0: none)")
+    next_text: bpy.props.StringProperty(name="Next action", default="wave hello", search=_search_texts,
+                                        description="The action Append adds to the selected armature's motion")
+    next_seconds: bpy.props.FloatProperty(name="Seconds", default=2.0, min=0.1, max=20.0, precision=1, step=10)
     align: bpy.props.EnumProperty(name="Alignment", default="full", items=[
         ("full", "Full", "Continue each action from the previous one's end position and heading"),
         ("translation", "Translation", "Continue from the previous end position only"),
@@ -189,28 +192,37 @@ def _interpolated(motion, u):
 
 
 def _key(action, path, group, keys):
-    """One F-curve per component of the property at `path`, keyed at every (frame, value)."""
+    """The F-curves of each component of the property at `path` (made if missing), keyed at
+    every (frame, value); keys the curves hold from the first of these frames on are replaced."""
+    first = keys[0][0]
     for c in range(len(keys[0][1])):
-        fc = action.fcurves.new(path, index=c, action_group=group)
+        fc = action.fcurves.find(path, index=c) or action.fcurves.new(path, index=c, action_group=group)
+        for k in [k for k in fc.keyframe_points if k.co[0] >= first - 1e-6][::-1]:
+            fc.keyframe_points.remove(k)
+        n = len(fc.keyframe_points)
         fc.keyframe_points.add(len(keys))
-        fc.keyframe_points.foreach_set("co", [v for f, value in keys for v in (f, value[c])])
+        for i, (f, value) in enumerate(keys):
+            fc.keyframe_points[n + i].co = (f, value[c])
+            fc.keyframe_points[n + i].interpolation = "BEZIER"
         fc.update()
 
 
-def _animate(obj, motion, scene, name):
-    """A new Action on `obj` at the scene's frame rate; the old one is dropped if unused."""
+def _key_motion(obj, action, motion, scene, first=0):
+    """Keys the motion on `action` at the scene's frame rate from scene sample `first` on;
+    returns the last scene frame."""
     fps = scene.render.fps / scene.render.fps_base
     C = Matrix(teach.Y_UP_TO_Z_UP.tolist())
     Ct = C.transposed()
     rest = {b.name: b.matrix_local.to_3x3() for b in obj.data.bones}
     head0 = obj.data.bones[teach.JOINT_NAMES[0]].head_local.copy()
-    action = bpy.data.actions.new(name)
     samples = _motion_samples(motion, fps)
     start = scene.frame_start
     keys = {j: [] for j in range(22)}  # per bone: (frame, quaternion)
     loc = []
     prev = [None] * 22
     for i, u in enumerate(samples):
+        if i < max(first - 1, 0):  # the sample before `first` only sets the quaternions' hemisphere
+            continue
         rots, pelvis = _interpolated(motion, u)
         frame = start + i
         for j, joint in enumerate(teach.JOINT_NAMES):
@@ -224,20 +236,30 @@ def _animate(obj, motion, scene, name):
             if prev[j] is not None and prev[j].dot(q) < 0:  # keep interpolation on the short arc
                 q.negate()
             prev[j] = q
-            keys[j].append((frame, q))
-        loc.append((frame, rest[teach.JOINT_NAMES[0]].transposed() @ (pelvis - head0)))
+            if i >= first:
+                keys[j].append((frame, q))
+        if i >= first:
+            loc.append((frame, rest[teach.JOINT_NAMES[0]].transposed() @ (pelvis - head0)))
+    if not loc:
+        return start + len(samples) - 1
     for j, joint in enumerate(teach.JOINT_NAMES):
-        pb = obj.pose.bones[joint]
-        pb.rotation_mode = "QUATERNION"
+        obj.pose.bones[joint].rotation_mode = "QUATERNION"
         _key(action, f'pose.bones["{joint}"].rotation_quaternion', joint, keys[j])
     _key(action, f'pose.bones["{teach.JOINT_NAMES[0]}"].location', teach.JOINT_NAMES[0], loc)
+    return start + len(samples) - 1
+
+
+def _animate(obj, motion, scene, name):
+    """A new Action on `obj` at the scene's frame rate; the old one is dropped if unused."""
+    action = bpy.data.actions.new(name)
+    last = _key_motion(obj, action, motion, scene)
     if obj.animation_data is None:
         obj.animation_data_create()
     old = obj.animation_data.action
     obj.animation_data.action = action
     if old is not None and old.users == 0:
         bpy.data.actions.remove(old)
-    return start, start + len(samples) - 1
+    return scene.frame_start, last
 
 
 def _place_markers(obj, scene, motion):
@@ -295,6 +317,56 @@ class TEACH_OT_generate(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class TEACH_OT_append(bpy.types.Operator):
+    """Append the next action to the selected TEACH armature's motion: its Action keeps the keys
+    of every frame that does not change and gets the new ones"""
+    bl_idname = "teach.append"
+    bl_label = "Append action"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        if teach is None:
+            self.report({"ERROR"}, IMPORT_ERROR)
+            return {"CANCELLED"}
+        obj = context.object
+        if obj is None or obj.type != "ARMATURE" or "teach_prompt" not in obj or obj.animation_data is None \
+                or obj.animation_data.action is None:
+            self.report({"ERROR"}, "TEACH: select an armature made by Generate first")
+            return {"CANCELLED"}
+        s = context.scene.teach
+        prompt = json.loads(obj["teach_prompt"])
+        old = [tuple(a) for a in prompt["actions"]]
+        new = (s.next_text, s.next_seconds)
+        try:
+            model = _model(prompt["model"])
+            # A session of the old actions returns the frames that the next one cannot change
+            # (docs/GENERATION.md, "Sessions"); the Action keeps their keys.
+            session = model.session(seed=prompt["seed"], slerp=prompt["slerp"], align=prompt["align"])
+            for a in old:
+                session.append(a)
+            kept = session.frames
+            session.append(new)
+            session.finish()
+            motion = session.motion
+        except teach.TeachError as e:
+            self.report({"ERROR"}, f"TEACH: {e}")
+            return {"CANCELLED"}
+        scene = context.scene
+        fps = scene.render.fps / scene.render.fps_base
+        # Scene samples that interpolate only kept frames keep their keys.
+        first = sum(1 for u in _motion_samples(motion, fps) if u <= kept - 1)
+        last = _key_motion(obj, obj.animation_data.action, motion, scene, first)
+        _place_markers(obj, scene, motion)
+        prompt["actions"] = old + [new]
+        obj["teach_prompt"] = json.dumps(prompt)
+        a = s.actions.add()
+        a.text, a.seconds = new
+        scene.frame_end = last
+        self.report({"INFO"}, f"TEACH: appended '{new[0]}': {motion.frames} frames, keys from frame "
+                              f"{scene.frame_start + first} on")
+        return {"FINISHED"}
+
+
 class TEACH_PT_panel(bpy.types.Panel):
     bl_label = "TEACH"
     bl_idname = "TEACH_PT_panel"
@@ -328,10 +400,16 @@ class TEACH_PT_panel(bpy.types.Panel):
         total = sum(a.seconds for a in s.actions)
         layout.label(text=f"{len(s.actions)} actions, {total:.1f} s")
         layout.operator("teach.generate", icon="ARMATURE_DATA")
+        box = layout.box()
+        box.label(text="Next action (on the selected armature)")
+        row = box.row(align=True)
+        row.prop(s, "next_text", text="")
+        row.prop(s, "next_seconds", text="")
+        box.operator("teach.append", icon="ADD")
 
 
 CLASSES = (TEACH_PG_action, TEACH_PG_settings, TEACH_UL_actions, TEACH_OT_action_add, TEACH_OT_action_remove,
-           TEACH_OT_action_move, TEACH_OT_generate, TEACH_PT_panel)
+           TEACH_OT_action_move, TEACH_OT_generate, TEACH_OT_append, TEACH_PT_panel)
 
 
 def register():
