@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # ThreadSanitizer over the tests that share one loaded model (or one server) across threads:
-# Generator and USE-Lite concurrent calls, the serve Service's worker pool, and teach serve under
-# load (serve.api). The torch-free library, those test programs, the CLI and the plugins are built
+# Generator and USE-Lite concurrent calls, sessions of one generator on several threads, the serve
+# Service's worker pool, and teach serve under load (serve.api) and with live sessions (serve.sessions). The torch-free library, those test programs, the CLI and the plugins are built
 # with -fsanitize=thread in build-tsan/ (GCC). libgomp is not instrumented and its parallel regions
 # give TSan false reports, so everything runs with one OpenMP thread (OMP_NUM_THREADS=1, and
 # OMP_THREAD_LIMIT=1 for the calls that ask for a team of their own): the
@@ -19,5 +19,5 @@ fi
 flock /tmp/teach-build.lock cmake --build build-tsan -j2 --target teach_tests_generate teach_tests_text teach_tests_serve teach_cli
 cd build-tsan
 export OMP_NUM_THREADS=1 OMP_THREAD_LIMIT=1 TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
-ctest -j2 --output-on-failure --timeout 900 -R '^(Generator\.ConcurrentCallsAgree|UseLiteTest\.ConcurrentCallsAgree|ServeService\.|serve\.api)'
+ctest -j2 --output-on-failure --timeout 900 -R '^(Generator\.ConcurrentCallsAgree|UseLiteTest\.ConcurrentCallsAgree|Session\.OneGeneratorServesSessionsOnSeveralThreads|ServeService\.|serve\.api|serve\.sessions)'
 echo "tsan: concurrent generation, text encoding and serving clean under ThreadSanitizer (one OpenMP thread)"
