@@ -27,6 +27,7 @@
 #include "teach/body/skeleton.h"
 #include "teach/core/atomic_file.h"
 #include "teach/core/error.h"
+#include "teach/core/mat3.h"
 #include "teach/core/progress.h"
 #include "teach/runtime/runtime.h"
 
@@ -36,18 +37,17 @@ namespace teach::render {
 
 namespace {
 
-using V3 = std::array<double, 3>;
+using V3 = Vec3;  // core/mat3.h
 
-V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-V3 add(const V3& a, const V3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-V3 mul(const V3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-V3 cross(const V3& a, const V3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 V3 normalized(const V3& a) {
-  const double n = std::sqrt(dot(a, a));
-  return n > 1e-12 ? mul(a, 1 / n) : V3{0, 0, 0};
+  const double n = norm(a);
+  return n > 1e-12 ? (1 / n) * a : V3{0, 0, 0};
+}
+
+// Joint j of frame t as a vector.
+V3 joint_at(const body::MotionResult& m, int64_t t, int j) {
+  const auto p = m.joint(t, j);
+  return {p[0], p[1], p[2]};
 }
 
 struct Rgb {
@@ -74,7 +74,7 @@ struct Camera {
   double focal = 1, cx = 0, cy = 0;
   // Camera-space point: x right, y up, z depth (> 0 in front).
   V3 to_cam(const V3& p) const {
-    const V3 d = sub(p, eye);
+    const V3 d = p - eye;
     return {dot(d, right), dot(d, up), dot(d, fwd)};
   }
   std::array<double, 2> screen(const V3& c) const { return {cx + focal * c[0] / c[2], cy - focal * c[1] / c[2]}; }
@@ -109,7 +109,7 @@ struct Scene {
       follow[size_t(t)] = {x / double(n), y / double(n), target_z};
     }
     // Three-quarter front view of the body at frame 0: forward = (left hip - right hip) x up.
-    const V3 across = sub(m.joint(0, body::kLeftHip), m.joint(0, body::kRightHip));
+    const V3 across = joint_at(m, 0, body::kLeftHip) - joint_at(m, 0, body::kRightHip);
     const V3 fwd = normalized(cross({across[0], across[1], 0}, {0, 0, 1}));
     azimuth = (fwd[0] == 0 && fwd[1] == 0 ? -M_PI / 2 : std::atan2(fwd[1], fwd[0])) + 0.6;
     int64_t acc = 0;
@@ -122,8 +122,8 @@ struct Scene {
     const V3& target = follow[size_t(t)];
     const V3 dir{std::cos(el) * std::cos(azimuth), std::cos(el) * std::sin(azimuth), std::sin(el)};
     Camera c;
-    c.eye = add(target, mul(dir, dist));
-    c.fwd = mul(dir, -1);
+    c.eye = target + dist * dir;
+    c.fwd = -1.0 * dir;
     c.right = normalized(cross(c.fwd, {0, 0, 1}));
     c.up = cross(c.right, c.fwd);
     c.focal = (H / 2.0) / std::tan(fov / 2);
@@ -139,7 +139,7 @@ bool clip_segment(const Camera& cam, V3 a, V3 b, std::array<double, 2>& pa, std:
   if (ca[2] < kNear && cb[2] < kNear) return false;
   if (ca[2] < kNear || cb[2] < kNear) {
     const double u = (kNear - ca[2]) / (cb[2] - ca[2]);
-    const V3 c = add(ca, mul(sub(cb, ca), u));
+    const V3 c = ca + u * (cb - ca);
     (ca[2] < kNear ? ca : cb) = c;
   }
   pa = cam.screen(ca);
@@ -504,7 +504,7 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
       };
       int first = n_pieces, last = -1;  // the visible pieces
       for (int i = 0; i < n_pieces; ++i) {
-        const V3 mid = mul(add(point(i), point(i + 1)), 0.5);
+        const V3 mid = 0.5 * (point(i) + point(i + 1));
         const double ex = mid[0] - c[0], ey = mid[1] - c[1];  // (std::hypot is many times slower)
         const double fade = std::clamp(1 - std::sqrt(ex * ex + ey * ey) / range, 0.0, 1.0);
         alpha[size_t(i)] = (major ? 0.55 : 0.3) * fade * fade;
@@ -540,7 +540,7 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
     const double width = (pass == 0 ? 1.5 : 2.2) * sc.s;
     steps.clear(), run.clear();
     for (int64_t u = 0; u + 1 < end; ++u) {
-      const V3 p0 = sc.m.joint(u, 0), p1 = sc.m.joint(u + 1, 0);
+      const V3 p0 = joint_at(sc.m, u, 0), p1 = joint_at(sc.m, u + 1, 0);
       std::array<double, 2> pa, pb;
       const bool drawn =
           clip_segment(cam, {p0[0], p0[1], 0.003}, {p1[0], p1[1], 0.003}, pa, pb) && !off_frame(sc, pa, pb, width);
@@ -555,15 +555,15 @@ void draw_ground(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
   cairo_surface_mark_dirty(target);
   // A soft shadow under the pelvis, larger when it is low: a radial gradient on the ellipse
   // that the ground circle projects to.
-  const V3 pel = sc.m.joint(t, 0);
+  const V3 pel = joint_at(sc.m, t, 0);
   const double r = 0.45 * (1 + 0.5 * std::max(0.0, 1.0 - pel[2]));
   const V3 q0 = cam.to_cam({pel[0], pel[1], 0.005});
   V3 across = cross(cam.fwd, {0, 0, 1});
   across = normalized(across);
   const V3 along = normalized(cross({0, 0, 1}, across));
-  const V3 qx = cam.to_cam(add({pel[0], pel[1], 0.005}, mul(across, r)));
-  const V3 qa = cam.to_cam(add({pel[0], pel[1], 0.005}, mul(along, r)));
-  const V3 qb = cam.to_cam(sub({pel[0], pel[1], 0.005}, mul(along, r)));
+  const V3 qx = cam.to_cam(V3{pel[0], pel[1], 0.005} + r * across);
+  const V3 qa = cam.to_cam(V3{pel[0], pel[1], 0.005} + r * along);
+  const V3 qb = cam.to_cam(V3{pel[0], pel[1], 0.005} - r * along);
   if (q0[2] > kNear && qx[2] > kNear && qa[2] > kNear && qb[2] > kNear) {
     const auto c0 = cam.screen(q0), cx = cam.screen(qx), ca = cam.screen(qa), cb = cam.screen(qb);
     const double rx = std::hypot(cx[0] - c0[0], cx[1] - c0[1]);
@@ -592,9 +592,9 @@ void draw_figure(cairo_t* cr, const Scene& sc, const Camera& cam, int64_t t) {
     int j;
   };
   std::array<V3, body::kNumJoints> cj;
-  for (int j = 0; j < body::kNumJoints; ++j) cj[size_t(j)] = cam.to_cam(sc.m.joint(t, j));
-  const V3 neck = sc.m.joint(t, body::kNeck), headj = sc.m.joint(t, body::kHead);
-  const V3 head = cam.to_cam(add(headj, mul(normalized(sub(headj, neck)), 0.07)));
+  for (int j = 0; j < body::kNumJoints; ++j) cj[size_t(j)] = cam.to_cam(joint_at(sc.m, t, j));
+  const V3 neck = joint_at(sc.m, t, body::kNeck), headj = joint_at(sc.m, t, body::kHead);
+  const V3 head = cam.to_cam(headj + 0.07 * normalized(headj - neck));
   std::vector<Item> items;
   for (int j = 0; j < body::kNumJoints; ++j) {
     items.push_back({cj[size_t(j)][2], 1, j});
