@@ -275,6 +275,18 @@ def test_sessions_on_threads_share_a_model(model):
         assert np.array_equal(got[k], want[k]), k
 
 
+def test_text_rule(model):
+    with pytest.raises(teach.TeachError, match=r"action 1 has the control character U\+0000"):
+        model.generate([("\x00\x01", 2.0)])
+    with pytest.raises(teach.TeachError, match=r"action 2 has the control character U\+001B"):
+        model.generate([("walk", 2.0), ("walk\x1b[31m", 2.0)])
+    with pytest.raises(teach.TeachError, match=r"U\+202E"):
+        model.explain(["walk \u202e"])
+    with pytest.raises(teach.TeachError, match=r"text 1 has the control character U\+0007"):
+        model.encode_text(["\x07"])
+    assert model.generate([("walk\tforward", 2.0)]).texts == ["walk forward"]
+
+
 def test_bad_session_arguments(model):
     joint = teach.load(teach.shipped_model_path("joint"))
     with pytest.raises(teach.TeachError, match="cannot grow one action at a time"):

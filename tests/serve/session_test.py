@@ -90,6 +90,8 @@ def main():
         ("POST", f"/v1/sessions/{sid}/actions", "not json", 400, "invalid_json"),
         ("POST", "/v1/sessions/0123/actions", {"actions": [{"text": "walk", "seconds": 1}]}, 404, "unknown_session"),
         ("GET", f"/v1/sessions/{sid}/actions", None, 405, "method_not_allowed"),
+        ("POST", f"/v1/sessions/{sid}/actions", {"actions": [{"text": "walk\u001b[31m", "seconds": 1}]}, 422, "invalid_action"),
+        ("POST", "/v1/generate", {"actions": [{"text": "walk\u202e", "seconds": 1}]}, 422, "invalid_actions"),
         ("POST", f"/v1/sessions/{sid}/other", {}, 404, "not_found"),
         ("PUT", f"/v1/sessions/{sid}", {}, 405, "method_not_allowed"),
     ]

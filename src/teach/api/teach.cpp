@@ -1,9 +1,11 @@
 #include "teach/teach.hpp"
 
+#include <algorithm>
 #include <sstream>
 #include <thread>
 
 #include "teach/body/skeleton.h"
+#include "teach/core/text_rule.h"
 #include "teach/formats/model_file.h"
 #include "teach/generate/generator.h"
 #include "teach/generate/session.h"
@@ -40,6 +42,14 @@ generate::GenerateOptions to_internal(const GenerateOptions& o, const formats::M
   g.seed = o.seed;
   g.threads = o.threads > 0 ? o.threads : default_threads();
   return g;
+}
+
+// Texts to encode under the text rule, named by their place.
+std::vector<std::string> checked_texts(const std::vector<std::string>& texts) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < texts.size(); ++i)
+    out.push_back(checked_text(texts[i], "encode_text: text " + std::to_string(i + 1)));
+  return out;
 }
 
 }  // namespace
@@ -111,7 +121,11 @@ void Model::validate(const std::vector<Action>& actions, const GenerateOptions& 
 }
 
 Motion Model::generate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
-  return impl_->gen->generate(actions, to_internal(opt, impl_->gen->meta()));
+  // The text rule (core/text_rule.h): generate refuses control characters; a tab becomes a space.
+  std::vector<Action> spaced = actions;
+  for (auto& a : spaced)
+    if (a.text.find('\t') != std::string::npos) std::replace(a.text.begin(), a.text.end(), '\t', ' ');
+  return impl_->gen->generate(spaced, to_internal(opt, impl_->gen->meta()));
 }
 
 Session Model::session(const GenerateOptions& opt, const SessionLimits& limits) const {
@@ -137,7 +151,7 @@ int64_t Session::held_back() const { return impl_->session.held_back(); }
 bool Session::finished() const { return impl_->session.finished(); }
 
 std::vector<float> Model::encode_text(const std::vector<std::string>& texts, int threads) const {
-  return impl_->gen->text_encoder().embed(texts, threads > 0 ? threads : default_threads());
+  return impl_->gen->text_encoder().embed(checked_texts(texts), threads > 0 ? threads : default_threads());
 }
 
 int64_t Model::sentence_dim() const { return impl_->gen->text_encoder().sentence_dim(); }
@@ -151,7 +165,7 @@ SentenceEncoder SentenceEncoder::load(const std::filesystem::path& dir) {
 int64_t SentenceEncoder::dim() const { return impl_->enc->sentence_dim(); }
 
 std::vector<float> SentenceEncoder::encode(const std::vector<std::string>& texts, int threads) const {
-  return impl_->enc->embed(texts, threads > 0 ? threads : default_threads());
+  return impl_->enc->embed(checked_texts(texts), threads > 0 ? threads : default_threads());
 }
 
 std::vector<std::pair<std::string, int32_t>> SentenceEncoder::tokens(const std::string& text) const {

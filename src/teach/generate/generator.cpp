@@ -9,6 +9,7 @@
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
 #include "teach/core/random.h"
+#include "teach/core/text_rule.h"
 #include "teach/features/rfeats.h"
 #include "teach/generate/grounding.h"
 #include "teach/geometry/rotation.h"
@@ -65,6 +66,7 @@ void validate_actions(const std::vector<Action>& actions, const GenerateOptions&
         "action " + std::to_string(i + 1) + " (\"" + printable(a.text) + "\")";  // texts may hold newlines
     if (a.text.find_first_not_of(" \t\r\n") == std::string::npos)
       throw Error("generate: action " + std::to_string(i + 1) + " has an empty text");
+    checked_text(a.text, "generate: action " + std::to_string(i + 1));  // core/text_rule.h
     const int64_t need = std::max(opt.slerp_window, P) + 1;
     if (a.frames < need)
       throw Error("generate: " + which + " lasts " + std::to_string(a.frames) + " frames; it must exceed W = " +

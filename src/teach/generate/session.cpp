@@ -4,6 +4,7 @@
 
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
+#include "teach/core/text_rule.h"
 
 namespace teach::generate {
 
@@ -30,7 +31,7 @@ void Session::reset() {
   finished_ = false;
 }
 
-body::MotionResult Session::append(const Action& action) {
+body::MotionResult Session::append(Action action) {
   if (finished_) throw Error("session: it is finished; reset() starts a new motion");
   if (actions() >= limits_.max_actions)
     throw Error("session: at most " + std::to_string(limits_.max_actions) +
@@ -42,7 +43,8 @@ body::MotionResult Session::append(const Action& action) {
                 " and this action lasts " + std::to_string(action.frames));
   try {
     validate_actions({action}, opt_, gen_->model_config().past_frames());
-  } catch (const Error& e) {  // "action 1" would name the wrong action
+    action.text = checked_text(action.text, "");  // a tab becomes a space
+  } catch (const Error& e) {                      // "action 1" would name the wrong action
     std::string msg = e.what();
     const std::string one = "action 1", nth = "action " + std::to_string(actions() + 1);
     if (const auto at = msg.find(one); at != std::string::npos) msg.replace(at, one.size(), nth);

@@ -34,7 +34,7 @@ class Session {
 
   // Decodes the action and returns the frames that became final (texts and lengths: the parts of
   // the actions they belong to). One-line errors for an invalid action, a limit or a finished session.
-  body::MotionResult append(const Action& action);
+  body::MotionResult append(Action action);
   // The frames held back; the session then takes no more actions (reset() starts again).
   body::MotionResult finish();
   // Every frame returned so far.

@@ -7,6 +7,7 @@
 
 #include "teach/core/error.h"
 #include "teach/core/input_file.h"
+#include "teach/core/text_rule.h"
 
 namespace teach::text {
 
@@ -34,9 +35,12 @@ std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompt
   if (vocab.dim != enc.sentence_dim())
     throw Error("model " + model + ": its vocabulary embeddings are " + std::to_string(vocab.dim) +
                 "-d, the text encoder's " + std::to_string(enc.sentence_dim()) + "-d");
-  for (size_t i = 0; i < prompts.size(); ++i)
+  std::vector<std::string> texts;
+  for (size_t i = 0; i < prompts.size(); ++i) {
     if (prompts[i].empty()) throw Error("prompt " + std::to_string(i + 1) + " is empty");
-  const auto e = enc.embed(prompts, threads);
+    texts.push_back(checked_text(prompts[i], "prompt " + std::to_string(i + 1)));
+  }
+  const auto e = enc.embed(texts, threads);
   const size_t d = size_t(vocab.dim), n = vocab.entries.size();
   auto nearest_training = [&](const float* x) {
     double best = -1;
@@ -60,7 +64,7 @@ std::vector<PromptReport> explain_prompts(const std::vector<std::string>& prompt
     std::partial_sort(order.begin(), order.begin() + long(top), order.end(),
                       [&](size_t a, size_t b) { return sim[a] > sim[b] || (sim[a] == sim[b] && a < b); });
     PromptReport r;
-    r.prompt = prompts[i];
+    r.prompt = texts[i];
     for (size_t j = 0; j < top; ++j) {
       const auto& v = vocab.entries[order[j]];
       r.nearest.push_back({v.text, sim[order[j]], v.pairs, v.seconds, v.paraphrase_of});
