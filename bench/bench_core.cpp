@@ -27,17 +27,26 @@ namespace {
 using namespace teach;
 using namespace teach::bench;
 
+// The generator of --model over the sentence encoder, or over fixed token features with
+// --synthetic-text; the encoder's cache (null when synthetic), for the cases that clear it.
+std::pair<std::shared_ptr<const generate::Generator>, text::CachedTextEncoder*> bench_generator(
+    const std::map<std::string, std::string>& a) {
+  auto net = std::make_shared<infer::TeachNet>(formats::read_model_file(a.at("model")), a.at("model"));
+  std::shared_ptr<text::TextEncoder> txt =
+      a.count("synthetic-text")
+          ? std::shared_ptr<text::TextEncoder>(std::make_shared<SyntheticText>(net->meta().text_encoder))
+          : text::make_default_text_encoder();
+  auto* cached = dynamic_cast<text::CachedTextEncoder*>(txt.get());
+  return {std::make_shared<const generate::Generator>(net, txt), cached};
+}
+
 int run_gen(const std::map<std::string, std::string>& a) {
   const int64_t K = std::stoll(a.at("k")), F = std::stoll(get(a, "frames", "60")),
                 runs = std::stoll(get(a, "runs", "10"));
   const bool synthetic = a.count("synthetic-text");
   const int threads = std::stoi(get(a, "threads", std::to_string(default_threads())));
-  auto net = std::make_shared<infer::TeachNet>(formats::read_model_file(a.at("model")), a.at("model"));
-  std::shared_ptr<text::TextEncoder> txt =
-      synthetic ? std::shared_ptr<text::TextEncoder>(std::make_shared<SyntheticText>(net->meta().text_encoder))
-                : text::make_default_text_encoder();
-  auto* cached = dynamic_cast<text::CachedTextEncoder*>(txt.get());
-  const generate::Generator gen(net, txt);
+  const auto [gen_ptr, cached] = bench_generator(a);
+  const generate::Generator& gen = *gen_ptr;
   std::vector<teach::Action> actions;
   for (const auto& t : action_texts(K)) actions.push_back({t, F});
   generate::GenerateOptions opt;
@@ -50,11 +59,11 @@ int run_gen(const std::map<std::string, std::string>& a) {
     if (cached) {
       cached->clear();
       auto t0 = Clock::now();
-      for (const auto& act : actions) txt->encode(act.text, threads);
+      for (const auto& act : actions) gen.text_encoder().encode(act.text, threads);
       if (gen.method() == Method::joint) {
         std::string joined;
         for (const auto& act : actions) joined += (joined.empty() ? "" : ", ") + act.text;
-        txt->encode(joined, threads);
+        gen.text_encoder().encode(joined, threads);
       }
       if (r >= 0) t_text.push_back(seconds_since(t0));
     }
@@ -145,12 +154,7 @@ int run_session(const std::map<std::string, std::string>& a) {
                 runs = std::stoll(get(a, "runs", "20"));
   const bool synthetic = a.count("synthetic-text");
   const int threads = std::stoi(get(a, "threads", std::to_string(default_threads())));
-  auto net = std::make_shared<infer::TeachNet>(formats::read_model_file(a.at("model")), a.at("model"));
-  std::shared_ptr<text::TextEncoder> txt =
-      synthetic ? std::shared_ptr<text::TextEncoder>(std::make_shared<SyntheticText>(net->meta().text_encoder))
-                : text::make_default_text_encoder();
-  auto* cached = dynamic_cast<text::CachedTextEncoder*>(txt.get());
-  const auto gen = std::make_shared<const generate::Generator>(net, txt);
+  const auto [gen, cached] = bench_generator(a);
   generate::GenerateOptions opt;
   opt.threads = threads;
   generate::Session session(gen, opt);

@@ -121,10 +121,10 @@ void Model::validate(const std::vector<Action>& actions, const GenerateOptions& 
 }
 
 Motion Model::generate(const std::vector<Action>& actions, const GenerateOptions& opt) const {
-  // The text rule (core/text_rule.h): generate refuses control characters; a tab becomes a space.
+  // The text rule (core/text_rule.h): generate's validation refuses control characters; a tab
+  // becomes a space.
   std::vector<Action> spaced = actions;
-  for (auto& a : spaced)
-    if (a.text.find('\t') != std::string::npos) std::replace(a.text.begin(), a.text.end(), '\t', ' ');
+  for (auto& a : spaced) std::replace(a.text.begin(), a.text.end(), '\t', ' ');
   return impl_->gen->generate(spaced, to_internal(opt, impl_->gen->meta()));
 }
 

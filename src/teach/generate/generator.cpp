@@ -56,17 +56,17 @@ void turn_normalized(std::span<float> f, double angle, const features::Normalize
 }  // namespace
 
 void validate_actions(const std::vector<Action>& actions, const GenerateOptions& opt, int64_t P, int64_t max_frames,
-                      int64_t max_total) {
+                      int64_t max_total, int64_t first_number) {
   if (actions.empty()) throw Error("generate: no actions given");
   if (opt.slerp_window < 0 || opt.slerp_window > 120) throw Error("generate: the Slerp window must be 0..120 frames");
   int64_t total = 0;
   for (size_t i = 0; i < actions.size(); ++i) {
     const auto& a = actions[i];
-    const std::string which =
-        "action " + std::to_string(i + 1) + " (\"" + printable(a.text) + "\")";  // texts may hold newlines
+    const std::string action = "action " + std::to_string(int64_t(i) + first_number);
+    const std::string which = action + " (\"" + printable(a.text) + "\")";
     if (a.text.find_first_not_of(" \t\r\n") == std::string::npos)
-      throw Error("generate: action " + std::to_string(i + 1) + " has an empty text");
-    checked_text(a.text, "generate: action " + std::to_string(i + 1));  // core/text_rule.h
+      throw Error("generate: " + action + " has an empty text");
+    checked_text(a.text, "generate: " + action);  // core/text_rule.h
     const int64_t need = std::max(opt.slerp_window, P) + 1;
     if (a.frames < need)
       throw Error("generate: " + which + " lasts " + std::to_string(a.frames) + " frames; it must exceed W = " +

@@ -41,10 +41,12 @@ using NoiseFn = std::function<void(size_t index, float* eps, int64_t dim)>;
 
 // Checks the actions for a model with P past frames: texts non-empty, every duration longer
 // than W and P and at most max_frames, the whole sequence at most max_total frames (a Joint
-// model's single pass is bounded by its positional encoding). One-line errors.
+// model's single pass is bounded by its positional encoding). One-line errors, which number the
+// actions from first_number (a session's append checks its action on its own).
 inline constexpr int64_t kMaxActionFrames = 4000;
 void validate_actions(const std::vector<Action>& actions, const GenerateOptions& opt, int64_t hist_frames,
-                      int64_t max_frames = kMaxActionFrames, int64_t max_total = 100 * kMaxActionFrames);
+                      int64_t max_frames = kMaxActionFrames, int64_t max_total = 100 * kMaxActionFrames,
+                      int64_t first_number = 1);
 
 // Steps 1-2 of §6 at one boundary: the action of `length` frames after frame `end` (the last of
 // the one before) is aligned to it and its first W frames filled by Slerp, in place. Only that

@@ -4,7 +4,6 @@
 
 #include "teach/body/fk.h"
 #include "teach/core/error.h"
-#include "teach/core/text_rule.h"
 
 namespace teach::generate {
 
@@ -41,15 +40,9 @@ body::MotionResult Session::append(Action action) {
     throw Error("session: at most " + std::to_string(limits_.max_frames) + " frames (" +
                 std::to_string(limits_.max_frames / 30) + " s) in one session; it has " + std::to_string(total) +
                 " and this action lasts " + std::to_string(action.frames));
-  try {
-    validate_actions({action}, opt_, gen_->model_config().past_frames());
-    action.text = checked_text(action.text, "");  // a tab becomes a space
-  } catch (const Error& e) {                      // "action 1" would name the wrong action
-    std::string msg = e.what();
-    const std::string one = "action 1", nth = "action " + std::to_string(actions() + 1);
-    if (const auto at = msg.find(one); at != std::string::npos) msg.replace(at, one.size(), nth);
-    throw Error(msg);
-  }
+  validate_actions({action}, opt_, gen_->model_config().past_frames(), kMaxActionFrames, limits_.max_frames,
+                   actions() + 1);
+  std::replace(action.text.begin(), action.text.end(), '\t', ' ');  // the text rule (core/text_rule.h)
   const auto part = gen_->decode_next(st_, action, opt_);
   std::vector<double> u(part.begin(), part.end());
   gen_->normalizer().unnormalize(u);

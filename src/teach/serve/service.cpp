@@ -354,12 +354,7 @@ HttpResponse Service::generate(const HttpRequest& req) {
     }
     prompts.push_back(g.actions[i].first);
   }
-  GenerateOptions opt;
-  opt.slerp_window = g.slerp ? *g.slerp : -1;
-  opt.align = g.align;
-  opt.mean = g.mean;
-  opt.ground = g.ground;
-  opt.threads = cfg_.threads_per_worker;
+  GenerateOptions opt = options_of(g);
   try {
     model.validate(actions, opt);
   } catch (const Error& e) {
@@ -408,6 +403,14 @@ HttpResponse Service::generate(const HttpRequest& req) {
   return r;
 }
 
+GenerateOptions Service::options_of(const formats::GenerateRequest& g) const {
+  GenerateOptions opt;
+  opt.slerp_window = g.slerp ? *g.slerp : -1;
+  opt.align = g.align, opt.mean = g.mean, opt.ground = g.ground, opt.seed = g.seed;
+  opt.threads = cfg_.threads_per_worker;
+  return opt;
+}
+
 HttpResponse Service::motion_response(const Motion& m, const std::string& format, nlohmann::json head) {
   HttpResponse r;
   if (format != formats::kJsonFormat) {
@@ -442,10 +445,7 @@ HttpResponse Service::open_session(const HttpRequest& req) {
   const auto g =
       formats::parse_generate_request(req.body, cfg_.limits, served_formats(), formats::RequestUse::open_session);
   const auto& served = model_named(g.model);
-  GenerateOptions opt;
-  opt.slerp_window = g.slerp ? *g.slerp : -1;
-  opt.align = g.align, opt.mean = g.mean, opt.ground = g.ground, opt.seed = g.seed;
-  opt.threads = cfg_.threads_per_worker;
+  const GenerateOptions opt = options_of(g);
   SessionLimits limits;
   limits.max_actions = cfg_.sessions.max_actions;
   limits.max_frames = std::max<int64_t>(1, int64_t(cfg_.sessions.max_seconds * served.model.fps()));

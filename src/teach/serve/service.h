@@ -83,6 +83,8 @@ class Service {
   // /v1/sessions and /v1/sessions/{id}[/actions|/finish] (sessions.h).
   HttpResponse sessions(const HttpRequest& req);
   HttpResponse open_session(const HttpRequest& req);
+  // A request's generation options, with this server's threads per generation.
+  GenerateOptions options_of(const formats::GenerateRequest& g) const;
   // A motion (or part of one) as JSON {head..., "joints", "rotations", "translation"} or in a served format.
   static HttpResponse motion_response(const Motion& m, const std::string& format, nlohmann::json head);
   HttpResponse models() const;
